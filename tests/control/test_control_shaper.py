@@ -29,8 +29,15 @@ def mode(stage):
 
 
 @pytest.fixture(scope="module")
-def zvd_design(stage):
-    return design_tracking(stage, shaper="zvd")
+def zvd_design(design):
+    # the default design: "auto" picks ZVD for the 132 Hz pair (damping 0.086 < 0.3)
+    assert design.shaper is not None and design.shaper.kind == "zvd"
+    return design
+
+
+@pytest.fixture(scope="module")
+def unshaped_design(stage):
+    return design_tracking(stage, shaper="none")
 
 
 def test_pole_pair_is_a_factor_of_the_plant(stage, mode):
@@ -144,9 +151,9 @@ def test_cli_reports_the_shaper(capsys):
 
 
 @pytest.fixture(scope="module")
-def staircase_pairs(stage, design, zvd_design):
+def staircase_pairs(stage, unshaped_design, zvd_design):
     ref = thesis_reference("staircase")
-    return {c: (track(ref, c, design=design, stage=stage, seed=1).metrics,
+    return {c: (track(ref, c, design=unshaped_design, stage=stage, seed=1).metrics,
                 track(ref, c, design=zvd_design, stage=stage, seed=1).metrics)
             for c in CONTROLLERS}
 
@@ -155,25 +162,23 @@ def test_zvd_settles_the_staircase_corners(staircase_pairs):
     m = staircase_pairs
     # PI alone keeps the raw reference: the same run with or without the option
     assert m["pi"][1] == m["pi"][0]
-    # ZPETC paths: from 40-60 % (resonance and saturation) to the few percent that are the
-    # turning points of the hysteresis inverse (measured seed 1: 6-7 % and 2-3 %)
-    assert m["pi+zpetc"][1].overshoot_percent < 10
-    assert m["pi+ff+zpetc"][1].overshoot_percent < 5
-    # PI+FF: the ringing goes; what remains (about 16 %) is the inverse's error at the
-    # reversal at 120 um, a slow recovery, not an oscillation (docs/control.md)
-    assert m["pi+ff"][1].overshoot_percent < 0.4 * m["pi+ff"][0].overshoot_percent
     for c in ("pi+ff", "pi+zpetc", "pi+ff+zpetc"):
+        # unshaped: 26-43 % overshoot, 42-94 % ringing (resonance, ZPETC saturating); shaped
+        # (measured seed 1): 0.7-6.4 % and 2.6-7.8 %
         assert m[c][0].overshoot_percent > 20
+        assert m[c][0].ringing_percent > 20
+        assert m[c][1].overshoot_percent < 10
+        assert m[c][1].ringing_percent < 0.25 * m[c][0].ringing_percent
         assert m[c][1].unsettled_steps == 0
         assert m[c][1].settling_time < m[c][0].settling_time
         assert m[c][1].vaf_percent > m[c][0].vaf_percent
     # and the settled shaped runs beat PI alone in settling time (PI: 90 ms)
-    assert m["pi+ff+zpetc"][1].settling_time < 0.5 * m["pi"][1].settling_time
+    assert m["pi+ff"][1].settling_time < 0.5 * m["pi"][1].settling_time
 
 
-def test_zvd_keeps_the_sine(stage, design, zvd_design):
+def test_zvd_keeps_the_sine(stage, unshaped_design, zvd_design):
     ref = thesis_reference("sine")
-    v0 = {c: track(ref, c, design=design, stage=stage, seed=1).metrics.vaf_percent
+    v0 = {c: track(ref, c, design=unshaped_design, stage=stage, seed=1).metrics.vaf_percent
           for c in CONTROLLERS}
     v1 = {c: track(ref, c, design=zvd_design, stage=stage, seed=1).metrics.vaf_percent
           for c in CONTROLLERS}
@@ -181,3 +186,16 @@ def test_zvd_keeps_the_sine(stage, design, zvd_design):
         # the previewed shaper differs from the sine by ~1e-5 of it: VAF within 0.002 %
         assert v1[c] == pytest.approx(v0[c], abs=0.002)
     assert v1["pi"] < v1["pi+zpetc"] < v1["pi+ff"] < v1["pi+ff+zpetc"]
+
+
+def test_auto_shaper_needs_a_lightly_damped_pair(stage):
+    # a well-damped second-order plant (damping 0.5): "auto" shapes nothing, "zvd" still can;
+    # a first-order plant has nothing to shape for
+    damped = ct.tf([1.02e-6 * 800.0**2], [1.0, 800.0, 800.0**2])
+    assert design_tracking(stage, plant=damped).shaper is None
+    assert design_tracking(stage, plant=damped, shaper="zvd").shaper.damping == pytest.approx(
+        0.5, rel=1e-9)
+    first = ct.tf([1.02e-6], [1.0 / 500.0, 1.0])
+    assert design_tracking(stage, plant=first).resonance_frequency is None
+    with pytest.raises(ParameterError, match="shaper"):
+        design_tracking(stage, plant=first, shaper="zv")

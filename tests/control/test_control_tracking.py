@@ -55,24 +55,40 @@ def test_thesis_ranking_on_the_sine_without_sensor_noise(quiet_sine_runs):
 
 
 def test_staircase_corners(staircase_runs):
+    # thesis 3.7 (Fig. 3.27): "the PI controller only makes the system oscillate while
+    # converging"; FF and/or ZPETC "settle as an overdamped system and more quickly"
     m = {c: r.metrics for c, r in staircase_runs.items()}
-    # PI alone: the integral-dominated loop barely overshoots (< 2 % of a 30 um step)
+    # PI alone: each corner rings at the 132 Hz resonance while the integrator converges
+    # (measured seed 1: 16 % of the 30 um step peak to peak) but barely overshoots
+    assert m["pi"].ringing_percent > 12
     assert m["pi"].overshoot_percent < 2
-    # FF and ZPETC command the whole step at once and excite the 132 Hz resonance
-    # (damping 0.086); the amplifier saturates under ZPETC's preview spike
     for c in ("pi+ff", "pi+zpetc", "pi+ff+zpetc"):
-        assert m[c].overshoot_percent > 20
+        # measured seed 1: ringing 2.6-7.8 % (the worst at the last corner, to 0 um), at
+        # most half of PI's; overshoot 0.7-6.4 %; settled in 30-64 ms against PI's 90 ms
+        assert m[c].ringing_percent < 0.5 * m["pi"].ringing_percent
+        assert m[c].overshoot_percent < 10
+        assert m[c].settling_time < m["pi"].settling_time
     # every run settles on every level, the last (0 um at 0 V, the exercised stage's rest
     # position) included
     for c in CONTROLLERS:
         assert m[c].unsettled_steps == 0
-        assert m[c].settling_time < 0.15  # measured 0.06-0.10 s, the last level included
+        assert m[c].settling_time < 0.15
         assert m[c].vaf_percent > 99
 
 
-def test_zpetc_output_has_preview(stage, design):
+def test_literal_structure_rings_on_the_corners(stage, literal_design):
+    # without the shaper, FF and ZPETC command each sharp corner at once: the resonance
+    # (damping 0.086) rings and ZPETC's inverse saturates the amplifier (docs/control.md)
     ref = thesis_reference("staircase")
-    res = track(ref, "pi+zpetc", design=design, stage=stage, seed=1)
+    for c in ("pi+ff", "pi+zpetc", "pi+ff+zpetc"):
+        m = track(ref, c, design=literal_design, stage=stage, seed=1).metrics
+        assert m.overshoot_percent > 20  # measured 43-64 %
+        assert m.ringing_percent > 20
+
+
+def test_zpetc_output_has_preview(stage, literal_design):
+    ref = thesis_reference("staircase")
+    res = track(ref, "pi+zpetc", design=literal_design, stage=stage, seed=1)
     k = 10000  # first corner at 1 s
     # one sample of preview: the filtered reference moves one sample before the corner
     assert res.r_loop[k - 2] == pytest.approx(0.0, abs=1e-12)

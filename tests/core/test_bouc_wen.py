@@ -10,6 +10,7 @@ from piezostage.hysteresis import (
     bouc_wen_response,
     invert_bouc_wen,
     loop_width,
+    play,
 )
 
 P = BoucWenParameters(d=1e-6, alpha=0.6, beta=0.02, gamma=0.05)
@@ -72,6 +73,47 @@ def test_inverse_round_trip():
     x, _ = bouc_wen_response(u, P)
     # Newton to 1e-12 V on the exact increment: the round trip is exact to round-off
     np.testing.assert_allclose(x, x_des, atol=1e-12)
+
+
+def test_play_holds_the_state_inside_its_band():
+    # the play (backlash) operator by its definition: output moves only once the input leaves
+    # the band of half-width r around it
+    assert play(10.0, 10.9, 1.0) == 10.0
+    assert play(10.0, 11.5, 1.0) == pytest.approx(10.5, abs=1e-15)
+    assert play(10.0, 8.5, 1.0) == pytest.approx(9.5, abs=1e-15)
+    # a 1 V play ahead of the state: after a reversal at 100 V the state holds for 2 V, so
+    # the output falls with slope d exactly; then the falling branch is the plain operator's,
+    # shifted by 2 V
+    r = 1.0
+    up = np.linspace(0.0, 100.0, 2001)
+    down = np.linspace(100.0, 60.0, 801)[1:]
+    x, h = bouc_wen_response(np.concatenate([up, down]), P, play=r)
+    k = up.size - 1
+    inside = down >= 100.0 - 2 * r
+    np.testing.assert_allclose(h[k + 1: k + 1 + inside.sum()], h[k], rtol=0, atol=0)
+    np.testing.assert_allclose(np.diff(x[k: k + 1 + inside.sum()]), P.d * np.diff(
+        np.concatenate([[100.0], down[inside]])), rtol=1e-12)
+    # the plain operator driven by the play's output gives the same states
+    q, qs = 0.0, []
+    for v in np.concatenate([up, down]):
+        q = play(q, v, r)
+        qs.append(q)
+    _, h_plain = bouc_wen_response(np.array(qs), P)
+    np.testing.assert_allclose(h, h_plain, rtol=1e-12, atol=1e-18)
+
+
+def test_inverse_with_play_round_trip_and_bounds():
+    t = np.linspace(0, 2, 4001)
+    x_des = 70e-6 + 60e-6 * np.sin(2 * np.pi * 1.5 * t) * np.exp(-0.3 * t)
+    u = invert_bouc_wen(x_des, P, u0=0.0, play=1.0)
+    x, _ = bouc_wen_response(u, P, play=1.0)
+    np.testing.assert_allclose(x, x_des, atol=1e-12)
+    # a target far beyond what the amplifier reaches gives its bound at once (no integration
+    # of the state over an unbounded increment)
+    far = invert_bouc_wen(np.array([0.0, 1.0, -1.0]), P, u_min=0.0, u_max=150.0, play=1.0)
+    np.testing.assert_array_equal(far, [0.0, 150.0, 0.0])
+    with pytest.raises(ParameterError, match="play"):
+        invert_bouc_wen(x_des, P, play=-1.0)
 
 
 def test_batch_matches_single():

@@ -12,7 +12,8 @@ import typer
 from .._errors import ParameterError
 from ..control import (
     CONTROLLERS,
-    SHAPERS,
+    FEEDFORWARD_STRUCTURES,
+    SHAPER_CHOICES,
     PIDesign,
     design_tracking,
     identified_hysteresis,
@@ -240,9 +241,13 @@ def zpetc_command(
 
 def _tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discretisation,
                      anti_windup, notch_hz, notch_damping, notch_depth, zero_radius,
-                     hysteresis="twin", seed=0, notch_auto=False, shaper="none"):
-    if shaper not in SHAPERS:
-        raise ParameterError("--shaper", shaper, "one of: " + ", ".join(SHAPERS))
+                     hysteresis="twin", seed=0, notch_auto=False, shaper="auto",
+                     ff_structure="series"):
+    if shaper not in SHAPER_CHOICES:
+        raise ParameterError("--shaper", shaper, "one of: " + ", ".join(SHAPER_CHOICES))
+    if ff_structure not in FEEDFORWARD_STRUCTURES:
+        raise ParameterError("--ff-structure", ff_structure,
+                             "one of: " + ", ".join(FEEDFORWARD_STRUCTURES))
     if discretisation not in ("tustin", "zoh"):
         raise ParameterError("--discretisation", discretisation, "one of: tustin, zoh")
     if anti_windup not in ("back-calculation", "clamping", "none"):
@@ -290,7 +295,8 @@ def _tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discr
         return design_tracking(stage, plant=plant, plant_source=source, pi=pi,
                                method=discretisation, anti_windup=anti_windup, notches=notches,
                                zero_radius=zero_radius, hysteresis=hyst,
-                               hysteresis_source=hsource, shaper=shaper)
+                               hysteresis_source=hsource, shaper=shaper,
+                               feedforward_structure=ff_structure)
     except ParameterError as exc:
         if exc.name == "kp, ki":
             raise ParameterError("--kp/--ki", exc.value, exc.valid) from None
@@ -382,9 +388,14 @@ def _design_options():
                                  "dimensionless (0.12 = 0.086 / 0.7 cancels the resonance)."),
         zero_radius=typer.Option(1.0, "--zero-radius", help="ZPETC: zeros with |z| >= R are not "
                                  "cancelled."),
-        shaper=typer.Option("none", "--shaper", help="Input shaper on the reference of "
-                            "PI+FF, PI+ZPETC, PI+FF+ZPETC (not PI alone): none, zv or zvd, for "
-                            "the design model's least damped pole pair, with preview."),
+        shaper=typer.Option("auto", "--shaper", help="Input shaper on the reference of "
+                            "PI+FF, PI+ZPETC, PI+FF+ZPETC (not PI alone): auto (zvd if the "
+                            "design model has a pole pair damped below 0.3), none, zv or zvd, "
+                            "for its least damped pole pair, with preview."),
+        ff_structure=typer.Option("series", "--ff-structure", help="Bouc-Wen inverse: series "
+                                  "(between PI and amplifier, its state following the command) "
+                                  "or parallel (its voltage for the reference added to the PI "
+                                  "output)."),
         hysteresis=typer.Option("twin", "--hysteresis", help="Feedforward parameters: twin (the "
                                 "virtual stage's own) or identified (triangle test + GA on the "
                                 "stage, seeded by --seed, about 6 s)."),
@@ -422,6 +433,7 @@ def track_command(
     notch_depth: float = _D["notch_depth"],
     zero_radius: float = _D["zero_radius"],
     shaper: str = _D["shaper"],
+    ff_structure: str = _D["ff_structure"],
     hysteresis: str = _D["hysteresis"],
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
@@ -437,7 +449,8 @@ def track_command(
                               anti_windup=anti_windup, notch_hz=notch_hz,
                               notch_damping=notch_damping, notch_depth=notch_depth,
                               zero_radius=zero_radius, hysteresis=hysteresis, seed=seed,
-                              notch_auto=notch_auto, shaper=shaper)
+                              notch_auto=notch_auto, shaper=shaper,
+                              ff_structure=ff_structure)
     with progress_bar(f"tracking {sig.name} ({controller})", total=len(sig)) as update:
         res = track(sig, controller, design=design, stage=stage, seed=seed, progress=update)
     result = {**_metrics_dict(res), "reference": sig.name, "duration": len(sig) *
@@ -464,8 +477,9 @@ def track_command(
             f"  VAF {m.vaf_percent:.3f} %   RMS error {m.rms_error * 1e6:.3f} um   max error "
             f"{m.max_error * 1e6:.3f} um",
             f"  steady-state error {m.steady_state_error * 1e6:.3f} um   settling time "
-            f"{m.settling_time * 1e3:.1f} ms   overshoot {m.overshoot_percent:.1f} %",
-            f"  feedforward: {design.hysteresis_source}",
+            f"{m.settling_time * 1e3:.1f} ms   overshoot {m.overshoot_percent:.1f} %   ringing "
+            f"{m.ringing_percent:.1f} %",
+            f"  feedforward: {design.hysteresis_source} ({design.feedforward_structure})",
         ]
         if design.shaper is not None:
             out_lines.append("  " + _shaper_line(design.shaper))
@@ -501,6 +515,7 @@ def compare_command(
     notch_depth: float = _D["notch_depth"],
     zero_radius: float = _D["zero_radius"],
     shaper: str = _D["shaper"],
+    ff_structure: str = _D["ff_structure"],
     hysteresis: str = _D["hysteresis"],
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
@@ -514,7 +529,8 @@ def compare_command(
                               anti_windup=anti_windup, notch_hz=notch_hz,
                               notch_damping=notch_damping, notch_depth=notch_depth,
                               zero_radius=zero_radius, hysteresis=hysteresis, seed=seed,
-                              notch_auto=notch_auto, shaper=shaper)
+                              notch_auto=notch_auto, shaper=shaper,
+                              ff_structure=ff_structure)
     runs = []
     with progress_bar(f"comparing on {sig.name}", total=4 * len(sig)) as update:
         for i, c in enumerate(CONTROLLERS):
@@ -535,13 +551,14 @@ def compare_command(
         out = [f"{sig.name}, seed {seed}: kp = {design.pi.kp:.4g} V/m, ki = {design.pi.ki:.4g} "
                f"V/(m s) ({design.pi.method})",
                f"{'controller':<13}{'VAF %':>9}{'RMS um':>9}{'max um':>9}{'SSE um':>9}"
-               f"{'settle ms':>11}{'overshoot %':>13}"]
+               f"{'settle ms':>11}{'overshoot %':>13}{'ringing %':>11}"]
         for r in runs:
             m = r.metrics
             out.append(f"{r.controller:<13}{m.vaf_percent:>9.3f}{m.rms_error * 1e6:>9.3f}"
                        f"{m.max_error * 1e6:>9.2f}{m.steady_state_error * 1e6:>9.3f}"
-                       f"{m.settling_time * 1e3:>11.1f}{m.overshoot_percent:>13.1f}")
-        out.append(f"feedforward: {design.hysteresis_source}")
+                       f"{m.settling_time * 1e3:>11.1f}{m.overshoot_percent:>13.1f}"
+                       f"{m.ringing_percent:>11.1f}")
+        out.append(f"feedforward: {design.hysteresis_source} ({design.feedforward_structure})")
         if design.shaper is not None:
             out.append(_shaper_line(design.shaper))
         if plot is not None:

@@ -10,11 +10,13 @@ from ._discrete import (
     notch,
     resonance_notches,
 )
-from ._loop import ANTI_WINDUP, LoopSettings, run_closed_loop
+from ._loop import ANTI_WINDUP, LoopSettings, SeriesInverse, run_closed_loop
 from ._pi import FOPDT, PIDesign, check_plant, fopdt_tangent, spec_pi, thesis_pi, ziegler_nichols_pi
 from ._shaper import SHAPERS, InputShaper, input_shaper, lightly_damped_pair, residual_vibration
 from ._tracking import (
     CONTROLLERS,
+    FEEDFORWARD_STRUCTURES,
+    SHAPER_CHOICES,
     TrackingDesign,
     TrackingMetrics,
     TrackingResult,
@@ -31,14 +33,17 @@ from ._zpetc import ZPETC, zpetc
 __all__ = [
     "ANTI_WINDUP",
     "CONTROLLERS",
+    "FEEDFORWARD_STRUCTURES",
     "FOPDT",
     "SHAPERS",
+    "SHAPER_CHOICES",
     "ZPETC",
     "DiscretePI",
     "InputShaper",
     "LoopSettings",
     "Notch",
     "PIDesign",
+    "SeriesInverse",
     "TrackingDesign",
     "TrackingMetrics",
     "TrackingResult",

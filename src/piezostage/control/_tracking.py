@@ -27,13 +27,15 @@ from ..metrics import max_abs_error, rms_error, steady_state_error, vaf
 from ..signals import Signal, sine, staircase
 from ..stage import VirtualStage
 from ._discrete import Notch, closed_loop, discretize_pi
-from ._loop import LoopSettings, run_closed_loop
+from ._loop import LoopSettings, SeriesInverse, run_closed_loop
 from ._pi import PIDesign, check_plant, spec_pi
 from ._shaper import SHAPERS, InputShaper, input_shaper, lightly_damped_pair
 from ._zpetc import ZPETC, zpetc
 
 __all__ = [
     "CONTROLLERS",
+    "FEEDFORWARD_STRUCTURES",
+    "SHAPER_CHOICES",
     "TrackingDesign",
     "TrackingMetrics",
     "TrackingResult",
@@ -47,6 +49,14 @@ __all__ = [
 ]
 
 CONTROLLERS = ("pi", "pi+ff", "pi+zpetc", "pi+ff+zpetc")
+FEEDFORWARD_STRUCTURES = ("series", "parallel")
+SHAPER_CHOICES = ("auto", *SHAPERS)
+_AUTO_SHAPER_DAMPING = 0.3  # "auto" shapes for a pole pair less damped than this
+# ringing is measured from this long after a jump (a ZVD shaper's span at 132 Hz is 7.6 ms)
+# until the next jump, at most _RINGING_WINDOW, in the band around the resonance
+_RINGING_DELAY = 0.010
+_RINGING_WINDOW = 0.2
+_RINGING_BAND = (0.7, 1.4)
 _SETTLING_BAND = 0.02  # fraction of the jump (or of the reference range for smooth references)
 _JUMP = 0.01  # a sample-to-sample change above this fraction of the range is a jump
 
@@ -143,6 +153,11 @@ class TrackingMetrics:
     unsettled_steps : int
         Jumps after which the position never settled (e.g. a level below what the stage
         reaches on its falling branch at the lowest voltage).
+    ringing_percent : float
+        Oscillation while converging (thesis Fig. 3.27): the largest peak-to-peak of the true
+        position's component near the resonance (zero-phase band-pass, 0.7 to 1.4 times
+        ``resonance_frequency``) from 10 ms after a jump to the next jump (at most 0.2 s),
+        percent of the jump. NaN without jumps or without a resonance.
     rms_error_true, max_error_true : float
         Of ``r - y_true`` (what the sensor noise hides), m.
     """
@@ -156,6 +171,7 @@ class TrackingMetrics:
     unsettled_steps: int
     rms_error_true: float
     max_error_true: float
+    ringing_percent: float = float("nan")
 
     def as_dict(self) -> dict:
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -168,13 +184,37 @@ def _jumps(r: np.ndarray) -> np.ndarray:
     return np.flatnonzero(np.abs(np.diff(r)) > _JUMP * span) + 1
 
 
+def _ringing_percent(yt: np.ndarray, r: np.ndarray, jumps: np.ndarray, ts: float,
+                     frequency: float | None) -> float:
+    if frequency is None or jumps.size == 0:
+        return float("nan")
+    import scipy.signal
+
+    lo, hi = (c * frequency * 2.0 * ts for c in _RINGING_BAND)  # fractions of Nyquist
+    if hi >= 1.0:
+        return float("nan")
+    sos = scipy.signal.butter(2, [lo, hi], btype="bandpass", output="sos")
+    band = scipy.signal.sosfiltfilt(sos, yt)
+    d0 = round(_RINGING_DELAY / ts)
+    w = round(_RINGING_WINDOW / ts)
+    bounds = np.concatenate([jumps, [r.size]])
+    worst = 0.0
+    for a, b in itertools.pairwise(bounds):
+        seg = band[a + d0:min(b, a + w)]
+        if seg.size:
+            worst = max(worst, 100.0 * float(np.ptp(seg)) / abs(r[a] - r[a - 1]))
+    return worst
+
+
 def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
-                     y_true: np.ndarray, *, lead_steps: int = 0) -> TrackingMetrics:
+                     y_true: np.ndarray, *, lead_steps: int = 0,
+                     resonance_frequency: float | None = None) -> TrackingMetrics:
     """Score a run (see :class:`TrackingMetrics` for the definitions).
 
     ``lead_steps``: samples before each jump that are left out of the previous level's
     settling and overshoot, because a previewed (advanced) reference moves the stage there on
-    purpose (the input shaper's advance, :class:`InputShaper`).
+    purpose (the input shaper's advance, :class:`InputShaper`). ``resonance_frequency`` (Hz):
+    the mode whose ringing is measured (``ringing_percent``; None: not measured).
     """
     t = np.asarray(t, dtype=float)
     r = np.asarray(r, dtype=float)
@@ -216,7 +256,8 @@ def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
         vaf_percent=vaf(r, ym), rms_error=rms_error(r, ym), max_error=max_abs_error(r, ym),
         steady_state_error=steady_state_error(r, ym), settling_time=settle,
         overshoot_percent=overshoot, unsettled_steps=unsettled,
-        rms_error_true=rms_error(r, yt), max_error_true=max_abs_error(r, yt))
+        rms_error_true=rms_error(r, yt), max_error_true=max_abs_error(r, yt),
+        ringing_percent=_ringing_percent(yt, r, jumps, ts, resonance_frequency))
 
 
 @dataclass(frozen=True)
@@ -247,9 +288,20 @@ class TrackingDesign:
     hysteresis_rest_state : float
         Bouc-Wen state h of the exercised stage at rest (``u_min``), m; positions are measured
         from there (:func:`~piezostage.hysteresis.exercised_state`).
+    hysteresis_play : float
+        Half-width of the play ahead of the Bouc-Wen state in the feedforward inverse, V
+        (:func:`~piezostage.hysteresis.play`; 0 for the thesis's plain operator).
     shaper : InputShaper or None
         Shapes the reference of the architectures with feedforward or ZPETC, before both
         (None: off); PI alone always gets the raw reference.
+    feedforward_structure : {"series", "parallel"}
+        Where the Bouc-Wen inverse sits: ``"series"``, between the PI and the amplifier, its
+        model state following the commanded voltage (:class:`SeriesInverse`; the PI then
+        works on a linearised actuator); ``"parallel"``, its voltage for the reference alone
+        added to the PI output.
+    resonance_frequency : float or None
+        The design plant's least damped resonance, Hz (None: no complex pole pair); where
+        the tracking metrics measure ringing.
     """
 
     plant: ct.TransferFunction
@@ -263,7 +315,10 @@ class TrackingDesign:
     hysteresis_source: str
     feedforward_scale: float
     hysteresis_rest_state: float = 0.0
+    hysteresis_play: float = 0.0
     shaper: InputShaper | None = None
+    feedforward_structure: str = "series"
+    resonance_frequency: float | None = None
 
     def info(self) -> dict:
         """JSON-able summary (SI)."""
@@ -273,6 +328,9 @@ class TrackingDesign:
             "notch_frequencies": [n.frequency for n in self.settings.notches],
             "plant_source": self.plant_source,
             "hysteresis_source": self.hysteresis_source,
+            "hysteresis_play": self.hysteresis_play,
+            "feedforward_structure": self.feedforward_structure,
+            "resonance_frequency": self.resonance_frequency,
             "feedforward_scale": self.feedforward_scale,
             "zpetc_preview_steps": {"pi+zpetc": self.zpetc_pi.preview_steps,
                                     "pi+ff+zpetc": self.zpetc_ff.preview_steps},
@@ -293,7 +351,9 @@ def design_tracking(
     minus_one_margin: float = 0.0,
     hysteresis: BoucWenParameters | None = None,
     hysteresis_source: str | None = None,
-    shaper: str = "none",
+    hysteresis_play: float | None = None,
+    feedforward_structure: str = "series",
+    shaper: str = "auto",
 ) -> TrackingDesign:
     """Design the controllers for tracking on ``stage``.
 
@@ -315,12 +375,20 @@ def design_tracking(
         Feedforward model; default the twin's own parameters ``stage.hysteresis``.
     hysteresis_source : str, optional
         Where ``hysteresis`` came from (reported).
-    shaper : {"none", "zv", "zvd"}
+    hysteresis_play : float, optional
+        Play half-width of the feedforward model, V; default the twin's ``bw_play`` with the
+        twin's own parameters, 0 (the plain operator of Eq. 3.3) with given ``hysteresis``.
+    feedforward_structure : {"series", "parallel"}
+        Where the Bouc-Wen inverse sits (see :class:`TrackingDesign`).
+    shaper : {"auto", "none", "zv", "zvd"}
         Input shaper on the reference (:func:`input_shaper`) for the design plant's least
         damped pole pair (:func:`lightly_damped_pair`), with preview, on the reference of
-        PI+FF, PI+ZPETC and PI+FF+ZPETC (not PI alone); see ``docs/control.md``.
+        PI+FF, PI+ZPETC and PI+FF+ZPETC (not PI alone); ``"auto"``: ZVD if that pair's
+        damping is below 0.3, else none. A sharp corner asks an inverse (ZPETC, the
+        feedforward) for an unbounded voltage; see ``docs/control.md``.
     """
-    check_choice("shaper", shaper, SHAPERS)
+    check_choice("shaper", shaper, SHAPER_CHOICES)
+    check_choice("feedforward_structure", feedforward_structure, FEEDFORWARD_STRUCTURES)
     stage = stage if stage is not None else VirtualStage()
     p = stage.params
     if plant is None:
@@ -342,19 +410,32 @@ def design_tracking(
     if hysteresis is None:
         hysteresis = stage.hysteresis
         hysteresis_source = "virtual stage's own Bouc-Wen parameters (VirtualStage.hysteresis)"
+        if hysteresis_play is None:
+            hysteresis_play = p.bw_play
+    play = 0.0 if hysteresis_play is None else float(hysteresis_play)
     # the stage is at rest after being exercised (its sensor zeroed there): so is the model
-    h0 = exercised_state(hysteresis, u_min=p.voltage_min, u_max=p.voltage_max)
+    h0 = exercised_state(hysteresis, u_min=p.voltage_min, u_max=p.voltage_max, play=play)
     ramp = np.linspace(p.voltage_min, p.voltage_max, 2001)
-    xh, _ = bouc_wen_response(ramp, hysteresis, h0=h0, u0=p.voltage_min)
+    xh, _ = bouc_wen_response(ramp, hysteresis, h0=h0, u0=p.voltage_min, play=play)
     ff_scale = float((xh[-1] - xh[0]) / (k0 * (p.voltage_max - p.voltage_min)))
+    poles = np.asarray(ct.poles(plant), dtype=complex)
+    pair = lightly_damped_pair(plant) if np.any(poles.imag > 0) else None
+    if shaper == "auto":
+        shaper = "zvd" if pair is not None and pair[1] < _AUTO_SHAPER_DAMPING else "none"
     shp = None
     if shaper != "none":
-        shp = input_shaper(shaper, *lightly_damped_pair(plant), sample_time=p.sample_time)
+        if pair is None:
+            raise ParameterError("shaper", shaper, "'none' for a plant without a complex pole "
+                                 "pair (nothing to shape for)")
+        shp = input_shaper(shaper, *pair, sample_time=p.sample_time)
     return TrackingDesign(plant=plant, plant_source=plant_source or "user model", pi=pi,
                           settings=settings, zpetc_pi=z_pi, zpetc_ff=z_ff,
                           feedforward_gain=k0, hysteresis=hysteresis,
                           hysteresis_source=hysteresis_source or "user parameters",
-                          feedforward_scale=ff_scale, hysteresis_rest_state=h0, shaper=shp)
+                          feedforward_scale=ff_scale, hysteresis_rest_state=h0,
+                          hysteresis_play=play, shaper=shp,
+                          feedforward_structure=feedforward_structure,
+                          resonance_frequency=None if pair is None else pair[0] / (2 * np.pi))
 
 
 def identified_hysteresis(stage: VirtualStage, *, seed: int = 0) -> tuple[BoucWenParameters, str]:
@@ -485,18 +566,26 @@ def track(
         r_loop = (design.zpetc_ff if use_ff else design.zpetc_pi).apply(r_in)
     else:
         r_loop = r_in.copy()
+    series = None
     if use_ff:
         bw, h0 = design.hysteresis, design.hysteresis_rest_state
         # positions are measured from the rest state: x_h(rest) = d u_min - h0
-        u_ff = invert_bouc_wen(r_loop * design.feedforward_scale + bw.d * p.voltage_min - h0,
-                               bw, h0=h0, u0=p.voltage_min,
+        x_ff = r_loop * design.feedforward_scale + bw.d * p.voltage_min - h0
+        u_ff = invert_bouc_wen(x_ff, bw, h0=h0, u0=p.voltage_min, play=design.hysteresis_play,
                                u_min=p.voltage_min, u_max=p.voltage_max)
+        if design.feedforward_structure == "series":
+            series = SeriesInverse(params=bw, play=design.hysteresis_play, h0=h0,
+                                   q0=p.voltage_min,
+                                   gain=design.feedforward_scale * design.feedforward_gain)
     else:
         u_ff = np.zeros_like(r)
-    u, y_true, y_meas = run_closed_loop(stage, r_loop, u_ff, design.settings, seed=seed,
+    u, y_true, y_meas = run_closed_loop(stage, r_loop, u_ff if series is None else x_ff,
+                                        design.settings, seed=seed, series_inverse=series,
                                         progress=progress)
     t = np.arange(r.size) * p.sample_time
     return TrackingResult(t=t, r=r, r_loop=r_loop, u_ff=u_ff, u=u, y=y_meas, y_true=y_true,
                           controller=controller,
-                          metrics=tracking_metrics(t, r, y_meas, y_true, lead_steps=lead),
+                          metrics=tracking_metrics(
+                              t, r, y_meas, y_true, lead_steps=lead,
+                              resonance_frequency=design.resonance_frequency),
                           seed=int(seed))

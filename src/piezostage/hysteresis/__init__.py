@@ -8,6 +8,7 @@ from ._bouc_wen import (
     exercised_state,
     invert_bouc_wen,
     loop_width,
+    play,
 )
 from ._dynamics import (
     bouc_wen_from_generalised,
@@ -26,5 +27,6 @@ __all__ = [
     "exercised_state",
     "invert_bouc_wen",
     "loop_width",
+    "play",
     "structure_matrices",
 ]

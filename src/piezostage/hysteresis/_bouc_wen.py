@@ -35,6 +35,7 @@ __all__ = [
     "exercised_state",
     "invert_bouc_wen",
     "loop_width",
+    "play",
 ]
 
 _DU_MAX = 0.25  # V: sub-step size; the error is O(du_max^2 (beta + gamma)^2) per reversal
@@ -136,17 +137,39 @@ def bw_increment(h, du, d, alpha, beta, gamma, n, du_max):
     return h
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def play(p, u, r):
+    """Play (backlash) operator of half-width ``r``: the voltage the hysteresis state sees.
+
+    Input changes smaller than ``r`` after a reversal leave the output alone, so sensor noise
+    fed back as a dither of the command does not wipe the Bouc-Wen state out (a plain n = 1
+    Bouc-Wen operator forgets its state under dither; piezo ceramics keep their major loop).
+    """
+    if u > p + r:
+        return u - r
+    if u < p - r:
+        return u + r
+    return p
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def hysteresis_step(h, q, u, d, alpha, beta, gamma, n, du_max, r):
+    """State after the voltage ``u``: the play output moves from q to q' and h follows it;
+    returns ``(h', q')`` (``r = 0``: the plain operator, q' = u)."""
+    qn = play(q, u, r)
+    return bw_increment(h, qn - q, d, alpha, beta, gamma, n, du_max), qn
+
+
 @numba.njit(cache=True, error_model="numpy")
-def _response(u, p, h0, u0, du_max):
+def _response(u, p, h0, u0, du_max, r, q0):
     N = u.shape[0]
     x = np.empty(N)
     hs = np.empty(N)
     d, alpha, beta, gamma, n = p[0], p[1], p[2], p[3], p[4]
     h = h0
-    prev = u0
+    q = q0
     for k in range(N):
-        h = bw_increment(h, u[k] - prev, d, alpha, beta, gamma, n, du_max)
-        prev = u[k]
+        h, q = hysteresis_step(h, q, u[k], d, alpha, beta, gamma, n, du_max, r)
         hs[k] = h
         x[k] = d * u[k] - h
     return x, hs
@@ -168,39 +191,65 @@ def _batch(u, P, u0, du_max):
     return out
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
+    """The voltage u with ``d u - h' = xd``, h' being the state after u (:func:`hysteresis_step`
+    from ``(h, q)``).
+
+    Inside the play band the state holds and x_h is linear in u. Outside it u = q + s r + dq
+    with the state moving by dq: Newton on the exact (sub-stepped) increment from a first-order
+    guess on the local branch slope; x_h is monotonic in u, so the root is unique. The state
+    is integrated no further than ``[u_lo, u_hi]`` (the amplifier's range): a target beyond
+    the bound gives ``bound + (x_d - x_h(bound)) / d``, a voltage past the bound for the caller
+    to limit and for its anti-windup to see.
+    """
+    uk = (xd + h) / d
+    if uk <= q + r and uk >= q - r:
+        return uk
+    s = 1.0 if uk > q + r else -1.0
+    edge = q + s * r
+    bound = u_hi if s > 0.0 else u_lo
+    span = bound - edge  # the largest state move, signed like s
+    if s * span <= 0.0:
+        return uk
+    e = xd - (d * edge - h)
+    slope = d - _rate(h, s, d, alpha, beta, gamma, n)
+    dq = e / slope if slope > 1e-3 * d else e / d
+    if s * dq > s * span:
+        hb = bw_increment(h, span, d, alpha, beta, gamma, n, du_max)
+        res = d * bound - hb - xd
+        if s * res <= 0.0:  # the bound does not reach the target
+            return bound - res / d
+        dq = 0.5 * span
+    for _ in range(8):
+        hn = bw_increment(h, dq, d, alpha, beta, gamma, n, du_max)
+        res = d * (edge + dq) - hn - xd
+        s2 = 1.0 if dq >= 0.0 else -1.0
+        jac = d - _rate(hn, s2, d, alpha, beta, gamma, n)
+        if jac < 1e-3 * d:
+            jac = 1e-3 * d
+        dq_new = dq - res / jac
+        if s * dq_new > s * span:
+            dq_new = span
+        elif s * dq_new < 0.0:
+            dq_new = 0.0
+        if abs(dq_new - dq) <= 1e-12 * (1.0 + abs(edge)):
+            return edge + dq_new
+        dq = dq_new
+    return edge + dq
+
+
 @numba.njit(cache=True, error_model="numpy")
-def _inverse(xd, p, h0, u0, du_max, u_min, u_max):
-    N = xd.shape[0]
-    u = np.empty(N)
+def _inverse(xd, p, h0, u0, du_max, u_min, u_max, r, q0):
+    u = np.empty(xd.shape[0])
     d, alpha, beta, gamma, n = p[0], p[1], p[2], p[3], p[4]
     h = h0
-    prev = u0
-    for k in range(N):
-        # first-order guess from the local branch slope, then Newton on the exact increment
-        e = xd[k] - (d * prev - h)
-        s = 1.0 if e >= 0.0 else -1.0
-        slope = d - _rate(h, s, d, alpha, beta, gamma, n)
-        du = e / slope if slope > 1e-3 * d else e / d
-        for _ in range(8):
-            hn = bw_increment(h, du, d, alpha, beta, gamma, n, du_max)
-            r = d * (prev + du) - hn - xd[k]
-            s2 = 1.0 if du >= 0.0 else -1.0
-            jac = d - _rate(hn, s2, d, alpha, beta, gamma, n)
-            if jac < 1e-3 * d:
-                jac = 1e-3 * d
-            du_new = du - r / jac
-            if abs(du_new - du) <= 1e-12 * (1.0 + abs(prev)):
-                du = du_new
-                break
-            du = du_new
-        uk = prev + du
-        if uk < u_min:
-            uk = u_min
-        elif uk > u_max:
-            uk = u_max
-        h = bw_increment(h, uk - prev, d, alpha, beta, gamma, n, du_max)
+    q = q0  # play output: the voltage the state has seen
+    for k in range(xd.shape[0]):
+        uk = inverse_voltage(xd[k], h, q, d, alpha, beta, gamma, n, du_max, r, u_min, u_max)
+        uk = min(max(uk, u_min), u_max)
+        h, q = hysteresis_step(h, q, uk, d, alpha, beta, gamma, n, du_max, r)
         u[k] = uk
-        prev = uk
     return u
 
 
@@ -228,8 +277,13 @@ def bouc_wen_response(
     h0: float = 0.0,
     u0: float = 0.0,
     du_max: float = _DU_MAX,
+    play: float = 0.0,
+    play_state: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Hysteretic displacement ``x_h = d u - h`` and the internal state ``h`` for a voltage ``u``.
+
+    With ``play > 0`` the state is driven by the output of a play operator of that half-width
+    (:func:`play`; the virtual stage's hysteresis), not by ``u`` itself.
 
     Parameters
     ----------
@@ -242,6 +296,10 @@ def bouc_wen_response(
         Voltage before the first sample, V.
     du_max : float, optional
         Largest integration sub-step in voltage, V.
+    play : float, optional
+        Half-width of the play ahead of the state, V (0: the plain operator of Eq. 3.3).
+    play_state : float, optional
+        Play output before the first sample, V (default ``u0``).
 
     Returns
     -------
@@ -249,7 +307,14 @@ def bouc_wen_response(
         In m.
     """
     a = _as_signal("u", u)
-    return _response(a, params.as_array(), float(h0), float(u0), float(du_max))
+    r, q0 = _play_args(play, play_state, u0)
+    return _response(a, params.as_array(), float(h0), float(u0), float(du_max), r, q0)
+
+
+def _play_args(play: float, play_state: float | None, u0: float) -> tuple[float, float]:
+    r = check_positive("play", play, unit="V", allow_zero=True)
+    q0 = float(u0) if play_state is None else check_finite("play_state", play_state, unit="V")
+    return float(r), float(q0)
 
 
 def bouc_wen_batch(
@@ -283,12 +348,16 @@ def invert_bouc_wen(
     u_min: float = -np.inf,
     u_max: float = np.inf,
     du_max: float = _DU_MAX,
+    play: float = 0.0,
+    play_state: float | None = None,
 ) -> np.ndarray:
     """Voltage that makes the Bouc-Wen operator produce ``x_desired`` (inverse feedforward).
 
     Each sample solves ``d u_k - h(u_k) = x_k`` exactly (Newton on the sub-stepped increment),
     so ``bouc_wen_response(invert_bouc_wen(x, p), p)[0]`` reproduces ``x`` to solver precision
-    wherever the required voltage is inside ``[u_min, u_max]``.
+    wherever the required voltage is inside ``[u_min, u_max]``. With a play (``play > 0``) the
+    state holds while ``u`` stays within the play band after a reversal, and there
+    ``u_k = (x_k + h) / d`` exactly; the same ``play`` must be given to :func:`bouc_wen_response`.
 
     Parameters
     ----------
@@ -299,13 +368,16 @@ def invert_bouc_wen(
     u_min, u_max : float, optional
         Voltage range of the amplifier, V; the result is limited to it (this is the amplifier's
         saturation, stated by the caller, not a silent clip of the user's request).
+    play, play_state : float, optional
+        As in :func:`bouc_wen_response`, V.
     """
     problems = params.physical_problems()
     if problems:
         raise ParameterError("params", params, "a physical (invertible) loop: " + "; ".join(problems))
     a = _as_signal("x_desired", x_desired)
+    r, q0 = _play_args(play, play_state, u0)
     return _inverse(a, params.as_array(), float(h0), float(u0), float(du_max),
-                    float(u_min), float(u_max))
+                    float(u_min), float(u_max), r, q0)
 
 
 def exercised_state(

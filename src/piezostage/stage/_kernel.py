@@ -3,7 +3,7 @@
 The set-up of thesis Fig. 3.2 as four small per-sample functions, in the order the real-time
 loop sees them: the ADC reads the sensor (:func:`sensor_reading` of :func:`output`), then the
 DAQ writes the new command, which goes through the amplifier (:func:`amplifier_output`), a
-small play operator (:func:`play`), the Bouc-Wen operator (:func:`~piezostage.hysteresis._bouc_wen.bw_increment`) and the discretised
+small play operator (:func:`~piezostage.hysteresis.play`), the Bouc-Wen operator (:func:`~piezostage.hysteresis._bouc_wen.hysteresis_step`) and the discretised
 linear dynamics (:func:`linear_step`). Closed-loop simulations compose them sample by sample
 in their own compiled loops; :func:`run_open_loop` runs them in three passes (the input path
 does not depend on the output when the loop is open), which keeps each pass's dependency chain
@@ -17,13 +17,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..hysteresis._bouc_wen import bw_increment
+from ..hysteresis._bouc_wen import hysteresis_step
 
 __all__ = [
     "amplifier_output",
     "linear_step",
     "output",
-    "play",
     "run_open_loop",
     "sensor_reading",
     "stage_step",
@@ -86,21 +85,6 @@ def amplifier_output(u_cmd, u_prev, pv):
 
 
 @_jit
-def play(p, u, r):
-    """Play (backlash) operator of half-width ``r``: the voltage the hysteresis state sees.
-
-    Input changes smaller than ``r`` after a reversal leave the output alone, so sensor noise
-    fed back as a dither of the command does not wipe the Bouc-Wen state out (a plain n = 1
-    Bouc-Wen operator forgets its state under dither; piezo ceramics keep their major loop).
-    """
-    if u > p + r:
-        return u - r
-    if u < p - r:
-        return u + r
-    return p
-
-
-@_jit
 def linear_step(x, v, A, B, band, work):
     """x <- A x + B v (one zero-order-hold step); ``work`` is scratch of the size of x.
 
@@ -126,9 +110,8 @@ def stage_step(x, h, p, u_prev, u_cmd, A, B, band, pv, work):
     that compiled loops keep them in registers.
     """
     u = amplifier_output(u_cmd, u_prev, pv)
-    pn = play(p, u, pv[P_PLAY])
-    h = bw_increment(h, pn - p, pv[P_D], pv[P_ALPHA], pv[P_BETA], pv[P_GAMMA], pv[P_N],
-                     pv[P_DU_MAX])
+    h, pn = hysteresis_step(h, p, u, pv[P_D], pv[P_ALPHA], pv[P_BETA], pv[P_GAMMA], pv[P_N],
+                            pv[P_DU_MAX], pv[P_PLAY])
     linear_step(x, pv[P_D] * u - h - pv[P_X0], A, B, band, work)
     return u, h, pn
 
@@ -159,9 +142,7 @@ def _input_path(u_cmd, pv, st, u_out, v):
     x0 = pv[P_X0]
     for k in range(u_cmd.shape[0]):
         u = amplifier_output(u_cmd[k], u, pv)
-        pn = play(p, u, r)
-        h = bw_increment(h, pn - p, d, alpha, beta, gamma, n, du_max)
-        p = pn
+        h, p = hysteresis_step(h, p, u, d, alpha, beta, gamma, n, du_max, r)
         u_out[k] = u
         v[k] = d * u - h - x0
     st[S_H] = h

@@ -1,0 +1,62 @@
+"""The Bouc-Wen inverse in series with the PI (the default feedforward structure): the
+compiled in-loop inverse against the offline one, and what it changes on the staircase (docs/control.md, "Feedforward structure")."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from piezostage import ParameterError
+from piezostage.control import (
+    DiscretePI,
+    LoopSettings,
+    SeriesInverse,
+    design_tracking,
+    run_closed_loop,
+    thesis_reference,
+    track,
+)
+from piezostage.hysteresis import invert_bouc_wen
+
+
+def _x_target(design, stage, r):
+    bw, p = design.hysteresis, stage.params
+    return r * design.feedforward_scale + bw.d * p.voltage_min - design.hysteresis_rest_state
+
+
+def test_in_loop_inverse_is_the_offline_inverse(stage, design):
+    # with the PI switched off the series loop commands exactly the offline inverse (a second
+    # implementation of the same solve): equal to round-off, play and clamping included
+    p = stage.params
+    r = thesis_reference("sine", duration=1.0).values
+    x_ff = _x_target(design, stage, r)
+    off = DiscretePI(kp=0.0, ki=0.0, sample_time=p.sample_time, method="tustin", w1=0.5, w0=0.5)
+    settings = LoopSettings(pi=off, anti_windup="none", tracking_time=1.0,
+                            u_min=p.voltage_min, u_max=p.voltage_max)
+    inv = SeriesInverse(params=design.hysteresis, play=design.hysteresis_play,
+                        h0=design.hysteresis_rest_state, q0=p.voltage_min, gain=1e-6)
+    u_series, _, _ = run_closed_loop(stage, r, x_ff, settings, seed=0, series_inverse=inv)
+    u_offline = invert_bouc_wen(x_ff, design.hysteresis, h0=design.hysteresis_rest_state,
+                                u0=p.voltage_min, play=design.hysteresis_play,
+                                u_min=p.voltage_min, u_max=p.voltage_max)
+    # the stage's 16-bit DAC and slew limit sit after the command: compare through them
+    # by running the offline voltages open loop through the same amplifier model
+    np.testing.assert_allclose(u_series, stage.simulate(u_offline, seed=0).u, atol=1e-9)
+
+
+def test_series_removes_the_reversal_dip(stage, design):
+    # parallel: the integrator still holds the rising branch's correction at the reversal
+    # (120 -> 90 um) and the stage dips about 5 um below 90 um (seed 1: 18 % of the step),
+    # recovering over 90 ms; series: the inverse's state follows the command (3.7-4.3 %)
+    parallel = dataclasses.replace(design, feedforward_structure="parallel")
+    ref = thesis_reference("staircase")
+    ms = track(ref, "pi+ff", design=design, stage=stage, seed=1).metrics
+    mp = track(ref, "pi+ff", design=parallel, stage=stage, seed=1).metrics
+    assert mp.overshoot_percent > 12
+    assert ms.overshoot_percent < 0.5 * mp.overshoot_percent
+    assert ms.settling_time < 0.5 * mp.settling_time
+
+
+def test_bad_structure_is_refused(stage):
+    with pytest.raises(ParameterError, match="feedforward_structure"):
+        design_tracking(stage, feedforward_structure="cascade")
