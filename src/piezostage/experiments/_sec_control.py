@@ -12,19 +12,21 @@ from ._thesis import THESIS
 __all__ = ["pi_zpetc_section", "tracking_section"]
 
 
-def _design(ctx: Context, shaper: str = "none"):
-    """The tracking design from the identified plant and Bouc-Wen model (built once per
-    shaper)."""
+def _design(ctx: Context, *, literal: bool = False):
+    """The tracking design from the identified plant and Bouc-Wen model, built once: the
+    default one (ZVD shaper on the feedforward architectures' reference, the inverse in series
+    with the PI), or the thesis's literal structure (no shaper, the inverse in parallel)."""
     from ..control import design_tracking
 
-    key = "tracking_design" if shaper == "none" else f"tracking_design_{shaper}"
+    key = "tracking_design_literal" if literal else "tracking_design"
     if key not in ctx.store:
         fit = ctx.store["plant_fit"]
         bw = ctx.store["bouc_wen"]
+        extra = {"shaper": "none", "feedforward_structure": "parallel"} if literal else {}
         ctx.store[key] = design_tracking(
             ctx.stage, plant=fit.model, plant_source=f"identified {fit.order}rd-order fit",
             hysteresis=bw.hysteresis, hysteresis_source="identified (GA on the triangle test)",
-            shaper=shaper)
+            **extra)
     return ctx.store[key]
 
 
@@ -86,16 +88,23 @@ def pi_zpetc_section(ctx: Context) -> Section:
     )
 
 
-def tracking_section(ctx: Context) -> Section:
+def _runs(ctx: Context, design, ref_name: str):
     from ..control import CONTROLLERS, thesis_reference, track
+
+    ref = thesis_reference(ref_name)
+    return [track(ref, c, design=design, stage=ctx.stage, seed=ctx.seed + i)
+            for i, c in enumerate(CONTROLLERS)]
+
+
+def tracking_section(ctx: Context) -> Section:
+    from ..control import CONTROLLERS
     from ..plotting import plot_tracking
 
     design = _design(ctx)
+    sh = design.shaper
     values, comps, figures, tables = {}, [], [], []
     for ref_name, table, zoom in (("staircase", "3.3", (3.9, 5.1)), ("sine", "3.4", None)):
-        ref = thesis_reference(ref_name)
-        runs = [track(ref, c, design=design, stage=ctx.stage, seed=ctx.seed + i)
-                for i, c in enumerate(CONTROLLERS)]
+        runs = _runs(ctx, design, ref_name)
         values[ref_name] = {r.controller: r.metrics.__dict__ for r in runs}
         rows = []
         for r in runs:
@@ -103,45 +112,53 @@ def tracking_section(ctx: Context) -> Section:
             key = f"vaf_{ref_name}_{r.controller}"
             comps.append(comparison(f"VAF, {ref_name}, {r.controller.upper()}", m.vaf_percent,
                                     key, unit="%"))
-            rows.append([r.controller.upper(), m.vaf_percent, float(THESIS[key]["value"]),
-                         m.rms_error, m.max_error, m.steady_state_error, m.settling_time])
+            row = [r.controller.upper(), m.vaf_percent, float(THESIS[key]["value"]),
+                   m.rms_error, m.max_error, m.steady_state_error, m.settling_time]
+            if ref_name == "staircase":
+                row += [m.overshoot_percent, m.ringing_percent]
+            rows.append(row)
+        columns = ["controller", "VAF [%]", "thesis VAF [%]", "RMS error [um]",
+                   "max error [um]", "steady-state error [um]", "settling time [s]"]
+        scales = [1.0, 1.0, 1.0, 1e6, 1e6, 1e6, 1.0]
+        if ref_name == "staircase":
+            columns += ["overshoot [%]", "ringing [%]"]
+            scales += [1.0, 1.0]
         tables.append({"caption": f"Table {table}: {ref_name}, reference as the experimental "
                        "signal in the VAF; errors from the measured (noisy) output",
-                       "columns": ["controller", "VAF [%]", "thesis VAF [%]", "RMS error [um]",
-                                   "max error [um]", "steady-state error [um]",
-                                   "settling time [s]"],
-                       "scales": [1.0, 1.0, 1.0, 1e6, 1e6, 1e6, 1.0], "rows": rows})
+                       "columns": columns, "scales": scales, "rows": rows})
         figures.append((f"tracking_{ref_name}", f"{ref_name}: the four architectures and their "
                         "errors (Fig. 3.26-3.31)", plot_tracking(runs)))
         if zoom is not None:
             figures.append((f"tracking_{ref_name}_zoom", f"{ref_name}, {zoom[0]:g} to "
                             f"{zoom[1]:g} s (Fig. 3.27)", plot_tracking(runs, zoom=zoom)))
-    shaped = _design(ctx, "zvd")
-    sh = shaped.shaper
-    ref = thesis_reference("staircase")
-    shaped_runs = [track(ref, c, design=shaped, stage=ctx.stage, seed=ctx.seed + i)
-                   for i, c in enumerate(CONTROLLERS)]
-    values["staircase_zvd"] = {r.controller: r.metrics.__dict__ for r in shaped_runs}
+    literal_runs = _runs(ctx, _design(ctx, literal=True), "staircase")
+    values["staircase_literal"] = {r.controller: r.metrics.__dict__ for r in literal_runs}
     rows = []
-    for r in shaped_runs:
-        m0 = values["staircase"][r.controller]
-        m = r.metrics
-        rows.append([r.controller.upper(), m0["overshoot_percent"], m.overshoot_percent,
-                     m0["settling_time"], m.settling_time, m0["vaf_percent"], m.vaf_percent])
-    tables.append({"caption": f"Staircase with the ZVD input shaper ({sh.frequency:.1f} Hz, "
-                   f"damping {sh.damping:.3f}, preview {sh.advance_steps} samples) on the "
-                   "reference of PI+FF, PI+ZPETC and PI+FF+ZPETC (PI alone unshaped)",
-                   "columns": ["controller", "overshoot [%]", "overshoot, ZVD [%]",
-                               "settling [s]", "settling, ZVD [s]", "VAF [%]", "VAF, ZVD [%]"],
+    for r in literal_runs:
+        m0 = r.metrics
+        m = values["staircase"][r.controller]
+        rows.append([r.controller.upper(), m0.overshoot_percent, m["overshoot_percent"],
+                     m0.ringing_percent, m["ringing_percent"], m0.settling_time,
+                     m["settling_time"]])
+    tables.append({"caption": "Staircase: the thesis's literal structure (no shaper, the "
+                   "inverse's voltage added in parallel) against the default (ZVD shaper, "
+                   "inverse in series with the PI)",
+                   "columns": ["controller", "overshoot, literal [%]", "overshoot [%]",
+                               "ringing, literal [%]", "ringing [%]", "settling, literal [s]",
+                               "settling [s]"],
                    "rows": rows})
-    figures.append(("tracking_staircase_zvd_zoom", "staircase with the ZVD shaper, 3.9 to "
-                    "5.1 s", plot_tracking(shaped_runs, zoom=(3.9, 5.1))))
-    zvd_os = {r.controller: r.metrics.overshoot_percent for r in shaped_runs}
+    figures.append(("tracking_staircase_literal_zoom", "staircase, thesis's literal structure, "
+                    "3.9 to 5.1 s", plot_tracking(literal_runs, zoom=(3.9, 5.1))))
     best = {k: max(v, key=lambda c: v[c]["vaf_percent"])
             for k, v in values.items() if k in ("staircase", "sine")}
-    poles = np.asarray(design.plant.poles())
-    pair = poles[np.argmin(np.abs(np.real(poles)) / np.abs(poles))]
-    f_res, z_res = float(np.abs(pair) / (2 * np.pi)), float(-np.real(pair) / np.abs(pair))
+    stair = values["staircase"]
+    lit = values["staircase_literal"]
+    others = CONTROLLERS[1:]
+    shaper_text = ("no input shaper (the identified model has no pole pair damped below 0.3)"
+                   if sh is None else
+                   f"a ZVD input shaper ({sh.frequency:.1f} Hz, damping {sh.damping:.3f}, from "
+                   f"the identified model's least damped pole pair, with {sh.advance_steps} "
+                   "samples of preview)")
     return Section(
         key="tracking",
         title="Tracking: PI, PI+FF, PI+ZPETC, PI+FF+ZPETC",
@@ -149,22 +166,28 @@ def tracking_section(ctx: Context) -> Section:
         summary=("Each architecture runs at 10 kHz on the virtual stage with all its "
                  "imperfections (DAC, amplifier limits, hysteresis, creep, noise, ADC), with the "
                  "PI, ZPETC and inverse Bouc-Wen feedforward designed from the identified models: "
-                 "the staircase with sharp corners (0 to 120 um) and the 1 Hz sine (0 to 150 um)."),
+                 "the staircase with sharp corners (0 to 120 um) and the 1 Hz sine (0 to 150 um). "
+                 f"PI+FF, PI+ZPETC and PI+FF+ZPETC take the reference through {shaper_text}; "
+                 "the Bouc-Wen inverse sits in series with the PI, its model state following "
+                 "the commanded voltage."),
         values={"metrics": values, "best": best, "design": design.info(),
-                "shaper": sh.info(),
-                "resonance_frequency": f_res, "resonance_damping_ratio": z_res},
+                "shaper": None if sh is None else sh.info(),
+                "resonance_frequency": design.resonance_frequency},
         comparisons=tuple(comps),
         tables=tuple(tables),
         notes=(f"Best VAF: {best['staircase'].upper()} on the staircase, {best['sine'].upper()} "
                "on the sine (thesis: PI+FF+ZPETC on both).",
-               "On the staircase the feedforward and ZPETC command each sharp corner at once and "
-               f"excite the lightly damped {f_res:.0f} Hz resonance (damping ratio "
-               f"{z_res:.3f}); the thesis saw them settle without oscillation. See "
-               "docs/control.md.",
-               f"A ZVD input shaper ({sh.frequency:.1f} Hz, damping {sh.damping:.3f}, from the "
-               "identified model's least damped pole pair, with preview) on their reference "
-               "brings the largest staircase overshoot to "
-               + ", ".join(f"{c.upper()} {zvd_os[c]:.1f} %" for c in CONTROLLERS[1:])
-               + f" (PI alone, unshaped: {zvd_os['pi']:.1f} %)."),
+               "Staircase corners (Fig. 3.27): PI alone rings while it converges (ringing "
+               f"{stair['pi']['ringing_percent']:.1f} % of the step peak to peak, settling "
+               f"{stair['pi']['settling_time'] * 1e3:.0f} ms); "
+               + ", ".join(f"{c.upper()} {stair[c]['ringing_percent']:.1f} % "
+                           f"({stair[c]['settling_time'] * 1e3:.0f} ms)" for c in others)
+               + ". Ringing: peak to peak of the true position near the resonance from 10 ms "
+               "after a corner, percent of the step.",
+               "The thesis's literal structure commands each sharp corner at once: the "
+               "resonance rings and ZPETC's inverse saturates the amplifier (overshoot "
+               + ", ".join(f"{c.upper()} {lit[c]['overshoot_percent']:.0f} %" for c in others)
+               + "); a sharp corner asks any inverse for an unbounded voltage. See "
+               "docs/control.md."),
         figures=tuple(figures),
     )
