@@ -60,3 +60,19 @@ def test_series_removes_the_reversal_dip(stage, design):
 def test_bad_structure_is_refused(stage):
     with pytest.raises(ParameterError, match="feedforward_structure"):
         design_tracking(stage, feedforward_structure="cascade")
+
+
+def test_cli_reports_structure_and_ringing(capsys):
+    import json
+
+    from piezostage.cli._main import main
+
+    assert main(["track", "--reference", "staircase", "--duration", "2.7", "--controller",
+                 "pi+ff", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["feedforward_structure"] == "series"
+    assert out["hysteresis_play"] == 1.0  # the twin's own play, with its own parameters
+    assert out["shaper"]["kind"] == "zvd"  # "auto" on the 132 Hz pair
+    assert 0.0 < out["ringing_percent"] < 10.0  # measured 2.9 %
+    assert main(["compare", "--ff-structure", "cascade"]) == 2
+    assert "--ff-structure" in capsys.readouterr().err
