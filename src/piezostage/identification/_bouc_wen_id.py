@@ -35,6 +35,7 @@ from ..hysteresis import bouc_wen_response, exercised_state
 from ..hysteresis._bouc_wen import _DU_MAX, bw_increment
 from ..hysteresis._dynamics import structure_matrices
 from ..metrics import vaf
+from ._data import record_arrays
 from ._model_file import BoucWenModel
 
 __all__ = [
@@ -290,19 +291,7 @@ def identify_bouc_wen(
     from pymoo.operators.mutation.pm import PM
     from pymoo.optimize import minimize
 
-    if record is not None:
-        u, y, sample_time = record.u, record.y, record.sample_time
-    if u is None or y is None or sample_time is None:
-        raise ParameterError("record", None, "a Record, or u, y and sample_time")
-    u = np.ascontiguousarray(u, dtype=np.float64)
-    y = np.ascontiguousarray(y, dtype=np.float64)
-    if u.ndim != 1 or u.shape != y.shape:
-        raise ParameterError("y", f"shape {y.shape}", f"the shape of u, {u.shape} (1-D)")
-    if u.size < MIN_SAMPLES:
-        raise ParameterError("data", f"{u.size} samples", f">= {MIN_SAMPLES} samples")
-    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(y))):
-        raise ParameterError("data", "samples with NaN or inf", "finite values")
-    check_positive("sample_time", sample_time, unit="s")
+    u, y, sample_time = record_arrays(record, u, y, sample_time, min_samples=MIN_SAMPLES)
     du = np.diff(u)
     if not (np.any(du > 0) and np.any(du < 0)):
         raise ParameterError("data", "an input that never rises and falls",

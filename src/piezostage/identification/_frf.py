@@ -24,6 +24,7 @@ import scipy.signal
 from .._errors import ParameterError
 from .._validate import check_choice, check_positive, check_range
 from ..data import Record
+from ._data import record_arrays
 
 __all__ = ["FrequencyResponse", "estimate_frf", "excitation_coverage", "excited_band"]
 
@@ -199,19 +200,7 @@ def estimate_frf(
     ParameterError
         Too few samples, a band outside (0, Nyquist), an input that does not excite the band.
     """
-    if record is not None:
-        u, y, sample_time = record.u, record.y, record.sample_time
-    if u is None or y is None or sample_time is None:
-        raise ParameterError("record", None, "a Record, or u, y and sample_time")
-    u = np.asarray(u, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if u.ndim != 1 or u.shape != y.shape:
-        raise ParameterError("y", f"shape {y.shape}", f"the shape of u, {u.shape} (1-D)")
-    if u.size < MIN_SAMPLES:
-        raise ParameterError("data", f"{u.size} samples", f">= {MIN_SAMPLES} samples")
-    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(y))):
-        raise ParameterError("data", "samples with NaN or inf", "finite values")
-    check_positive("sample_time", sample_time, unit="s")
+    u, y, sample_time = record_arrays(record, u, y, sample_time, min_samples=MIN_SAMPLES)
     method = check_choice("method", method, ("h1", "fft"))
     if detrend not in (None, "none", "constant", "linear"):
         raise ParameterError("detrend", detrend, "one of: constant, linear, none")
