@@ -39,17 +39,3 @@ def test_identified_feedforward_keeps_the_thesis_ranking_without_noise(stage):
     v = {c: track(ref, c, design=d, stage=quiet, seed=0).metrics.vaf_percent for c in CONTROLLERS}
     assert v["pi"] < v["pi+zpetc"] < v["pi+ff"]
     assert v["pi+ff+zpetc"] >= v["pi+ff"] - 0.005
-
-
-@pytest.mark.parametrize("seed", [2, 3, 4, 5])
-def test_staircase_findings_for_other_seeds(stage, design, seed):
-    stair = thesis_reference("staircase")
-    m = {c: track(stair, c, design=design, stage=stage, seed=seed).metrics for c in CONTROLLERS}
-    # seeds 1-5 measured: PI ringing 16.0-16.5 %; the others 2.6-8.0 %, overshoot 0.7-6.6 %
-    assert m["pi"].ringing_percent > 12
-    for c in ("pi+ff", "pi+zpetc", "pi+ff+zpetc"):
-        assert m[c].ringing_percent < 0.5 * m["pi"].ringing_percent
-        assert m[c].overshoot_percent < 10
-        assert m[c].settling_time < m["pi"].settling_time
-    for c in CONTROLLERS:
-        assert m[c].unsettled_steps == 0

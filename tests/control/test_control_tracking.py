@@ -28,12 +28,6 @@ def quiet_sine_runs(design):
     return {c: track(ref, c, design=design, stage=quiet, seed=1) for c in CONTROLLERS}
 
 
-@pytest.fixture(scope="module")
-def staircase_runs(stage, design):
-    ref = thesis_reference("staircase")
-    return {c: track(ref, c, design=design, stage=stage, seed=1) for c in CONTROLLERS}
-
-
 def test_feedforward_and_zpetc_beat_pi_on_the_sine(sine_runs):
     v = {c: r.metrics.vaf_percent for c, r in sine_runs.items()}
     rms = {c: r.metrics.rms_error for c, r in sine_runs.items()}
@@ -54,17 +48,20 @@ def test_thesis_ranking_on_the_sine_without_sensor_noise(quiet_sine_runs):
     assert v["pi+ff+zpetc"] >= v["pi+ff"] - 0.005  # equal within 0.005 % (measured +0.0004)
 
 
-def test_staircase_corners(staircase_runs):
+@pytest.mark.parametrize("seed", [1, *(pytest.param(s, marks=pytest.mark.slow)
+                                        for s in (2, 3, 4, 5))])
+def test_staircase_corners(stage, design, seed):
     # thesis 3.7 (Fig. 3.27): "the PI controller only makes the system oscillate while
     # converging"; FF and/or ZPETC "settle as an overdamped system and more quickly"
-    m = {c: r.metrics for c, r in staircase_runs.items()}
+    ref = thesis_reference("staircase")
+    m = {c: track(ref, c, design=design, stage=stage, seed=seed).metrics for c in CONTROLLERS}
     # PI alone: each corner rings at the 132 Hz resonance while the integrator converges
-    # (measured seed 1: 16 % of the 30 um step peak to peak) but barely overshoots
+    # (measured seeds 1-5: 16.0-16.5 % of the 30 um step peak to peak) but barely overshoots
     assert m["pi"].ringing_percent > 12
     assert m["pi"].overshoot_percent < 2
     for c in ("pi+ff", "pi+zpetc", "pi+ff+zpetc"):
-        # measured seed 1: ringing 2.6-7.8 % (the worst at the last corner, to 0 um), at
-        # most half of PI's; overshoot 0.7-6.4 %; settled in 30-64 ms against PI's 90 ms
+        # measured seeds 1-5: ringing 2.6-8.0 % (the worst at the last corner, to 0 um), at
+        # most half of PI's; overshoot 0.7-6.6 %; settled in 30-69 ms against PI's 90 ms
         assert m[c].ringing_percent < 0.5 * m["pi"].ringing_percent
         assert m[c].overshoot_percent < 10
         assert m[c].settling_time < m["pi"].settling_time

@@ -31,6 +31,7 @@ import numpy as np
 
 from .._errors import ParameterError
 from .._validate import check_choice
+from ..hysteresis import BoucWenParameters
 from ..hysteresis._bouc_wen import _DU_MAX, hysteresis_step, inverse_voltage
 from ..stage._kernel import output, sensor_reading, stage_step
 from ._discrete import DiscretePI, Notch
@@ -173,16 +174,16 @@ class SeriesInverse:
         m/V.
     """
 
-    params: object
+    params: BoucWenParameters
     play: float
     h0: float
     q0: float
     gain: float
 
-    def packed(self, du_max: float) -> tuple[np.ndarray, tuple[float, float]]:
+    def packed(self) -> tuple[np.ndarray, tuple[float, float]]:
         """(inverse vector, initial (h, q)) for the compiled loop."""
         b = self.params
-        fv = np.array([1.0, b.d, b.alpha, b.beta, b.gamma, b.n, du_max, self.play, self.gain])
+        fv = np.array([1.0, b.d, b.alpha, b.beta, b.gamma, b.n, _DU_MAX, self.play, self.gain])
         return fv, (self.h0, self.q0)
 
 
@@ -222,10 +223,9 @@ def run_closed_loop(stage, r_loop: np.ndarray, u_ff: np.ndarray, settings: LoopS
     cv, nb = settings.packed()
     cs = np.zeros(4)
     if series_inverse is None:
-        fv = np.zeros(9)
-        fv[F_D] = 1.0
+        fv = np.zeros(9)  # F_ON = 0: the loop adds u_ff
     else:
-        fv, (cs[S_HM], cs[S_QM]) = series_inverse.packed(_DU_MAX)
+        fv, (cs[S_HM], cs[S_QM]) = series_inverse.packed()
     ns = np.zeros((nb.shape[0], 2))
     rng = np.random.default_rng(seed)
     u = np.empty(n)
