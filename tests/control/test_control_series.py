@@ -60,6 +60,9 @@ def test_series_removes_the_reversal_dip(stage, design):
 def test_bad_structure_is_refused(stage):
     with pytest.raises(ParameterError, match="feedforward_structure"):
         design_tracking(stage, feedforward_structure="cascade")
+    for bad in (-1.0, float("nan"), 20.0):  # the play is a half-width, at most 10 % of 150 V
+        with pytest.raises(ParameterError, match="hysteresis_play"):
+            design_tracking(stage, hysteresis=stage.hysteresis, hysteresis_play=bad)
 
 
 def test_cli_reports_structure_and_ringing(capsys):

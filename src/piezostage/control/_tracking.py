@@ -21,7 +21,7 @@ import control as ct
 import numpy as np
 
 from .._errors import DataFileError, ParameterError
-from .._validate import check_choice, check_positive
+from .._validate import check_choice, check_positive, check_range
 from ..hysteresis import BoucWenParameters, bouc_wen_response, exercised_state, invert_bouc_wen
 from ..metrics import max_abs_error, rms_error, steady_state_error, vaf
 from ..signals import Signal, sine, staircase
@@ -412,7 +412,8 @@ def design_tracking(
         hysteresis_source = "virtual stage's own Bouc-Wen parameters (VirtualStage.hysteresis)"
         if hysteresis_play is None:
             hysteresis_play = p.bw_play
-    play = 0.0 if hysteresis_play is None else float(hysteresis_play)
+    play = 0.0 if hysteresis_play is None else check_range(
+        "hysteresis_play", hysteresis_play, 0.0, 0.1 * (p.voltage_max - p.voltage_min), unit="V")
     # the stage is at rest after being exercised (its sensor zeroed there): so is the model
     h0 = exercised_state(hysteresis, u_min=p.voltage_min, u_max=p.voltage_max, play=play)
     ramp = np.linspace(p.voltage_min, p.voltage_max, 2001)
