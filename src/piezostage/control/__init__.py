@@ -1,4 +1,5 @@
-"""Control (thesis 3.5-3.7): PI design, ZPETC, Bouc-Wen feedforward and closed-loop tracking."""
+"""Control (thesis 3.5-3.7): PI design, ZPETC, Bouc-Wen feedforward, closed-loop tracking and
+iterative learning control for repeated motion."""
 
 from ._discrete import (
     DiscretePI,
@@ -9,6 +10,18 @@ from ._discrete import (
     loop_poles,
     notch,
     resonance_notches,
+)
+from ._ilc import (
+    LEARNED_FORMAT,
+    ILCIteration,
+    ILCResult,
+    LearnedFeedforward,
+    ilc_noise_floor,
+    ilc_trial_seed,
+    learn_ilc,
+    noise_rms_estimate,
+    read_learned,
+    write_learned,
 )
 from ._loop import ANTI_WINDUP, LoopSettings, SeriesInverse, run_closed_loop
 from ._pi import FOPDT, PIDesign, check_plant, fopdt_tangent, spec_pi, thesis_pi, ziegler_nichols_pi
@@ -35,11 +48,15 @@ __all__ = [
     "CONTROLLERS",
     "FEEDFORWARD_STRUCTURES",
     "FOPDT",
+    "LEARNED_FORMAT",
     "SHAPERS",
     "SHAPER_CHOICES",
     "ZPETC",
     "DiscretePI",
+    "ILCIteration",
+    "ILCResult",
     "InputShaper",
+    "LearnedFeedforward",
     "LoopSettings",
     "Notch",
     "PIDesign",
@@ -54,10 +71,15 @@ __all__ = [
     "discretize_pi",
     "fopdt_tangent",
     "identified_hysteresis",
+    "ilc_noise_floor",
+    "ilc_trial_seed",
     "input_shaper",
+    "learn_ilc",
     "lightly_damped_pair",
     "loop_poles",
+    "noise_rms_estimate",
     "notch",
+    "read_learned",
     "read_reference",
     "residual_vibration",
     "resonance_notches",
@@ -68,6 +90,7 @@ __all__ = [
     "thesis_reference",
     "track",
     "tracking_metrics",
+    "write_learned",
     "ziegler_nichols_pi",
     "zpetc",
 ]

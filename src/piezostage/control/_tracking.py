@@ -478,7 +478,8 @@ class TrackingResult:
     r : ndarray
         Reference, m.
     r_loop : ndarray
-        Reference the loop received (after the shaper and ZPETC, when on), m.
+        Reference the loop received (after the shaper and ZPETC, when on, plus the learned
+        feedforward, when given), m.
     u_ff : ndarray
         Feedforward voltage, V.
     u : ndarray
@@ -520,6 +521,7 @@ def track(
     seed: int = 0,
     check_stroke: bool = True,
     progress=None,
+    learned: np.ndarray | None = None,
 ) -> TrackingResult:
     """Run one architecture on the virtual stage at its sample rate.
 
@@ -536,6 +538,14 @@ def track(
     check_stroke : bool
         Refuse a reference outside the stage's stroke (:func:`stroke_limits`). Turn off only
         to study saturation on purpose.
+    progress : callable, optional
+        ``progress(done, total)`` after each block of samples.
+    learned : array_like, optional
+        A learned feedforward, m (e.g. :attr:`ILCResult.learned` of
+        :func:`~piezostage.control.learn_ilc`): a finite 1-D array of the reference's length,
+        added to the loop reference after the input shaper and the ZPETC (so with
+        feedforward it also enters the Bouc-Wen inverse's target);
+        :attr:`TrackingResult.r_loop` includes it.
     """
     check_choice("controller", controller, CONTROLLERS)
     stage = stage if stage is not None else VirtualStage()
@@ -567,6 +577,12 @@ def track(
         r_loop = (design.zpetc_ff if use_ff else design.zpetc_pi).apply(r_in)
     else:
         r_loop = r_in.copy()
+    if learned is not None:
+        ell = np.asarray(learned, dtype=float)
+        if ell.shape != r.shape or not np.all(np.isfinite(ell)):
+            raise ParameterError("learned", f"array of shape {ell.shape}",
+                                 f"a finite 1-D array of the reference's length {r.size} (m)")
+        r_loop = r_loop + ell
     series = None
     if use_ff:
         bw, h0 = design.hysteresis, design.hysteresis_rest_state

@@ -1,0 +1,439 @@
+"""Iterative learning control (ILC) for a reference repeated trial after trial.
+
+Each trial is a fresh closed-loop run (:func:`~piezostage.control.track`) from the same initial
+state, with its own noise seed (real sensor noise differs from trial to trial). Between trials
+the learned signal ``l`` (m), added to the loop reference after the shaper and ZPETC
+(``track(..., learned=l)``), is updated from the measured error of the trial just run::
+
+    e_j     = r_d - y_meas,j                      (r_d: the reference the design asks for)
+    l_{j+1} = Q[l_j] + gain * L[Q[e_j]]
+
+- ``L`` is the inverse of the closed loop that ``l`` enters, taken from the design (i.e. from
+  the identified models): the ZPETC filter of that loop (:attr:`TrackingDesign.zpetc_ff` with
+  feedforward, :attr:`TrackingDesign.zpetc_pi` without), applied offline to the whole recorded
+  error with its preview, so that ``L G_cl`` has zero phase (Tomizuka 1987).
+- ``Q`` is a zero-phase Butterworth low-pass (``scipy.signal.sosfiltfilt``, forward and
+  backward, so its gain is ``|H_butter|^2`` and its phase 0) with cut-off ``cutoff_frequency``:
+  the robustness filter. Above its cut-off the model is not trusted and the measured error is
+  mostly sensor noise, so nothing is learned there. With ``Q`` applied to the error before
+  ``L`` (equal to ``Q[l + gain L e]`` inside the record, since both are linear time-invariant)
+  the inverse never sees the noise it would amplify at the record's ends.
+- ``r_d`` is the shaped reference for the architectures that shape it (the input shaper
+  defines the motion the stage can make without ringing), the reference itself otherwise.
+
+Convergence (Norrlof & Gunnarsson 2002): for a linear loop the error contracts where
+``|Q (1 - gain L G_cl)| < 1``; with ``L G_cl`` real and close to 1 below the cut-off, any
+``0 < gain < 2`` converges there; model error up to ``|1 - L G_cl| < 1`` is tolerated.
+
+Noise floor and stop rule. Only the error that repeats from trial to trial can be learned.
+The first trial is run twice with the same learned signal and two noise seeds; the part of
+the measured error that differs between the two, inside Q's band,
+``rms(Q[e_1 - e_1']) / sqrt(2)``, is the **in-band noise floor**: sensor noise, and the stage's
+response to the noise the loop feeds back (dither through the hysteresis), which no learning
+removes. Learning stops when ``rms(Q[e_j]) <= stop_factor * floor``. Reported beside it: the
+sensor noise estimated from the measured error itself, robustly,
+``sigma = 1.4826 median(|d - median(d)|) / sqrt(2)`` (``d`` the first difference of the error:
+the tracking error changes little from one sample to the next, the noise's difference has the
+variance ``2 sigma^2``, and the median ignores the few samples at corners), and what white
+noise of that sigma alone would leave in Q's band, ``sigma^2 mean_w(|H_Q|^2 |S|^2)`` with
+``S = 1/(1 + C P)`` the design's sensitivity (:func:`ilc_noise_floor`).
+
+References
+----------
+D. A. Bristow, M. Tharayil, A. G. Alleyne, "A survey of iterative learning control", IEEE
+Control Systems 26 (2006) 96-114. M. Norrlof, S. Gunnarsson, "Time and frequency domain
+convergence properties in iterative learning control", Int. J. Control 75 (2002) 1114-1126.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.signal
+
+from .._atomic import atomic_write_text
+from .._errors import DataFileError, ParameterError
+from .._json import jsonable
+from .._validate import check_choice, check_integer, check_positive, check_range
+from ..signals import Signal
+from ..stage import VirtualStage
+from ._tracking import CONTROLLERS, TrackingDesign, TrackingResult, design_tracking, track
+
+__all__ = ["LEARNED_FORMAT", "ILCIteration", "ILCResult", "LearnedFeedforward",
+           "ilc_noise_floor", "ilc_trial_seed", "learn_ilc", "noise_rms_estimate", "read_learned",
+           "write_learned"]
+
+LEARNED_FORMAT = "piezostage-learned-feedforward"
+_LEARNED_VERSION = 1
+
+_MAD_TO_SIGMA = 1.482602218505602  # 1 / Phi^-1(3/4): MAD of a normal sample -> its sigma
+_FLOOR_GRID = 20001  # frequency points from 0 to Nyquist for the in-band noise floor
+
+
+@dataclass(frozen=True)
+class ILCIteration:
+    """Figures of one trial (m; VAF in percent).
+
+    Attributes
+    ----------
+    trial : int
+        1 for the first run (with the initial learned signal, zeros by default).
+    seed : int
+        Noise seed of the trial (:func:`ilc_trial_seed`).
+    rms_error, vaf_percent, rms_error_true, max_error_true : float
+        As :class:`TrackingMetrics` (``rms_error`` and VAF from the measured position).
+    overshoot_percent : float
+        As :class:`TrackingMetrics` (NaN for a reference without jumps).
+    inband_error : float
+        ``rms(Q[r_d - y_meas])``, the learnable part of the measured error, m.
+    noise_rms : float
+        Sensor noise estimated from this trial's measured error, m.
+    learned_rms : float
+        RMS of the learned signal applied in this trial, m.
+    """
+
+    trial: int
+    seed: int
+    rms_error: float
+    vaf_percent: float
+    rms_error_true: float
+    max_error_true: float
+    overshoot_percent: float
+    inband_error: float
+    noise_rms: float
+    learned_rms: float
+
+    def as_dict(self) -> dict:
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+@dataclass(frozen=True)
+class ILCResult:
+    """Outcome of :func:`learn_ilc`.
+
+    Attributes
+    ----------
+    controller : str
+    iterations : tuple of ILCIteration
+        One per trial run, in order.
+    learned : ndarray
+        The learned signal (m) of the trial with the smallest measured RMS error (``final``):
+        the one to reuse (``track(..., learned=...)``, ``piezostage track --learned-in``).
+    final : TrackingResult
+        That trial's run.
+    best_trial : int
+    noise_rms : float
+        Sensor noise estimate, m: the median of the trials' estimates.
+    inband_noise_floor : float
+        Measured in-band noise floor ``rms(Q[e_1 - e_1']) / sqrt(2)``, m (the stop rule's).
+    white_noise_floor : float
+        What white sensor noise of ``noise_rms`` alone leaves in Q's band (:func:`ilc_noise_floor`),
+        m.
+    repeat_seed : int
+        Noise seed of the repeated first trial (:func:`ilc_trial_seed` ``(seed, 0)``).
+    stop_reason : str
+        ``"noise floor"`` or ``"iterations"``.
+    gain, cutoff_frequency, stop_factor : float
+        Learning gain, Q's cut-off (Hz), stop factor.
+    filter_order : int
+        Order of the Butterworth prototype of Q (the zero-phase Q has twice that order).
+    sample_time : float
+        s.
+    """
+
+    controller: str
+    iterations: tuple[ILCIteration, ...]
+    learned: np.ndarray
+    final: TrackingResult
+    best_trial: int
+    noise_rms: float
+    inband_noise_floor: float
+    white_noise_floor: float
+    repeat_seed: int
+    stop_reason: str
+    gain: float
+    cutoff_frequency: float
+    stop_factor: float
+    filter_order: int
+    sample_time: float
+
+    def info(self) -> dict:
+        """JSON-able summary of the learning (SI)."""
+        return {"learning": "ilc", "ilc_gain": self.gain,
+                "ilc_cutoff_frequency": self.cutoff_frequency,
+                "ilc_filter_order": self.filter_order, "ilc_stop_factor": self.stop_factor,
+                "ilc_trials": len(self.iterations), "ilc_best_trial": self.best_trial,
+                "ilc_stop_reason": self.stop_reason, "noise_rms_estimate": self.noise_rms,
+                "inband_noise_floor": self.inband_noise_floor,
+                "white_noise_floor": self.white_noise_floor, "ilc_repeat_seed": self.repeat_seed}
+
+
+def ilc_trial_seed(seed: int, trial: int) -> int:
+    """Noise seed of trial ``trial`` (1, 2, ...) from the base ``seed``: the first word of
+    ``numpy.random.SeedSequence((seed, trial))``, so trials differ and the same base seed
+    gives the same trials."""
+    return int(np.random.SeedSequence((int(seed), int(trial))).generate_state(1)[0])
+
+
+def noise_rms_estimate(error: np.ndarray) -> float:
+    """White-noise RMS in a measured error signal, from the median absolute deviation of its
+    first difference (robust to the few large differences at reference corners), m."""
+    d = np.diff(np.asarray(error, dtype=float))
+    if d.size < 2:
+        raise ParameterError("error", f"{d.size + 1} samples", ">= 3 samples")
+    return float(_MAD_TO_SIGMA * np.median(np.abs(d - np.median(d))) / np.sqrt(2.0))
+
+
+def _q_filter(cutoff: float, order: int, sample_time: float) -> np.ndarray:
+    nyq = 0.5 / sample_time
+    check_range("cutoff_frequency", cutoff, 0.0, nyq, unit="Hz", low_open=True, high_open=True)
+    return scipy.signal.butter(order, cutoff / nyq, output="sos")
+
+
+def ilc_noise_floor(design: TrackingDesign, *, noise_rms: float, cutoff_frequency: float,
+                    filter_order: int = 2) -> float:
+    """RMS that white sensor noise of ``noise_rms`` (m) leaves in ``Q[e]``: the measured error's
+    noise is ``-S n`` (``S = 1/(1 + C P)`` of the design's loop), filtered by the zero-phase Q
+    (power gain ``|H_butter|^4``); ``sqrt(noise_rms^2 mean(|H|^4 |S|^2))`` over 0 to Nyquist."""
+    z = design.zpetc_pi
+    ts = z.sample_time
+    sos = _q_filter(cutoff_frequency, filter_order, ts)
+    f = np.linspace(0.0, 0.5 / ts, _FLOOR_GRID)
+    _, hq = scipy.signal.sosfreqz(sos, worN=f, fs=1.0 / ts)
+    s = 1.0 - z.loop_response(f)  # the PI loop C P/(1 + C P): S = 1 - T
+    return float(noise_rms * np.sqrt(np.mean(np.abs(hq) ** 4 * np.abs(s) ** 2)))
+
+
+def learn_ilc(
+    reference: Signal | np.ndarray,
+    controller: str = "pi+ff+zpetc",
+    *,
+    design: TrackingDesign | None = None,
+    stage: VirtualStage | None = None,
+    iterations: int = 10,
+    gain: float = 1.0,
+    cutoff_frequency: float = 10.0,
+    filter_order: int = 2,
+    stop_factor: float = 1.2,
+    seed: int = 0,
+    initial: np.ndarray | None = None,
+    check_stroke: bool = True,
+    progress=None,
+) -> ILCResult:
+    """Learn a feedforward for ``reference`` repeated trial after trial (see the module).
+
+    Parameters
+    ----------
+    reference : Signal or array_like
+        Position reference of one trial, m, at the stage's sample time.
+    controller : {"pi", "pi+ff", "pi+zpetc", "pi+ff+zpetc"}
+    design : TrackingDesign, optional
+        Default :func:`design_tracking` of ``stage``. ``L`` and the noise floor come from it:
+        design it from identified models.
+    stage : VirtualStage, optional
+    iterations : int
+        Most trials to run (>= 1); the first runs with ``initial``, and once more with
+        another seed for the noise floor (``iterations + 1`` runs at most).
+    gain : float
+        Learning gain, in (0, 2).
+    cutoff_frequency : float
+        Cut-off of the zero-phase Butterworth Q, Hz (its -6 dB point: filtfilt squares the
+        prototype's gain).
+    filter_order : int
+        Order of the Butterworth prototype, 1 to 8.
+    stop_factor : float
+        Stop once ``rms(Q[e]) <= stop_factor * ilc_noise_floor(...)`` (>= 1).
+    seed : int
+        Base noise seed; trial j uses :func:`ilc_trial_seed` ``(seed, j)``.
+    initial : array_like, optional
+        Learned signal of the first trial (e.g. from a file), m; default zeros.
+    check_stroke : bool
+        As :func:`track`.
+    progress : callable, optional
+        ``progress(done_runs, iterations + 1)`` after each run.
+
+    Returns
+    -------
+    ILCResult
+    """
+    check_choice("controller", controller, CONTROLLERS)
+    iterations = check_integer("iterations", iterations, low=1, high=1000)
+    check_range("gain", gain, 0.0, 2.0, low_open=True, high_open=True)
+    filter_order = check_integer("filter_order", filter_order, low=1, high=8)
+    check_positive("stop_factor", stop_factor)
+    if stop_factor < 1.0:
+        raise ParameterError("stop_factor", stop_factor, ">= 1 (the floor is noise alone)")
+    stage = stage if stage is not None else VirtualStage()
+    ts = stage.params.sample_time
+    sos = _q_filter(cutoff_frequency, filter_order, ts)
+    design = design if design is not None else design_tracking(stage)
+    r = np.ascontiguousarray(reference.values if isinstance(reference, Signal) else reference,
+                             dtype=float)
+    use_ff = "ff" in controller.split("+")
+    shaped = design.shaper is not None and controller != "pi"
+    r_d = design.shaper.apply(r) if shaped else r
+    inverse = design.zpetc_ff if use_ff else design.zpetc_pi
+    ell = np.zeros_like(r) if initial is None else np.array(initial, dtype=float)
+    if ell.shape != r.shape or not np.all(np.isfinite(ell)):
+        raise ParameterError("initial", f"array of shape {ell.shape}",
+                             f"a finite 1-D array of the reference's length {r.size} (m)")
+    rows: list[ILCIteration] = []
+    noise: list[float] = []
+    best: tuple[float, TrackingResult, np.ndarray] | None = None
+    stop_reason = "iterations"
+    runs = 0
+    total = iterations + 1
+
+    def run(sj):
+        nonlocal runs
+        res = track(reference, controller, design=design, stage=stage, seed=sj,
+                    check_stroke=check_stroke, learned=ell)
+        runs += 1
+        if progress is not None:
+            progress(runs, total)
+        return res, scipy.signal.sosfiltfilt(sos, r_d - res.y)
+
+    repeat_seed = ilc_trial_seed(seed, 0)
+    _, eq_repeat = run(repeat_seed)
+    floor = float("nan")
+    for j in range(1, iterations + 1):
+        sj = ilc_trial_seed(seed, j)
+        res, eq = run(sj)
+        if j == 1:
+            floor = float(np.sqrt(np.mean((eq - eq_repeat) ** 2) / 2.0))
+        noise.append(noise_rms_estimate(r - res.y))
+        m = res.metrics
+        rows.append(ILCIteration(
+            trial=j, seed=sj, rms_error=m.rms_error, vaf_percent=m.vaf_percent,
+            rms_error_true=m.rms_error_true, max_error_true=m.max_error_true,
+            overshoot_percent=m.overshoot_percent, inband_error=float(np.sqrt(np.mean(eq**2))),
+            noise_rms=noise[-1], learned_rms=float(np.sqrt(np.mean(ell**2)))))
+        if best is None or m.rms_error < best[0]:
+            best = (m.rms_error, res, ell)
+        if rows[-1].inband_error <= stop_factor * floor:
+            stop_reason = "noise floor"
+            break
+        if j < iterations:
+            ell = scipy.signal.sosfiltfilt(sos, ell) + gain * inverse.apply(eq)
+    if progress is not None:
+        progress(total, total)
+    sigma = float(np.median(noise))
+    white = ilc_noise_floor(design, noise_rms=sigma, cutoff_frequency=cutoff_frequency,
+                            filter_order=filter_order)
+    assert best is not None
+    best_trial = next(i for i, row in enumerate(rows, 1) if row.rms_error == best[0])
+    return ILCResult(controller=controller, iterations=tuple(rows), learned=best[2],
+                     final=best[1], best_trial=best_trial, noise_rms=sigma,
+                     inband_noise_floor=floor, white_noise_floor=white,
+                     repeat_seed=repeat_seed, stop_reason=stop_reason, gain=float(gain),
+                     cutoff_frequency=float(cutoff_frequency), stop_factor=float(stop_factor),
+                     filter_order=filter_order, sample_time=float(ts))
+
+
+@dataclass(frozen=True)
+class LearnedFeedforward:
+    """A learned feedforward as stored in a file (:func:`write_learned`, :func:`read_learned`).
+
+    Attributes
+    ----------
+    learned : ndarray
+        m, one value per sample, added to the loop reference (``track(..., learned=...)``).
+    sample_time : float
+        s.
+    controller : str
+        Architecture it was learned with.
+    reference : str
+        Name of the reference (``"sine"``, ``"staircase"``, a file's stem).
+    reference_values : ndarray
+        The reference it was learned for, m.
+    design : dict
+        :meth:`TrackingDesign.info` of the design it came from.
+    ilc : dict
+        :meth:`ILCResult.info` and the per-trial figures.
+    """
+
+    learned: np.ndarray
+    sample_time: float
+    controller: str
+    reference: str
+    reference_values: np.ndarray
+    design: dict
+    ilc: dict
+
+
+def write_learned(path: str | Path, result: ILCResult, *, design: TrackingDesign,
+                  reference_name: str) -> Path:
+    """Write ``result.learned`` atomically as JSON (format ``piezostage-learned-feedforward``,
+    version 1; see ``docs/control.md``): ``sample_time`` (s), ``length``, ``unit`` ("m"),
+    ``controller``, ``reference`` (name), ``reference_values`` (m), ``design``, ``ilc`` and
+    ``learned`` (m, one value per sample)."""
+    p = Path(path)
+    doc = {"format": LEARNED_FORMAT, "version": _LEARNED_VERSION, "unit": "m",
+           "sample_time": result.sample_time, "length": int(result.learned.size),
+           "controller": result.controller, "reference": reference_name,
+           "design": design.info(),
+           "ilc": {**result.info(), "iterations": [it.as_dict() for it in result.iterations]},
+           "reference_values": result.final.r.tolist(), "learned": result.learned.tolist()}
+    atomic_write_text(p, json.dumps(jsonable(doc), indent=1) + "\n")
+    return p
+
+
+def read_learned(path: str | Path, *, length: int | None = None,
+                 sample_time: float | None = None) -> LearnedFeedforward:
+    """Read a learned-feedforward file; check it against the run it is for.
+
+    Parameters
+    ----------
+    path : path
+    length : int, optional
+        Samples of the reference it will be added to (must match).
+    sample_time : float, optional
+        The loop's sample time, s (must match to 1e-9 relative).
+
+    Raises
+    ------
+    DataFileError
+        Missing file, not JSON, another format, missing or non-finite values, or a length or
+        sample time that does not match.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise DataFileError(f"learned feedforward file {str(p)!r} does not exist")
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise DataFileError(f"learned feedforward file {str(p)!r}: not JSON ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != LEARNED_FORMAT:
+        raise DataFileError(f"learned feedforward file {str(p)!r}: format "
+                            f"{doc.get('format') if isinstance(doc, dict) else None!r}; valid "
+                            f"range is {LEARNED_FORMAT!r} (written by track --learned-out)")
+    if doc.get("version") != _LEARNED_VERSION:
+        raise DataFileError(f"learned feedforward file {str(p)!r}: version "
+                            f"{doc.get('version')!r}; valid range is {_LEARNED_VERSION}")
+    try:
+        ell = np.asarray(doc["learned"], dtype=float)
+        ts = float(doc["sample_time"])
+        ref = np.asarray(doc.get("reference_values", []), dtype=float)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise DataFileError(f"learned feedforward file {str(p)!r}: missing or bad field "
+                            f"({exc}); needs 'learned' (m) and 'sample_time' (s)") from None
+    if ell.ndim != 1 or ell.size < 2 or not np.all(np.isfinite(ell)):
+        raise DataFileError(f"learned feedforward file {str(p)!r}: 'learned' must be >= 2 "
+                            "finite numbers (m)")
+    if doc.get("unit", "m") != "m":
+        raise DataFileError(f"learned feedforward file {str(p)!r}: unit {doc.get('unit')!r}; "
+                            "valid range is 'm'")
+    if length is not None and ell.size != length:
+        raise DataFileError(f"learned feedforward file {str(p)!r}: {ell.size} samples "
+                            f"({ell.size * ts:g} s); valid range is the reference's {length} "
+                            "samples (learn it on the same reference and --duration)")
+    if sample_time is not None and abs(ts - sample_time) > 1e-9 * sample_time:
+        raise DataFileError(f"learned feedforward file {str(p)!r}: sample time {ts:g} s; valid "
+                            f"range is the loop's {sample_time:g} s")
+    return LearnedFeedforward(learned=ell, sample_time=ts,
+                              controller=str(doc.get("controller", "")),
+                              reference=str(doc.get("reference", "")), reference_values=ref,
+                              design=dict(doc.get("design", {})), ilc=dict(doc.get("ilc", {})))
