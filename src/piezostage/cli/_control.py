@@ -17,7 +17,9 @@ from ..control import (
     PIDesign,
     design_tracking,
     identified_hysteresis,
+    learn_ilc,
     notch,
+    read_learned,
     read_reference,
     resonance_notches,
     spec_pi,
@@ -25,6 +27,7 @@ from ..control import (
     thesis_pi,
     thesis_reference,
     track,
+    write_learned,
     ziegler_nichols_pi,
     zpetc,
 )
@@ -405,6 +408,72 @@ def _design_options():
 _D = _design_options()
 
 
+_LEARNING = ("none", "ilc")
+
+
+def _learning_options():
+    return dict(
+        learning=typer.Option("none", "--learning", help="none, or ilc: iterative learning "
+                              "control, the reference repeated trial after trial (each a fresh "
+                              "run with its own noise seed), a feedforward learned between "
+                              "trials (docs/control.md)."),
+        iterations=typer.Option(10, "--iterations", help="ILC: most trials (the first is also "
+                                "run once more for the noise floor)."),
+        ilc_gain=typer.Option(1.0, "--ilc-gain", help="ILC learning gain, dimensionless, in "
+                              "(0, 2)."),
+        ilc_cutoff_hz=typer.Option(10.0, "--ilc-cutoff-hz", help="ILC: cut-off of the "
+                                   "zero-phase Butterworth robustness filter Q, Hz."),
+        ilc_filter_order=typer.Option(2, "--ilc-filter-order", help="ILC: order of Q's "
+                                      "Butterworth prototype (1 to 8; filtfilt doubles it)."),
+        ilc_stop_factor=typer.Option(1.2, "--ilc-stop-factor", help="ILC: stop when the "
+                                     "in-band error is within this factor of the measured "
+                                     "in-band noise floor, dimensionless (>= 1)."),
+    )
+
+
+_L = _learning_options()
+
+
+def _check_learning(learning: str) -> bool:
+    if learning not in _LEARNING:
+        raise ParameterError("--learning", learning, "one of: " + ", ".join(_LEARNING))
+    return learning == "ilc"
+
+
+def _run_ilc(sig, controller, *, design, stage, seed, iterations, gain, cutoff, order,
+             stop_factor, initial=None, progress=None):
+    flags = {"iterations": "--iterations", "gain": "--ilc-gain",
+             "cutoff_frequency": "--ilc-cutoff-hz", "filter_order": "--ilc-filter-order",
+             "stop_factor": "--ilc-stop-factor"}
+    try:
+        return learn_ilc(sig, controller, design=design, stage=stage, iterations=iterations,
+                         gain=gain, cutoff_frequency=cutoff, filter_order=order,
+                         stop_factor=stop_factor, seed=seed, initial=initial,
+                         progress=progress)
+    except ParameterError as exc:
+        if exc.name in flags:
+            raise ParameterError(flags[exc.name], exc.value, exc.valid) from None
+        raise
+
+
+def _iterations_list(ilc) -> list[dict]:
+    return [it.as_dict() for it in ilc.iterations]
+
+
+def _ilc_lines(ilc) -> list[str]:
+    out = [f"  ILC: {len(ilc.iterations)} trial(s), gain {ilc.gain:g}, Q cut-off "
+           f"{ilc.cutoff_frequency:g} Hz; stopped: {ilc.stop_reason}; best trial "
+           f"{ilc.best_trial}",
+           f"  noise: {ilc.noise_rms * 1e9:.0f} nm RMS (estimated from the error); in-band floor "
+           f"{ilc.inband_noise_floor * 1e9:.1f} nm measured, {ilc.white_noise_floor * 1e9:.1f} "
+           "nm from white noise alone",
+           f"  {'trial':>7}{'VAF %':>10}{'RMS nm':>9}{'true RMS nm':>13}{'in-band nm':>12}"]
+    for it in ilc.iterations:
+        out.append(f"  {it.trial:>7}{it.vaf_percent:>10.4f}{it.rms_error * 1e9:>9.0f}"
+                   f"{it.rms_error_true * 1e9:>13.0f}{it.inband_error * 1e9:>12.1f}")
+    return out
+
+
 @app.command("track")
 def track_command(
     controller: str = typer.Option("pi+ff+zpetc", "--controller", help=_CONTROLLER_HELP),
@@ -435,15 +504,37 @@ def track_command(
     shaper: str = _D["shaper"],
     ff_structure: str = _D["ff_structure"],
     hysteresis: str = _D["hysteresis"],
+    learning: str = _L["learning"],
+    iterations: int = _L["iterations"],
+    ilc_gain: float = _L["ilc_gain"],
+    ilc_cutoff_hz: float = _L["ilc_cutoff_hz"],
+    ilc_filter_order: int = _L["ilc_filter_order"],
+    ilc_stop_factor: float = _L["ilc_stop_factor"],
+    learned_out: Path | None = typer.Option(None, "--learned-out", help="ILC: write the "
+                                            "learned feedforward (JSON: design, reference, "
+                                            "sample time, signal in m) to this file "
+                                            "(atomically)."),
+    learned_in: Path | None = typer.Option(None, "--learned-in", help="Add a learned "
+                                           "feedforward from this file (--learned-out) to the "
+                                           "loop reference; with --learning ilc, start from "
+                                           "it."),
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
 ) -> None:
-    """Closed-loop tracking on the virtual stage at 10 kHz (thesis 3.7)."""
+    """Closed-loop tracking on the virtual stage at 10 kHz (thesis 3.7), optionally with
+    iterative learning control over repeated trials (--learning ilc)."""
     if controller not in CONTROLLERS:
         raise ParameterError("--controller", controller, "one of: " + ", ".join(CONTROLLERS))
+    use_ilc = _check_learning(learning)
+    if learned_out is not None and not use_ilc:
+        raise ParameterError("--learned-out", str(learned_out), "only with --learning ilc")
     window = _zoom(zoom)
     stage = VirtualStage(load_stage_parameters(config))
     sig = _reference(reference, duration, stage)
+    initial = None
+    if learned_in is not None:
+        initial = read_learned(learned_in, length=len(sig),
+                               sample_time=stage.params.sample_time).learned
     design = _tracking_design(stage, model=model, hysteresis_model=hysteresis_model,
                               pi_method=pi_method, kp=kp, ki=ki, discretisation=discretisation,
                               anti_windup=anti_windup, notch_hz=notch_hz,
@@ -451,10 +542,30 @@ def track_command(
                               zero_radius=zero_radius, hysteresis=hysteresis, seed=seed,
                               notch_auto=notch_auto, shaper=shaper,
                               ff_structure=ff_structure)
-    with progress_bar(f"tracking {sig.name} ({controller})", total=len(sig)) as update:
-        res = track(sig, controller, design=design, stage=stage, seed=seed, progress=update)
+    ilc = None
+    if use_ilc:
+        with progress_bar(f"learning {sig.name} ({controller})", total=iterations + 1) as upd:
+            ilc = _run_ilc(sig, controller, design=design, stage=stage, seed=seed,
+                           iterations=iterations, gain=ilc_gain, cutoff=ilc_cutoff_hz,
+                           order=ilc_filter_order, stop_factor=ilc_stop_factor,
+                           initial=initial, progress=upd)
+        res = ilc.final
+    else:
+        with progress_bar(f"tracking {sig.name} ({controller})", total=len(sig)) as update:
+            res = track(sig, controller, design=design, stage=stage, seed=seed,
+                        progress=update, learned=initial)
     result = {**_metrics_dict(res), "reference": sig.name, "duration": len(sig) *
               stage.params.sample_time, "seed": seed, **design.info()}
+    if learned_in is not None:
+        result["learned_in"] = str(learned_in)
+    if ilc is not None:
+        result.update(ilc.info())
+        result["seed"] = res.seed  # the noise seed of the trial reported
+        result["base_seed"] = seed
+        result["iterations"] = _iterations_list(ilc)
+        if learned_out is not None:
+            write_learned(learned_out, ilc, design=design, reference_name=sig.name)
+            result["learned_out"] = str(learned_out)
     warning = _divergence_warning(res)
     if warning:
         result["warning"] = warning
@@ -472,7 +583,7 @@ def track_command(
 
     def lines() -> list[str]:
         out_lines = [
-            f"{controller} on {sig.name} ({result['duration']:g} s, seed {seed}), "
+            f"{controller} on {sig.name} ({result['duration']:g} s, seed {res.seed}), "
             f"kp = {design.pi.kp:.4g} V/m, ki = {design.pi.ki:.4g} V/(m s)",
             f"  VAF {m.vaf_percent:.3f} %   RMS error {m.rms_error * 1e6:.3f} um   max error "
             f"{m.max_error * 1e6:.3f} um",
@@ -483,6 +594,12 @@ def track_command(
         ]
         if design.shaper is not None:
             out_lines.append("  " + _shaper_line(design.shaper))
+        if ilc is not None:
+            out_lines += _ilc_lines(ilc)
+            if learned_out is not None:
+                out_lines.append(f"  learned feedforward: {learned_out}")
+        if learned_in is not None:
+            out_lines.append(f"  learned feedforward added: {learned_in}")
         if out is not None:
             out_lines.append(f"  record: {out}")
         if plot is not None:
@@ -517,10 +634,18 @@ def compare_command(
     shaper: str = _D["shaper"],
     ff_structure: str = _D["ff_structure"],
     hysteresis: str = _D["hysteresis"],
+    learning: str = _L["learning"],
+    iterations: int = _L["iterations"],
+    ilc_gain: float = _L["ilc_gain"],
+    ilc_cutoff_hz: float = _L["ilc_cutoff_hz"],
+    ilc_filter_order: int = _L["ilc_filter_order"],
+    ilc_stop_factor: float = _L["ilc_stop_factor"],
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
 ) -> None:
-    """The four architectures on one reference, as Tables 3.3 / 3.4 (same seed for all)."""
+    """The four architectures on one reference, as Tables 3.3 / 3.4 (same seed for all); with
+    --learning ilc, each after iterative learning (the best trial's figures)."""
+    use_ilc = _check_learning(learning)
     window = _zoom(zoom)
     stage = VirtualStage(load_stage_parameters(config))
     sig = _reference(reference, duration, stage)
@@ -531,13 +656,28 @@ def compare_command(
                               zero_radius=zero_radius, hysteresis=hysteresis, seed=seed,
                               notch_auto=notch_auto, shaper=shaper,
                               ff_structure=ff_structure)
-    runs = []
-    with progress_bar(f"comparing on {sig.name}", total=4 * len(sig)) as update:
-        for i, c in enumerate(CONTROLLERS):
-            runs.append(track(sig, c, design=design, stage=stage, seed=seed,
-                              progress=lambda done, tot, i=i: update(i * tot + done, 4 * tot)))
-    result = {"reference": sig.name, "seed": seed, "rows": [_metrics_dict(r) for r in runs],
-              **design.info()}
+    runs, ilcs = [], []
+    if use_ilc:
+        with progress_bar(f"learning on {sig.name}", total=4 * (iterations + 1)) as update:
+            for i, c in enumerate(CONTROLLERS):
+                ilcs.append(_run_ilc(
+                    sig, c, design=design, stage=stage, seed=seed, iterations=iterations,
+                    gain=ilc_gain, cutoff=ilc_cutoff_hz, order=ilc_filter_order,
+                    stop_factor=ilc_stop_factor,
+                    progress=lambda done, tot, i=i: update(i * tot + done, 4 * tot)))
+        runs = [x.final for x in ilcs]
+    else:
+        with progress_bar(f"comparing on {sig.name}", total=4 * len(sig)) as update:
+            for i, c in enumerate(CONTROLLERS):
+                runs.append(track(sig, c, design=design, stage=stage, seed=seed,
+                                  progress=lambda done, tot, i=i: update(i * tot + done,
+                                                                         4 * tot)))
+    rows = [_metrics_dict(r) for r in runs]
+    for row, x in zip(rows, ilcs, strict=False):
+        row.update(x.info(), seed=x.final.seed, iterations=_iterations_list(x))
+    result = {"reference": sig.name, "seed": seed, "rows": rows, **design.info()}
+    if use_ilc:
+        result.update(learning="ilc", ilc_gain=ilc_gain, ilc_cutoff_frequency=ilc_cutoff_hz)
     warnings = [w for w in (_divergence_warning(r) for r in runs) if w]
     if warnings:
         result["warnings"] = warnings
@@ -561,6 +701,10 @@ def compare_command(
         out.append(f"feedforward: {design.hysteresis_source} ({design.feedforward_structure})")
         if design.shaper is not None:
             out.append(_shaper_line(design.shaper))
+        for x in ilcs:
+            out.append(f"ILC {x.controller}: {len(x.iterations)} trial(s), best {x.best_trial}, "
+                       f"stopped: {x.stop_reason}; true RMS per trial [nm]: "
+                       + " ".join(f"{it.rms_error_true * 1e9:.0f}" for it in x.iterations))
         if plot is not None:
             out.append(f"figure: {result['plot']}")
         return out

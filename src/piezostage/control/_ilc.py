@@ -120,8 +120,9 @@ class ILCResult:
     iterations : tuple of ILCIteration
         One per trial run, in order.
     learned : ndarray
-        The learned signal (m) of the trial with the smallest measured RMS error (``final``):
-        the one to reuse (``track(..., learned=...)``, ``piezostage track --learned-in``).
+        The learned signal (m) of the trial with the smallest in-band error ``rms(Q[e])``
+        (``final``; the total RMS of the measured error is mostly sensor noise near the
+        floor, the in-band error is what learning acts on): the one to reuse (``track(..., learned=...)``, ``piezostage track --learned-in``).
     final : TrackingResult
         That trial's run.
     best_trial : int
@@ -311,8 +312,8 @@ def learn_ilc(
             rms_error_true=m.rms_error_true, max_error_true=m.max_error_true,
             overshoot_percent=m.overshoot_percent, inband_error=float(np.sqrt(np.mean(eq**2))),
             noise_rms=noise[-1], learned_rms=float(np.sqrt(np.mean(ell**2)))))
-        if best is None or m.rms_error < best[0]:
-            best = (m.rms_error, res, ell)
+        if best is None or rows[-1].inband_error < best[0]:
+            best = (rows[-1].inband_error, res, ell)
         if rows[-1].inband_error <= stop_factor * floor:
             stop_reason = "noise floor"
             break
@@ -324,7 +325,7 @@ def learn_ilc(
     white = ilc_noise_floor(design, noise_rms=sigma, cutoff_frequency=cutoff_frequency,
                             filter_order=filter_order)
     assert best is not None
-    best_trial = next(i for i, row in enumerate(rows, 1) if row.rms_error == best[0])
+    best_trial = next(i for i, row in enumerate(rows, 1) if row.inband_error == best[0])
     return ILCResult(controller=controller, iterations=tuple(rows), learned=best[2],
                      final=best[1], best_trial=best_trial, noise_rms=sigma,
                      inband_noise_floor=floor, white_noise_floor=white,
