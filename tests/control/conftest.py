@@ -15,3 +15,22 @@ def design(stage):
 @pytest.fixture(scope="session")
 def literal_design(stage):
     return design_tracking(stage, shaper="none", feedforward_structure="parallel")
+
+
+@pytest.fixture(scope="session")
+def identified_design(stage):
+    """The tracking design from models identified on the twin, as a user would on hardware
+    (contract C): a 30 s log chirp (1-150 Hz) -> FFT FRF -> 3rd-order transfer function, and
+    the triangle test -> Bouc-Wen by GA (identified_hysteresis). About 6 s."""
+    from piezostage import signals
+    from piezostage.control import identified_hysteresis
+    from piezostage.data import Record
+    from piezostage.identification import estimate_frf, fit_transfer_function
+
+    resp = stage.simulate(signals.log_chirp(duration=30.0).values, seed=0)
+    frf = estimate_frf(Record(t=resp.t, u=resp.u, y=resp.y), method="fft", f_min=1.0,
+                       f_max=150.0)
+    fit = fit_transfer_function(frf, 3)
+    hyst, source = identified_hysteresis(stage, seed=0)
+    return design_tracking(stage, plant=fit.model, plant_source="identified 3rd-order fit "
+                           "(30 s chirp)", hysteresis=hyst, hysteresis_source=source)

@@ -1,5 +1,6 @@
-"""Figures of the control chapter: tracking and error comparisons (thesis Fig. 3.26-3.31) and
-the Bode plots of ZPETC, closed loop and their product (Fig. 3.20)."""
+"""Figures of the control chapter: tracking and error comparisons (thesis Fig. 3.26-3.31),
+the Bode plots of ZPETC, closed loop and their product (Fig. 3.20), and the iteration curve
+of iterative learning control."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import numpy as np
 
 from ._common import new_figure
 
-__all__ = ["plot_tracking", "plot_zpetc_bode"]
+__all__ = ["plot_ilc", "plot_tracking", "plot_zpetc_bode"]
 
 
 def plot_tracking(results, *, zoom: tuple[float, float] | None = None):
@@ -64,4 +65,45 @@ def plot_zpetc_bode(filt, *, f_min: float = 0.1):
     ax2.set_ylabel("phase [deg]")
     ax2.set_xlabel("frequency [Hz]")
     ax2.grid(alpha=0.3, which="both")
+    return fig
+
+
+def plot_ilc(results):
+    """Iteration curve of iterative learning control: error per trial beside the noise floor.
+
+    Top: RMS of the measured error (sensor view), of the true error, and of the in-band error
+    ``Q[e]`` per trial, with the estimated sensor noise and the measured in-band noise floor
+    as horizontal lines (log scale, nm). Bottom: VAF per trial.
+
+    Parameters
+    ----------
+    results : ILCResult or sequence of ILCResult
+        E.g. one per architecture.
+    """
+    if not isinstance(results, (list, tuple)):
+        results = [results]
+    fig = new_figure(figsize=(9, 6), layout="constrained")
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    for i, res in enumerate(results):
+        color = f"C{i}"
+        n = [it.trial for it in res.iterations]
+        tag = res.controller
+        ax1.semilogy(n, [it.rms_error * 1e9 for it in res.iterations], "o-", color=color,
+                     label=f"{tag}: measured")
+        ax1.semilogy(n, [it.rms_error_true * 1e9 for it in res.iterations], "s--",
+                     color=color, label=f"{tag}: true")
+        ax1.semilogy(n, [it.inband_error * 1e9 for it in res.iterations], "^:", color=color,
+                     label=f"{tag}: in Q's band")
+        ax1.axhline(res.inband_noise_floor * 1e9, color=color, lw=0.8, ls="-.")
+        ax2.plot(n, [it.vaf_percent for it in res.iterations], "o-", color=color, label=tag)
+    ax1.axhline(results[0].noise_rms * 1e9, color="k", lw=1.0,
+                label=f"sensor noise (estimated) {results[0].noise_rms * 1e9:.0f} nm")
+    ax1.plot([], [], "k-.", lw=0.8, label="in-band noise floor (measured)")
+    ax1.set_ylabel("RMS error [nm]")
+    ax1.legend(fontsize=7, ncol=2)
+    ax1.grid(alpha=0.3, which="both")
+    ax2.set_xlabel("trial")
+    ax2.set_ylabel("VAF [%] (measured)")
+    ax2.legend(fontsize=8)
+    ax2.grid(alpha=0.3)
     return fig

@@ -1,0 +1,193 @@
+"""Iterative learning control (control/_ilc.py) and the learned-feedforward hook of track()
+(contract A): the hook's arithmetic, the noise estimates against independent computations,
+learning on a shortened sine with a design identified on the twin, the file and the CLI."""
+
+import json
+
+import numpy as np
+import pytest
+import scipy.signal
+
+from piezostage import DataFileError, ParameterError
+from piezostage.cli._main import main
+from piezostage.control import (
+    ilc_noise_floor,
+    ilc_trial_seed,
+    learn_ilc,
+    noise_rms_estimate,
+    read_learned,
+    thesis_reference,
+    track,
+    write_learned,
+)
+
+
+def test_learned_is_added_to_the_loop_reference(stage, design):
+    ref = thesis_reference("staircase", duration=0.9)
+    rng = np.random.default_rng(4)
+    ell = 1e-7 * rng.standard_normal(ref.values.size)
+    for c in ("pi", "pi+ff+zpetc"):
+        base = track(ref, c, design=design, stage=stage, seed=2)
+        res = track(ref, c, design=design, stage=stage, seed=2, learned=ell)
+        # after the shaper and the ZPETC, exactly (contract A)
+        np.testing.assert_array_equal(res.r_loop, base.r_loop + ell)
+        np.testing.assert_array_equal(res.r, base.r)
+    zero = track(ref, "pi+ff", design=design, stage=stage, seed=2, learned=np.zeros(ref.values.size))
+    np.testing.assert_array_equal(zero.y, track(ref, "pi+ff", design=design, stage=stage,
+                                                seed=2).y)
+    for bad in (ell[:-1], np.full(ref.values.size, np.nan), ell.reshape(-1, 1)):
+        with pytest.raises(ParameterError, match="learned"):
+            track(ref, "pi", design=design, stage=stage, learned=bad)
+
+
+def test_noise_estimate_ignores_the_signal():
+    # white noise of 0.5 um on a staircase (sparse jumps) plus a 1 Hz sine: the MAD of the
+    # first difference gives sigma; its relative standard error for 9e4 samples is ~0.4 %,
+    # the tracking signal's own differences (47 nm per sample at most) add < 0.5 %
+    rng = np.random.default_rng(7)
+    t = np.arange(90_000) * 1e-4
+    signal = 30e-6 * np.floor(t) + 1e-6 * np.sin(2 * np.pi * t)
+    est = noise_rms_estimate(signal + 0.5e-6 * rng.standard_normal(t.size))
+    assert est == pytest.approx(0.5e-6, rel=0.02)
+
+
+def test_white_noise_floor_matches_a_time_domain_simulation(design):
+    # independent check of ilc_noise_floor: white noise through S = 1 - T of the design's
+    # loop (lfilter of its num/den) and the zero-phase Q (sosfiltfilt)
+    z = design.zpetc_pi
+    rng = np.random.default_rng(11)
+    n = 0.5e-6 * rng.standard_normal(2_000_000)
+    s_n = n - scipy.signal.lfilter(z.loop_num, z.loop_den, n)
+    sos = scipy.signal.butter(2, 10.0 * 2 * z.sample_time, output="sos")
+    sim = np.sqrt(np.mean(scipy.signal.sosfiltfilt(sos, s_n)[10_000:-10_000] ** 2))
+    floor = ilc_noise_floor(design, noise_rms=0.5e-6, cutoff_frequency=10.0)
+    # 200 s through a ~10 Hz band: ~4000 independent values, RMS known to ~1.1 %; 5 % = 4.5 sd
+    assert floor == pytest.approx(sim, rel=0.05)
+    # and far below the noise itself: Q keeps ~10 Hz of 5 kHz and S < 1 inside it
+    assert floor < 0.03 * 0.5e-6
+
+
+@pytest.fixture(scope="module")
+def short_ilc(stage, identified_design):
+    ref = thesis_reference("sine", duration=2.0)
+    return ref, learn_ilc(ref, "pi+ff+zpetc", design=identified_design, stage=stage,
+                          iterations=4, seed=5, stop_factor=1.0)
+
+
+def test_ilc_learns_the_repeated_error(short_ilc):
+    ref, res = short_ilc
+    its = res.iterations
+    assert [it.trial for it in its] == list(range(1, len(its) + 1))
+    # each trial its own noise seed, derived from the base seed
+    assert [it.seed for it in its] == [ilc_trial_seed(5, j) for j in range(1, len(its) + 1)]
+    assert len({it.seed for it in its} | {res.repeat_seed}) == len(its) + 1
+    assert its[0].learned_rms == 0.0
+    # measured on the identified design: true RMS 640 nm -> 200 nm by trial 2 and 3; the
+    # measured error falls to its noise floor (sensor noise 0.5 um): VAF 99.977 -> 99.989 %
+    assert min(it.rms_error_true for it in its[1:]) < 0.5 * its[0].rms_error_true
+    assert res.final.metrics.vaf_percent > its[0].vaf_percent + 0.005
+    assert res.learned.shape == ref.values.shape
+    assert res.final.seed == its[res.best_trial - 1].seed
+    # the noise estimated from the measured error is the twin's 0.5 um (+4 % measured: the
+    # error's own sample-to-sample changes and the ADC's quantisation)
+    assert res.noise_rms == pytest.approx(0.5e-6, rel=0.08)
+    assert 0 < res.white_noise_floor < res.inband_noise_floor < its[0].inband_error
+
+
+def test_same_seed_same_trials(stage, identified_design, short_ilc):
+    ref, res = short_ilc
+    again = learn_ilc(ref, "pi+ff+zpetc", design=identified_design, stage=stage,
+                      iterations=2, seed=5, stop_factor=1.0)
+    for a, b in zip(again.iterations, res.iterations[:2], strict=True):
+        np.testing.assert_array_equal(list(a.as_dict().values()), list(b.as_dict().values()))
+
+
+def test_stop_rule_at_the_noise_floor(stage, identified_design):
+    ref = thesis_reference("sine", duration=1.0)
+    # a stop factor so large that the first trial is already "at the floor"
+    res = learn_ilc(ref, "pi", design=identified_design, stage=stage, iterations=5,
+                    stop_factor=1e6)
+    assert res.stop_reason == "noise floor"
+    assert len(res.iterations) == 1
+
+
+def test_bad_ilc_settings_are_refused(stage, design):
+    ref = thesis_reference("sine", duration=0.5)
+    for kw, name in ((dict(gain=2.0), "gain"), (dict(cutoff_frequency=6000.0), "cutoff"),
+                     (dict(iterations=0), "iterations"), (dict(stop_factor=0.5), "stop_factor"),
+                     (dict(initial=np.zeros(3)), "initial")):
+        with pytest.raises(ParameterError, match=name):
+            learn_ilc(ref, "pi", design=design, stage=stage, **kw)
+
+
+def test_learned_file_round_trip_and_checks(short_ilc, identified_design, tmp_path):
+    ref, res = short_ilc
+    path = write_learned(tmp_path / "l.json", res, design=identified_design,
+                         reference_name="sine")
+    back = read_learned(path, length=ref.values.size, sample_time=1e-4)
+    np.testing.assert_array_equal(back.learned, res.learned)
+    assert back.controller == "pi+ff+zpetc" and back.reference == "sine"
+    assert back.design["plant_source"].startswith("identified")
+    doc = json.loads(path.read_text())
+    assert doc["format"] == "piezostage-learned-feedforward" and doc["unit"] == "m"
+    assert len(doc["ilc"]["iterations"]) == len(res.iterations)
+    with pytest.raises(DataFileError, match="valid range is the reference's 10 samples"):
+        read_learned(path, length=10)
+    with pytest.raises(DataFileError, match="sample time"):
+        read_learned(path, sample_time=2e-4)
+    (tmp_path / "x.json").write_text('{"format": "other"}')
+    with pytest.raises(DataFileError, match="format"):
+        read_learned(tmp_path / "x.json")
+    with pytest.raises(DataFileError, match="does not exist"):
+        read_learned(tmp_path / "missing.json")
+
+
+def test_cli_ilc_json_learned_out_and_in(capsys, tmp_path):
+    out = tmp_path / "learned.json"
+    assert main(["track", "--reference", "sine", "--duration", "1", "--learning", "ilc",
+                 "--iterations", "2", "--ilc-cutoff-hz", "8", "--learned-out", str(out),
+                 "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["learning"] == "ilc" and doc["ilc_cutoff_frequency"] == 8.0
+    assert len(doc["iterations"]) == 2
+    assert {"rms_error", "vaf_percent", "rms_error_true"} <= set(doc["iterations"][0])
+    assert doc["vaf_percent"] == doc["iterations"][doc["ilc_best_trial"] - 1]["vaf_percent"]
+    assert read_learned(out).learned.size == 10_000
+    assert main(["track", "--reference", "sine", "--duration", "1", "--learned-in", str(out),
+                 "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["learned_in"] == str(out)
+    # a file learned on another length is refused with one line
+    assert main(["track", "--reference", "sine", "--duration", "2", "--learned-in",
+                 str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and "10000 samples" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--learning", "rl"], "--learning"),
+    (["--learning", "ilc", "--ilc-gain", "3"], "--ilc-gain"),
+    (["--learning", "ilc", "--ilc-cutoff-hz", "-1"], "--ilc-cutoff-hz"),
+    (["--learned-out", "x.json"], "--learned-out"),
+])
+def test_cli_bad_learning_options(capsys, argv, needle):
+    assert main(["track", "--reference", "sine", "--duration", "0.5", *argv]) == 2
+    assert needle in capsys.readouterr().err
+
+
+def test_cli_compare_with_ilc(capsys):
+    assert main(["compare", "--reference", "sine", "--duration", "0.5", "--learning", "ilc",
+                 "--iterations", "2", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert [r["controller"] for r in doc["rows"]] == ["pi", "pi+ff", "pi+zpetc", "pi+ff+zpetc"]
+    for r in doc["rows"]:
+        # two trials unless the first was already at the noise floor
+        assert len(r["iterations"]) == 2 or r["ilc_stop_reason"] == "noise floor"
+        assert r["ilc_trials"] == len(r["iterations"])
+
+
+def test_plot_ilc(short_ilc):
+    from piezostage.plotting import plot_ilc
+
+    fig = plot_ilc(short_ilc[1])
+    assert len(fig.axes) == 2
