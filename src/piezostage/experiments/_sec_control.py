@@ -96,16 +96,32 @@ def _runs(ctx: Context, design, ref_name: str):
             for i, c in enumerate(CONTROLLERS)]
 
 
+def _ilc_runs(ctx: Context, design, ref_name: str):
+    """Iterative learning control of each architecture on the reference repeated (fewer trials
+    in quick mode)."""
+    from ..control import CONTROLLERS, learn_ilc, thesis_reference
+
+    ref = thesis_reference(ref_name)
+    trials = 4 if ctx.quick else 10
+    return [learn_ilc(ref, c, design=design, stage=ctx.stage, iterations=trials,
+                      seed=ctx.seed + 100 + i) for i, c in enumerate(CONTROLLERS)]
+
+
 def tracking_section(ctx: Context) -> Section:
     from ..control import CONTROLLERS
-    from ..plotting import plot_tracking
+    from ..plotting import plot_ilc, plot_tracking
 
     design = _design(ctx)
     sh = design.shaper
     values, comps, figures, tables = {}, [], [], []
+    ilc_notes = []
     for ref_name, table, zoom in (("staircase", "3.3", (3.9, 5.1)), ("sine", "3.4", None)):
         runs = _runs(ctx, design, ref_name)
         values[ref_name] = {r.controller: r.metrics.__dict__ for r in runs}
+        ilcs = _ilc_runs(ctx, design, ref_name)
+        values[f"{ref_name}_ilc"] = {
+            x.controller: {**x.final.metrics.__dict__, **x.info(),
+                           "iterations": [it.as_dict() for it in x.iterations]} for x in ilcs}
         rows = []
         for r in runs:
             m = r.metrics
@@ -117,6 +133,29 @@ def tracking_section(ctx: Context) -> Section:
             if ref_name == "staircase":
                 row += [m.overshoot_percent, m.ringing_percent]
             rows.append(row)
+        for x in ilcs:
+            m = x.final.metrics
+            row = [f"{x.controller.upper()}+ILC", m.vaf_percent, None, m.rms_error,
+                   m.max_error, m.steady_state_error, m.settling_time]
+            if ref_name == "staircase":
+                row += [m.overshoot_percent, m.ringing_percent]
+            rows.append(row)
+        best_ilc = max(ilcs, key=lambda x: x.final.metrics.vaf_percent)
+        bm = best_ilc.final.metrics
+        ilc_notes.append(
+            f"ILC on the {ref_name} ({len(best_ilc.iterations)} trials of at most "
+            f"{4 if ctx.quick else 10}, gain "
+            f"{best_ilc.gain:g}, zero-phase Butterworth Q at {best_ilc.cutoff_frequency:g} Hz, "
+            f"L = the ZPETC of the identified loop): best {best_ilc.controller.upper()}+ILC, "
+            f"VAF {bm.vaf_percent:.4f} % (trial {best_ilc.best_trial}; without learning "
+            f"{best_ilc.iterations[0].vaf_percent:.4f} %), true RMS error "
+            f"{bm.rms_error_true * 1e9:.0f} nm (trial 1: "
+            f"{best_ilc.iterations[0].rms_error_true * 1e9:.0f} nm); sensor noise estimated "
+            f"{best_ilc.noise_rms * 1e9:.0f} nm, measured in-band noise floor "
+            f"{best_ilc.inband_noise_floor * 1e9:.0f} nm (white noise alone "
+            f"{best_ilc.white_noise_floor * 1e9:.1f} nm); stopped: {best_ilc.stop_reason}.")
+        figures.append((f"ilc_{ref_name}", f"{ref_name}: iterative learning control, error "
+                        "per trial beside the noise floor", plot_ilc(ilcs)))
         columns = ["controller", "VAF [%]", "thesis VAF [%]", "RMS error [um]",
                    "max error [um]", "steady-state error [um]", "settling time [s]"]
         scales = [1.0, 1.0, 1.0, 1e6, 1e6, 1e6, 1.0]
@@ -124,7 +163,8 @@ def tracking_section(ctx: Context) -> Section:
             columns += ["overshoot [%]", "ringing [%]"]
             scales += [1.0, 1.0]
         tables.append({"caption": f"Table {table}: {ref_name}, reference as the experimental "
-                       "signal in the VAF; errors from the measured (noisy) output",
+                       "signal in the VAF; errors from the measured (noisy) output; +ILC: "
+                       "after iterative learning over repeated trials (its best trial)",
                        "columns": columns, "scales": scales, "rows": rows})
         figures.append((f"tracking_{ref_name}", f"{ref_name}: the four architectures and their "
                         "errors (Fig. 3.26-3.31)", plot_tracking(runs)))
@@ -188,6 +228,7 @@ def tracking_section(ctx: Context) -> Section:
                "resonance rings and ZPETC's inverse saturates the amplifier (overshoot "
                + ", ".join(f"{c.upper()} {lit[c]['overshoot_percent']:.0f} %" for c in others)
                + "); a sharp corner asks any inverse for an unbounded voltage. See "
-               "docs/control.md."),
+               "docs/control.md.",
+               *ilc_notes),
         figures=tuple(figures),
     )
