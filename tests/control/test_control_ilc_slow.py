@@ -2,6 +2,8 @@
 truth in the design), marked slow. Where a target is not met the test asserts what is measured
 and the comment says why (docs/control.md, "Iterative learning control")."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -36,21 +38,46 @@ def test_sine_reaches_the_measured_vaf_target(sine_ilc):
 
 def test_sine_true_error(sine_ilc):
     its = sine_ilc.iterations
-    # target true RMS <= 50 nm: NOT met. Measured 611 nm -> 179-190 nm from trial 3 on. Two
-    # floors: the sine's bottom (0 um) is the stroke's end at 0 V and after the first cycle
-    # the creep holds the stage above it (the amplifier saturates there: ~0.7 um error near
-    # every minimum, no learning can help); and the feedback's response to the sensor noise
-    # (dither through the hysteresis) differs from trial to trial: ~150 nm per trial
-    # (measured with two seeds on the same learned signal), not learnable.
+    # target true RMS <= 50 nm: NOT met. Measured 611 nm -> 179-190 nm from trial 3 on. The
+    # floor is the feedback's response to the sensor noise (dither through the hysteresis and
+    # the play): it differs from trial to trial, ~150 nm RMS per trial (measured with two
+    # seeds on the same learned signal), and no learning removes it. With a slower PI the
+    # trials repeat (< 10 nm) but the sine's minimum, 0 um, is the stroke's end: the
+    # amplifier sits at 0 V there and the creep holds the stage up to ~0.7 um above it
+    # (true RMS 195 nm at best; test_inside_the_stroke_with_a_slow_pi shows the rest).
     best_true = min(it.rms_error_true for it in its)
     assert best_true < 0.35 * its[0].rms_error_true
     assert best_true < 250e-9
 
 
+def test_inside_the_stroke_with_a_slow_pi(stage, identified_design):
+    # the same 1 Hz sine 5 um inside both ends of the stroke (5 to 145 um), and the feedback
+    # slowed down (integral only, 0.1 x the design's ki: the learned feedforward does the
+    # tracking, the PI only holds against drift), so that the loop feeds little sensor noise
+    # back: the true error falls far below the 0.5 um sensor noise. Measured: 33 nm RMS after
+    # the first second (the first 25 ms hold the 5 um start jump from rest, which no causal
+    # loop follows: 139 nm over the whole record), VAF 99.989 %.
+    from piezostage.control import PIDesign, design_tracking
+    from piezostage.signals import sine
+
+    d0 = identified_design
+    slow = design_tracking(stage, plant=d0.plant, plant_source=d0.plant_source,
+                           hysteresis=d0.hysteresis, hysteresis_source=d0.hysteresis_source,
+                           pi=PIDesign(kp=0.0, ki=0.1 * d0.pi.ki, method="manual"))
+    ref = sine(frequency=1.0, amplitude=70e-6, offset=75e-6, duration=5.0).values
+    res = learn_ilc(ref, "pi+ff+zpetc", design=slow, stage=stage, iterations=10, seed=0,
+                    gain=0.5, cutoff_frequency=20.0, stop_factor=1.0)
+    e_true = (res.final.r - res.final.y_true)[10_000:]
+    assert np.sqrt(np.mean(e_true**2)) < 50e-9
+    # the sensor noise alone caps this 140 um p-p sine's VAF at 99.9898 %; 99.985 % leaves
+    # room for 0.3 um of true error (measured 99.989 %)
+    assert res.final.metrics.vaf_percent > 99.985
+
+
 def test_sine_convergence(sine_ilc):
     its = sine_ilc.iterations
     floor = sine_ilc.inband_noise_floor
-    for a, b in zip(its, its[1:], strict=False):
+    for a, b in itertools.pairwise(its):
         # the measured RMS never grows by more than one in-band noise floor (the trial-to-trial
         # non-repeatable error, measured) added in quadrature (measured growth at most 4 nm)
         assert b.rms_error <= np.hypot(a.rms_error, floor)
