@@ -169,16 +169,18 @@ def test_cli_ilc_json_learned_out_and_in(capsys, tmp_path):
     (["--learning", "ilc", "--ilc-gain", "3"], "--ilc-gain"),
     (["--learning", "ilc", "--ilc-cutoff-hz", "-1"], "--ilc-cutoff-hz"),
     (["--learned-out", "x.json"], "--learned-out"),
+    (["--ilc-plot", "x.png"], "--ilc-plot"),
 ])
 def test_cli_bad_learning_options(capsys, argv, needle):
     assert main(["track", "--reference", "sine", "--duration", "0.5", *argv]) == 2
     assert needle in capsys.readouterr().err
 
 
-def test_cli_compare_with_ilc(capsys):
+def test_cli_compare_with_ilc(capsys, tmp_path):
     assert main(["compare", "--reference", "sine", "--duration", "0.5", "--learning", "ilc",
-                 "--iterations", "2", "--json"]) == 0
+                 "--iterations", "2", "--ilc-plot", str(tmp_path / "ilc.png"), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
+    assert (tmp_path / "ilc.png").stat().st_size > 0
     assert [r["controller"] for r in doc["rows"]] == ["pi", "pi+ff", "pi+zpetc", "pi+ff+zpetc"]
     for r in doc["rows"]:
         # two trials unless the first was already at the noise floor

@@ -428,7 +428,15 @@ def _learning_options():
         ilc_stop_factor=typer.Option(1.2, "--ilc-stop-factor", help="ILC: stop when the "
                                      "in-band error is within this factor of the measured "
                                      "in-band noise floor, dimensionless (>= 1)."),
+        ilc_plot=typer.Option(None, "--ilc-plot", help="ILC: write the iteration curve (error "
+                              "per trial beside the noise floor) to this .png/.svg/.pdf."),
     )
+
+
+def _save_ilc_plot(ilcs, path):
+    from ..plotting import plot_ilc, save_figure
+
+    return str(save_figure(plot_ilc(ilcs), path))
 
 
 _L = _learning_options()
@@ -510,6 +518,7 @@ def track_command(
     ilc_cutoff_hz: float = _L["ilc_cutoff_hz"],
     ilc_filter_order: int = _L["ilc_filter_order"],
     ilc_stop_factor: float = _L["ilc_stop_factor"],
+    ilc_plot: Path | None = _L["ilc_plot"],
     learned_out: Path | None = typer.Option(None, "--learned-out", help="ILC: write the "
                                             "learned feedforward (JSON: design, reference, "
                                             "sample time, signal in m) to this file "
@@ -528,6 +537,8 @@ def track_command(
     use_ilc = _check_learning(learning)
     if learned_out is not None and not use_ilc:
         raise ParameterError("--learned-out", str(learned_out), "only with --learning ilc")
+    if ilc_plot is not None and not use_ilc:
+        raise ParameterError("--ilc-plot", str(ilc_plot), "only with --learning ilc")
     window = _zoom(zoom)
     stage = VirtualStage(load_stage_parameters(config))
     sig = _reference(reference, duration, stage)
@@ -566,6 +577,8 @@ def track_command(
         if learned_out is not None:
             write_learned(learned_out, ilc, design=design, reference_name=sig.name)
             result["learned_out"] = str(learned_out)
+        if ilc_plot is not None:
+            result["ilc_plot"] = _save_ilc_plot([ilc], ilc_plot)
     warning = _divergence_warning(res)
     if warning:
         result["warning"] = warning
@@ -598,6 +611,8 @@ def track_command(
             out_lines += _ilc_lines(ilc)
             if learned_out is not None:
                 out_lines.append(f"  learned feedforward: {learned_out}")
+            if ilc_plot is not None:
+                out_lines.append(f"  iteration curve: {result['ilc_plot']}")
         if learned_in is not None:
             out_lines.append(f"  learned feedforward added: {learned_in}")
         if out is not None:
@@ -640,12 +655,15 @@ def compare_command(
     ilc_cutoff_hz: float = _L["ilc_cutoff_hz"],
     ilc_filter_order: int = _L["ilc_filter_order"],
     ilc_stop_factor: float = _L["ilc_stop_factor"],
+    ilc_plot: Path | None = _L["ilc_plot"],
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
 ) -> None:
     """The four architectures on one reference, as Tables 3.3 / 3.4 (same seed for all); with
     --learning ilc, each after iterative learning (the best trial's figures)."""
     use_ilc = _check_learning(learning)
+    if ilc_plot is not None and not use_ilc:
+        raise ParameterError("--ilc-plot", str(ilc_plot), "only with --learning ilc")
     window = _zoom(zoom)
     stage = VirtualStage(load_stage_parameters(config))
     sig = _reference(reference, duration, stage)
@@ -678,6 +696,8 @@ def compare_command(
     result = {"reference": sig.name, "seed": seed, "rows": rows, **design.info()}
     if use_ilc:
         result.update(learning="ilc", ilc_gain=ilc_gain, ilc_cutoff_frequency=ilc_cutoff_hz)
+        if ilc_plot is not None:
+            result["ilc_plot"] = _save_ilc_plot(ilcs, ilc_plot)
     warnings = [w for w in (_divergence_warning(r) for r in runs) if w]
     if warnings:
         result["warnings"] = warnings
