@@ -571,8 +571,7 @@ def track_command(
         result["learned_in"] = str(learned_in)
     if ilc is not None:
         result.update(ilc.info())
-        result["seed"] = res.seed  # the noise seed of the trial reported
-        result["base_seed"] = seed
+        result["trial_seed"] = res.seed  # the noise seed of the trial reported
         result["iterations"] = _iterations_list(ilc)
         if learned_out is not None:
             write_learned(learned_out, ilc, design=design, reference_name=sig.name)
@@ -596,7 +595,8 @@ def track_command(
 
     def lines() -> list[str]:
         out_lines = [
-            f"{controller} on {sig.name} ({result['duration']:g} s, seed {res.seed}), "
+            f"{controller} on {sig.name} ({result['duration']:g} s, seed {seed}"
+            + (f", ILC trial {ilc.best_trial}" if ilc is not None else "") + "), "
             f"kp = {design.pi.kp:.4g} V/m, ki = {design.pi.ki:.4g} V/(m s)",
             f"  VAF {m.vaf_percent:.3f} %   RMS error {m.rms_error * 1e6:.3f} um   max error "
             f"{m.max_error * 1e6:.3f} um",
@@ -692,7 +692,7 @@ def compare_command(
                                                                          4 * tot)))
     rows = [_metrics_dict(r) for r in runs]
     for row, x in zip(rows, ilcs, strict=False):
-        row.update(x.info(), seed=x.final.seed, iterations=_iterations_list(x))
+        row.update(x.info(), trial_seed=x.final.seed, iterations=_iterations_list(x))
     result = {"reference": sig.name, "seed": seed, "rows": rows, **design.info()}
     if use_ilc:
         result.update(learning="ilc", ilc_gain=ilc_gain, ilc_cutoff_frequency=ilc_cutoff_hz)
@@ -709,7 +709,8 @@ def compare_command(
 
     def lines() -> list[str]:
         out = [f"{sig.name}, seed {seed}: kp = {design.pi.kp:.4g} V/m, ki = {design.pi.ki:.4g} "
-               f"V/(m s) ({design.pi.method})",
+               f"V/(m s) ({design.pi.method})"
+               + (", after ILC (each architecture's best trial)" if use_ilc else ""),
                f"{'controller':<13}{'VAF %':>9}{'RMS um':>9}{'max um':>9}{'SSE um':>9}"
                f"{'settle ms':>11}{'overshoot %':>13}{'ringing %':>11}"]
         for r in runs:
