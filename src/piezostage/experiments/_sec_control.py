@@ -1,6 +1,7 @@
 """Report sections of thesis 3.5-3.7: PI design (Eq. 3.7, Fig. 3.17) and ZPETC (3.6, Fig. 3.20)
 on the identified model, and tracking with the four architectures on the staircase and the sine
-(Tables 3.3, 3.4, Fig. 3.26-3.31)."""
+(Tables 3.3, 3.4, Fig. 3.26-3.31), each architecture also after iterative learning control
+over repeated trials (ILC rows, iteration curves)."""
 
 from __future__ import annotations
 
