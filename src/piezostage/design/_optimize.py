@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._errors import ParameterError
+from .._ga import run_ga
 from .._validate import check_choice, check_integer, check_positive, check_range
 from ._bridge import (
     DEFAULT_AXIAL_MODEL,
@@ -233,13 +234,6 @@ def optimize_bridge(material: Material | str = "al5083",
     -------
     OptimizationResult
     """
-    from pymoo.algorithms.soo.nonconvex.ga import GA
-    from pymoo.core.callback import Callback
-    from pymoo.core.problem import Problem
-    from pymoo.operators.crossover.sbx import SBX
-    from pymoo.operators.mutation.pm import PM
-    from pymoo.optimize import minimize
-
     seed = check_integer("seed", seed, low=0, high=2**32 - 1)
     population = check_integer("population", population, low=4)
     generations = check_integer("generations", generations, low=1)
@@ -255,39 +249,31 @@ def optimize_bridge(material: Material | str = "al5083",
                     safety_factor=safety_factor, min_output_stroke=min_output_stroke,
                     t_over_r=tr_range)
 
-    class _Problem(Problem):
-        def __init__(self) -> None:
-            super().__init__(n_var=5, n_obj=1, n_ieq_constr=ev.n_constraints,
-                             xl=bounds.lower, xu=bounds.upper, elementwise=False)
-
-        def _evaluate(self, X, out, *args, **kwargs):
-            ratio, G, _ = ev(X)
-            out["F"] = -ratio[:, None]
-            out["G"] = G
-
     hist: dict[str, list] = {"generation": [], "evaluations": [], "best_ratio": [],
                              "mean_ratio": [], "feasible": []}
 
-    class _History(Callback):
-        def notify(self, algorithm):
-            pop = algorithm.pop
-            F = pop.get("F")[:, 0]
-            feas = pop.get("CV")[:, 0] <= 0
-            opt = algorithm.opt
-            best = -float(opt.get("F")[0, 0]) if opt is not None and opt.get("CV")[0, 0] <= 0 \
-                else math.nan
-            hist["generation"].append(int(algorithm.n_gen))
-            hist["evaluations"].append(int(algorithm.evaluator.n_eval))
-            hist["best_ratio"].append(best)
-            hist["mean_ratio"].append(float(-F[feas].mean()) if feas.any() else math.nan)
-            hist["feasible"].append(int(feas.sum()))
-            if progress is not None:
-                progress(algorithm.n_gen, generations)
+    def objective(X):
+        ratio, G, _ = ev(X)
+        return -ratio, G  # pymoo minimises
 
-    algorithm = GA(pop_size=population, crossover=SBX(prob=crossover, eta=15),
-                   mutation=PM(eta=20), eliminate_duplicates=True)
-    res = minimize(_Problem(), algorithm, ("n_gen", generations), seed=seed,
-                   callback=_History(), verbose=False)
+    def record(algorithm):
+        pop = algorithm.pop
+        F = pop.get("F")[:, 0]
+        feas = pop.get("CV")[:, 0] <= 0
+        opt = algorithm.opt
+        best = -float(opt.get("F")[0, 0]) if opt is not None and opt.get("CV")[0, 0] <= 0 \
+            else math.nan
+        hist["generation"].append(int(algorithm.n_gen))
+        hist["evaluations"].append(int(algorithm.evaluator.n_eval))
+        hist["best_ratio"].append(best)
+        hist["mean_ratio"].append(float(-F[feas].mean()) if feas.any() else math.nan)
+        hist["feasible"].append(int(feas.sum()))
+        if progress is not None:
+            progress(algorithm.n_gen, generations)
+
+    res = run_ga(objective, lower=bounds.lower, upper=bounds.upper, population=population,
+                 generations=generations, crossover=crossover, seed=seed,
+                 n_constraints=ev.n_constraints, on_generation=record)
     if res.X is None or res.CV is None or float(np.ravel(res.CV)[0]) > 0:
         raise ParameterError("generations", generations,
                              "enough generations (or population) to find a feasible design; "
