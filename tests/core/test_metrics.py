@@ -71,3 +71,35 @@ def test_step_info_second_order_overshoot():
     expected = 100 * np.exp(-np.pi * zeta / np.sqrt(1 - zeta**2))
     assert info.overshoot_percent == pytest.approx(expected, rel=1e-4)
     assert info.peak_time == pytest.approx(np.pi / wd, abs=2e-5)
+
+
+def test_step_info_measures_from_the_step_time_and_initial_value():
+    # y = 3 + 2 (1 - exp(-(t - t0) / tau)) after t0 = 0.1 s: the same figures as from 0 to 1
+    tau, t0 = 0.05, 0.1
+    t = np.arange(0, 1.0, 1e-5)
+    y = 3.0 + 2.0 * np.where(t >= t0, 1 - np.exp(-(t - t0) / tau), 0.0)
+    info = step_info(t, y, step_time=t0, final_value=5.0)
+    assert info.initial_value == 3.0
+    assert info.rise_time == pytest.approx(tau * np.log(9), abs=2e-5)  # one sample each end
+    assert info.settling_time == pytest.approx(tau * np.log(50), abs=2e-5)
+    # a downward step: the same figures (normalised by the step's sign)
+    down = step_info(t, -y, step_time=t0, final_value=-5.0)
+    assert down.rise_time == info.rise_time and down.settling_time == info.settling_time
+
+
+def test_step_info_without_rise_or_settling_is_nan():
+    # half-way to the final value: never reaches 90 %, never enters the 2 % band
+    t = np.arange(0, 1.0, 1e-4)
+    info = step_info(t, 0.5 * (1 - np.exp(-t / 0.05)), final_value=1.0)
+    assert np.isnan(info.rise_time) and np.isnan(info.settling_time)
+    assert info.overshoot_percent == 0.0
+
+
+def test_step_info_peak_is_in_the_step_direction():
+    # a non-minimum-phase dip to -1.5 before rising to 1: the peak is the maximum (1.0 here),
+    # not the largest |y| (python-control's Peak would be 1.5)
+    t = np.arange(0, 1.0, 1e-3)
+    y = np.where(t < 0.2, -1.5 * np.sin(np.pi * t / 0.2), 1 - np.exp(-(t - 0.2) / 0.02))
+    info = step_info(t, y, final_value=1.0)
+    assert info.peak == pytest.approx(y.max())
+    assert info.peak_time > 0.2 and info.overshoot_percent == 0.0  # not the dip at 0.1 s

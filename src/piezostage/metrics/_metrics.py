@@ -2,8 +2,9 @@
 
 VAF is the thesis's Eq. (3.4) (Babuska): ``100 (1 - var(y_e - y_m) / var(y_e))`` in percent,
 with ``y_e`` the experimental (reference) signal and ``y_m`` the model (or tracking) output, as
-in Tables 3.3 and 3.4. Step figures follow the usual definitions (MATLAB ``stepinfo``): rise
-time 10 to 90 %, settling into a +/-2 % band of the step, overshoot relative to the step.
+in Tables 3.3 and 3.4. Step figures follow the usual definitions (MATLAB ``stepinfo``,
+python-control's ``step_info``, which computes them): rise time 10 to 90 %, settling into a
++/-2 % band of the step, overshoot relative to the step.
 """
 
 from __future__ import annotations
@@ -36,7 +37,36 @@ def _pair(y_e: np.ndarray, y_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def vaf(y_e: np.ndarray, y_m: np.ndarray) -> float:
     """Variance accounted for, percent (thesis Eq. 3.4); 100 for a perfect model.
 
-    Raises if ``y_e`` is constant (VAF is undefined).
+    ``VAF = 100 (1 - var(y_e - y_m) / var(y_e))``: a constant offset between the two does not
+    count, and a model worse than the mean of ``y_e`` gives a negative VAF.
+
+    Parameters
+    ----------
+    y_e : array_like
+        Experimental (reference) signal, 1-D, any unit (m for a displacement).
+    y_m : array_like
+        Model or tracking output, same shape and unit as ``y_e``.
+
+    Returns
+    -------
+    float
+        VAF in percent, at most 100.
+
+    Raises
+    ------
+    ParameterError
+        If the shapes differ, a signal has fewer than 2 samples, or ``y_e`` is constant (the
+        VAF is undefined).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from piezostage.metrics import vaf
+    >>> y_e = np.array([1.0, 2.0, 3.0, 4.0])          # variance 1.25
+    >>> round(vaf(y_e, y_e + 0.5), 6)                 # an offset does not count
+    100.0
+    >>> round(vaf(y_e, np.array([1.0, 2.0, 3.0, 5.0])), 6)  # error variance 0.1875
+    85.0
     """
     a, b = _pair(y_e, y_m)
     var = np.var(a)
@@ -46,13 +76,41 @@ def vaf(y_e: np.ndarray, y_m: np.ndarray) -> float:
 
 
 def rms_error(y_e: np.ndarray, y_m: np.ndarray) -> float:
-    """Root-mean-square of ``y_e - y_m``, in their unit."""
+    """Root-mean-square of ``y_e - y_m``.
+
+    Parameters
+    ----------
+    y_e, y_m : array_like
+        Reference and output, 1-D, same shape and unit (m for a displacement).
+
+    Returns
+    -------
+    float
+        RMS error, in the signals' unit.
+
+    Examples
+    --------
+    >>> from piezostage.metrics import rms_error
+    >>> rms_error([0.0, 0.0, 0.0, 0.0], [1.0, -1.0, 1.0, -1.0])
+    1.0
+    """
     a, b = _pair(y_e, y_m)
     return float(np.sqrt(np.mean((a - b) ** 2)))
 
 
 def max_abs_error(y_e: np.ndarray, y_m: np.ndarray) -> float:
-    """Largest ``|y_e - y_m|``, in their unit."""
+    """Largest ``|y_e - y_m|``.
+
+    Parameters
+    ----------
+    y_e, y_m : array_like
+        Reference and output, 1-D, same shape and unit (m for a displacement).
+
+    Returns
+    -------
+    float
+        Maximum absolute error, in the signals' unit.
+    """
     a, b = _pair(y_e, y_m)
     return float(np.max(np.abs(a - b)))
 
@@ -62,9 +120,36 @@ def steady_state_error(
 ) -> float:
     """Mean absolute error over the settled part of every constant segment of ``reference``.
 
-    The reference is split into runs of constant value; in each run the last
-    ``hold_fraction`` of its samples (or the last ``window`` samples) count. For a reference
-    that never holds a value (a sine), the last ``hold_fraction`` of the record is used.
+    The reference is split into runs of constant value; in each run (of at least 10 samples)
+    the last ``hold_fraction`` of its samples (or the last ``window`` samples) count. For a
+    reference that never holds a value (a sine), the last ``hold_fraction`` of the record is
+    used.
+
+    Parameters
+    ----------
+    reference : array_like
+        Reference, 1-D (m for a position reference).
+    y : array_like
+        Output, same shape and unit as ``reference``.
+    window : int, optional
+        Number of samples at the end of each run that count; default: ``hold_fraction`` of
+        the run.
+    hold_fraction : float
+        Fraction of each run (or of the record) that counts, in (0, 1].
+
+    Returns
+    -------
+    float
+        Mean absolute error over the counted samples, in the signals' unit.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from piezostage.metrics import steady_state_error
+    >>> r = np.repeat([0.0, 1.0], 100)
+    >>> y = r + np.where(np.arange(200) % 100 < 50, 0.5, 0.1)  # transient, then 0.1 off
+    >>> round(steady_state_error(r, y), 12)
+    0.1
     """
     r, yy = _pair(reference, y)
     check_range("hold_fraction", hold_fraction, 0.0, 1.0, low_open=True)
@@ -85,7 +170,24 @@ def steady_state_error(
 
 @dataclass(frozen=True)
 class StepInfo:
-    """Figures of a step response (seconds; overshoot in percent of the step)."""
+    """Figures of a step response, as :func:`step_info` returns them.
+
+    Attributes
+    ----------
+    rise_time : float
+        Time from the lower to the upper rise limit, s (NaN if never reached).
+    settling_time : float
+        Time from the step after which the response stays in the band, s (NaN if it never
+        settles).
+    overshoot_percent : float
+        Peak beyond the final value, percent of the step (0 without overshoot).
+    peak : float
+        Largest value of the response (in the direction of the step), in its unit.
+    peak_time : float
+        Time of the peak from the step, s.
+    initial_value, final_value : float
+        Values the step is measured between, in the response's unit.
+    """
 
     rise_time: float
     settling_time: float
@@ -111,9 +213,10 @@ def step_info(
     Parameters
     ----------
     t, y : array_like
-        Time (s) and response.
+        Time (s) and response (any unit, m for a displacement).
     initial_value, final_value : float, optional
-        Default: ``y`` at the step time and the mean of the last 5 % of the record.
+        Values the step goes between, in the unit of ``y``. Default: ``y`` at the step time
+        and the mean of the last 5 % of the record.
     step_time : float
         When the step is applied, s; times are measured from it.
     settling_band : float
@@ -126,6 +229,27 @@ def step_info(
     StepInfo
         ``settling_time`` is NaN if the response never settles, ``rise_time`` NaN if it never
         reaches the upper rise limit.
+
+    Notes
+    -----
+    The figures are MATLAB's and python-control's (:func:`control.step_info`, which computes
+    them here on the response normalised to go from 0 to 1); this function adds the step
+    time, a non-zero initial value and the final value estimated from the record's end.
+
+    Examples
+    --------
+    A first-order lag ``1 - exp(-t / tau)`` rises (10 to 90 %) in ``tau ln 9`` and settles
+    into 2 % in ``tau ln 50``:
+
+    >>> import numpy as np
+    >>> from piezostage.metrics import step_info
+    >>> tau = 0.1
+    >>> t = np.arange(0.0, 2.0, 1e-4)
+    >>> info = step_info(t, 1.0 - np.exp(-t / tau), final_value=1.0)
+    >>> print(f"{info.rise_time:.3f} {tau * np.log(9):.3f}")  # to the 0.1 ms grid
+    0.220 0.220
+    >>> print(f"{info.settling_time:.3f} {tau * np.log(50):.3f}")
+    0.391 0.391
     """
     tt, yy = _pair(t, y)
     check_range("settling_band", settling_band, 0.0, 1.0, low_open=True, high_open=True)
@@ -142,18 +266,25 @@ def step_info(
     if span == 0:
         raise ParameterError("final_value", yf, f"different from the initial value {y0:g}")
     z = (ya - y0) / span  # normalised: 0 -> 1
-    i_lo = np.flatnonzero(z >= lo)
-    i_hi = np.flatnonzero(z >= hi)
-    rise = float(ta[i_hi[0]] - ta[i_lo[0]]) if i_hi.size and i_lo.size else float("nan")
-    outside = np.flatnonzero(np.abs(z - 1.0) > settling_band)
-    if outside.size == 0:
-        settle = 0.0
-    elif outside[-1] == z.size - 1:
-        settle = float("nan")
-    else:
-        settle = float(ta[outside[-1] + 1])
+    # python-control's step_info measures from 0 to its final value and puts the band around
+    # that value; on the normalised response that is our definition, so it computes the rise
+    # and settling times and the overshoot. Two cases it does not cover are handled here: a
+    # response that never reaches a rise limit (it raises IndexError: ours is NaN) and the
+    # peak, which it takes of |y| (an undershoot below -1 would count as the peak).
+    if z.max() >= hi:
+        import control  # lazily: python-control takes ~1 s to import
+
+        info = control.step_info(z, T=ta, yfinal=1.0, SettlingTimeThreshold=settling_band,
+                                 RiseTimeLimits=(lo, hi))
+        rise = float(info["RiseTime"])
+        settle = float(info["SettlingTime"])
+        overshoot = float(info["Overshoot"])
+    else:  # below the upper rise limit throughout: no rise, no overshoot
+        rise, overshoot = float("nan"), 0.0
+        outside = np.flatnonzero(np.abs(z - 1.0) >= settling_band)  # the band as control's
+        k = outside[-1] + 1 if outside.size else 0
+        settle = float(ta[k]) if k < z.size else float("nan")
     k_peak = int(np.argmax(z))
-    overshoot = max(0.0, float(z[k_peak] - 1.0) * 100.0)
     return StepInfo(rise_time=rise, settling_time=settle, overshoot_percent=overshoot,
                     peak=float(ya[k_peak]), peak_time=float(ta[k_peak]), initial_value=y0,
                     final_value=yf)
