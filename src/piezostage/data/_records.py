@@ -51,6 +51,25 @@ class Record:
         m, reference (closed-loop records).
     meta : dict
         Free-form description (signal parameters, seed, ...), written as CSV comments.
+
+    Raises
+    ------
+    DataFileError
+        Columns of unequal length or not 1-D, NaN or inf, fewer than 2 samples, or a time that
+        is not strictly increasing and uniform (within 0.1 % of the median step).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from piezostage.data import Record
+    >>> t = np.arange(5) * 1e-4
+    >>> rec = Record(t=t, u=np.full(5, 10.0), y=np.zeros(5))
+    >>> len(rec), round(rec.sample_time, 12), round(rec.duration, 12)
+    (5, 0.0001, 0.0005)
+    >>> Record(t=t[::-1], u=np.zeros(5), y=np.zeros(5))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    piezostage._errors.DataFileError: record: time column t is not strictly increasing ...
     """
 
     t: np.ndarray
@@ -69,6 +88,7 @@ class Record:
 
     @property
     def duration(self) -> float:
+        """Length in s: ``n`` samples times the sample time."""
         return float(self.t[-1] - self.t[0] + self.sample_time)
 
     def __len__(self) -> int:
@@ -112,10 +132,43 @@ def _check_columns(cols: dict[str, np.ndarray | None], source: str) -> None:
 
 
 def write_record(path: str | os.PathLike[str], record: Record) -> Path:
-    """Write ``record`` to ``path`` (``.csv`` or ``.mat``) atomically; returns the path.
+    """Write ``record`` to ``path`` (``.csv`` or ``.mat``) atomically.
 
     CSV numbers are written with 17 significant digits for t and 10 for the signals, so a
-    write/read round trip keeps the sampling exact and the values to 1e-10 relative.
+    write/read round trip keeps the sampling exact and the values to 1e-10 relative. The same
+    record gives the same bytes (the MAT header carries no date).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Output file; the suffix, ``.csv`` or ``.mat``, picks the format.
+    record : Record
+        What to write (t in s, u in V, y and r in m).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    DataFileError
+        Another suffix (nothing is written).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from piezostage.data import Record, read_record, write_record
+    >>> rec = Record(t=np.arange(3) * 1e-4, u=np.array([0.0, 1.5, 3.0]), y=np.zeros(3))
+    >>> p = write_record("step.csv", rec)
+    >>> print(p.read_text())  # doctest: +NORMALIZE_WHITESPACE
+    # piezostage record: t [s], u [V], y [m]
+    t,u,y
+    0,0,0
+    0.0001,1.5,0
+    0.00020000000000000001,3,0
+    >>> read_record(p).u.tolist()
+    [0.0, 1.5, 3.0]
     """
     p = Path(path)
     suffix = p.suffix.lower()
@@ -154,6 +207,18 @@ def _csv_bytes(record: Record) -> bytes:
 
 def read_record(path: str | os.PathLike[str]) -> Record:
     """Read and check a record from ``.csv`` or ``.mat``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A CSV file with a ``t,u,y[,r]`` header (any column order, ``#`` comments; ``# key =
+        value`` comments become ``meta``) or a MAT file with the variables ``t``, ``u``, ``y``
+        and optionally ``r``; t in s, u in V, y and r in m.
+
+    Returns
+    -------
+    Record
+        The checked record (``meta`` is empty for a MAT file).
 
     Raises
     ------

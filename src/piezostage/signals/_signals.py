@@ -38,9 +38,18 @@ class Signal:
     values : ndarray
         Samples, in ``unit``.
     name : str
+        What made it (``"chirp"``, ``"triangle"``, ...).
     unit : str
+        Unit of ``values`` (``"V"`` by default; the caller's choice).
     info : dict
         The parameters the signal was made with.
+
+    Examples
+    --------
+    >>> from piezostage.signals import step
+    >>> s = step(amplitude=120.0, step_time=0.1, duration=0.5)
+    >>> len(s), s.sample_time, s.values[999], s.values[1000]
+    (5000, 0.0001, 0.0, 120.0)
     """
 
     t: np.ndarray
@@ -51,6 +60,7 @@ class Signal:
 
     @property
     def sample_time(self) -> float:
+        """Sample period, s (NaN for a single sample)."""
         return float(self.t[1] - self.t[0]) if self.t.size > 1 else float("nan")
 
     def __len__(self) -> int:
@@ -86,6 +96,31 @@ def log_chirp(
     Defaults are the thesis's 1 to 150 Hz in 300 s (3.2), around 75 V with +/-50 V (the thesis
     gives no amplitude); the instantaneous frequency is ``f0 (f1/f0)^(t/T)``, so each decade
     gets the same time.
+
+    Parameters
+    ----------
+    f0, f1 : float
+        Start and end frequencies, Hz; ``1 / duration <= f0 < f1 <`` Nyquist.
+    duration : float
+        Length, s.
+    amplitude : float
+        Half the peak-to-peak range, in the signal's unit (V for the stack voltage).
+    offset : float
+        Mean value, same unit.
+    sample_time : float
+        Sample period, s (default 1e-4 s: the thesis's 10 kHz).
+
+    Returns
+    -------
+    Signal
+        Named ``"chirp"``; ``info`` holds the parameters.
+
+    Examples
+    --------
+    >>> from piezostage.signals import log_chirp
+    >>> s = log_chirp(f0=1.0, f1=100.0, duration=10.0)
+    >>> float(s.values[0]), float(s.values.min()) >= 25.0, float(s.values.max()) <= 125.0
+    (75.0, True, True)
     """
     t = _grid(duration, sample_time)
     _check_band(f0, f1, sample_time, duration)
@@ -109,6 +144,31 @@ def triangle(
 
     The Bouc-Wen test input of Fig. 3.10: ramps of equal and opposite slope. Default: two
     cycles of 0 -> 150 -> 0 V in 4 s (a 10 kHz record of 4 s, as the GA benchmark uses).
+
+    Parameters
+    ----------
+    amplitude : float
+        Half the peak-to-peak range, in the signal's unit (V).
+    offset : float
+        Centre of the range, same unit.
+    duration : float
+        Length, s.
+    cycles : int
+        Number of periods in ``duration``, 1 to 10000.
+    sample_time : float
+        Sample period, s (default 1e-4 s: the thesis's 10 kHz).
+
+    Returns
+    -------
+    Signal
+        Named ``"triangle"``, starting at its minimum.
+
+    Examples
+    --------
+    >>> from piezostage.signals import triangle
+    >>> s = triangle(duration=4.0, cycles=2)                # 0 -> 150 -> 0 V twice
+    >>> float(s.values[0]), float(s.values[10_000]), float(s.values[20_000])
+    (0.0, 150.0, 0.0)
     """
     t = _grid(duration, sample_time)
     check_positive("amplitude", amplitude)
@@ -128,11 +188,37 @@ def staircase(
     dwell: float = 1.0,
     sample_time: float = DEFAULT_SAMPLE_TIME,
 ) -> Signal:
-    """Staircase with sharp corners (Fig. 3.21): ``steps`` equal steps up to
-    ``offset + amplitude``, then back down, each level held ``dwell`` s.
+    """Staircase with sharp corners (Fig. 3.21), up in equal steps and back down.
 
-    The duration is ``(2 steps + 1) dwell``: with the defaults 0, 30, 60, 90, 120, 90, 60, 30,
-    0 over 9 s.
+    ``steps`` equal steps up to ``offset + amplitude``, then back down, each level held
+    ``dwell`` s. The duration is ``(2 steps + 1) dwell``: with the defaults 0, 30, 60, 90, 120,
+    90, 60, 30, 0 over 9 s.
+
+    Parameters
+    ----------
+    amplitude : float
+        Height of the top level above ``offset``, in the signal's unit (V, or m for a
+        position reference).
+    offset : float
+        Bottom level, same unit.
+    steps : int
+        Number of steps up (and down), 1 to 1000.
+    dwell : float
+        Time each level is held, s.
+    sample_time : float
+        Sample period, s (default 1e-4 s: the thesis's 10 kHz).
+
+    Returns
+    -------
+    Signal
+        Named ``"staircase"``.
+
+    Examples
+    --------
+    >>> from piezostage.signals import staircase
+    >>> s = staircase(amplitude=120e-6, steps=4, dwell=1.0)  # a position reference, m
+    >>> [round(float(v) * 1e6) for v in s.values[::10_000]]  # um, one value per level
+    [0, 30, 60, 90, 120, 90, 60, 30, 0]
     """
     steps = check_integer("steps", steps, low=1, high=1000)
     check_positive("dwell", dwell, unit="s")
@@ -157,6 +243,31 @@ def sine(
 
     The thesis's 1 Hz sine "of 150 microns" (3.7) is 0 to 150 um, i.e. amplitude 75e-6 m and
     offset 75e-6 m for a position reference (75 V / 75 V here for a voltage).
+
+    Parameters
+    ----------
+    frequency : float
+        Frequency, Hz, below Nyquist.
+    amplitude : float
+        Half the peak-to-peak range, in the signal's unit.
+    offset : float
+        Mean value, same unit.
+    duration : float
+        Length, s.
+    sample_time : float
+        Sample period, s (default 1e-4 s: the thesis's 10 kHz).
+
+    Returns
+    -------
+    Signal
+        Named ``"sine"``.
+
+    Examples
+    --------
+    >>> from piezostage.signals import sine
+    >>> s = sine(frequency=1.0, amplitude=75e-6, offset=75e-6, duration=2.0)
+    >>> print(f"{s.values[0]:.3g} {s.values[5000]:.3g}")  # minimum at 0, maximum at 0.5 s
+    0 0.00015
     """
     t = _grid(duration, sample_time)
     check_range("frequency", frequency, 0.0, 0.5 / sample_time, unit="Hz", low_open=True,
@@ -176,7 +287,26 @@ def step(
     duration: float = 1.0,
     sample_time: float = DEFAULT_SAMPLE_TIME,
 ) -> Signal:
-    """Step from ``offset`` to ``offset + amplitude`` at ``step_time`` (thesis 3.2: 120 V)."""
+    """Step from ``offset`` to ``offset + amplitude`` at ``step_time`` (thesis 3.2: 120 V).
+
+    Parameters
+    ----------
+    amplitude : float
+        Height of the step, in the signal's unit (V); may be negative.
+    offset : float
+        Value before the step, same unit.
+    step_time : float
+        Time of the step, s, in [0, duration).
+    duration : float
+        Length, s.
+    sample_time : float
+        Sample period, s (default 1e-4 s: the thesis's 10 kHz).
+
+    Returns
+    -------
+    Signal
+        Named ``"step"``; the sample at ``step_time`` already has the new value.
+    """
     t = _grid(duration, sample_time)
     check_finite("amplitude", amplitude)
     check_finite("offset", offset)
@@ -204,6 +334,38 @@ def multisine(
     f0 and f1 (log-spaced lines, at most one per bin, with ``log_spacing``; every bin
     otherwise). Phases are uniform on [0, 2 pi) from ``seed``. The signal is scaled so that its
     peak deviation from ``offset`` equals ``amplitude``.
+
+    Parameters
+    ----------
+    f0, f1 : float
+        Band of the excited lines, Hz; ``1 / period <= f0 < f1 <`` Nyquist.
+    duration : float
+        Length of the whole signal, s.
+    amplitude : float
+        Peak deviation from ``offset``, in the signal's unit (V).
+    offset : float
+        Mean value, same unit.
+    periods : int
+        Number of identical periods; must divide the sample count.
+    seed : int
+        Seed of the random phases: same seed, same signal.
+    log_spacing : bool
+        Excite about 50 log-spaced lines per decade (at most one per FFT bin) instead of every
+        bin in the band.
+    sample_time : float
+        Sample period, s (default 1e-4 s: the thesis's 10 kHz).
+
+    Returns
+    -------
+    Signal
+        Named ``"multisine"``; ``info["lines"]`` lists the excited frequencies, Hz.
+
+    Examples
+    --------
+    >>> from piezostage.signals import multisine
+    >>> s = multisine(f0=2.0, f1=50.0, duration=2.0, amplitude=10.0, offset=0.0, seed=1)
+    >>> round(float(abs(s.values).max()), 9), min(s.info["lines"]) >= 2.0
+    (10.0, True)
     """
     t = _grid(duration, sample_time)
     periods = check_integer("periods", periods, low=1, high=10_000)
