@@ -106,16 +106,64 @@ def bridge_from_hinges(K_r, K_a, alpha, la) -> dict[str, np.ndarray]:
 
 def bridge_arrays(R, t, b, alpha, la, E, *, rotation_model: str = DEFAULT_ROTATION_MODEL,
                   axial_model: str = DEFAULT_AXIAL_MODEL) -> dict[str, np.ndarray]:
-    """Vectorised bridge model from the geometry: :func:`bridge_from_hinges` with the hinge
-    stiffnesses of the chosen models. All arguments broadcast (SI; ``alpha`` in rad); no
-    validation."""
+    """Vectorised bridge model from the geometry, without validation.
+
+    :func:`bridge_from_hinges` with the hinge stiffnesses of the chosen models; all arguments
+    broadcast, so a whole GA population is one call.
+
+    Parameters
+    ----------
+    R, t, b : float or array
+        Notch radius, neck thickness and hinge width, m.
+    alpha : float or array
+        Arm angle, rad.
+    la : float or array
+        Arm length between hinge centres, m.
+    E : float or array
+        Young's modulus, Pa.
+    rotation_model, axial_model : str
+        Hinge models for K_r and K_a (:data:`ROTATION_MODELS`, :data:`AXIAL_MODELS`).
+
+    Returns
+    -------
+    dict
+        The keys of :func:`bridge_from_hinges` (stiffnesses in N/m or N m/rad, ``ratio``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from piezostage.design import bridge_arrays
+    >>> core = bridge_arrays(3e-3, 0.5e-3, 5e-3, np.radians([5.0, 10.0]), 30e-3, 71e9)
+    >>> core["ratio"].shape, bool(core["ratio"][0] > core["ratio"][1])
+    ((2,), True)
+    """
     K_r = 1.0 / rotational_compliance(R, t, b, E, model=rotation_model)
     K_a = 1.0 / axial_compliance(R, t, b, E, model=axial_model)
     return bridge_from_hinges(K_r, K_a, alpha, la)
 
 
 def hinge_loads(core: dict, alpha, la, stroke) -> tuple[np.ndarray, np.ndarray]:
-    """Hinge rotation theta (rad) and axial force N (N, > 0 tension) at stack elongation ``stroke``."""
+    """Hinge rotation and axial force at a stack elongation (vectorised).
+
+    Parameters
+    ----------
+    core : dict
+        Output of :func:`bridge_arrays` or :func:`bridge_from_hinges` (uses ``ratio`` and
+        ``k_a``).
+    alpha : float or array
+        Arm angle, rad.
+    la : float or array
+        Arm length between hinge centres, m.
+    stroke : float or array
+        Stack elongation, m (the output unloaded).
+
+    Returns
+    -------
+    theta : ndarray
+        Rotation of each hinge, rad.
+    N : ndarray
+        Axial force in each hinge, N (> 0 tension).
+    """
     u = 0.5 * np.asarray(stroke, dtype=float)
     v = -core["ratio"] * u
     s, c = np.sin(alpha), np.cos(alpha)
@@ -125,16 +173,54 @@ def hinge_loads(core: dict, alpha, la, stroke) -> tuple[np.ndarray, np.ndarray]:
 
 
 def hinge_stresses(R, t, b, theta, N, K_r) -> tuple[np.ndarray, np.ndarray]:
-    """Bending stress K_t 6 K_r |theta| / (t^2 b) and axial stress |N| / (t b), Pa."""
+    """Bending stress ``K_t 6 K_r |theta| / (t^2 b)`` and axial stress ``|N| / (t b)``.
+
+    Parameters
+    ----------
+    R, t, b : float or array
+        Notch radius, neck thickness and hinge width, m.
+    theta : float or array
+        Hinge rotation, rad.
+    N : float or array
+        Hinge axial force, N.
+    K_r : float or array
+        Rotational stiffness of the hinge, N m/rad.
+
+    Returns
+    -------
+    sigma_b, sigma_a : ndarray
+        Bending (with the stress concentration K_t) and axial stress, Pa.
+    """
     sigma_b = stress_concentration(R, t) * 6.0 * K_r * np.abs(theta) / (np.asarray(t)**2 * b)
     sigma_a = np.abs(N) / (np.asarray(t) * b)
     return sigma_b, sigma_a
 
 
 def optimum_angle(k_r, k_a):
-    """alpha* = arctan(sqrt(k_r / k_a)) maximising R_amp for given hinges and arm length, rad.
+    """Arm angle ``alpha* = arctan(sqrt(k_r / k_a))`` maximising the amplification ratio.
 
-    The maximum is R_amp* = (k_a - k_r) / (2 sqrt(k_r k_a)).
+    For given hinges and arm length; the maximum is ``R_amp* = (k_a - k_r) / (2 sqrt(k_r
+    k_a))``.
+
+    Parameters
+    ----------
+    k_r, k_a : float or array
+        The arm's transverse and axial stiffnesses, N/m (``k_r`` and ``k_a`` of
+        :func:`bridge_from_hinges`).
+
+    Returns
+    -------
+    alpha : float or ndarray
+        Optimum arm angle, rad.
+    ratio : float or ndarray
+        The amplification ratio there.
+
+    Examples
+    --------
+    >>> from piezostage.design import optimum_angle
+    >>> alpha, ratio = optimum_angle(1.0, 100.0)  # tan(alpha*) = 0.1
+    >>> round(float(alpha), 6), round(float(ratio), 6)
+    (0.099669, 4.95)
     """
     k_r = np.asarray(k_r, dtype=float)
     k_a = np.asarray(k_a, dtype=float)
@@ -150,9 +236,11 @@ class BridgeAnalysis:
     Attributes
     ----------
     geometry : BridgeGeometry
+        The analysed design.
     material, stack : str
         Names of the material and the stack.
     rotation_model, axial_model : str
+        Hinge models used for K_r and K_a.
     youngs_modulus : float
         E of the material, Pa.
     hinge_rotational_stiffness : float
@@ -178,12 +266,13 @@ class BridgeAnalysis:
     hinge_axial_force : float
         Axial force in each hinge (> 0 tension), N.
     stress_concentration : float
-        K_t.
+        K_t of the notch (dimensionless).
     bending_stress, axial_stress, total_stress : float
         Pa; total = bending + axial (Eq. 2.26).
     allowable_stress : float
         yield strength / safety factor, Pa.
     safety_factor : float
+        On the yield strength (Eq. 2.26).
     match : ActuatorMatch
         Load line at the stack's full voltage.
     warnings : tuple of str
@@ -223,7 +312,13 @@ class BridgeAnalysis:
         return 1.0 - self.total_stress / self.allowable_stress
 
     def as_dict(self) -> dict:
-        """JSON-ready figures (SI units, the keys of ``piezostage design analyze --json``)."""
+        """JSON-ready figures (SI units, the keys of ``piezostage design analyze --json``).
+
+        Returns
+        -------
+        dict
+            Plain floats, strings and lists: the figures above, the load line's, the geometry.
+        """
         g = self.geometry
         m = self.match
         return {
@@ -305,6 +400,21 @@ def analyze_bridge(geometry: BridgeGeometry = THESIS_DESIGN,
     Returns
     -------
     BridgeAnalysis
+        Ratio, stiffnesses, hinge loads and stresses, load line; ``warnings`` lists the hinge
+        models' validity-range messages.
+
+    Examples
+    --------
+    The thesis's design (Table 2.6) in Al 5083 with the PST 150 stack:
+
+    >>> from piezostage.design import THESIS_DESIGN, analyze_bridge
+    >>> a = analyze_bridge(THESIS_DESIGN, "al5083", "pst150-10x10-20")
+    >>> print(f"ratio {a.amplification_ratio:.2f} (cot(alpha) {a.ideal_ratio:.2f}), "
+    ...       f"K_in {a.input_stiffness / 1e6:.2f} N/um")
+    ratio 10.44 (cot(alpha) 10.99), K_in 2.35 N/um
+    >>> print(f"output stroke {a.match.output_stroke * 1e6:.0f} um, "
+    ...       f"stress margin {a.stress_margin:.2f}")
+    output stroke 270 um, stress margin 0.08
     """
     check_choice("rotation_model", rotation_model, ROTATION_MODELS)
     check_choice("axial_model", axial_model, AXIAL_MODELS)

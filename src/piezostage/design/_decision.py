@@ -48,6 +48,7 @@ class DecisionResult:
 
     @property
     def best(self) -> str:
+        """The alternative ranked first."""
         return self.ranking[0]
 
 
@@ -58,9 +59,11 @@ class DecisionMatrix:
     Attributes
     ----------
     criteria : tuple of str
+        Names of the criteria.
     weights : tuple of float
         One per criterion, >= 0, not all zero.
     alternatives : tuple of str
+        Names of the alternatives (amplifier types).
     scores : tuple of tuple of float
         ``scores[i][j]`` is alternative i's score on criterion j.
     max_score : float
@@ -97,7 +100,22 @@ class DecisionMatrix:
                     raise ParameterError(f"scores.{alt}[{j}]", v, f"[0, {self.max_score:g}]")
 
     def evaluate(self) -> DecisionResult:
-        """Weighted totals and ranking."""
+        """Weighted totals and ranking.
+
+        Returns
+        -------
+        DecisionResult
+            Ranking (highest total first, ties in the input order), totals, normalised totals.
+
+        Examples
+        --------
+        Table 2.1 with the Scott-Russel total recomputed (the thesis prints 16 for 4+4+5+5):
+
+        >>> from piezostage.design import THESIS_DECISION
+        >>> res = THESIS_DECISION.evaluate()
+        >>> res.best, res.totals["Bridge Type"], res.totals["Scott Russel"]
+        ('Bridge Type', 19.0, 18.0)
+        """
         S = np.asarray(self.scores, dtype=float)
         w = np.asarray(self.weights, dtype=float)
         tot = S @ w
@@ -124,7 +142,23 @@ THESIS_PRINTED_TOTALS = {"Scott Russel": 16, "Moonie": 16, "Bridge Type": 19,
 
 
 def load_decision_toml(path: str | Path) -> DecisionMatrix:
-    """Read a decision matrix from TOML (format in the module docstring)."""
+    """Read a decision matrix from TOML (format in the module docstring).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The TOML file (``criteria``, optional ``weights`` and ``max_score``, a ``[scores]``
+        table of ``alternative = [score, ...]``).
+
+    Returns
+    -------
+    DecisionMatrix
+
+    Raises
+    ------
+    ParameterError
+        A missing or malformed file, an unknown key, or a value out of range.
+    """
     doc = read_toml(path, name="--config")
     unknown = set(doc) - {"criteria", "weights", "scores", "max_score"}
     if unknown:

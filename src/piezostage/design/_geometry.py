@@ -70,7 +70,18 @@ class BridgeGeometry:
         return self.neck_thickness + 2.0 * self.notch_radius
 
     def replace(self, **changes: float) -> BridgeGeometry:
-        """Return a copy with some fields changed (validated again)."""
+        """Return a copy with some fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            New values of fields, by name (SI units); validated again.
+
+        Returns
+        -------
+        BridgeGeometry
+            A new object; this one is unchanged.
+        """
         return dataclasses.replace(self, **changes)
 
 

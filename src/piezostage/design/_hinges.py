@@ -79,11 +79,13 @@ class HingeModel:
     Attributes
     ----------
     name : str
+        Key in :data:`HINGE_MODELS`.
     t_over_r_min, t_over_r_max : float
         Validity range of t/R (closed ends).
     provides : tuple of str
         Subset of ``("rotational", "axial", "shear")``.
     reference : str
+        Where the model comes from.
     """
 
     name: str
@@ -93,6 +95,13 @@ class HingeModel:
     reference: str
 
     def valid_range_text(self) -> str:
+        """Return the validity range in words.
+
+        Returns
+        -------
+        str
+            ``"min <= t/R <= max"``.
+        """
         return f"{self.t_over_r_min:g} <= t/R <= {self.t_over_r_max:g}"
 
 
@@ -138,12 +147,15 @@ class HingeCompliance:
     shear : float
         Delta y / F_y, end deflection under an end force, m/N (NaN if not given).
     model : str
+        The hinge model used.
     t_over_r : float
+        t / R of the hinge.
     in_range : bool
         Whether t/R is within the model's validity range.
     valid_range : tuple of float
         (min, max) of t/R.
     reference : str
+        Where the model comes from.
     """
 
     rotational: float
@@ -182,7 +194,24 @@ def _check_hinge(R: float, t: float, b: float, E: float) -> None:
 
 
 def check_validity(model: str, t_over_r, *, strict: bool, name: str = "t/R") -> list[str]:
-    """Warn (or raise with ``strict``) when t/R is outside ``model``'s range; return the messages."""
+    """Warn (or raise with ``strict``) when t/R is outside ``model``'s range.
+
+    Parameters
+    ----------
+    model : str
+        Key in :data:`HINGE_MODELS`.
+    t_over_r : float
+        t / R of the hinge.
+    strict : bool
+        Raise :class:`ParameterError` instead of warning with :class:`HingeValidityWarning`.
+    name : str
+        Parameter name in the message.
+
+    Returns
+    -------
+    list of str
+        The warning messages (empty when in range).
+    """
     m = HINGE_MODELS[model]
     tr = float(t_over_r)
     if m.t_over_r_min <= tr <= m.t_over_r_max:
@@ -196,8 +225,19 @@ def check_validity(model: str, t_over_r, *, strict: bool, name: str = "t/R") -> 
 
 
 def check_physical(model: str, t_over_r: float, *compliances: float) -> None:
-    """Refuse (always, strict or not) a t/R where a fitted or truncated model's compliance is
-    not positive: Schotborgh's fit below t/R ~ 8.6e-5, the simplified axial form above ~1.49."""
+    """Refuse (always, strict or not) a t/R where a model's compliance is not positive.
+
+    Schotborgh's fit is not positive below t/R ~ 8.6e-5, the simplified axial form above ~1.49.
+
+    Parameters
+    ----------
+    model : str
+        Key in :data:`HINGE_MODELS`.
+    t_over_r : float
+        t / R of the hinge.
+    *compliances : float
+        The model's compliances there (NaN ones are ignored).
+    """
     if any(not c > 0 for c in compliances if not math.isnan(c)):
         m = HINGE_MODELS[model]
         raise ParameterError("t/R", float(t_over_r),
@@ -263,6 +303,19 @@ def rotational_compliance(R, t, b, E, *, model: str = "exact"):
         Young's modulus, Pa.
     model : str
         One of :data:`ROTATION_MODELS`.
+
+    Returns
+    -------
+    float or ndarray
+        alpha_z / M_z, rad/(N m); broadcast shape of the arguments.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from piezostage.design import rotational_compliance
+    >>> t = np.array([0.3e-3, 0.6e-3])  # a thicker neck is stiffer
+    >>> np.round(rotational_compliance(3e-3, t, 5e-3, 71e9, model="schotborgh"), 4)
+    array([1.401 , 0.2555])
     """
     R, t, b, E = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (R, t, b, E)))
     beta = t / (2.0 * R)
@@ -289,7 +342,19 @@ def rotational_compliance(R, t, b, E, *, model: str = "exact"):
 def axial_compliance(R, t, b, E, *, model: str = "exact"):
     """Axial compliance dx/F_x of a circular notch hinge, m/N (array-valued, no checks).
 
-    ``model`` is one of :data:`AXIAL_MODELS` (Schotborgh's fit has no axial form).
+    Parameters
+    ----------
+    R, t, b : float or array
+        Notch radius, neck thickness, width, m.
+    E : float or array
+        Young's modulus, Pa.
+    model : str
+        One of :data:`AXIAL_MODELS` (Schotborgh's fit has no axial form).
+
+    Returns
+    -------
+    float or ndarray
+        dx / F_x, m/N; broadcast shape of the arguments.
     """
     R, t, b, E = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (R, t, b, E)))
     beta = t / (2.0 * R)
@@ -312,7 +377,20 @@ def shear_compliance(R, t, b, E, *, model: str = "exact"):
     """Shear (transverse) compliance dy/F_y of a circular notch hinge, m/N.
 
     End deflection under an end force with the other end clamped, bending only (Eq. 2.4).
-    NaN for models that do not give it (``schotborgh``, ``wu-zhou``).
+
+    Parameters
+    ----------
+    R, t, b : float or array
+        Notch radius, neck thickness, width, m.
+    E : float or array
+        Young's modulus, Pa.
+    model : str
+        One of :data:`HINGE_MODELS`.
+
+    Returns
+    -------
+    float or ndarray
+        dy / F_y, m/N; NaN for models that do not give it (``schotborgh``, ``wu-zhou``).
     """
     R, t, b, E = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (R, t, b, E)))
     beta = t / (2.0 * R)
@@ -354,6 +432,16 @@ def hinge_compliance(R: float, t: float, b: float, E: float, *, model: str = "ex
     -------
     HingeCompliance
         Compliances the model does not provide are NaN.
+
+    Examples
+    --------
+    Paros and Weisbord's full equations are the Euler-Bernoulli integrals in closed form:
+
+    >>> from piezostage.design import hinge_compliance
+    >>> exact = hinge_compliance(3e-3, 0.5e-3, 5e-3, 71e9, model="exact")
+    >>> pw = hinge_compliance(3e-3, 0.5e-3, 5e-3, 71e9, model="paros-weisbord")
+    >>> print(f"{exact.rotational_stiffness:.4f} {pw.rotational_stiffness:.4f} N m/rad")
+    2.6188 2.6188 N m/rad
     """
     _check_hinge(R, t, b, E)
     check_choice("model", model, HINGE_MODELS)
@@ -370,8 +458,21 @@ def hinge_compliance(R: float, t: float, b: float, E: float, *, model: str = "ex
 
 
 def stress_concentration(R, t):
-    """K_t = (1 + beta)^(9/20), beta = t / 2R: stress-concentration factor of a circular notch
-    in bending (thesis Eq. 2.6, 2.23, after Ling 1952 / Frocht; as used by Smith 2000)."""
+    """Stress-concentration factor ``K_t = (1 + beta)^(9/20)``, ``beta = t / 2R``, in bending.
+
+    Of a circular notch (thesis Eq. 2.6, 2.23, after Ling 1952 / Frocht; as used by Smith
+    2000).
+
+    Parameters
+    ----------
+    R, t : float or array
+        Notch radius and neck thickness, m.
+
+    Returns
+    -------
+    float or ndarray
+        K_t (dimensionless, >= 1).
+    """
     beta = np.asarray(t, dtype=float) / (2.0 * np.asarray(R, dtype=float))
     out = (1.0 + beta) ** 0.45
     return out[()] if out.ndim == 0 else out

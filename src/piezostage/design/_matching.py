@@ -94,12 +94,29 @@ def match_actuator(stack: StackActuator, stiffness_matrix, *, voltage: float | N
     Parameters
     ----------
     stack : StackActuator
+        The piezo stack (free stroke, m; stiffness K_pzt, N/m; voltage range, V).
     stiffness_matrix : (2, 2) array
         Mechanism stiffness in (stack elongation, output displacement), N/m
         (:attr:`BridgeAnalysis.stiffness_matrix`).
     voltage : float, optional
         Drive voltage, V; the free stroke scales linearly from ``min_voltage`` (0 stroke) to
         ``max_voltage`` (full free stroke). Default: ``max_voltage``.
+
+    Returns
+    -------
+    ActuatorMatch
+        Working stroke and force (Fig. 2.21's crossing), output stroke and force, payload.
+
+    Examples
+    --------
+    The working stroke is the crossing of the two lines, ``delta_0 K_pzt / (K_pzt + K_in)``:
+
+    >>> from piezostage.design import analyze_bridge, get_stack, match_actuator
+    >>> stack = get_stack("pst150-10x10-20")
+    >>> m = match_actuator(stack, analyze_bridge().stiffness_matrix)
+    >>> closed_form = stack.free_stroke * stack.stiffness / (stack.stiffness + m.input_stiffness)
+    >>> print(f"{m.working_stroke * 1e6:.3f} um, {closed_form * 1e6:.3f} um")
+    25.871 um, 25.871 um
     """
     K = np.asarray(stiffness_matrix, dtype=float)
     if K.shape != (2, 2) or not np.all(np.isfinite(K)):

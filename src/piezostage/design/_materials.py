@@ -38,6 +38,7 @@ class Material:
     Attributes
     ----------
     name : str
+        Key of the material (``"al5083"``, ...).
     youngs_modulus : float
         E in Pa.
     poisson_ratio : float
@@ -69,7 +70,18 @@ class Material:
         return self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
 
     def replace(self, **changes: object) -> Material:
-        """Return a copy with some fields changed."""
+        """Return a copy with some fields changed.
+
+        Parameters
+        ----------
+        **changes
+            New values of fields, by name (SI units); validated again.
+
+        Returns
+        -------
+        Material
+            A new object; this one is unchanged.
+        """
         return dataclasses.replace(self, **changes)
 
 
@@ -80,6 +92,7 @@ class StackActuator:
     Attributes
     ----------
     name : str
+        Key of the stack (``"pst150-10x10-20"``, ...).
     length, width, depth : float
         Active length along the stroke and cross-section, m.
     free_stroke : float
@@ -97,6 +110,7 @@ class StackActuator:
     density : float
         kg/m^3.
     source : str
+        Where the values come from.
     """
 
     name: str
@@ -137,7 +151,18 @@ class StackActuator:
         return self.max_voltage - self.min_voltage
 
     def replace(self, **changes: object) -> StackActuator:
-        """Return a copy with some fields changed."""
+        """Return a copy with some fields changed.
+
+        Parameters
+        ----------
+        **changes
+            New values of fields, by name (SI units); validated again.
+
+        Returns
+        -------
+        StackActuator
+            A new object; this one is unchanged.
+        """
         return dataclasses.replace(self, **changes)
 
 
@@ -191,7 +216,22 @@ STACKS: dict[str, StackActuator] = {
 
 
 def get_material(name: str) -> Material:
-    """Return a built-in material by name."""
+    """Return a built-in material by name.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`MATERIALS`.
+
+    Returns
+    -------
+    Material
+
+    Raises
+    ------
+    ParameterError
+        An unknown name (the message lists the known ones).
+    """
     try:
         return MATERIALS[name]
     except KeyError:
@@ -199,7 +239,22 @@ def get_material(name: str) -> Material:
 
 
 def get_stack(name: str) -> StackActuator:
-    """Return a built-in piezo stack by name."""
+    """Return a built-in piezo stack by name.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`STACKS`.
+
+    Returns
+    -------
+    StackActuator
+
+    Raises
+    ------
+    ParameterError
+        An unknown name (the message lists the known ones).
+    """
     try:
         return STACKS[name]
     except KeyError:
@@ -211,6 +266,24 @@ def load_materials_toml(path: str | Path) -> tuple[dict[str, Material], dict[str
 
     The file holds ``[material.NAME]`` tables with the fields of :class:`Material` and
     ``[stack.NAME]`` tables with the fields of :class:`StackActuator`, all in SI units.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The TOML file.
+
+    Returns
+    -------
+    materials : dict of str to Material
+        By table name.
+    stacks : dict of str to StackActuator
+        By table name.
+
+    Raises
+    ------
+    ParameterError
+        A missing or malformed file, an unknown table or field, a missing field, or a value
+        out of range (the message names the file and the field).
     """
     doc = read_toml(path, name="materials file")
     unknown = set(doc) - {"material", "stack"}

@@ -56,6 +56,15 @@ class DesignBounds:
 
     The thesis's Eq. (2.22) bounds R, t, b and alpha; it prints none for l_a, whose optimum (30 mm)
     we take as the upper bound, with 10 mm as the lower one.
+
+    Attributes
+    ----------
+    notch_radius, neck_thickness, width : (float, float)
+        (low, high) of R, t and b, m.
+    alpha : (float, float)
+        (low, high) of the arm angle, rad, below pi/2.
+    arm_length : (float, float)
+        (low, high) of l_a, m.
     """
 
     notch_radius: tuple[float, float] = (2e-3, 6e-3)
@@ -75,10 +84,12 @@ class DesignBounds:
 
     @property
     def lower(self) -> np.ndarray:
+        """Lower bounds in the order of ``VARIABLES`` (SI, rad)."""
         return np.array([getattr(self, n)[0] for n in VARIABLES])
 
     @property
     def upper(self) -> np.ndarray:
+        """Upper bounds in the order of ``VARIABLES`` (SI, rad)."""
         return np.array([getattr(self, n)[1] for n in VARIABLES])
 
 
@@ -121,10 +132,18 @@ class OptimizationResult:
 
     @property
     def amplification_ratio(self) -> float:
+        """Amplification ratio of the GA's best design."""
         return self.analysis.amplification_ratio
 
     def as_dict(self) -> dict:
-        """JSON-ready result (SI units)."""
+        """JSON-ready result (SI units).
+
+        Returns
+        -------
+        dict
+            ``amplification_ratio``, ``best`` (:meth:`BridgeAnalysis.as_dict`), ``margins``,
+            ``history`` (lists), ``polish`` and ``settings``.
+        """
         return {
             "amplification_ratio": self.analysis.amplification_ratio,
             "best": self.analysis.as_dict(),
@@ -210,6 +229,7 @@ def optimize_bridge(material: Material | str = "al5083",
     Parameters
     ----------
     material, stack : Material/StackActuator or str
+        Mechanism material and piezo stack (objects or built-in names).
     seed : int
         Seed of the GA: same seed, same result.
     population : int
@@ -225,6 +245,7 @@ def optimize_bridge(material: Material | str = "al5083",
     min_output_stroke : float
         If > 0, require the output stroke at full voltage to reach this, m (2.2: 200e-6).
     bounds : DesignBounds
+        Box bounds of the design variables (SI, rad).
     polish : bool
         Run the SLSQP polish from the GA's best.
     progress : callable, optional
@@ -233,6 +254,21 @@ def optimize_bridge(material: Material | str = "al5083",
     Returns
     -------
     OptimizationResult
+        Best feasible design, its analysis and constraint margins, the GA history, the polish.
+
+    Raises
+    ------
+    ParameterError
+        A setting out of range, or no feasible design among those evaluated.
+
+    Examples
+    --------
+    A short run (the thesis's is ``population=200, generations=20``):
+
+    >>> from piezostage.design import optimize_bridge
+    >>> res = optimize_bridge(seed=0, population=40, generations=5)
+    >>> res.amplification_ratio > 5, res.margins["stress"]["margin"] >= 0
+    (True, True)
     """
     seed = check_integer("seed", seed, low=0, high=2**32 - 1)
     population = check_integer("population", population, low=4)
