@@ -21,6 +21,7 @@ MODULES = [
     "piezostage.design._matching",
     "piezostage.design._optimize",
     "piezostage.fem._static",
+    "piezostage.fem._verify",
     "piezostage.metrics._metrics",
     "piezostage.plotting",
     "piezostage.signals._signals",

@@ -55,10 +55,13 @@ class ModalResult:
     static_gain : float
         Static closing of the output blocks per volt, m/V.
     n_nodes : int
+        Nodes of the quadratic mesh.
     model, plane, mounting : str
+        As given to :func:`modal_analysis`.
     payload_mass : float
         kg on each free output block.
     fmesh : FemMesh
+        The mesh (for plots).
     """
 
     frequencies: np.ndarray
@@ -74,6 +77,13 @@ class ModalResult:
     fmesh: FemMesh
 
     def summary(self) -> dict:
+        """JSON-ready figures (SI units; arrays stay numpy arrays, see ``piezostage._json``).
+
+        Returns
+        -------
+        dict
+            Frequencies (Hz), each mode's static gain (m/V), the mesh and mounting.
+        """
         return {
             "frequencies": self.frequencies,
             "effective_gain": self.output_participation * self.voltage_participation
@@ -106,6 +116,7 @@ class HarmonicResult:
     damping_ratios : numpy.ndarray
         zeta of each mode used.
     modal : ModalResult
+        The modes the response is summed from.
     """
 
     frequency: np.ndarray
@@ -117,6 +128,13 @@ class HarmonicResult:
     modal: ModalResult
 
     def summary(self) -> dict:
+        """JSON-ready figures (SI units; arrays stay numpy arrays, see ``piezostage._json``).
+
+        Returns
+        -------
+        dict
+            Frequency (Hz), magnitude (m/V), phase (rad), damping, natural frequencies.
+        """
         return {
             "frequency": self.frequency,
             "magnitude": self.magnitude,
@@ -271,7 +289,18 @@ def harmonic_analysis(geometry: BridgeGeometry, material: Material, stack: Stack
 
 
 def working_mode(modal: ModalResult) -> int:
-    """Index of the mode the stack drives most: largest static share ``|c.phi f.phi| / w^2``."""
+    """Index of the mode the stack drives most: largest static share ``|c.phi f.phi| / w^2``.
+
+    Parameters
+    ----------
+    modal : ModalResult
+        Modes of the bridge.
+
+    Returns
+    -------
+    int
+        Index into ``modal.frequencies``.
+    """
     share = np.abs(modal.output_participation * modal.voltage_participation) / (
         2.0 * math.pi * modal.frequencies) ** 2
     return int(np.argmax(share))
@@ -287,6 +316,25 @@ def payload_for_frequency(geometry: BridgeGeometry, material: Material, stack: S
     solves give that line, a third checks it and one secant step on ``1/f^2`` corrects the
     small nonlinearity. Used to ask what mass would explain a measured resonance (the
     identified model's 132 Hz, Eq. 3.1).
+
+    Parameters
+    ----------
+    geometry : BridgeGeometry
+        R, t, b, alpha, l_a (SI, rad).
+    material : Material
+        Mechanism material.
+    stack : StackActuator
+        The piezo stack.
+    target_frequency : float
+        Wanted frequency of the working mode, Hz, below its frequency without payload.
+    fmesh : FemMesh
+        Mesh from :func:`build_bridge_mesh` (reused by every modal solve).
+    mounting : {"symmetric", "output-fixed"}
+        How the full model is held.
+    plane : {"stress", "strain"}
+        Plane stress or plane strain.
+    n_modes : int
+        Modes computed per solve.
 
     Returns
     -------

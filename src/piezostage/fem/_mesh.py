@@ -61,10 +61,18 @@ class FemMesh:
 
     @property
     def n_elements(self) -> int:
+        """Number of triangles."""
         return int(self.mesh.t.shape[1])
 
     def hinge_labels(self) -> list[str]:
-        """Names of the hinges of :meth:`hinge_centres` (input/output and quadrant)."""
+        """Names of the hinges of :meth:`hinge_centres` (input/output and quadrant).
+
+        Returns
+        -------
+        list of str
+            ``"input"``, ``"output"`` (quarter) or ``"input +x+y"``, ... (full); empty for a
+            verification mesh.
+        """
         if self.layout is None:
             return []
         if self.model != "full":
@@ -73,7 +81,13 @@ class FemMesh:
         return [f"{kind} {qx}{qy}" for qx, qy in quads for kind in ("input", "output")]
 
     def hinge_centres(self) -> np.ndarray:
-        """Centres of the hinges in the meshed domain, shape (n, 2), m."""
+        """Centres of the hinges in the meshed domain.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n, 2), m; (0, 2) for a verification mesh.
+        """
         if self.layout is None:
             return np.zeros((0, 2))
         base = np.array(self.layout.hinges)
@@ -264,7 +278,20 @@ def mesh_bridge(layout: BridgeLayout, *, model: str = "quarter", mesh_size_facto
 
 
 def mesh_rectangle(length: float, height: float, *, size: float) -> FemMesh:
-    """Mesh the rectangle ``[0, length] x [-height/2, height/2]`` (cantilever check)."""
+    """Mesh the rectangle ``[0, length] x [-height/2, height/2]`` (cantilever check).
+
+    Parameters
+    ----------
+    length, height : float
+        Sides, m.
+    size : float
+        Element size, m.
+
+    Returns
+    -------
+    FemMesh
+        Quadratic triangles, ``model="rectangle"``.
+    """
     check_positive("length", length, unit="m")
     check_positive("height", height, unit="m")
     check_positive("size", size, unit="m")
@@ -289,6 +316,18 @@ def mesh_notch_hinge(radius: float, neck: float, *, size_factor: float = 1.0) ->
     measured): the notch arcs end tangentially there, and loading or clamping such a cusp would
     be singular, hence the extensions. Element size ``size_factor * t/8`` within 0.4 R of the
     neck, growing to ``h/6``.
+
+    Parameters
+    ----------
+    radius, neck : float
+        R and t, m, ``0 < t < 2R``.
+    size_factor : float
+        Scales the element sizes.
+
+    Returns
+    -------
+    FemMesh
+        Quadratic triangles, ``model="notch-hinge"``.
     """
     R = check_positive("radius", radius, unit="m")
     t = check_positive("neck", neck, unit="m")

@@ -58,7 +58,9 @@ class StaticResult:
         Largest von Mises stress near each hinge (within R of its centre), Pa; order of
         :meth:`FemMesh.hinge_centres` (quarter: input hinge, output hinge).
     n_nodes, n_elements : int
+        Size of the mesh (quadratic nodes, triangles).
     model, plane, mounting : str
+        ``"quarter"`` or ``"full"``; ``"stress"`` or ``"strain"``; how the full model is held.
     displacement : numpy.ndarray
         Nodal solution (skfem DOF order) of the voltage case, m.
     von_mises : numpy.ndarray
@@ -87,7 +89,13 @@ class StaticResult:
     fmesh: FemMesh
 
     def summary(self) -> dict:
-        """JSON-ready figures (SI)."""
+        """JSON-ready figures (SI units; arrays stay numpy arrays, see ``piezostage._json``).
+
+        Returns
+        -------
+        dict
+            The scalar figures above, the hinge stresses with their labels, the mesh size.
+        """
         return {
             "amplification_ratio": self.amplification_ratio,
             "input_stiffness": self.input_stiffness,
@@ -111,7 +119,31 @@ class StaticResult:
 def build_bridge_mesh(geometry: BridgeGeometry, stack: StackActuator, *,
                       layout: FemLayout | BridgeLayout | None = None, model: str = "quarter",
                       mesh_size_factor: float = 1.0) -> FemMesh:
-    """Check the geometry (before meshing) and mesh the quarter or full bridge."""
+    """Check the geometry (before meshing) and mesh the quarter or full bridge.
+
+    Parameters
+    ----------
+    geometry : BridgeGeometry
+        R, t, b, alpha, l_a (SI, rad).
+    stack : StackActuator
+        Sets the stack's length and width in the layout, m.
+    layout : FemLayout or BridgeLayout, optional
+        Block sizes and clearances, or a layout already built by :func:`bridge_layout`.
+    model : {"quarter", "full"}
+        The quarter with symmetry conditions, or the whole bridge.
+    mesh_size_factor : float
+        Scales all element sizes (1 = default mesh, t/8 at the necks).
+
+    Returns
+    -------
+    FemMesh
+        Curved quadratic triangles, coordinates in m.
+
+    Raises
+    ------
+    ParameterError
+        A geometry the layout cannot build (overlapping blocks, a stack that does not fit).
+    """
     lay = layout if isinstance(layout, BridgeLayout) else bridge_layout(geometry, stack, layout)
     return mesh_bridge(lay, model=model, mesh_size_factor=mesh_size_factor,
                        stack_length=stack.length, stack_width=stack.width)
@@ -148,8 +180,12 @@ def static_analysis(geometry: BridgeGeometry, material: Material, stack: StackAc
     layout : FemLayout, optional
         Block sizes and clearances.
     model : {"quarter", "full"}
+        The quarter with symmetry conditions, or the whole bridge.
     plane : {"stress", "strain"}
+        Plane stress (a thin plate, the default) or plane strain.
     mounting : {"symmetric", "output-fixed"}
+        How the full model is held: rigid-body motion removed only, or the lower output
+        block clamped.
     mesh_size_factor : float
         Scales all element sizes (1 = default mesh, t/8 at the necks).
     fmesh : FemMesh, optional
@@ -158,6 +194,18 @@ def static_analysis(geometry: BridgeGeometry, material: Material, stack: StackAc
     Returns
     -------
     StaticResult
+        Block motions, amplification ratio, input stiffness, von Mises stresses, the mesh.
+
+    Examples
+    --------
+    The thesis's design at 120 V, quarter model, default mesh (about 2 s):
+
+    >>> from piezostage.design import THESIS_DESIGN, get_material, get_stack
+    >>> from piezostage.fem import static_analysis
+    >>> r = static_analysis(THESIS_DESIGN, get_material("al5083"), get_stack("pst150-10x10-20"))
+    >>> print(f"ratio {r.amplification_ratio:.2f}, K_in {r.input_stiffness / 1e6:.2f} N/um, "
+    ...       f"max von Mises {r.max_von_mises / 1e6:.0f} MPa")
+    ratio 9.64, K_in 2.10 N/um, max von Mises 49 MPa
 
     References
     ----------

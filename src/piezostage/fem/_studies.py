@@ -50,6 +50,7 @@ class ConvergenceResult:
     size_factors, neck_sizes : numpy.ndarray
         ``mesh_size_factor`` of each level and the element size at the necks, m.
     n_nodes : numpy.ndarray of int
+        Nodes of each level's mesh.
     ratios : numpy.ndarray
         Amplification ratio at each level.
     peak_stresses : numpy.ndarray
@@ -75,6 +76,13 @@ class ConvergenceResult:
     default_error: float
 
     def summary(self) -> dict:
+        """JSON-ready figures (SI units; arrays stay numpy arrays, see ``piezostage._json``).
+
+        Returns
+        -------
+        dict
+            The fields above.
+        """
         return {
             "size_factors": self.size_factors, "neck_sizes": self.neck_sizes,
             "n_nodes": self.n_nodes, "ratios": self.ratios, "peak_stresses": self.peak_stresses,
@@ -161,6 +169,26 @@ def sample_designs(n: int, *, seed: int = 0, bounds: DesignBounds = THESIS_BOUND
     Candidates are drawn in batches until ``n`` pass :func:`bridge_layout` (when ``stack`` is
     given) and :class:`BridgeGeometry`; the refused candidates come back with the reason.
     Same seed, same designs.
+
+    Parameters
+    ----------
+    n : int
+        Number of designs, 1 to 1000.
+    seed : int
+        Seed of the Latin hypercube.
+    bounds : DesignBounds
+        Box of the design variables (SI, rad).
+    stack : StackActuator, optional
+        If given, each design must also fit this stack (:func:`bridge_layout`).
+    layout : FemLayout, optional
+        Block sizes and clearances for that check.
+
+    Returns
+    -------
+    designs : list of BridgeGeometry
+        ``n`` buildable designs.
+    refused : list of (dict, str)
+        The refused candidates' variables and the reason.
     """
     from scipy.stats import qmc
 
@@ -194,9 +222,11 @@ class ComparisonResult:
     Attributes
     ----------
     geometries : list of BridgeGeometry
+        The compared designs.
     models : tuple of str
         Rotational hinge models, columns of the PRBM arrays.
     t_over_r : numpy.ndarray
+        t / R of each design.
     fem_ratio, fem_input_stiffness, fem_stress : numpy.ndarray
         FEM amplification ratio, K_in (N/m) and peak hinge von Mises stress (Pa) at ``voltage``.
     fem_elongation : numpy.ndarray
@@ -206,6 +236,7 @@ class ComparisonResult:
     refused : list
         Candidate designs the layout refused, with the reason.
     voltage : float
+        Stack voltage of the FEM runs, V.
     """
 
     geometries: list
@@ -228,13 +259,23 @@ class ComparisonResult:
 
     @property
     def stiffness_error(self) -> np.ndarray:
+        """PRBM K_in / FEM K_in - 1, shape (n_designs, n_models)."""
         return self.prbm_input_stiffness / self.fem_input_stiffness[:, None] - 1.0
 
     @property
     def stress_error(self) -> np.ndarray:
+        """PRBM stress / FEM peak hinge stress - 1, shape (n_designs, n_models)."""
         return self.prbm_stress / self.fem_stress[:, None] - 1.0
 
     def summary(self) -> dict:
+        """JSON-ready figures (SI units; arrays stay numpy arrays, see ``piezostage._json``).
+
+        Returns
+        -------
+        dict
+            One row per design (FEM figures, PRBM ratio and errors per model), the mean
+            and largest |ratio error| per model, the count of refused designs.
+        """
         rows = []
         for i, g in enumerate(self.geometries):
             rows.append({
@@ -269,6 +310,32 @@ def prbm_comparison(geometries: Sequence[BridgeGeometry], material: Material,
 
     The PRBM stresses are evaluated at the FEM's stack elongation (``stroke=``), so both see
     the same input motion; ratios and K_in are independent of the stroke.
+
+    Parameters
+    ----------
+    geometries : sequence of BridgeGeometry
+        The designs (e.g. from :func:`sample_designs`).
+    material : Material
+        Mechanism material.
+    stack : StackActuator
+        The piezo stack.
+    models : sequence of str
+        Rotational hinge models of the PRBM (:data:`piezostage.design.ROTATION_MODELS`).
+    voltage : float
+        Stack voltage of the FEM runs, V.
+    layout : FemLayout, optional
+        Block sizes and clearances.
+    mesh_size_factor : float
+        Scales the FEM element sizes.
+    refused : list, optional
+        Refused candidates to carry into the result (from :func:`sample_designs`).
+    progress : callable, optional
+        ``progress(done, total)`` after each design.
+
+    Returns
+    -------
+    ComparisonResult
+        FEM and PRBM figures per design and model.
     """
     for m in models:
         if m not in ROTATION_MODELS:

@@ -32,9 +32,18 @@ __all__ = ["CantileverResult", "HingeResult", "beam_integral_compliance", "canti
 
 @dataclass(frozen=True)
 class CantileverResult:
-    """Tip deflection of a cantilever (m) by FEM and by beam theories.
+    """Tip deflection of a cantilever by FEM and by beam theories.
 
-    ``fem`` is the mean vertical displacement of the loaded end face.
+    Attributes
+    ----------
+    fem : float
+        Mean vertical displacement of the loaded end face, m.
+    euler_bernoulli : float
+        ``P L^3 / (3 E I)``, m.
+    timoshenko : float
+        Euler-Bernoulli plus the shear deflection ``P L / (k G A)``, k = 5/6, m.
+    n_nodes : int
+        Nodes of the quadratic mesh.
     """
 
     fem: float
@@ -54,7 +63,9 @@ class HingeResult:
     beam_integral : float
         Euler-Bernoulli integral (the "exact" hinge model).
     t_over_r : float
+        t / R of the hinge.
     n_nodes : int
+        Nodes of the quadratic mesh.
     """
 
     fem: float
@@ -83,6 +94,20 @@ def cantilever(*, length: float = 0.1, height: float = 0.01, thickness: float = 
         Total end shear force P, N, as the parabolic traction ``3P/(2bH) (1 - (2y/H)^2)``.
     element_size : float, optional
         Element size, m (default H/4).
+
+    Returns
+    -------
+    CantileverResult
+        FEM tip deflection beside the Euler-Bernoulli and Timoshenko values, m.
+
+    Examples
+    --------
+    The FEM tip deflection lies between Euler-Bernoulli (no shear) and Timoshenko:
+
+    >>> from piezostage.fem import cantilever
+    >>> c = cantilever(length=0.1, height=0.01, load=100.0)
+    >>> print(f"{c.euler_bernoulli * 1e3:.4f} < {c.fem * 1e3:.4f} < {c.timoshenko * 1e3:.4f} mm")
+    1.1429 < 1.1494 < 1.1518 mm
     """
     from scipy.sparse.linalg import spsolve
     from skfem import Basis, ElementTriP2, ElementVector, FacetBasis, LinearForm
@@ -127,7 +152,22 @@ def cantilever(*, length: float = 0.1, height: float = 0.01, thickness: float = 
 
 def beam_integral_compliance(radius: float, neck: float, width: float,
                              youngs_modulus: float) -> float:
-    """``12 / (E b) int_{-R}^{R} dx / h(x)^3``, rad/(N m) (Euler-Bernoulli, plane stress)."""
+    """Rotational compliance ``12 / (E b) int_{-R}^{R} dx / h(x)^3`` (Euler-Bernoulli).
+
+    Parameters
+    ----------
+    radius, neck : float
+        R and t, m.
+    width : float
+        Out-of-plane width b, m.
+    youngs_modulus : float
+        E, Pa (E / (1 - nu^2) for plane strain).
+
+    Returns
+    -------
+    float
+        alpha_z / M_z, rad/(N m).
+    """
     R, t = radius, neck
 
     def inv_h3(x: float) -> float:
@@ -150,9 +190,16 @@ def notch_hinge_compliance(radius: float, neck: float, *, width: float = 6.6e-3,
     width : float
         Out-of-plane width b, m.
     youngs_modulus, poisson_ratio : float
+        E (Pa) and nu.
     plane : {"stress", "strain"}
+        Plane stress (thin plate) or plane strain.
     size_factor : float
         Scales the mesh (1: t/8 at the neck).
+
+    Returns
+    -------
+    HingeResult
+        FEM and beam-integral compliances, rad/(N m).
     """
     from scipy.sparse.linalg import spsolve
     from skfem import Basis, ElementTriP2, ElementVector, FacetBasis, LinearForm

@@ -12,7 +12,15 @@ __all__ = ["plot_convergence", "plot_hinge_models", "plot_load_line"]
 def plot_load_line(analysis):
     """Stack load line against the mechanism's input stiffness (thesis Fig. 2.21).
 
-    ``analysis`` is a :class:`~piezostage.design.BridgeAnalysis`.
+    Parameters
+    ----------
+    analysis : BridgeAnalysis
+        From :func:`piezostage.design.analyze_bridge` (its ``match`` is drawn).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Stack force (N) against its elongation (um), with the working point.
     """
     m = analysis.match
     fig = new_figure(figsize=(6, 4.5), layout="constrained")
@@ -36,7 +44,18 @@ def plot_load_line(analysis):
 
 
 def plot_convergence(result):
-    """Best and mean feasible amplification ratio per GA generation (an OptimizationResult)."""
+    """Best and mean feasible amplification ratio per GA generation.
+
+    Parameters
+    ----------
+    result : OptimizationResult
+        From :func:`piezostage.design.optimize_bridge`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Ratio against generation, with the SLSQP polish's ratio when there is one.
+    """
     h = result.history
     fig = new_figure(figsize=(6, 4), layout="constrained")
     ax = fig.subplots()
@@ -54,7 +73,17 @@ def plot_convergence(result):
 def plot_hinge_models(t_over_r, errors: dict):
     """Relative error of each hinge model's rotational compliance against the exact integral.
 
-    ``errors`` maps model name -> array of relative errors at ``t_over_r``.
+    Parameters
+    ----------
+    t_over_r : array_like
+        t / R of the evaluated hinges.
+    errors : dict of str to array_like
+        Model name -> relative errors (fractions) at ``t_over_r``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Error in percent against t/R, one line per model.
     """
     fig = new_figure(figsize=(6, 4), layout="constrained")
     ax = fig.subplots()

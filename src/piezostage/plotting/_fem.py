@@ -49,7 +49,18 @@ def _scale(fmesh, u) -> float:
 
 
 def plot_fem_static(result):
-    """Deformed shape and von Mises stress of a :class:`~piezostage.fem.StaticResult`."""
+    """Deformed shape and von Mises stress of a :class:`~piezostage.fem.StaticResult`.
+
+    Parameters
+    ----------
+    result : StaticResult
+        From :func:`piezostage.fem.static_analysis`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Deformed mesh (exaggerated, mm) and the von Mises stress (MPa).
+    """
     fm = result.fmesh
     u = result.displacement
     scale = _scale(fm, u)
@@ -74,7 +85,20 @@ def plot_fem_static(result):
 
 
 def plot_fem_modes(modal, *, n: int = 4):
-    """The first ``n`` mode shapes of a :class:`~piezostage.fem.ModalResult`."""
+    """The first ``n`` mode shapes of a :class:`~piezostage.fem.ModalResult`.
+
+    Parameters
+    ----------
+    modal : ModalResult
+        From :func:`piezostage.fem.modal_analysis`.
+    n : int
+        Number of modes drawn (at most the number computed).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per mode with its frequency (Hz).
+    """
     k = min(n, len(modal.frequencies))
     fig = new_figure(figsize=(11, 2.6 * k), layout="constrained")
     axes = np.atleast_1d(fig.subplots(k, 1))
@@ -94,10 +118,16 @@ def plot_fem_frf(harmonic, *, identified=None, extra=None):
     Parameters
     ----------
     harmonic : HarmonicResult
+        From :func:`piezostage.fem.harmonic_analysis` (m/V against Hz).
     identified : python-control LTI, optional
         The identified model (Eq. 3.1 shape), u [V] -> x [m].
     extra : list of (label, HarmonicResult), optional
         More FEM curves (other mountings or damping).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Magnitude (dB re 1 m/V) and phase (deg) against frequency (Hz).
     """
     f = harmonic.frequency
     fig = new_figure(figsize=(8, 6), layout="constrained")
@@ -123,7 +153,18 @@ def plot_fem_frf(harmonic, *, identified=None, extra=None):
 
 
 def plot_fem_convergence(conv):
-    """Amplification ratio and peak hinge stress against the neck element size."""
+    """Amplification ratio and peak hinge stress against the neck element size.
+
+    Parameters
+    ----------
+    conv : ConvergenceResult
+        From :func:`piezostage.fem.convergence_study`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two axes: ratio and stress (MPa) against the neck element size (um).
+    """
     fig = new_figure(figsize=(9, 4), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     h = conv.neck_sizes * 1e3
@@ -145,7 +186,18 @@ def plot_fem_convergence(conv):
 
 
 def plot_fem_comparison(comp):
-    """PRBM error against the FEM for each hinge model, against t/R and alpha."""
+    """PRBM error against the FEM for each hinge model, against t/R and alpha.
+
+    Parameters
+    ----------
+    comp : ComparisonResult
+        From :func:`piezostage.fem.prbm_comparison`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Ratio error (percent) against t/R and against alpha (deg), one series per model.
+    """
     fig = new_figure(figsize=(11, 4), layout="constrained")
     ax1, ax2, ax3 = fig.subplots(1, 3)
     alpha = np.degrees([g.alpha for g in comp.geometries])

@@ -12,7 +12,21 @@ __all__ = ["plot_bode", "plot_bouc_wen_identification", "plot_feedforward", "plo
 
 
 def plot_bode(frf, *, fits=()):
-    """Magnitude (dB re 1 m/V) and phase (deg) of a FrequencyResponse, with fitted models."""
+    """Magnitude (dB re 1 m/V) and phase (deg) of a FrequencyResponse, with fitted models.
+
+    Parameters
+    ----------
+    frf : FrequencyResponse
+        Measured FRF, m/V against Hz (:func:`piezostage.identification.estimate_frf`).
+    fits : sequence of fitted transfer functions, optional
+        Drawn with their fitted phase offset and delay (``model``, ``order``,
+        ``fit_percent``, ``phase_offset`` in rad, ``delay`` in s).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Magnitude and phase against frequency (Hz).
+    """
     fig = new_figure(figsize=(8, 6), layout="constrained")
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     f = frf.frequency
@@ -35,7 +49,20 @@ def plot_bode(frf, *, fits=()):
 
 
 def plot_bouc_wen_identification(result, record):
-    """GA convergence, triangle response and loop, measured vs model."""
+    """GA convergence, triangle response and loop, measured vs model.
+
+    Parameters
+    ----------
+    result : BoucWenIdentification
+        From :func:`piezostage.identification.identify_bouc_wen`.
+    record : Record
+        The triangle test it was identified from (t in s, u in V, y in m).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three axes: GA objective per generation, displacement (um) against time and voltage.
+    """
     fig = new_figure(figsize=(13, 4), layout="constrained")
     ax1, ax2, ax3 = fig.subplots(1, 3)
     ax1.plot(np.arange(1, result.history.size + 1), result.history, "o-", label="GA best")
@@ -64,7 +91,18 @@ def plot_bouc_wen_identification(result, record):
 
 
 def plot_validation(result):
-    """Record vs model output (a ValidationResult)."""
+    """Record vs model output.
+
+    Parameters
+    ----------
+    result : ValidationResult
+        From :func:`piezostage.identification.validate_model`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Measured and model displacement (um) against time, with the VAF.
+    """
     fig = new_figure(figsize=(8, 4), layout="constrained")
     ax = fig.subplots()
     ax.plot(result.t, result.y * 1e6, lw=0.6, label="measured")
@@ -78,7 +116,18 @@ def plot_validation(result):
 
 
 def plot_feedforward(result):
-    """y against the desired displacement, without and with feedforward (last cycle)."""
+    """Measured against desired displacement, without and with feedforward (last cycle).
+
+    Parameters
+    ----------
+    result : FeedforwardComparison
+        From :func:`piezostage.identification.compare_feedforward`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Displacement (um) against the desired one, with the loop widths.
+    """
     fig = new_figure(figsize=(6, 5), layout="constrained")
     ax = fig.subplots()
     last = result.evaluated

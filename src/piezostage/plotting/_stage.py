@@ -8,7 +8,18 @@ __all__ = ["plot_demo"]
 
 
 def plot_demo(result):
-    """Step response and triangle-test loop of a :class:`~piezostage.experiments.DemoResult`."""
+    """Step response and triangle-test loop of a :class:`~piezostage.experiments.DemoResult`.
+
+    Parameters
+    ----------
+    result : DemoResult
+        The virtual stage's demo (step and triangle records; displacements in m).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two axes: displacement (um) against time, and against the stack voltage (V).
+    """
     fig = new_figure(figsize=(10, 4), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     st = result.step
