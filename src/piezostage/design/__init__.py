@@ -1,5 +1,14 @@
-"""Mechanism design (thesis chapter 2): materials and actuators, hinge compliance models, the
-bridge-type amplifier, actuator matching, the decision matrix and GA optimisation."""
+"""Mechanism design (thesis chapter 2).
+
+Materials and actuators, hinge compliance models, the bridge-type amplifier, actuator matching,
+the decision matrix and GA optimisation.
+
+Examples
+--------
+>>> from piezostage.design import THESIS_DESIGN, analyze_bridge
+>>> round(analyze_bridge(THESIS_DESIGN).amplification_ratio, 2)
+10.44
+"""
 
 from ._bridge import (
     DEFAULT_AXIAL_MODEL,

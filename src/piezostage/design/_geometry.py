@@ -61,12 +61,12 @@ class BridgeGeometry:
 
     @property
     def t_over_r(self) -> float:
-        """t / R, the ratio that sets each hinge model's validity."""
+        """Ratio t / R, which sets each hinge model's validity."""
         return self.neck_thickness / self.notch_radius
 
     @property
     def strip_thickness(self) -> float:
-        """h = t + 2 R, thickness of the arm strip that the notches are cut from, m."""
+        """Thickness h = t + 2 R of the arm strip that the notches are cut from, m."""
         return self.neck_thickness + 2.0 * self.notch_radius
 
     def replace(self, **changes: float) -> BridgeGeometry:

@@ -249,8 +249,11 @@ def check_physical(model: str, t_over_r: float, *compliances: float) -> None:
 
 
 def _exact_integral(R: float, t: float, kind: str) -> float:
-    """int dx/h^3 (``"i3"``), int dx/h (``"i1"``) or int x^2/h^3 dx (``"i3x2"``) over |x| <= R,
-    by adaptive quadrature (per unit E b)."""
+    """Integrate over the notch profile by adaptive quadrature (per unit E b).
+
+    ``int dx/h^3`` (``"i3"``), ``int dx/h`` (``"i1"``) or ``int x^2/h^3 dx`` (``"i3x2"``) over
+    ``|x| <= R``.
+    """
     def h(x: float) -> float:
         return t + 2.0 * R - 2.0 * math.sqrt(max(R * R - x * x, 0.0))
 

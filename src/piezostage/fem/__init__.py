@@ -1,5 +1,9 @@
-"""Finite-element validation of the amplifier (thesis 2.8): gmsh geometry, scikit-fem statics,
-modes and harmonic response, verification cases, convergence and comparison with the PRBM."""
+"""Finite-element validation of the amplifier (thesis 2.8).
+
+gmsh geometry, scikit-fem statics, modes and harmonic response, verification cases, convergence
+and comparison with the pseudo-rigid-body model (PRBM). See :func:`static_analysis` for an
+example.
+"""
 
 from ._dynamics import (
     IDENTIFIED_DAMPING_RATIO,

@@ -171,7 +171,7 @@ class BridgeProblem:
 
     # ---------------------------------------------------------------- measurements
     def input_functional(self) -> np.ndarray:
-        """c with ``c @ u`` = change of the distance between the stack faces (elongation), m."""
+        """Functional ``c`` with ``c @ u`` = change of the distance between the stack faces, m."""
         c = np.zeros(self.basis.N)
         for sign, fb in self._stack_face_bases():
             c += sign * self._mean_functional(fb, 0, self.stack.width if self.full
@@ -179,7 +179,7 @@ class BridgeProblem:
         return c if self.full else 2.0 * c
 
     def output_functional(self) -> np.ndarray:
-        """c with ``c @ u`` = closing of the output blocks (decrease of their distance), m."""
+        """Functional ``c`` with ``c @ u`` = closing of the output blocks (decrease of their distance), m."""
         c = np.zeros(self.basis.N)
         length = 2.0 * self.layout.output_block[2] if self.full else self.layout.output_block[2]
         for sign, fb in self._output_face_bases():

@@ -165,7 +165,7 @@ def static_analysis(geometry: BridgeGeometry, material: Material, stack: StackAc
                     voltage: float = 120.0, layout: FemLayout | None = None,
                     model: str = "quarter", plane: str = "stress", mounting: str = "symmetric",
                     mesh_size_factor: float = 1.0, fmesh: FemMesh | None = None) -> StaticResult:
-    """Static response of the bridge to the stack voltage, and its input stiffness.
+    """Solve the bridge's static response to the stack voltage, and its input stiffness.
 
     Parameters
     ----------

@@ -75,7 +75,7 @@ class HingeResult:
 
     @property
     def excess(self) -> float:
-        """fem / beam_integral - 1 (> 0: the FEM hinge is more compliant)."""
+        """Relative excess ``fem / beam_integral - 1`` (> 0: the FEM hinge is more compliant)."""
         return self.fem / self.beam_integral - 1.0
 
 

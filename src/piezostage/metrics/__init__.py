@@ -1,5 +1,7 @@
-"""Figures of merit: VAF (thesis Eq. 3.4), RMS and maximum error, steady-state error, step
-response figures."""
+"""Figures of merit.
+
+VAF (thesis Eq. 3.4), RMS and maximum error, steady-state error, step response figures.
+"""
 
 from ._metrics import (
     StepInfo,

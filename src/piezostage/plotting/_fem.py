@@ -1,6 +1,8 @@
-"""Figures of the finite-element analyses: deformed shape and von Mises stress (Fig. 2.27, 2.29),
-mode shapes, the FEM FRF beside the identified model (Fig. 2.31, 3.32), mesh convergence and
-FEM vs PRBM over many designs."""
+"""Figures of the finite-element analyses.
+
+Deformed shape and von Mises stress (Fig. 2.27, 2.29), mode shapes, the FEM FRF beside the
+identified model (Fig. 2.31, 3.32), mesh convergence and FEM vs PRBM over many designs.
+"""
 
 from __future__ import annotations
 
@@ -85,7 +87,7 @@ def plot_fem_static(result):
 
 
 def plot_fem_modes(modal, *, n: int = 4):
-    """The first ``n`` mode shapes of a :class:`~piezostage.fem.ModalResult`.
+    """Draw the first ``n`` mode shapes of a :class:`~piezostage.fem.ModalResult`.
 
     Parameters
     ----------

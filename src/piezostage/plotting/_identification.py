@@ -1,6 +1,9 @@
-"""Figures of identification: Bode plot of an FRF and fitted models (Fig. 3.4, 3.6), GA
-convergence (Fig. 3.14), triangle response and hysteresis loop, measured vs model (Fig. 3.15,
-3.16), model validation (Fig. 3.7) and the feedforward check."""
+"""Figures of identification.
+
+Bode plot of an FRF and fitted models (Fig. 3.4, 3.6), GA convergence (Fig. 3.14), triangle
+response and hysteresis loop, measured vs model (Fig. 3.15, 3.16), model validation (Fig. 3.7)
+and the feedforward check.
+"""
 
 from __future__ import annotations
 

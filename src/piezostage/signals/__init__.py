@@ -1,5 +1,7 @@
-"""Test and reference signals of the thesis (chirp, triangle, staircase, sine, step) and a
-random-phase multisine."""
+"""Test and reference signals.
+
+The thesis's chirp, triangle, staircase, sine and step, and a random-phase multisine.
+"""
 
 from ._signals import Signal, log_chirp, multisine, sine, staircase, step, triangle
 
