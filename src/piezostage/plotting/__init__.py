@@ -13,39 +13,18 @@ Examples
 ('Figure', 'png')
 """
 
-from . import _control
-from ._common import save_figure
-from ._control import *  # noqa: F403  (plot_tracking, plot_zpetc_bode: see _control.__all__)
-from ._design import plot_convergence, plot_hinge_models, plot_load_line
-from ._fem import (
-    plot_fem_comparison,
-    plot_fem_convergence,
-    plot_fem_frf,
-    plot_fem_modes,
-    plot_fem_static,
-)
-from ._identification import (
-    plot_bode,
-    plot_bouc_wen_identification,
-    plot_feedforward,
-    plot_validation,
-)
-from ._stage import plot_demo
+from . import _control, _design, _fem, _identification, _stage
+from ._common import save_figure as save_figure
+from ._control import *  # noqa: F403
+from ._design import *  # noqa: F403
+from ._fem import *  # noqa: F403
+from ._identification import *  # noqa: F403
+from ._stage import *  # noqa: F403
 
-__all__ = [
-    "plot_bode",
-    "plot_bouc_wen_identification",
-    "plot_convergence",
-    "plot_demo",
-    "plot_feedforward",
-    "plot_fem_comparison",
-    "plot_fem_convergence",
-    "plot_fem_frf",
-    "plot_fem_modes",
-    "plot_fem_static",
-    "plot_hinge_models",
-    "plot_load_line",
-    "plot_validation",
-    "save_figure",
-    *_control.__all__,  # the control figures' module is maintained with the control package
-]
+# every plot function of every module (their own __all__ lists them, so a module that gains a
+# figure exports it here without an edit): plot_bode, plot_bouc_wen_identification,
+# plot_convergence, plot_demo, plot_feedforward, plot_fem_comparison, plot_fem_convergence,
+# plot_fem_frf, plot_fem_modes, plot_fem_static, plot_hinge_models, plot_load_line,
+# plot_tracking, plot_validation, plot_zpetc_bode, ...
+__all__ = sorted({"save_figure", *_control.__all__, *_design.__all__, *_fem.__all__,
+                  *_identification.__all__, *_stage.__all__})
