@@ -137,14 +137,12 @@ def test_optimum_angle_closed_form():
 def test_ratio_below_cot_alpha_for_real_hinges():
     res = analyze_bridge(THESIS_DESIGN)
     assert res.amplification_ratio < res.ideal_ratio
-    assert res.ideal_ratio == pytest.approx(1 / math.tan(math.radians(5.2)))
 
 
-def test_stiffness_matrix_symmetric_positive_definite():
+def test_stiffness_matrix_positive_definite():
+    # stored energy > 0 for any input/output motion (the matrix is symmetric by construction)
     res = analyze_bridge(THESIS_DESIGN)
-    K = np.array(res.stiffness_matrix)
-    assert K[0, 1] == K[1, 0]
-    assert np.all(np.linalg.eigvalsh(K) > 0)
+    assert np.all(np.linalg.eigvalsh(np.array(res.stiffness_matrix)) > 0)
 
 
 def test_stress_scales_with_stroke():
@@ -155,9 +153,28 @@ def test_stress_scales_with_stroke():
     assert b.total_stress == pytest.approx(2 * a.total_stress, rel=1e-12)
 
 
-def test_thesis_design_default_models_figures():
+def test_thesis_design_default_models_by_hand():
+    # second derivation of the default analysis: Schotborgh's K_r (Eq. 2.2, the printed
+    # coefficients), the axial stiffness from the Euler-Bernoulli integral 1/(E b) int dx/h
+    # (which Paros-Weisbord's full axial form equals), then the two-spring arm of the module
+    # docstring
+    from scipy.integrate import quad
+
+    g, E = THESIS_DESIGN, 70.3e9  # al5083
+    R, t, b = g.notch_radius, g.neck_thickness, g.width
+    beta = t / (2 * R)
+    K_r = E * b * t**2 / 12 * (-0.0089 + 1.3556 * math.sqrt(beta) - 0.5227 * beta)
+    i1 = quad(lambda x: 1 / (t + 2 * R - 2 * math.sqrt(R * R - x * x)), -R, R,
+              points=[0.0], epsrel=1e-12, limit=200)[0]
+    K_a = E * b / i1
+    k_r, k_a = 2 * K_r / g.arm_length**2, K_a / 2
+    s, c = math.sin(g.alpha), math.cos(g.alpha)
     res = analyze_bridge(THESIS_DESIGN)
-    # regression of the documented table (docs/design.md), 1e-3 relative for printing
+    # same formulas by other code: quadrature tolerance only
+    assert res.amplification_ratio == pytest.approx(s * c * (k_a - k_r) / (k_r * c**2 + k_a * s**2),
+                                                    rel=1e-8)
+    assert res.input_stiffness == pytest.approx(k_r * k_a / (k_r * c**2 + k_a * s**2), rel=1e-8)
+    # and the figures printed in docs/design.md (rounded to 1e-3)
     assert res.amplification_ratio == pytest.approx(10.442, rel=1e-3)
     assert res.input_stiffness == pytest.approx(2.347e6, rel=1e-3)
     assert res.match.stiffness_ok

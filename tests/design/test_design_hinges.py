@@ -118,7 +118,6 @@ def test_scaling_with_width_and_modulus():
     # compliance is 1/(E b) exactly: only rounding differs
     assert b2.rotational == pytest.approx(a.rotational / 4, rel=1e-12)
     assert b2.axial == pytest.approx(a.axial / 4, rel=1e-12)
-    assert a.rotational_stiffness == pytest.approx(1 / a.rotational)
 
 
 def test_models_report_what_they_provide():

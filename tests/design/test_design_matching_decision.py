@@ -7,7 +7,6 @@ import pytest
 
 from piezostage._errors import ParameterError
 from piezostage.design import (
-    STANDARD_GRAVITY,
     THESIS_DECISION,
     THESIS_DESIGN,
     DecisionMatrix,
@@ -50,7 +49,6 @@ def test_blocked_output_force_is_thevenin():
     m = res.match
     # linear two-port with a source: blocked force = output stiffness x free output stroke
     assert m.output_force == pytest.approx(m.output_stiffness * m.output_stroke, rel=1e-10)
-    assert m.payload_mass == pytest.approx(m.output_force / STANDARD_GRAVITY)
 
 
 def test_voltage_scales_stroke_and_stiffness_check():

@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from piezostage.cli._main import main
+from piezostage.design import THESIS_DESIGN, get_material, get_stack
+from piezostage.fem import static_analysis
 
 
 def _json(capsys, argv):
@@ -25,8 +27,12 @@ def test_static_json_keys(capsys):
     # SI: metres and pascals; the thesis design at 120 V moves each input block ~10 um
     assert 5e-6 < d["input_displacement"] < 15e-6
     assert 20e6 < d["max_von_mises"] < 80e6
-    assert d["amplification_ratio"] == pytest.approx(d["output_displacement"]
-                                                     / d["input_displacement"], rel=1e-12)
+    # the command passes the library's figures through; its mm -> m conversion changes the
+    # last bit of the geometry, and gmsh's mesh with it: measured 9e-7, so 1e-5
+    lib = static_analysis(THESIS_DESIGN, get_material("al5083"), get_stack("pst150-10x10-20"),
+                          mesh_size_factor=2.0)
+    assert d["amplification_ratio"] == pytest.approx(lib.amplification_ratio, rel=1e-5)
+    assert d["input_stiffness"] == pytest.approx(lib.input_stiffness, rel=1e-5)
 
 
 def test_static_text_and_plot(capsys, tmp_path):
@@ -50,7 +56,11 @@ def test_harmonic_json(capsys):
                        "--n-frequencies", "31", "--modes", "4", "--match-identified"])
     assert len(d["frequency"]) == len(d["magnitude"]) == len(d["phase"]) == 31
     assert d["frequency"][0] == 0.0 and d["frequency"][-1] == pytest.approx(150.0)
-    assert d["magnitude"][0] == pytest.approx(d["static_gain"], rel=1e-8)
+    # H(0) against the static analysis's closing per volt (another solve; the mesh differs
+    # in the last bit of the geometry as in test_static_json_keys: 1e-5)
+    lib = static_analysis(THESIS_DESIGN, get_material("al5083"), get_stack("pst150-10x10-20"),
+                          mesh_size_factor=2.0)
+    assert d["magnitude"][0] == pytest.approx(lib.output_closing / lib.voltage, rel=1e-5)
     # a payload only adds mass: same static gain, working mode at the identified resonance
     assert d["matched_magnitude"][0] == pytest.approx(d["magnitude"][0], rel=1e-8)
     assert min(abs(f / d["identified_frequency"] - 1)

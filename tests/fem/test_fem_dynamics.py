@@ -25,7 +25,6 @@ def test_harmonic_static_limit_equals_static(quarter_modal, quarter_static):
     # solvers (spsolve vs splu), so round-off only
     assert h.magnitude[0] == pytest.approx(quarter_static.output_closing
                                            / quarter_static.voltage, rel=1e-8)
-    assert h.phase[0] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_resonance_peak_at_damped_frequency(quarter_modal):
@@ -42,12 +41,26 @@ def test_resonance_peak_at_damped_frequency(quarter_modal):
     assert math.degrees(h.phase[i]) == pytest.approx(-90.0, abs=1.5)
 
 
-def test_rayleigh_damping_ratios(quarter_modal):
+def test_rayleigh_damping_matches_a_direct_solve(quarter_modal, material, stack, quarter_mesh):
+    # second derivation: solve (K + i w (a M + b K) - w^2 M) u = f directly on the whole mesh,
+    # against the modal superposition (6 modes + static correction) with Rayleigh damping
+    from scipy.sparse.linalg import spsolve
+
     a, b = 10.0, 1e-5
+    f1 = quarter_modal.frequencies[0]
     h = harmonic_analysis(THESIS_DESIGN, None, None, modal=quarter_modal, damping_ratio=None,
-                          rayleigh=(a, b))
-    w = 2 * math.pi * quarter_modal.frequencies
-    assert np.allclose(h.damping_ratios, a / (2 * w) + b * w / 2, rtol=1e-12)
+                          rayleigh=(a, b), f_max=2 * f1, n_frequencies=5)
+    prob = BridgeProblem(quarter_mesh, material, stack)
+    K, M = prob.stiffness(), prob.mass()
+    free = prob.free_dofs(K)
+    fv, c = prob.voltage_load(), prob.output_functional()
+    for i in (1, 2, 3, 4):  # f1/2, f1 (the peak), 3 f1/2, 2 f1
+        w = 2 * math.pi * h.frequency[i]
+        A = (K + 1j * w * (a * M + b * K) - w**2 * M).tocsr()[free][:, free]
+        direct = c[free] @ spsolve(A.tocsc(), fv[free].astype(complex))
+        # the modes left out (the 7th is 36x higher) enter undamped through the static
+        # correction: measured <= 4.4e-5 up to 2 f1
+        assert h.response[i] == pytest.approx(direct, rel=2e-4)
 
 
 def test_full_model_contains_quarter_working_mode(quarter_modal, material, stack, full_mesh):

@@ -138,8 +138,15 @@ def test_neck_elements_are_at_most_t_over_8(quarter_mesh):
 
 def test_rectangle_mesh_counts():
     fm = mesh_rectangle(0.02, 0.01, size=2.5e-3)
-    assert fm.n_nodes == fm.mesh.doflocs.shape[1]
-    assert np.all(fm.region == 0)
+    tri = fm.mesh.t[:3]
+    V = np.unique(tri).size
+    edges = {tuple(sorted(e)) for k in range(3) for e in zip(tri[k], tri[(k + 1) % 3], strict=True)}
+    F = tri.shape[1]
+    # a triangulated disc: Euler's V - E + F = 1; a quadratic mesh has a node per vertex and
+    # per edge
+    assert V - len(edges) + F == 1
+    assert fm.n_nodes == V + len(edges) and fm.n_elements == F
+    assert np.all(fm.region == 0)  # one region: the mechanism
 
 
 def test_meshing_prints_nothing(capfd):

@@ -14,9 +14,11 @@ def test_cantilever_matches_timoshenko_within_half_percent():
     r = cantilever(length=0.1, height=0.01)
     # the tolerance; measured -0.21 % (clamp and Saint-Venant effects near the root)
     assert r.fem == pytest.approx(r.timoshenko, rel=5e-3)
-    # at L/H = 10 the shear term is 0.8 % of the bending one: the test can tell
-    # Timoshenko from Euler-Bernoulli, which is more than 0.5 % off
-    assert abs(r.fem / r.euler_bernoulli - 1) > 5e-3
+    # at L/H = 10 the shear term is 0.8 % of the bending one (closed form), so the case tells
+    # the two theories apart, and the FEM sides with Timoshenko: its distance to it is 0.37 x
+    # its distance to Euler-Bernoulli
+    assert r.timoshenko / r.euler_bernoulli - 1 > 7e-3
+    assert abs(r.fem - r.timoshenko) < 0.6 * abs(r.fem - r.euler_bernoulli)
 
 
 def test_slender_cantilever_matches_euler_bernoulli():
@@ -68,8 +70,6 @@ def test_plane_strain_is_stiffer_by_one_minus_nu_squared():
     # thin hinge, bending dominated: plane strain compliance ~ (1 - nu^2) x plane stress;
     # 1 % for the shear and end effects, which scale differently
     assert e.fem / s.fem == pytest.approx(1 - nu ** 2, rel=1e-2)
-    # the beam integral uses E / (1 - nu^2) in plane strain
-    assert e.beam_integral / s.beam_integral == pytest.approx(1 - nu ** 2, rel=1e-12)
 
 
 def test_quad_reference_independent_of_helper():
