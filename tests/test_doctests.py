@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 MODULES = [
+    "piezostage._json",
     "piezostage.data._records",
     "piezostage.design._bridge",
     "piezostage.design._decision",

@@ -14,6 +14,24 @@ def jsonable(obj: Any) -> Any:
     """Convert numpy scalars/arrays, tuples and complex numbers to JSON-able values.
 
     Non-finite floats become ``None`` (JSON has no NaN); complex numbers become ``[re, im]``.
+
+    Parameters
+    ----------
+    obj : object
+        A value, or dicts, lists and tuples of values, as the result objects' ``as_dict`` and
+        ``summary`` methods return them (SI units).
+
+    Returns
+    -------
+    object
+        The same structure made of dicts (string keys), lists, str, int, float and None.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from piezostage._json import jsonable
+    >>> jsonable({"f": np.array([1.0, np.nan]), "h": 2 + 1j, 3: np.int64(4)})
+    {'f': [1.0, None], 'h': [2.0, 1.0], '3': 4}
     """
     if isinstance(obj, dict):
         return {str(k): jsonable(v) for k, v in obj.items()}
