@@ -16,6 +16,7 @@ import pytest
 MODULES = [
     "piezostage._json",
     "piezostage.data._records",
+    "piezostage.design",
     "piezostage.design._bridge",
     "piezostage.design._decision",
     "piezostage.design._hinges",
