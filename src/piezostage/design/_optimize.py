@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._errors import ParameterError
+from .._ga import run_ga
 from .._validate import check_choice, check_integer, check_positive, check_range
 from ._bridge import (
     DEFAULT_AXIAL_MODEL,
@@ -55,6 +56,15 @@ class DesignBounds:
 
     The thesis's Eq. (2.22) bounds R, t, b and alpha; it prints none for l_a, whose optimum (30 mm)
     we take as the upper bound, with 10 mm as the lower one.
+
+    Attributes
+    ----------
+    notch_radius, neck_thickness, width : (float, float)
+        (low, high) of R, t and b, m.
+    alpha : (float, float)
+        (low, high) of the arm angle, rad, below pi/2.
+    arm_length : (float, float)
+        (low, high) of l_a, m.
     """
 
     notch_radius: tuple[float, float] = (2e-3, 6e-3)
@@ -74,10 +84,12 @@ class DesignBounds:
 
     @property
     def lower(self) -> np.ndarray:
+        """Lower bounds in the order of ``VARIABLES`` (SI, rad)."""
         return np.array([getattr(self, n)[0] for n in VARIABLES])
 
     @property
     def upper(self) -> np.ndarray:
+        """Upper bounds in the order of ``VARIABLES`` (SI, rad)."""
         return np.array([getattr(self, n)[1] for n in VARIABLES])
 
 
@@ -120,10 +132,18 @@ class OptimizationResult:
 
     @property
     def amplification_ratio(self) -> float:
+        """Amplification ratio of the GA's best design."""
         return self.analysis.amplification_ratio
 
     def as_dict(self) -> dict:
-        """JSON-ready result (SI units)."""
+        """JSON-ready result (SI units).
+
+        Returns
+        -------
+        dict
+            ``amplification_ratio``, ``best`` (:meth:`BridgeAnalysis.as_dict`), ``margins``,
+            ``history`` (lists), ``polish`` and ``settings``.
+        """
         return {
             "amplification_ratio": self.analysis.amplification_ratio,
             "best": self.analysis.as_dict(),
@@ -209,6 +229,7 @@ def optimize_bridge(material: Material | str = "al5083",
     Parameters
     ----------
     material, stack : Material/StackActuator or str
+        Mechanism material and piezo stack (objects or built-in names).
     seed : int
         Seed of the GA: same seed, same result.
     population : int
@@ -224,6 +245,7 @@ def optimize_bridge(material: Material | str = "al5083",
     min_output_stroke : float
         If > 0, require the output stroke at full voltage to reach this, m (2.2: 200e-6).
     bounds : DesignBounds
+        Box bounds of the design variables (SI, rad).
     polish : bool
         Run the SLSQP polish from the GA's best.
     progress : callable, optional
@@ -232,14 +254,22 @@ def optimize_bridge(material: Material | str = "al5083",
     Returns
     -------
     OptimizationResult
-    """
-    from pymoo.algorithms.soo.nonconvex.ga import GA
-    from pymoo.core.callback import Callback
-    from pymoo.core.problem import Problem
-    from pymoo.operators.crossover.sbx import SBX
-    from pymoo.operators.mutation.pm import PM
-    from pymoo.optimize import minimize
+        Best feasible design, its analysis and constraint margins, the GA history, the polish.
 
+    Raises
+    ------
+    ParameterError
+        A setting out of range, or no feasible design among those evaluated.
+
+    Examples
+    --------
+    A short run (the thesis's is ``population=200, generations=20``):
+
+    >>> from piezostage.design import optimize_bridge
+    >>> res = optimize_bridge(seed=0, population=40, generations=5)
+    >>> res.amplification_ratio > 5, res.margins["stress"]["margin"] >= 0
+    (True, True)
+    """
     seed = check_integer("seed", seed, low=0, high=2**32 - 1)
     population = check_integer("population", population, low=4)
     generations = check_integer("generations", generations, low=1)
@@ -255,39 +285,31 @@ def optimize_bridge(material: Material | str = "al5083",
                     safety_factor=safety_factor, min_output_stroke=min_output_stroke,
                     t_over_r=tr_range)
 
-    class _Problem(Problem):
-        def __init__(self) -> None:
-            super().__init__(n_var=5, n_obj=1, n_ieq_constr=ev.n_constraints,
-                             xl=bounds.lower, xu=bounds.upper, elementwise=False)
-
-        def _evaluate(self, X, out, *args, **kwargs):
-            ratio, G, _ = ev(X)
-            out["F"] = -ratio[:, None]
-            out["G"] = G
-
     hist: dict[str, list] = {"generation": [], "evaluations": [], "best_ratio": [],
                              "mean_ratio": [], "feasible": []}
 
-    class _History(Callback):
-        def notify(self, algorithm):
-            pop = algorithm.pop
-            F = pop.get("F")[:, 0]
-            feas = pop.get("CV")[:, 0] <= 0
-            opt = algorithm.opt
-            best = -float(opt.get("F")[0, 0]) if opt is not None and opt.get("CV")[0, 0] <= 0 \
-                else math.nan
-            hist["generation"].append(int(algorithm.n_gen))
-            hist["evaluations"].append(int(algorithm.evaluator.n_eval))
-            hist["best_ratio"].append(best)
-            hist["mean_ratio"].append(float(-F[feas].mean()) if feas.any() else math.nan)
-            hist["feasible"].append(int(feas.sum()))
-            if progress is not None:
-                progress(algorithm.n_gen, generations)
+    def objective(X):
+        ratio, G, _ = ev(X)
+        return -ratio, G  # pymoo minimises
 
-    algorithm = GA(pop_size=population, crossover=SBX(prob=crossover, eta=15),
-                   mutation=PM(eta=20), eliminate_duplicates=True)
-    res = minimize(_Problem(), algorithm, ("n_gen", generations), seed=seed,
-                   callback=_History(), verbose=False)
+    def record(algorithm):
+        pop = algorithm.pop
+        F = pop.get("F")[:, 0]
+        feas = pop.get("CV")[:, 0] <= 0
+        opt = algorithm.opt
+        best = -float(opt.get("F")[0, 0]) if opt is not None and opt.get("CV")[0, 0] <= 0 \
+            else math.nan
+        hist["generation"].append(int(algorithm.n_gen))
+        hist["evaluations"].append(int(algorithm.evaluator.n_eval))
+        hist["best_ratio"].append(best)
+        hist["mean_ratio"].append(float(-F[feas].mean()) if feas.any() else math.nan)
+        hist["feasible"].append(int(feas.sum()))
+        if progress is not None:
+            progress(algorithm.n_gen, generations)
+
+    res = run_ga(objective, lower=bounds.lower, upper=bounds.upper, population=population,
+                 generations=generations, crossover=crossover, seed=seed,
+                 n_constraints=ev.n_constraints, on_generation=record)
     if res.X is None or res.CV is None or float(np.ravel(res.CV)[0]) > 0:
         raise ParameterError("generations", generations,
                              "enough generations (or population) to find a feasible design; "
