@@ -2,6 +2,7 @@
 function, determinism, saturation without windup."""
 
 import dataclasses
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ from piezostage.control import (
     run_closed_loop,
     track,
 )
+from piezostage.runtime import controller_params
 from piezostage.stage import StageParameters, VirtualStage
 from piezostage.stage._kernel import (
     P_ADC_LSB,
@@ -70,18 +72,12 @@ def test_loop_is_the_discrete_closed_loop_when_linear(method, with_notch):
     settings = LoopSettings(pi=pi, notches=notches, u_min=-1e9, u_max=1e9)
     t = np.arange(5000) * 1e-4
     r = 50e-6 * (t >= 0.01) + 20e-6 * np.sin(2 * np.pi * 7 * t)
-    ff = 3.0 * (t >= 0.2)  # a feedforward voltage step too
-    _, y_true, _ = run_closed_loop(lin, r, ff, settings)
+    # the PI alone needs only the loop settings of a design
+    design = SimpleNamespace(settings=settings, shaper=None, plant_source="test",
+                             hysteresis_source="none", pi=SimpleNamespace(method="manual"))
+    y_true = run_closed_loop(lin, r, controller_params(design, "pi")).y_true
     num, den = closed_loop(lin.plant(), pi, notches=notches)
-    # y = G_cl r + P N / (1 + N C P) ff; the second term from the same polynomials
-    from piezostage.control._discrete import discrete_plant, poly_add
-
-    pn, pd = discrete_plant(lin.plant(), 1e-4)
-    nn, nd = (notches[0].b, notches[0].a) if notches else (np.array([1.0]), np.array([1.0]))
-    cn, cd = np.convolve(pi.num, nn), np.convolve(pi.den, nd)
-    den_ff = poly_add(np.convolve(pd, cd), np.convolve(pn, cn))
-    num_ff = np.convolve(np.convolve(pn, nn), pi.den)
-    y_ref = scipy.signal.lfilter(num, den, r) + scipy.signal.lfilter(num_ff, den_ff, ff)
+    y_ref = scipy.signal.lfilter(num, den, r)
     # modal-form kernel vs transfer-function route: ~1e-5 relative (c2d round-off, see
     # test_control_discrete), against signals of 70 um
     np.testing.assert_allclose(y_true, y_ref, atol=1e-5 * 70e-6)

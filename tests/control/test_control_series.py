@@ -10,13 +10,13 @@ from piezostage import ParameterError
 from piezostage.control import (
     DiscretePI,
     LoopSettings,
-    SeriesInverse,
     design_tracking,
     run_closed_loop,
     thesis_reference,
     track,
 )
 from piezostage.hysteresis import invert_bouc_wen
+from piezostage.runtime import controller_params
 
 
 def _x_target(design, stage, r):
@@ -25,17 +25,17 @@ def _x_target(design, stage, r):
 
 
 def test_in_loop_inverse_is_the_offline_inverse(stage, design):
-    # with the PI switched off the series loop commands exactly the offline inverse (a second
-    # implementation of the same solve): equal to round-off, play and clamping included
+    # with the PI switched off the C runtime's series inverse commands exactly the offline
+    # numba inverse (a second implementation of the same solve, in another language): equal to
+    # round-off, play and clamping included
     p = stage.params
     r = thesis_reference("sine", duration=1.0).values
     x_ff = _x_target(design, stage, r)
     off = DiscretePI(kp=0.0, ki=0.0, sample_time=p.sample_time, method="tustin", w1=0.5, w0=0.5)
     settings = LoopSettings(pi=off, anti_windup="none", tracking_time=1.0,
                             u_min=p.voltage_min, u_max=p.voltage_max)
-    inv = SeriesInverse(params=design.hysteresis, play=design.hysteresis_play,
-                        h0=design.hysteresis_rest_state, q0=p.voltage_min, gain=1e-6)
-    u_series, _, _ = run_closed_loop(stage, r, x_ff, settings, seed=0, series_inverse=inv)
+    bare = dataclasses.replace(design, settings=settings, shaper=None)
+    u_series = run_closed_loop(stage, r, controller_params(bare, "pi+ff"), seed=0).u
     u_offline = invert_bouc_wen(x_ff, design.hysteresis, h0=design.hysteresis_rest_state,
                                 u0=p.voltage_min, play=design.hysteresis_play,
                                 u_min=p.voltage_min, u_max=p.voltage_max)

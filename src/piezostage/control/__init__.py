@@ -10,7 +10,7 @@ from ._discrete import (
     notch,
     resonance_notches,
 )
-from ._loop import ANTI_WINDUP, LoopSettings, SeriesInverse, run_closed_loop
+from ._loop import ANTI_WINDUP, LoopRun, LoopSettings, run_closed_loop
 from ._pi import FOPDT, PIDesign, check_plant, fopdt_tangent, spec_pi, thesis_pi, ziegler_nichols_pi
 from ._shaper import SHAPERS, InputShaper, input_shaper, lightly_damped_pair, residual_vibration
 from ._tracking import (
@@ -40,10 +40,10 @@ __all__ = [
     "ZPETC",
     "DiscretePI",
     "InputShaper",
+    "LoopRun",
     "LoopSettings",
     "Notch",
     "PIDesign",
-    "SeriesInverse",
     "TrackingDesign",
     "TrackingMetrics",
     "TrackingResult",

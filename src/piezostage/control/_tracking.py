@@ -22,12 +22,12 @@ import numpy as np
 
 from .._errors import DataFileError, ParameterError
 from .._validate import check_choice, check_positive, check_range
-from ..hysteresis import BoucWenParameters, bouc_wen_response, exercised_state, invert_bouc_wen
+from ..hysteresis import BoucWenParameters, bouc_wen_response, exercised_state
 from ..metrics import max_abs_error, rms_error, steady_state_error, vaf
 from ..signals import Signal, sine, staircase
 from ..stage import VirtualStage
 from ._discrete import Notch, closed_loop, discretize_pi
-from ._loop import LoopSettings, SeriesInverse, run_closed_loop
+from ._loop import LoopSettings, run_closed_loop
 from ._pi import PIDesign, check_plant, spec_pi
 from ._shaper import SHAPERS, InputShaper, input_shaper, lightly_damped_pair
 from ._zpetc import ZPETC, zpetc
@@ -296,7 +296,7 @@ class TrackingDesign:
         (None: off); PI alone always gets the raw reference.
     feedforward_structure : {"series", "parallel"}
         Where the Bouc-Wen inverse sits: ``"series"``, between the PI and the amplifier, its
-        model state following the commanded voltage (:class:`SeriesInverse`; the PI then
+        model state following the commanded voltage (the PI then
         works on a linearised actuator); ``"parallel"``, its voltage for the reference alone
         added to the PI output.
     resonance_frequency : float or None
@@ -478,9 +478,12 @@ class TrackingResult:
     r : ndarray
         Reference, m.
     r_loop : ndarray
-        Reference the loop received (after the shaper and ZPETC, when on), m.
+        Reference the loop received (after the shaper and ZPETC, when on, and the learned
+        feedforward), m: the C runtime's internal loop reference.
     u_ff : ndarray
-        Feedforward voltage, V.
+        Feedforward voltage, V: parallel, the inverse's voltage added to the PI output;
+        series, the voltage the inverse gives for the feedforward target alone (the PI
+        output set to 0) from its model state at that sample; 0 without feedforward.
     u : ndarray
         Stack voltage, V.
     y : ndarray
@@ -490,6 +493,8 @@ class TrackingResult:
     controller : str
     metrics : TrackingMetrics
     seed : int
+    u_command : ndarray or None
+        The controller's command before DAC and amplifier, V.
     """
 
     t: np.ndarray
@@ -502,6 +507,7 @@ class TrackingResult:
     controller: str
     metrics: TrackingMetrics
     seed: int
+    u_command: np.ndarray | None = None
 
 
 def stroke_limits(stage: VirtualStage) -> tuple[float, float]:
@@ -520,6 +526,7 @@ def track(
     seed: int = 0,
     check_stroke: bool = True,
     progress=None,
+    learned: np.ndarray | None = None,
 ) -> TrackingResult:
     """Run one architecture on the virtual stage at its sample rate.
 
@@ -536,6 +543,15 @@ def track(
     check_stroke : bool
         Refuse a reference outside the stage's stroke (:func:`stroke_limits`). Turn off only
         to study saturation on purpose.
+    progress : callable, optional
+        ``progress(done, total)`` after each block of samples.
+    learned : array_like, optional
+        Learned feedforward (e.g. from ILC), m, of the reference's length: added to the loop
+        reference after the input shaper and the ZPETC (so with feedforward it also enters the
+        inverse's target); ``TrackingResult.r_loop`` includes it.
+
+    The controller is the C runtime (:mod:`piezostage.runtime`), called once per sample by
+    the compiled loop against the virtual stage (:func:`run_closed_loop`).
     """
     check_choice("controller", controller, CONTROLLERS)
     stage = stage if stage is not None else VirtualStage()
@@ -556,37 +572,22 @@ def track(
             raise ParameterError("reference", bad, f"[{lo:g}, {hi:g}] m (the stage's stroke, "
                                  f"{hi * 1e6:.4g} um at {p.voltage_max:g} V)", unit="m")
     design = design if design is not None else design_tracking(stage)
-    use_ff = "ff" in controller.split("+")
-    use_zpetc = "zpetc" in controller.split("+")
-    # the shaper is a reference prefilter of the feedforward architectures, like ZPETC;
-    # PI alone stays the feedback-only baseline of Fig. 3.22
-    shaped = design.shaper is not None and (use_ff or use_zpetc)
-    r_in = design.shaper.apply(r) if shaped else r
-    lead = design.shaper.advance_steps if shaped else 0
-    if use_zpetc:
-        r_loop = (design.zpetc_ff if use_ff else design.zpetc_pi).apply(r_in)
-    else:
-        r_loop = r_in.copy()
-    series = None
-    if use_ff:
-        bw, h0 = design.hysteresis, design.hysteresis_rest_state
-        # positions are measured from the rest state: x_h(rest) = d u_min - h0
-        x_ff = r_loop * design.feedforward_scale + bw.d * p.voltage_min - h0
-        u_ff = invert_bouc_wen(x_ff, bw, h0=h0, u0=p.voltage_min, play=design.hysteresis_play,
-                               u_min=p.voltage_min, u_max=p.voltage_max)
-        if design.feedforward_structure == "series":
-            series = SeriesInverse(params=bw, play=design.hysteresis_play, h0=h0,
-                                   q0=p.voltage_min,
-                                   gain=design.feedforward_scale * design.feedforward_gain)
-    else:
-        u_ff = np.zeros_like(r)
-    u, y_true, y_meas = run_closed_loop(stage, r_loop, u_ff if series is None else x_ff,
-                                        design.settings, seed=seed, series_inverse=series,
-                                        progress=progress)
+    if learned is not None:
+        learned = np.ascontiguousarray(learned, dtype=float)
+        if learned.shape != r.shape or not np.all(np.isfinite(learned)):
+            raise ParameterError("learned", f"array of shape {learned.shape}",
+                                 f"a finite 1-D array of the reference's length {r.size} (m)")
+    from ..runtime import controller_params
+
+    params = controller_params(design, controller, learned=learned)
+    use_ff_or_zpetc = controller != "pi"
+    lead = design.shaper.advance_steps if design.shaper is not None and use_ff_or_zpetc else 0
+    run = run_closed_loop(stage, r, params, seed=seed, progress=progress)
+    u, y_true, y_meas = run.u, run.y_true, run.y_meas
     t = np.arange(r.size) * p.sample_time
-    return TrackingResult(t=t, r=r, r_loop=r_loop, u_ff=u_ff, u=u, y=y_meas, y_true=y_true,
-                          controller=controller,
+    return TrackingResult(t=t, r=r, r_loop=run.r_loop, u_ff=run.u_ff, u=u, y=y_meas,
+                          y_true=y_true, controller=controller,
                           metrics=tracking_metrics(
                               t, r, y_meas, y_true, lead_steps=lead,
                               resonance_frequency=design.resonance_frequency),
-                          seed=int(seed))
+                          seed=int(seed), u_command=run.u_command)

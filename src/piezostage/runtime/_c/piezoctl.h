@@ -133,7 +133,8 @@ typedef struct piezoctl_signals {
     double r;                /* reference sample k (r_ahead delayed by the preview), m */
     double r_loop;           /* loop reference after shaper, ZPETC and learned table, m */
     double x_ff;             /* hysteretic displacement target of the feedforward, m */
-    double u_ff;             /* feedforward voltage for x_ff alone (0 without), V */
+    double u_ff;             /* feedforward voltage for x_ff alone (0 without), V; in the
+                                state, series: 0 (piezoctl_signals computes it) */
     double u_unlimited;      /* controller output before the limiter, V */
     double u;                /* command returned, V */
 } piezoctl_signals_t;
@@ -148,8 +149,13 @@ typedef struct piezoctl {
     double notch_s[PIEZOCTL_MAX_NOTCHES][2];
     /* reference delay line (r_ahead -> r) and shaper ring */
     double delay[PIEZOCTL_MAX_PREVIEW + 1];
+    int delay_pos;
     double ring[PIEZOCTL_MAX_SHAPER_TAPS];
     int ring_pos;
+    int n_sparse;            /* the shaper's non-zero taps */
+    int sparse_idx[PIEZOCTL_MAX_SHAPER_TAPS];
+    double sparse_val[PIEZOCTL_MAX_SHAPER_TAPS];
+    int learned_pos;
     /* ZPETC direct form I histories */
     double zx[PIEZOCTL_MAX_ZPETC];
     double zy[PIEZOCTL_MAX_ZPETC];
@@ -157,6 +163,7 @@ typedef struct piezoctl {
     double h, q, h_prev, q_prev;
     /* Prandtl-Ishlinskii play outputs */
     double pi_play[PIEZOCTL_MAX_PI_TERMS];
+    double pi_play_prev[PIEZOCTL_MAX_PI_TERMS];
     piezoctl_signals_t sig;
 } piezoctl_t;
 
@@ -167,6 +174,9 @@ int piezoctl_preview(const piezoctl_params_t *p);               /* samples of pr
 const char *piezoctl_strerror(int code);
 /* extra API */
 void piezoctl_signals(const piezoctl_t *c, piezoctl_signals_t *out);
+/* series feedforward: the voltage for the feedforward target alone (signals.u_ff, which the
+   step does not compute in series, to keep its time down); otherwise c->sig.u_ff */
+double piezoctl_series_feedforward(const piezoctl_t *c);
 int piezoctl_check(const piezoctl_params_t *p);                 /* init's checks alone */
 /* cdef-end */
 

@@ -1,0 +1,51 @@
+"""The C99 controller runtime (``piezoctl``): the controller `track` designs, as C sources
+shipped with the package, compiled on first use, run by the simulations (numba calls
+``piezoctl_step``) and written out by ``piezostage export`` for real-time loops.
+
+See ``docs/runtime.md``.
+"""
+
+from ._build import CFLAGS, c_sources, compile_c, library_path
+from ._params import (
+    ARCHITECTURES,
+    Controller,
+    ControllerParams,
+    controller_params,
+    params_fields,
+    strerror,
+)
+from ._replay import replay
+from ._runner import (
+    STOP_REASONS,
+    ComediSettings,
+    RunnerSettings,
+    RunResult,
+    comedi_available,
+    latency_summary,
+    run_baseline,
+    run_design,
+    write_run_log,
+)
+
+__all__ = [
+    "ARCHITECTURES",
+    "CFLAGS",
+    "STOP_REASONS",
+    "ComediSettings",
+    "Controller",
+    "ControllerParams",
+    "RunResult",
+    "RunnerSettings",
+    "c_sources",
+    "comedi_available",
+    "compile_c",
+    "controller_params",
+    "latency_summary",
+    "library_path",
+    "params_fields",
+    "replay",
+    "run_baseline",
+    "run_design",
+    "strerror",
+    "write_run_log",
+]

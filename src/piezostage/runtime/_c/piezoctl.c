@@ -1,0 +1,621 @@
+/*
+ * piezoctl: the piezostage tracking controller, C99 (see piezoctl.h for the equations).
+ *
+ * The Bouc-Wen functions below are the per-sample arithmetic of
+ * piezostage.hysteresis (_rate, bw_increment, play, hysteresis_step, inverse_voltage):
+ * Heun sub-steps in the input variable, Newton on the exact sub-stepped increment.
+ */
+#include "piezoctl.h"
+
+#include <math.h>
+
+/* ---------------------------------------------------------------- Bouc-Wen ------------ */
+
+typedef struct {
+    double d, alpha, beta, gamma, n, du_max, r;
+} bw_t;
+
+/* dh/du on a branch of direction s = sign(du) */
+static double bw_rate(const bw_t *b, double h, double s)
+{
+    double ah = fabs(h);
+    double p;
+    if (b->n == 1.0) {
+        return b->alpha * b->d - b->beta * s * h - b->gamma * ah;
+    }
+    p = pow(ah, b->n - 1.0);
+    return b->alpha * b->d - b->beta * s * p * h - b->gamma * p * ah;
+}
+
+/* new h after an input increment du (Heun sub-steps of at most du_max) */
+static double bw_increment(const bw_t *b, double h, double du)
+{
+    double s, k1, k2, step;
+    long m, i;
+    if (du == 0.0) {
+        return h;
+    }
+    s = du > 0.0 ? 1.0 : -1.0;
+    if (fabs(du) <= b->du_max) {
+        k1 = bw_rate(b, h, s);
+        return h + 0.5 * du * (k1 + bw_rate(b, h + du * k1, s));
+    }
+    m = (long)ceil(fabs(du) / b->du_max);
+    step = du / (double)m;
+    for (i = 0; i < m; ++i) {
+        k1 = bw_rate(b, h, s);
+        k2 = bw_rate(b, h + step * k1, s);
+        h = h + 0.5 * step * (k1 + k2);
+    }
+    return h;
+}
+
+/* play (backlash) operator of half-width r */
+static double play_op(double prev, double u, double r)
+{
+    if (u > prev + r) {
+        return u - r;
+    }
+    if (u < prev - r) {
+        return u + r;
+    }
+    return prev;
+}
+
+static void bw_step(const bw_t *b, double *h, double *q, double u)
+{
+    double qn = play_op(*q, u, b->r);
+    *h = bw_increment(b, *h, qn - *q);
+    *q = qn;
+}
+
+/* the voltage u with d u - h' = xd, h' the state after u from (h, q); see inverse_voltage */
+static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_lo, double u_hi)
+{
+    const double d = b->d, r = b->r;
+    double uk = (xd + h) / d;
+    double s, edge, bound, span, e, slope, dq, hb, res, hn, s2, jac, dq_new;
+    int it;
+    if (uk <= q + r && uk >= q - r) {
+        return uk;
+    }
+    s = uk > q + r ? 1.0 : -1.0;
+    edge = q + s * r;
+    bound = s > 0.0 ? u_hi : u_lo;
+    span = bound - edge;
+    if (s * span <= 0.0) {
+        return uk;
+    }
+    e = xd - (d * edge - h);
+    slope = d - bw_rate(b, h, s);
+    dq = slope > 1e-3 * d ? e / slope : e / d;
+    if (s * dq > s * span) {
+        hb = bw_increment(b, h, span);
+        res = d * bound - hb - xd;
+        if (s * res <= 0.0) {
+            return bound - res / d;
+        }
+        dq = 0.5 * span;
+    }
+    for (it = 0; it < 8; ++it) {
+        hn = bw_increment(b, h, dq);
+        res = d * (edge + dq) - hn - xd;
+        s2 = dq >= 0.0 ? 1.0 : -1.0;
+        jac = d - bw_rate(b, hn, s2);
+        if (jac < 1e-3 * d) {
+            jac = 1e-3 * d;
+        }
+        dq_new = dq - res / jac;
+        if (s * dq_new > s * span) {
+            dq_new = span;
+        } else if (s * dq_new < 0.0) {
+            dq_new = 0.0;
+        }
+        if (fabs(dq_new - dq) <= 1e-12 * (1.0 + fabs(edge))) {
+            return edge + dq_new;
+        }
+        dq = dq_new;
+    }
+    return edge + dq;
+}
+
+static bw_t bw_of(const piezoctl_params_t *p)
+{
+    bw_t b;
+    b.d = p->bw_d;
+    b.alpha = p->bw_alpha;
+    b.beta = p->bw_beta;
+    b.gamma = p->bw_gamma;
+    b.n = p->bw_n;
+    b.du_max = p->bw_du_max;
+    b.r = p->bw_play;
+    return b;
+}
+
+/* ------------------------------------------------------ Prandtl-Ishlinskii inverse ------ */
+
+/* u = u_offset + sum wp_j F_{rp_j}[z], z = sum ws_i dz(x - x_offset; rs_i); updates plays */
+static double pi_inverse(const piezoctl_params_t *p, double *plays, double x)
+{
+    double z = 0.0, u = p->pi_u_offset, xo = x - p->pi_x_offset, t;
+    int i;
+    for (i = 0; i < p->pi_n_deadzone; ++i) {
+        double r = p->pi_deadzone_thresholds[i];
+        if (r >= 0.0) {
+            t = xo - r > 0.0 ? xo - r : 0.0;
+        } else {
+            t = xo - r < 0.0 ? xo - r : 0.0;
+        }
+        z += p->pi_deadzone_weights[i] * t;
+    }
+    for (i = 0; i < p->pi_n_play; ++i) {
+        plays[i] = play_op(plays[i], z, p->pi_play_thresholds[i]);
+        u += p->pi_play_weights[i] * plays[i];
+    }
+    return u;
+}
+
+/* -------------------------------------------------------------------- checks ------------ */
+
+static int all_finite(const double *v, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (!isfinite(v[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* roots of 1 + a1 z^-1 + ... + a_{n-1} z^-(n-1) strictly inside the unit circle (Schur-Cohn
+   step-down: every reflection coefficient below 1 in magnitude) */
+static int poly_stable(const double *a, int n)
+{
+    double w[PIEZOCTL_MAX_ZPETC], t[PIEZOCTL_MAX_ZPETC];
+    int m, i;
+    if (n < 1 || n > PIEZOCTL_MAX_ZPETC) {
+        return 0;
+    }
+    for (i = 0; i < n; ++i) {
+        w[i] = a[i];
+    }
+    for (m = n - 1; m > 0; --m) {
+        double k = w[m] / w[0];
+        if (!(fabs(k) < 1.0)) {
+            return 0;
+        }
+        for (i = 0; i < m; ++i) {
+            t[i] = (w[i] - k * w[m - i]) / (1.0 - k * k);
+        }
+        for (i = 0; i < m; ++i) {
+            w[i] = t[i];
+        }
+    }
+    return 1;
+}
+
+static int shaper_on(const piezoctl_params_t *p) { return p->n_shaper_taps > 0; }
+static int zpetc_on(const piezoctl_params_t *p) { return p->n_zpetc_num > 0; }
+
+int piezoctl_preview(const piezoctl_params_t *p)
+{
+    if (p == 0) {
+        return -1;
+    }
+    return (shaper_on(p) ? p->shaper_advance : 0) + (zpetc_on(p) ? p->zpetc_preview : 0);
+}
+
+int piezoctl_check(const piezoctl_params_t *p)
+{
+    const double scalars[] = {
+        p ? p->sample_time : 0.0, p ? p->kp : 0.0, p ? p->ki1 : 0.0, p ? p->ki0 : 0.0,
+        p ? p->aw_gain : 0.0, p ? p->u_min : 0.0, p ? p->u_max : 0.0,
+        p ? p->ff_scale : 0.0, p ? p->ff_offset : 0.0, p ? p->series_gain : 0.0,
+        p ? p->bw_d : 0.0, p ? p->bw_alpha : 0.0, p ? p->bw_beta : 0.0, p ? p->bw_gamma : 0.0,
+        p ? p->bw_n : 0.0, p ? p->bw_du_max : 0.0, p ? p->bw_play : 0.0, p ? p->bw_h0 : 0.0,
+        p ? p->bw_q0 : 0.0, p ? p->pi_u_offset : 0.0, p ? p->pi_x_offset : 0.0};
+    int i, preview;
+    double sum;
+    if (p == 0) {
+        return PIEZOCTL_E_NULL;
+    }
+    if (!all_finite(scalars, (int)(sizeof scalars / sizeof scalars[0]))) {
+        return PIEZOCTL_E_NONFINITE;
+    }
+    if (p->n_notches >= 0 && p->n_notches <= PIEZOCTL_MAX_NOTCHES) {
+        for (i = 0; i < p->n_notches; ++i) {
+            if (!all_finite(p->notch_b[i], 3) || !all_finite(p->notch_a[i], 2)) {
+                return PIEZOCTL_E_NONFINITE;
+            }
+        }
+    }
+    if (p->n_shaper_taps > 0 && p->n_shaper_taps <= PIEZOCTL_MAX_SHAPER_TAPS
+        && !all_finite(p->shaper_taps, p->n_shaper_taps)) {
+        return PIEZOCTL_E_NONFINITE;
+    }
+    if (p->n_zpetc_num > 0 && p->n_zpetc_num <= PIEZOCTL_MAX_ZPETC
+        && p->n_zpetc_den > 0 && p->n_zpetc_den <= PIEZOCTL_MAX_ZPETC
+        && (!all_finite(p->zpetc_num, p->n_zpetc_num)
+            || !all_finite(p->zpetc_den, p->n_zpetc_den))) {
+        return PIEZOCTL_E_NONFINITE;
+    }
+    if (p->inverse_kind == PIEZOCTL_INV_PRANDTL_ISHLINSKII
+        && p->pi_n_play >= 0 && p->pi_n_play <= PIEZOCTL_MAX_PI_TERMS
+        && p->pi_n_deadzone >= 0 && p->pi_n_deadzone <= PIEZOCTL_MAX_PI_TERMS
+        && (!all_finite(p->pi_play_thresholds, p->pi_n_play)
+            || !all_finite(p->pi_play_weights, p->pi_n_play)
+            || !all_finite(p->pi_play_initial, p->pi_n_play)
+            || !all_finite(p->pi_deadzone_thresholds, p->pi_n_deadzone)
+            || !all_finite(p->pi_deadzone_weights, p->pi_n_deadzone))) {
+        return PIEZOCTL_E_NONFINITE;
+    }
+    if (p->n_learned > 0 && p->learned != 0 && !all_finite(p->learned, p->n_learned)) {
+        return PIEZOCTL_E_NONFINITE;
+    }
+    if (!(p->u_min < p->u_max)) {
+        return PIEZOCTL_E_LIMITS;
+    }
+    if (!(p->sample_time > 0.0)) {
+        return PIEZOCTL_E_SAMPLE_TIME;
+    }
+    if (p->kp < 0.0 || p->ki1 < 0.0 || p->ki0 < 0.0) {
+        return PIEZOCTL_E_GAIN;
+    }
+    if (p->anti_windup != PIEZOCTL_AW_NONE && p->anti_windup != PIEZOCTL_AW_BACK_CALCULATION
+        && p->anti_windup != PIEZOCTL_AW_CLAMPING) {
+        return PIEZOCTL_E_ANTI_WINDUP;
+    }
+    if (p->anti_windup == PIEZOCTL_AW_BACK_CALCULATION && !(p->aw_gain >= 0.0 && p->aw_gain <= 1.0)) {
+        return PIEZOCTL_E_ANTI_WINDUP;
+    }
+    if (p->n_notches < 0 || p->n_notches > PIEZOCTL_MAX_NOTCHES) {
+        return PIEZOCTL_E_NOTCH_COUNT;
+    }
+    for (i = 0; i < p->n_notches; ++i) {
+        double a1 = p->notch_a[i][0], a2 = p->notch_a[i][1];
+        if (!(fabs(a2) < 1.0 && fabs(a1) < 1.0 + a2)) {
+            return PIEZOCTL_E_NOTCH_UNSTABLE;
+        }
+    }
+    if (p->n_shaper_taps < 0 || p->n_shaper_taps > PIEZOCTL_MAX_SHAPER_TAPS) {
+        return PIEZOCTL_E_SHAPER;
+    }
+    if (shaper_on(p)) {
+        if (p->shaper_advance < 0 || p->shaper_advance >= p->n_shaper_taps) {
+            return PIEZOCTL_E_SHAPER;
+        }
+        sum = 0.0;
+        for (i = 0; i < p->n_shaper_taps; ++i) {
+            sum += p->shaper_taps[i];
+        }
+        if (!(fabs(sum - 1.0) <= 1e-9)) {  /* unit DC gain: a shaper must not scale */
+            return PIEZOCTL_E_SHAPER;
+        }
+    } else if (p->shaper_advance != 0) {
+        return PIEZOCTL_E_SHAPER;
+    }
+    if (p->n_zpetc_num < 0 || p->n_zpetc_num > PIEZOCTL_MAX_ZPETC) {
+        return PIEZOCTL_E_ZPETC;
+    }
+    if (zpetc_on(p)) {
+        if (p->n_zpetc_den < 1 || p->n_zpetc_den > PIEZOCTL_MAX_ZPETC
+            || p->zpetc_den[0] != 1.0 || p->zpetc_preview < 0) {
+            return PIEZOCTL_E_ZPETC;
+        }
+        if (!poly_stable(p->zpetc_den, p->n_zpetc_den)) {
+            return PIEZOCTL_E_ZPETC_UNSTABLE;
+        }
+    } else if (p->zpetc_preview != 0) {
+        return PIEZOCTL_E_ZPETC;
+    }
+    preview = piezoctl_preview(p);
+    if (preview < 0 || preview > PIEZOCTL_MAX_PREVIEW) {
+        return PIEZOCTL_E_PREVIEW;
+    }
+    if ((p->feedforward != PIEZOCTL_FF_NONE && p->feedforward != PIEZOCTL_FF_PARALLEL
+         && p->feedforward != PIEZOCTL_FF_SERIES)
+        || (p->inverse_kind != PIEZOCTL_INV_BOUC_WEN
+            && p->inverse_kind != PIEZOCTL_INV_PRANDTL_ISHLINSKII)
+        || p->series_gain < 0.0) {
+        return PIEZOCTL_E_FEEDFORWARD;
+    }
+    if (p->feedforward != PIEZOCTL_FF_NONE && p->inverse_kind == PIEZOCTL_INV_BOUC_WEN) {
+        double hs, slope;
+        if (!(p->bw_d > 0.0 && p->bw_alpha > 0.0 && p->bw_beta + p->bw_gamma > 0.0
+              && p->bw_n >= 1.0 && p->bw_du_max > 0.0 && p->bw_play >= 0.0)) {
+            return PIEZOCTL_E_BOUC_WEN;
+        }
+        /* physical (invertible) loop: dh/du < d on every reachable rising branch */
+        hs = pow(p->bw_alpha * p->bw_d / (p->bw_beta + p->bw_gamma), 1.0 / p->bw_n);
+        slope = p->bw_alpha * p->bw_d;
+        if (p->bw_alpha * p->bw_d + (p->bw_beta - p->bw_gamma) * pow(hs, p->bw_n) > slope) {
+            slope = p->bw_alpha * p->bw_d + (p->bw_beta - p->bw_gamma) * pow(hs, p->bw_n);
+        }
+        if (!(slope < p->bw_d)) {
+            return PIEZOCTL_E_BOUC_WEN;
+        }
+    }
+    if (p->feedforward != PIEZOCTL_FF_NONE && p->inverse_kind == PIEZOCTL_INV_PRANDTL_ISHLINSKII) {
+        if (p->pi_n_play < 1 || p->pi_n_play > PIEZOCTL_MAX_PI_TERMS
+            || p->pi_n_deadzone < 1 || p->pi_n_deadzone > PIEZOCTL_MAX_PI_TERMS) {
+            return PIEZOCTL_E_PRANDTL_ISHLINSKII;
+        }
+        for (i = 0; i < p->pi_n_play; ++i) {
+            if (p->pi_play_thresholds[i] < 0.0) {
+                return PIEZOCTL_E_PRANDTL_ISHLINSKII;
+            }
+        }
+    }
+    if (p->n_learned < 0 || (p->n_learned > 0 && p->learned == 0)) {
+        return PIEZOCTL_E_LEARNED;
+    }
+    return PIEZOCTL_OK;
+}
+
+const char *piezoctl_strerror(int code)
+{
+    static const char *const msg[PIEZOCTL_N_ERRORS] = {
+        "success",
+        "null pointer (controller or parameters)",
+        "a coefficient is NaN or infinite",
+        "command limits in the wrong order (need u_min < u_max)",
+        "sample time must be > 0",
+        "PI gains must be >= 0 (kp, ki1, ki0)",
+        "anti_windup must be 0 (none), 1 (back-calculation) or 2 (clamping), and aw_gain in [0, 1]",
+        "n_notches must be 0, 1 or 2",
+        "unstable notch: need |a2| < 1 and |a1| < 1 + a2",
+        "input shaper: n_shaper_taps in [0, PIEZOCTL_MAX_SHAPER_TAPS], 0 <= shaper_advance < "
+        "n_shaper_taps, taps summing to 1 (shaper_advance 0 when off)",
+        "ZPETC: n_zpetc_num in [0, PIEZOCTL_MAX_ZPETC], n_zpetc_den in [1, PIEZOCTL_MAX_ZPETC], "
+        "zpetc_den[0] = 1, zpetc_preview >= 0 (0 when off)",
+        "unstable ZPETC denominator (a pole on or outside the unit circle)",
+        "preview longer than the buffer (shaper advance + ZPETC preview > PIEZOCTL_MAX_PREVIEW)",
+        "feedforward must be 0 (none), 1 (parallel) or 2 (series), inverse_kind 0 (Bouc-Wen) or "
+        "1 (Prandtl-Ishlinskii), series_gain >= 0",
+        "Bouc-Wen inverse: need d > 0, alpha > 0, beta + gamma > 0, n >= 1, du_max > 0, "
+        "play >= 0 and a physical loop (max dh/du < d)",
+        "Prandtl-Ishlinskii inverse: 1 to PIEZOCTL_MAX_PI_TERMS play and dead-zone terms, play "
+        "thresholds >= 0",
+        "learned table: n_learned >= 0 and a table when n_learned > 0",
+    };
+    if (code < 0 || code >= PIEZOCTL_N_ERRORS) {
+        return "unknown piezoctl error code";
+    }
+    return msg[code];
+}
+
+/* -------------------------------------------------------------- init / reset ------------ */
+
+int piezoctl_init(piezoctl_t *c, const piezoctl_params_t *p)
+{
+    int rc;
+    if (c == 0) {
+        return PIEZOCTL_E_NULL;
+    }
+    rc = piezoctl_check(p);
+    if (rc != PIEZOCTL_OK) {
+        return rc;
+    }
+    c->p = *p;
+    c->preview = piezoctl_preview(p);
+    piezoctl_reset(c);
+    return PIEZOCTL_OK;
+}
+
+void piezoctl_reset(piezoctl_t *c)
+{
+    const piezoctl_params_t *p = &c->p;
+    int i, j;
+    c->k = 0;
+    c->integ = 0.0;
+    c->e_prev = 0.0;
+    for (i = 0; i < PIEZOCTL_MAX_NOTCHES; ++i) {
+        c->notch_s[i][0] = 0.0;
+        c->notch_s[i][1] = 0.0;
+    }
+    for (i = 0; i <= PIEZOCTL_MAX_PREVIEW; ++i) {
+        c->delay[i] = 0.0;
+    }
+    for (i = 0; i < PIEZOCTL_MAX_SHAPER_TAPS; ++i) {
+        c->ring[i] = 0.0;
+    }
+    c->ring_pos = 0;
+    c->delay_pos = 0;
+    c->learned_pos = 0;
+    for (i = 0; i < PIEZOCTL_MAX_ZPETC; ++i) {
+        c->zx[i] = 0.0;
+        c->zy[i] = 0.0;
+    }
+    /* the shaper's non-zero taps, in increasing delay */
+    c->n_sparse = 0;
+    for (i = 0; i < p->n_shaper_taps; ++i) {
+        if (p->shaper_taps[i] != 0.0) {
+            c->sparse_idx[c->n_sparse] = i;
+            c->sparse_val[c->n_sparse] = p->shaper_taps[i];
+            ++c->n_sparse;
+        }
+    }
+    c->h = c->h_prev = p->bw_h0;
+    c->q = c->q_prev = p->bw_q0;
+    for (j = 0; j < PIEZOCTL_MAX_PI_TERMS; ++j) {
+        c->pi_play[j] = c->pi_play_prev[j] = j < p->pi_n_play ? p->pi_play_initial[j] : 0.0;
+    }
+    c->sig.r = c->sig.r_loop = c->sig.x_ff = c->sig.u_ff = 0.0;
+    c->sig.u_unlimited = c->sig.u = 0.0;
+}
+
+/* reference history before the first sample: held at the first r_ahead, filters in their
+   steady state there */
+static void prime(piezoctl_t *c, double r0)
+{
+    const piezoctl_params_t *p = &c->p;
+    double g = 0.0, sn = 0.0, sd = 0.0;
+    int i;
+    for (i = 0; i <= c->preview; ++i) {
+        c->delay[i] = r0;
+    }
+    for (i = 0; i < p->n_shaper_taps; ++i) {
+        c->ring[i] = r0;
+    }
+    if (zpetc_on(p)) {
+        for (i = 0; i < p->n_zpetc_num; ++i) {
+            sn += p->zpetc_num[i];
+        }
+        for (i = 0; i < p->n_zpetc_den; ++i) {
+            sd += p->zpetc_den[i];
+        }
+        g = sn / sd;  /* sd > 0: a stable denominator with den[0] = 1 has a positive sum */
+        for (i = 0; i < PIEZOCTL_MAX_ZPETC; ++i) {
+            c->zx[i] = r0;
+            c->zy[i] = r0 * g;
+        }
+    }
+}
+
+/* --------------------------------------------------------------------- step ------------- */
+
+double piezoctl_step(piezoctl_t *c, double r_ahead, double y)
+{
+    const piezoctl_params_t *p = &c->p;
+    double s, r_loop, e, i_new, u_pi, v, uc, x_ff = 0.0, u_ff = 0.0;
+    int i, j, nxt;
+    if (c->k == 0) {
+        prime(c, r_ahead);
+    }
+    /* reference delay line: r[k] is the r_ahead of P samples ago */
+    c->delay[c->delay_pos] = r_ahead;
+    nxt = c->delay_pos == c->preview ? 0 : c->delay_pos + 1;
+    c->sig.r = c->delay[nxt];
+    c->delay_pos = nxt;
+    /* input shaper (FIR on the non-zero taps) */
+    if (p->n_shaper_taps > 0) {
+        int n = p->n_shaper_taps, pos = c->ring_pos;
+        c->ring[pos] = r_ahead;
+        s = 0.0;
+        for (i = 0; i < c->n_sparse; ++i) {
+            int idx = pos - c->sparse_idx[i];
+            if (idx < 0) {
+                idx += n;
+            }
+            s += c->sparse_val[i] * c->ring[idx];
+        }
+        c->ring_pos = pos + 1 == n ? 0 : pos + 1;
+    } else {
+        s = r_ahead;
+    }
+    /* ZPETC, direct form I */
+    if (p->n_zpetc_num > 0) {
+        int nn = p->n_zpetc_num, nd = p->n_zpetc_den;
+        for (i = nn - 1; i > 0; --i) {
+            c->zx[i] = c->zx[i - 1];
+        }
+        c->zx[0] = s;
+        r_loop = 0.0;
+        for (i = 0; i < nn; ++i) {
+            r_loop += p->zpetc_num[i] * c->zx[i];
+        }
+        for (i = 1; i < nd; ++i) {
+            r_loop -= p->zpetc_den[i] * c->zy[i - 1];
+        }
+        for (i = nd - 2; i > 0; --i) {
+            c->zy[i] = c->zy[i - 1];
+        }
+        c->zy[0] = r_loop;
+    } else {
+        r_loop = s;
+    }
+    if (p->n_learned > 0) {
+        r_loop += p->learned[c->learned_pos];
+        c->learned_pos = c->learned_pos + 1 == p->n_learned ? 0 : c->learned_pos + 1;
+    }
+    /* PI */
+    e = r_loop - y;
+    i_new = c->integ + p->ki1 * e + p->ki0 * c->e_prev;
+    u_pi = p->kp * e + i_new;
+    if (p->feedforward == PIEZOCTL_FF_NONE) {
+        v = u_pi;
+    } else {
+        x_ff = p->ff_scale * r_loop + p->ff_offset;
+        c->h_prev = c->h;
+        c->q_prev = c->q;
+        if (p->inverse_kind == PIEZOCTL_INV_BOUC_WEN) {
+            bw_t b = bw_of(p);
+            if (p->feedforward == PIEZOCTL_FF_PARALLEL) {
+                u_ff = bw_inverse(&b, x_ff, c->h, c->q, p->u_min, p->u_max);
+                u_ff = u_ff < p->u_min ? p->u_min : (u_ff > p->u_max ? p->u_max : u_ff);
+                bw_step(&b, &c->h, &c->q, u_ff);
+                v = u_pi + u_ff;
+            } else {
+                v = bw_inverse(&b, x_ff + p->series_gain * u_pi, c->h, c->q, p->u_min,
+                               p->u_max);
+            }
+        } else {
+            if (p->feedforward == PIEZOCTL_FF_PARALLEL) {
+                u_ff = pi_inverse(p, c->pi_play, x_ff);
+                v = u_pi + u_ff;
+            } else {
+                for (j = 0; j < p->pi_n_play; ++j) {
+                    c->pi_play_prev[j] = c->pi_play[j];
+                }
+                v = pi_inverse(p, c->pi_play, x_ff + p->series_gain * u_pi);
+            }
+        }
+    }
+    /* limiter and anti-windup */
+    uc = v < p->u_min ? p->u_min : (v > p->u_max ? p->u_max : v);
+    if (p->anti_windup == PIEZOCTL_AW_BACK_CALCULATION) {
+        i_new += p->aw_gain * (uc - v);
+    } else if (p->anti_windup == PIEZOCTL_AW_CLAMPING && uc != v && (v - uc) * e > 0.0) {
+        i_new = c->integ;
+    }
+    if (p->feedforward == PIEZOCTL_FF_SERIES && p->inverse_kind == PIEZOCTL_INV_BOUC_WEN) {
+        bw_t b = bw_of(p);
+        bw_step(&b, &c->h, &c->q, uc);  /* the model follows the voltage actually commanded */
+    }
+    c->sig.u_unlimited = v;
+    /* notches after the limiter (transposed direct form II) */
+    for (j = 0; j < p->n_notches; ++j) {
+        double o = p->notch_b[j][0] * uc + c->notch_s[j][0];
+        c->notch_s[j][0] = p->notch_b[j][1] * uc - p->notch_a[j][0] * o + c->notch_s[j][1];
+        c->notch_s[j][1] = p->notch_b[j][2] * uc - p->notch_a[j][1] * o;
+        uc = o;
+    }
+    c->integ = i_new;
+    c->e_prev = e;
+    c->k += 1;
+    c->sig.r_loop = r_loop;
+    c->sig.x_ff = x_ff;
+    c->sig.u_ff = u_ff;
+    c->sig.u = uc;
+    return uc;
+}
+
+double piezoctl_series_feedforward(const piezoctl_t *c)
+{
+    const piezoctl_params_t *p = &c->p;
+    double u;
+    if (p->feedforward != PIEZOCTL_FF_SERIES || c->k == 0) {
+        return c->sig.u_ff;
+    }
+    /* the voltage the series inverse gives for the feedforward target alone, from the model
+       state before the last sample */
+    if (p->inverse_kind == PIEZOCTL_INV_BOUC_WEN) {
+        bw_t b = bw_of(p);
+        u = bw_inverse(&b, c->sig.x_ff, c->h_prev, c->q_prev, p->u_min, p->u_max);
+    } else {
+        double plays[PIEZOCTL_MAX_PI_TERMS];
+        int j;
+        for (j = 0; j < p->pi_n_play; ++j) {
+            plays[j] = c->pi_play_prev[j];
+        }
+        u = pi_inverse(p, plays, c->sig.x_ff);
+    }
+    return u < p->u_min ? p->u_min : (u > p->u_max ? p->u_max : u);
+}
+
+void piezoctl_signals(const piezoctl_t *c, piezoctl_signals_t *out)
+{
+    *out = c->sig;
+    out->u_ff = piezoctl_series_feedforward(c);
+}
