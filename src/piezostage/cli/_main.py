@@ -55,6 +55,7 @@ _GROUPS = (
     "_simulate",
     "_demo",
     "_reproduce",
+    "_rt",
 )
 
 

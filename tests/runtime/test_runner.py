@@ -1,0 +1,297 @@
+"""The loop runner (`piezostage rt run`): the paced C loop, its sim backend against the
+software-in-the-loop simulation, the safety stops, the Comedi backend's build and refusal.
+
+Runs are short (at most 1 s of real time each): the runner paces at the period, so a run of
+n samples takes n periods whatever the machine.
+"""
+
+import math
+import os
+import signal
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+
+from piezostage.cli._main import main
+from piezostage.control import design_tracking, thesis_reference, track
+from piezostage.runtime import (
+    CFLAGS,
+    Controller,
+    RunnerSettings,
+    comedi_available,
+    controller_params,
+    run_design,
+    write_run_log,
+)
+from piezostage.stage import amplifier_output
+
+TS = 1e-4
+# the twin's amplifier slews 10 V per sample; runs compared with the simulation leave the
+# runner's own slew limit out of the way (it would change the commands the twin gets)
+NO_SLEW = 1e9
+MANY = 10**9  # overruns tolerated where the test is not about them (the machine is shared)
+
+
+@pytest.fixture(scope="module")
+def design(stage):
+    return design_tracking(stage)
+
+
+def _write_params(design, controller, out):
+    # TEMPORARY until the runtime's export lands
+    import shutil
+
+    from piezostage.runtime import c_sources, params_fields
+
+    out.mkdir(parents=True, exist_ok=True)
+    f = params_fields(controller_params(design, controller))
+    lines = ['#include "piezoctl.h"', "const piezoctl_params_t piezoctl_design = {"]
+    for k, v in f.items():
+        if k == "learned" or (isinstance(v, list) and not v):
+            continue
+        if isinstance(v, list):
+            rows = ["{" + ", ".join(f"{x:.17g}" for x in row) + "}" if isinstance(row, list)
+                    else f"{row:.17g}" for row in v]
+            lines.append(f"  .{k} = {{{', '.join(rows)}}},")
+        elif isinstance(v, float):
+            lines.append(f"  .{k} = {v:.17g},")
+        else:
+            lines.append(f"  .{k} = {v},")
+    lines.append("};")
+    (out / "piezoctl_params.c").write_text("\n".join(lines) + "\n")
+    for src in c_sources():
+        shutil.copyfile(src, out / src.name)
+
+
+@pytest.fixture(scope="module")
+def design_dir(design, stage, tmp_path_factory):
+    out = tmp_path_factory.mktemp("export") / "pi_ff_zpetc"
+    _write_params(design, "pi+ff+zpetc", out)
+    return out
+
+
+def _ramp(n_up: int, n: int, top: float) -> np.ndarray:
+    """0 to ``top`` (m) over ``n_up`` samples, then held, ``n`` samples."""
+    return np.minimum(np.arange(n) / n_up, 1.0) * top
+
+
+@pytest.fixture(scope="module")
+def cli_run(design_dir, tmp_path_factory):
+    """One 1 s sim run through the CLI (staircase scaled to 1 s, seed 3)."""
+    log = tmp_path_factory.mktemp("rt") / "run.csv"
+    code = main(["rt", "run", "--backend", "sim", "--design", str(design_dir), "--reference",
+                 "staircase", "--duration", "1", "--seed", "3", "--log", str(log),
+                 "--slew-v-per-s", str(NO_SLEW), "--max-overruns", str(MANY), "--json"])
+    return code, log
+
+
+def test_one_second_sim_run_logs_10000_rows_and_timing(cli_run):
+    code, log = cli_run
+    assert code == 0
+    text = log.read_text().splitlines()
+    header = text.index("t,r,y,u,latency_us,compute_us")
+    rows = [ln for ln in text[header + 1:] if not ln.startswith("#")]
+    assert len(rows) == 10_000
+    assert "# stop = completed" in text
+    data = np.loadtxt(log, delimiter=",", comments="#", skiprows=header + 1)
+    assert data.shape == (10_000, 6)
+    np.testing.assert_allclose(data[:, 0], np.arange(10_000) * TS, rtol=0, atol=1e-12)
+    assert np.all(data[:, 4] >= 0) and np.all(data[:, 5] >= 0)  # latency, compute (us)
+    assert any(ln.startswith("# latency_us = median ") for ln in text)
+
+
+def test_cli_json_summary(design_dir, tmp_path, capsys):
+    import json
+
+    code = main(["rt", "run", "--design", str(design_dir), "--reference", "sine", "--duration",
+                 "0.1", "--log", str(tmp_path / "s.csv"), "--max-overruns", str(MANY),
+                 "--json"])
+    assert code == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["samples"] == 1000 and res["stop"] == "completed"
+    assert isinstance(res["overruns"], int)
+    lat = res["latency_us"]
+    assert set(lat) == {"median", "p99", "p999", "max"}
+    assert 0 <= lat["median"] <= lat["p99"] <= lat["p999"] <= lat["max"]
+
+
+def test_sim_run_equals_software_in_the_loop(cli_run, design, stage):
+    """The runner only paces the arithmetic: its sim run is the simulation, sample for sample."""
+    _, log = cli_run
+    text = log.read_text().splitlines()
+    data = np.loadtxt(log, delimiter=",", comments="#",
+                      skiprows=text.index("t,r,y,u,latency_us,compute_us") + 1)
+    r, y, u = data[:, 1], data[:, 2], data[:, 3]
+    sig = thesis_reference("staircase", duration=1.0)
+    np.testing.assert_array_equal(r, sig.values)
+    sim = track(sig, "pi+ff+zpetc", design=design, stage=stage, seed=3)
+    # the twin's amplifier turns the command written into the stack voltage track reports
+    pv = stage.packed_parameters()
+    stack = np.empty_like(u)
+    prev = stage.params.voltage_min
+    for k, uk in enumerate(u):
+        prev = amplifier_output(uk, prev, pv)
+        stack[k] = prev
+    assert sim.u.max() > 100.0  # the run goes through the range (not a trivial zero)
+    # 1e-9 V: the issue's bound; the arithmetic is the same, so it is met with margin
+    assert np.max(np.abs(stack - sim.u)) <= 1e-9
+    # the same measurements (16-bit ADC steps of 0.46 um; equal arithmetic gives equal codes)
+    assert np.max(np.abs(y - sim.y)) <= 1e-12
+    # and the commands are piezoctl_step's for r_ahead = r[min(k + P, n - 1)]
+    ctl = Controller(controller_params(design, "pi+ff+zpetc"))
+    p = ctl.preview
+    r_ahead = r[np.minimum(np.arange(r.size) + p, r.size - 1)]
+    np.testing.assert_allclose(np.clip(ctl.run(r_ahead, y), 0.0, 150.0), u, rtol=0, atol=1e-9)
+
+
+def test_nan_measurement_goes_to_rest(design_dir, stage):
+    n, k_bad = 600, 300
+    noise = stage.noise(n, 1)
+    noise[k_bad] = np.nan  # the sensor's reading turns NaN at that sample
+    s = RunnerSettings(slew_v_per_s=2e4, rest_v=0.0, max_overruns=MANY)
+    res = run_design(design_dir, _ramp(200, n, 60e-6), settings=s, stage=stage, noise=noise)
+    assert res.stop == "measurement-nan"
+    assert "not finite" in res.stop_reason and f"sample {k_bad}" in res.stop_reason
+    assert res.samples == k_bad + 1 and math.isnan(res.y[-1])
+    assert np.all(np.isfinite(res.y[:-1]))
+    du = s.slew_v_per_s * s.period_s
+    assert res.u[-2] > 10 * du  # far from rest when it stopped: the ramp has work to do
+    assert res.u[-1] == pytest.approx(res.u[-2] - du, abs=1e-12)  # the first step to rest
+    assert res.rest_samples == math.ceil(res.u[-1] / du - 1e-12)
+    assert res.final_output_v == 0.0
+    assert res.info["stage_voltage_final_v"] == 0.0  # the twin received it
+    assert res.info["stage_samples"] == res.samples + res.rest_samples
+
+
+def test_measurement_out_of_range_stops(design_dir, stage):
+    s = RunnerSettings(y_max=30e-6, max_overruns=MANY)
+    res = run_design(design_dir, _ramp(300, 800, 60e-6), settings=s, stage=stage, seed=2)
+    assert res.stop == "measurement-range"
+    assert res.y[-1] > 30e-6 and np.all(res.y[:-1] <= 30e-6)
+    assert "out of range" in res.stop_reason
+    assert res.final_output_v == 0.0 and res.info["stage_voltage_final_v"] == 0.0
+
+
+def test_voltage_and_slew_limits_hold(design_dir, stage):
+    # the staircase's 120 um needs ~130 V: the 60 V limit and 2 V/sample must both act
+    s = RunnerSettings(u_max=60.0, slew_v_per_s=2e4, max_overruns=MANY)
+    sig = thesis_reference("staircase", duration=0.45)
+    res = run_design(design_dir, sig, settings=s, stage=stage, seed=4)
+    assert res.stop == "completed" and res.samples == sig.values.size
+    du = 2e4 * TS
+    assert res.u.max() == 60.0 and res.u.min() >= 0.0
+    steps = np.abs(np.diff(np.concatenate([[0.0], res.u])))
+    assert steps.max() <= du * (1 + 1e-12)
+    assert np.sum(steps >= du * (1 - 1e-12)) > 5  # the slew limit was reached, not idle
+    # without the runner's limits the same design commands more than 60 V
+    free = run_design(design_dir, sig, settings=RunnerSettings(slew_v_per_s=NO_SLEW,
+                                                               max_overruns=MANY),
+                      stage=stage, seed=4)
+    assert free.u.max() > 100.0
+
+
+def test_overrun_limit_stops(design_dir, stage):
+    # a 1 us period cannot be kept (a wake-up alone takes longer): every sample overruns
+    s = RunnerSettings(period_s=1e-6, max_overruns=5)
+    res = run_design(design_dir, np.zeros(1000), settings=s, stage=stage)
+    assert res.stop == "overruns"
+    assert res.overruns == 6 and res.samples == 6
+    assert "too many overruns" in res.stop_reason
+    assert any("differs from the design's sample time" in w for w in res.warnings)
+
+
+def test_sigint_stops_and_restores_the_handler(design_dir, stage):
+    run_design(design_dir, np.zeros(10), stage=stage)  # build and load before the timer runs
+    before = signal.getsignal(signal.SIGINT)
+    timer = threading.Timer(0.4, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        res = run_design(design_dir, _ramp(2000, 15_000, 50e-6),
+                         settings=RunnerSettings(max_overruns=MANY), stage=stage)
+    finally:
+        timer.cancel()
+    assert res.stop == "interrupted"
+    assert 1000 < res.samples < 15_000
+    assert res.final_output_v == 0.0 and res.info["stage_voltage_final_v"] == 0.0
+    assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_log_records_the_stop(design_dir, stage, tmp_path):
+    noise = stage.noise(200, 0)
+    noise[50] = np.inf  # the ADC saturates: a finite reading at its top, far out of range
+    res = run_design(design_dir, np.full(200, 10e-6), stage=stage, noise=noise,
+                     settings=RunnerSettings(max_overruns=MANY))
+    path = write_run_log(tmp_path / "stop.csv", res)
+    text = path.read_text().splitlines()
+    assert "# stop = measurement-range" in text
+    assert any(ln.startswith("# stop_reason = measurement out of range") for ln in text)
+    data = np.loadtxt(path, delimiter=",", comments="#",
+                      skiprows=text.index("t,r,y,u,latency_us,compute_us") + 1)
+    p = stage.params
+    top = (p.adc_range - 2 * p.adc_range / 2**p.adc_bits) / p.sensor_sensitivity * p.sensor_gain
+    assert data.shape[0] == 51 and data[-1, 2] == pytest.approx(top, rel=1e-12)
+    np.testing.assert_array_equal(data[:, 3], res.u)  # 17 digits: exact
+
+
+def test_settings_refused():
+    with pytest.raises(ValueError, match="rest_v"):
+        RunnerSettings(u_min=10.0, u_max=100.0, rest_v=5.0)
+    with pytest.raises(ValueError, match="u_max"):
+        RunnerSettings(u_min=10.0, u_max=10.0)
+    with pytest.raises(ValueError, match="slew_v_per_s"):
+        RunnerSettings(slew_v_per_s=0.0)
+    with pytest.raises(ValueError, match="y_max"):
+        RunnerSettings(y_min=1e-6, y_max=-1e-6)
+
+
+def _one_error_line(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ")
+    return err[0]
+
+
+def test_cli_refuses_a_missing_design(tmp_path, capsys):
+    code = main(["rt", "run", "--design", str(tmp_path / "nope"), "--log",
+                 str(tmp_path / "l.csv")])
+    assert code == 2
+    assert "does not exist" in _one_error_line(capsys)
+    assert not (tmp_path / "l.csv").exists()
+
+
+_HAVE_COMEDI = comedi_available()
+
+
+@pytest.mark.skipif(not _HAVE_COMEDI, reason="libcomedi-dev (<comedilib.h>) not installed")
+@pytest.mark.parametrize("cc", ["gcc", "clang"])
+def test_comedi_backend_compiles_warning_free(cc, tmp_path):
+    from shutil import which
+
+    from piezostage.runtime._runner import _C_DIR
+
+    if which(cc) is None:
+        pytest.skip(f"{cc} not installed")
+    proc = subprocess.run([cc, *CFLAGS, "-c", str(_C_DIR / "rt_comedi.c"), "-o",
+                           str(tmp_path / "rt_comedi.o")], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_comedi_without_a_device_fails_cleanly(design_dir, tmp_path, capsys):
+    code = main(["rt", "run", "--backend", "comedi", "--design", str(design_dir), "--device",
+                 str(tmp_path / "comedi0"), "--amplifier-gain", "50",
+                 "--sensor-scale-m-per-v", "3e-4", "--log", str(tmp_path / "l.csv")])
+    assert code == 2
+    line = _one_error_line(capsys)
+    if _HAVE_COMEDI:
+        assert "--device" in line and "cannot open Comedi device" in line
+    else:
+        assert "libcomedi" in line
+    assert not (tmp_path / "l.csv").exists()
+
+
+def test_comedi_needs_the_gain_and_scale(design_dir, tmp_path, capsys):
+    code = main(["rt", "run", "--backend", "comedi", "--design", str(design_dir), "--log",
+                 str(tmp_path / "l.csv"), "--sensor-scale-m-per-v", "3e-4"])
+    assert code == 2
+    assert "--amplifier-gain" in _one_error_line(capsys)
