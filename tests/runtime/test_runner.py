@@ -295,3 +295,90 @@ def test_comedi_needs_the_gain_and_scale(design_dir, tmp_path, capsys):
                  str(tmp_path / "l.csv"), "--sensor-scale-m-per-v", "3e-4"])
     assert code == 2
     assert "--amplifier-gain" in _one_error_line(capsys)
+
+
+_C_MAIN = r"""
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include "runner.h"
+
+/* a first-order stage, 1 um per V, and a sensor that fails on request */
+typedef struct { double x; long k; long nan_at; long sigint_at; } plant_t;
+
+static int rd(void *ctx, double *y)
+{
+    plant_t *p = (plant_t *)ctx;
+    if (p->k == p->sigint_at) raise(SIGINT);
+    *y = p->k == p->nan_at ? NAN : p->x;
+    return 0;
+}
+
+static int wr(void *ctx, double u)
+{
+    plant_t *p = (plant_t *)ctx;
+    p->x += 0.05 * (1e-6 * u - p->x);
+    p->k++;
+    return 0;
+}
+
+static double r[2000], lr[2000], ly[2000], lu[2000], lat[2000], comp[2000];
+
+static void run(long nan_at, long sigint_at)
+{
+    rt_config_t cfg = {1e-5, 0.0, 100.0, 2e5, 0.0, -1e-3, 1e-3, 1000000000LL, 0, 0};
+    plant_t p = {0.0, 0, nan_at, sigint_at};
+    rt_io_t io = {rd, wr, NULL};
+    rt_result_t res;
+    long k, bad = 0;
+    io.ctx = &p;
+    for (k = 0; k < 2000; k++) r[k] = k < 500 ? 1e-7 * k : 5e-5;
+    if (rt_run(&cfg, &io, r, 2000, lr, ly, lu, lat, comp, &res) != 0) {
+        printf("error\n");
+        return;
+    }
+    for (k = 0; k < res.samples; k++) {
+        double prev = k ? lu[k - 1] : 0.0;
+        if (!(lu[k] >= 0.0 && lu[k] <= 100.0) || fabs(lu[k] - prev) > 2.0 + 1e-12) bad++;
+    }
+    printf("%d %lld %lld %.17g %ld %ld\n", res.stop, res.samples, res.rest_samples,
+           res.final_output_v, bad, p.k);
+}
+
+int main(void)
+{
+    run(-1, -1);
+    run(700, -1);
+    run(-1, 300);
+    return 0;
+}
+"""
+
+
+@pytest.mark.parametrize("cc", ["gcc", pytest.param("clang", marks=pytest.mark.slow)])
+def test_runner_c_under_sanitizers(cc, design_dir, tmp_path):
+    """runner.c with the exported design and a C stage, under ASan/UBSan: the three ways out
+    (completed, NaN measurement, SIGINT), limits held, output brought to rest."""
+    from shutil import which
+
+    from piezostage.runtime import compile_c
+    from piezostage.runtime._runner import _C_DIR
+
+    if which(cc) is None:
+        pytest.skip(f"{cc} not installed")
+    main_c = tmp_path / "main.c"
+    main_c.write_text(_C_MAIN)
+    exe = compile_c([_C_DIR / "runner.c", design_dir / "piezoctl.c",
+                     design_dir / "piezoctl_params.c", main_c], tmp_path / "rt", cc=cc,
+                    flags=["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g"],
+                    include_dirs=[design_dir, _C_DIR])
+    proc = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    rows = [ln.split() for ln in proc.stdout.splitlines()]
+    assert len(rows) == 3
+    (s0, n0, _, f0, b0, k0), (s1, n1, _, f1, b1, _), (s2, n2, _, f2, b2, _) = rows
+    assert (s0, n0, b0) == ("0", "2000", "0")  # completed, every sample, limits held
+    assert (s1, n1, b1) == ("2", "701", "0")   # NaN at sample 700: that row is the last
+    assert (s2, n2, b2) == ("1", "301", "0")   # SIGINT during sample 300's read
+    assert float(f0) == float(f1) == float(f2) == 0.0  # all at rest afterwards
+    assert int(k0) >= 2000

@@ -12,6 +12,9 @@
 #include <string.h>
 #include <sys/mman.h>
 #include <time.h>
+#ifdef __linux__
+#include <sys/prctl.h>
+#endif
 
 #include "piezoctl.h"
 
@@ -97,6 +100,7 @@ typedef struct rt_sched {
     struct sched_param param;
     int changed;
     int locked;
+    long slack;             /* the thread's timer slack before the run, ns (-1: unknown) */
     struct sigaction old_int;
 } rt_sched_t;
 
@@ -134,6 +138,13 @@ static void rt_enter(const rt_config_t *cfg, rt_sched_t *s, rt_result_t *res)
             res->fifo_errno = errno;
         }
     }
+    s->slack = -1;
+#if defined(__linux__) && defined(PR_SET_TIMERSLACK)
+    /* normal threads' sleeps may end up to 50 us late by default (timer slack, merged
+       wake-ups); SCHED_FIFO threads have none. 1 ns for the run, restored after. */
+    s->slack = (long)prctl(PR_GET_TIMERSLACK, 0, 0, 0, 0);
+    prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);
+#endif
     rt_sigint = 0;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = rt_on_sigint;
@@ -144,6 +155,9 @@ static void rt_enter(const rt_config_t *cfg, rt_sched_t *s, rt_result_t *res)
 static void rt_leave(rt_sched_t *s)
 {
     sigaction(SIGINT, &s->old_int, NULL);
+#if defined(__linux__) && defined(PR_SET_TIMERSLACK)
+    if (s->slack > 0) prctl(PR_SET_TIMERSLACK, (unsigned long)s->slack, 0, 0, 0);
+#endif
     if (s->changed) sched_setscheduler(0, s->policy, &s->param);
     if (s->locked) munlockall();
 }
