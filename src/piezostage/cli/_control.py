@@ -3,6 +3,8 @@ ZPETC design and closed-loop tracking on the virtual stage (thesis 3.5-3.7). SI 
 
 from __future__ import annotations
 
+import functools
+import inspect
 from pathlib import Path
 
 import control as ct
@@ -403,9 +405,42 @@ def _design_options():
 
 
 _D = _design_options()
+# the annotations of the design options (typer reads the type of each from them)
+DESIGN_OPTION_TYPES = {
+    "model": Path | None, "hysteresis_model": Path | None, "pi_method": str,
+    "kp": float | None, "ki": float | None, "discretisation": str, "anti_windup": str,
+    "notch_hz": list[float] | None, "notch_auto": bool, "notch_damping": float,
+    "notch_depth": float, "zero_radius": float, "shaper": str, "ff_structure": str,
+    "hysteresis": str,
+}
+
+
+def with_design_options(fn):
+    """Give a command every design option of ``track`` (defined once, in :data:`_D`).
+
+    The options are added to the command's signature before its last two parameters
+    (``--config``, ``--json``); the command receives them as one dict ``design_options``
+    (the keyword arguments of :func:`_tracking_design`).
+    """
+    sig = inspect.signature(fn, eval_str=True)
+    own = [p for p in sig.parameters.values() if p.name != "design_options"]
+    extra = [inspect.Parameter(name, inspect.Parameter.POSITIONAL_OR_KEYWORD, default=_D[name],
+                               annotation=t) for name, t in DESIGN_OPTION_TYPES.items()]
+
+    @functools.wraps(fn)
+    def wrapper(**kwargs):
+        opts = {name: kwargs.pop(name) for name in DESIGN_OPTION_TYPES}
+        return fn(**kwargs, design_options=opts)
+
+    params = own[:-2] + extra + own[-2:]
+    wrapper.__signature__ = sig.replace(parameters=params)
+    wrapper.__annotations__ = {p.name: p.annotation for p in params}
+    del wrapper.__wrapped__  # typer must see the new signature, not the wrapped one
+    return wrapper
 
 
 @app.command("track")
+@with_design_options
 def track_command(
     controller: str = typer.Option("pi+ff+zpetc", "--controller", help=_CONTROLLER_HELP),
     reference: str = typer.Option("staircase", "--reference", help="staircase (0-120 um, 30 um "
@@ -420,23 +455,9 @@ def track_command(
                                      "to this .png/.svg/.pdf."),
     zoom: str | None = typer.Option(None, "--zoom-s", help="Time window of the figure, "
                                     "'t0,t1' in s (Fig. 3.27: 3.98,4.2)."),
-    model: Path | None = _D["model"],
-    hysteresis_model: Path | None = _D["hysteresis_model"],
-    pi_method: str = _D["pi_method"],
-    kp: float | None = _D["kp"],
-    ki: float | None = _D["ki"],
-    discretisation: str = _D["discretisation"],
-    anti_windup: str = _D["anti_windup"],
-    notch_hz: list[float] | None = _D["notch_hz"],
-    notch_auto: bool = _D["notch_auto"],
-    notch_damping: float = _D["notch_damping"],
-    notch_depth: float = _D["notch_depth"],
-    zero_radius: float = _D["zero_radius"],
-    shaper: str = _D["shaper"],
-    ff_structure: str = _D["ff_structure"],
-    hysteresis: str = _D["hysteresis"],
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
+    design_options: dict | None = None,
 ) -> None:
     """Closed-loop tracking on the virtual stage at 10 kHz (thesis 3.7)."""
     if controller not in CONTROLLERS:
@@ -444,13 +465,7 @@ def track_command(
     window = _zoom(zoom)
     stage = VirtualStage(load_stage_parameters(config))
     sig = _reference(reference, duration, stage)
-    design = _tracking_design(stage, model=model, hysteresis_model=hysteresis_model,
-                              pi_method=pi_method, kp=kp, ki=ki, discretisation=discretisation,
-                              anti_windup=anti_windup, notch_hz=notch_hz,
-                              notch_damping=notch_damping, notch_depth=notch_depth,
-                              zero_radius=zero_radius, hysteresis=hysteresis, seed=seed,
-                              notch_auto=notch_auto, shaper=shaper,
-                              ff_structure=ff_structure)
+    design = _tracking_design(stage, seed=seed, **design_options)
     with progress_bar(f"tracking {sig.name} ({controller})", total=len(sig)) as update:
         res = track(sig, controller, design=design, stage=stage, seed=seed, progress=update)
     result = {**_metrics_dict(res), "reference": sig.name, "duration": len(sig) *
@@ -493,6 +508,7 @@ def track_command(
 
 
 @app.command("compare")
+@with_design_options
 def compare_command(
     reference: str = typer.Option("staircase", "--reference", help="staircase, sine, or a "
                                   "t,r file (m)."),
@@ -502,35 +518,15 @@ def compare_command(
                                      "of the four runs to this .png/.svg/.pdf."),
     zoom: str | None = typer.Option(None, "--zoom-s", help="Time window of the figure, "
                                     "'t0,t1' in s (Fig. 3.27: 3.98,4.2)."),
-    model: Path | None = _D["model"],
-    hysteresis_model: Path | None = _D["hysteresis_model"],
-    pi_method: str = _D["pi_method"],
-    kp: float | None = _D["kp"],
-    ki: float | None = _D["ki"],
-    discretisation: str = _D["discretisation"],
-    anti_windup: str = _D["anti_windup"],
-    notch_hz: list[float] | None = _D["notch_hz"],
-    notch_auto: bool = _D["notch_auto"],
-    notch_damping: float = _D["notch_damping"],
-    notch_depth: float = _D["notch_depth"],
-    zero_radius: float = _D["zero_radius"],
-    shaper: str = _D["shaper"],
-    ff_structure: str = _D["ff_structure"],
-    hysteresis: str = _D["hysteresis"],
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
+    design_options: dict | None = None,
 ) -> None:
     """The four architectures on one reference, as Tables 3.3 / 3.4 (same seed for all)."""
     window = _zoom(zoom)
     stage = VirtualStage(load_stage_parameters(config))
     sig = _reference(reference, duration, stage)
-    design = _tracking_design(stage, model=model, hysteresis_model=hysteresis_model,
-                              pi_method=pi_method, kp=kp, ki=ki, discretisation=discretisation,
-                              anti_windup=anti_windup, notch_hz=notch_hz,
-                              notch_damping=notch_damping, notch_depth=notch_depth,
-                              zero_radius=zero_radius, hysteresis=hysteresis, seed=seed,
-                              notch_auto=notch_auto, shaper=shaper,
-                              ff_structure=ff_structure)
+    design = _tracking_design(stage, seed=seed, **design_options)
     runs = []
     with progress_bar(f"comparing on {sig.name}", total=4 * len(sig)) as update:
         for i, c in enumerate(CONTROLLERS):

@@ -49,6 +49,7 @@ def _root(
 # one module per command group; importing it adds its commands to ``app``
 _GROUPS = (
     "_control",
+    "_export",
     "_design",
     "_fem",
     "_identify",

@@ -6,6 +6,7 @@ See ``docs/runtime.md``.
 """
 
 from ._build import CFLAGS, c_sources, compile_c, library_path
+from ._export import ExportResult, export_controller, field_meanings, vectors_reference
 from ._params import (
     ARCHITECTURES,
     Controller,
@@ -34,12 +35,15 @@ __all__ = [
     "ComediSettings",
     "Controller",
     "ControllerParams",
+    "ExportResult",
     "RunResult",
     "RunnerSettings",
     "c_sources",
     "comedi_available",
     "compile_c",
     "controller_params",
+    "export_controller",
+    "field_meanings",
     "latency_summary",
     "library_path",
     "params_fields",
@@ -47,5 +51,6 @@ __all__ = [
     "run_baseline",
     "run_design",
     "strerror",
+    "vectors_reference",
     "write_run_log",
 ]

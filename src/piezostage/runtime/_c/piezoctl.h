@@ -73,59 +73,60 @@ extern "C" {
 #define PIEZOCTL_N_ERRORS 17
 
 typedef struct piezoctl_params {
-    double sample_time;      /* Ts, s (> 0) */
+    double sample_time;      /* Ts, sample period, s (> 0) */
     /* PI: u_pi = kp e_k + I_k, I_k = I_{k-1} + ki1 e_k + ki0 e_{k-1} */
-    double kp;               /* V/m, >= 0 */
-    double ki1;              /* V/m: ki Ts w1 (Tustin w1 = 1/2, ZOH 0) */
-    double ki0;              /* V/m: ki Ts w0 (Tustin w0 = 1/2, ZOH 1) */
-    int anti_windup;         /* PIEZOCTL_AW_* */
-    double aw_gain;          /* back-calculation Ts / Tt, in [0, 1] */
-    double u_min;            /* V: command limits, u_min < u_max */
-    double u_max;            /* V */
+    double kp;               /* proportional gain, V/m, >= 0 */
+    double ki1;              /* integrator weight of e_k: ki Ts w1, V/m (Tustin w1 = 1/2, ZOH 0) */
+    double ki0;              /* integrator weight of e_{k-1}: ki Ts w0, V/m (Tustin 1/2, ZOH 1) */
+    int anti_windup;         /* anti-windup: 0 none, 1 back-calculation, 2 clamping */
+    double aw_gain;          /* back-calculation gain Ts / Tt (Tt tracking time), in [0, 1] */
+    /* command limiter (the amplifier's range); anti-windup acts on clamp(v) - v */
+    double u_min;            /* lowest command, V (u_min < u_max) */
+    double u_max;            /* highest command, V */
     /* notches on the limited command: (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2) */
-    int n_notches;           /* 0 .. PIEZOCTL_MAX_NOTCHES */
-    double notch_b[PIEZOCTL_MAX_NOTCHES][3];
-    double notch_a[PIEZOCTL_MAX_NOTCHES][2];   /* a1, a2 */
+    int n_notches;           /* number of notches, 0 .. PIEZOCTL_MAX_NOTCHES */
+    double notch_b[PIEZOCTL_MAX_NOTCHES][3];   /* b0, b1, b2 of each notch */
+    double notch_a[PIEZOCTL_MAX_NOTCHES][2];   /* a1, a2 of each notch (a0 = 1) */
     /* input shaper: FIR taps over r_ahead, summing to 1 (0 taps: off) */
-    int n_shaper_taps;       /* 0 .. PIEZOCTL_MAX_SHAPER_TAPS */
+    int n_shaper_taps;       /* number of FIR taps, 0 .. PIEZOCTL_MAX_SHAPER_TAPS */
     int shaper_advance;      /* samples of preview the shaper uses, 0 <= a < n_shaper_taps */
-    double shaper_taps[PIEZOCTL_MAX_SHAPER_TAPS];
+    double shaper_taps[PIEZOCTL_MAX_SHAPER_TAPS];   /* tap i weighs r_ahead of i samples ago */
     /* ZPETC: z^p num(z^-1) / den(z^-1), ascending powers of z^-1 (n_zpetc_num = 0: off) */
-    int n_zpetc_num;         /* 0 .. PIEZOCTL_MAX_ZPETC */
-    int n_zpetc_den;         /* 1 .. PIEZOCTL_MAX_ZPETC when on, den[0] = 1 */
-    int zpetc_preview;       /* p, samples */
-    double zpetc_num[PIEZOCTL_MAX_ZPETC];
-    double zpetc_den[PIEZOCTL_MAX_ZPETC];
+    int n_zpetc_num;         /* numerator length, 0 .. PIEZOCTL_MAX_ZPETC */
+    int n_zpetc_den;         /* denominator length, 1 .. PIEZOCTL_MAX_ZPETC when on */
+    int zpetc_preview;       /* p, samples of preview of the ZPETC */
+    double zpetc_num[PIEZOCTL_MAX_ZPETC];   /* numerator, ascending powers of z^-1 */
+    double zpetc_den[PIEZOCTL_MAX_ZPETC];   /* denominator, zpetc_den[0] = 1 */
     /* learned feedforward (m), added to r_loop: learned[k mod n_learned] (0: none) */
-    const double *learned;
-    int n_learned;
+    const double *learned;   /* table of learned positions, m */
+    int n_learned;           /* its length (0: none) */
     /* hysteresis feedforward */
-    int feedforward;         /* PIEZOCTL_FF_* */
-    int inverse_kind;        /* PIEZOCTL_INV_* */
-    double ff_scale;         /* x_ff = ff_scale r_loop + ff_offset, dimensionless */
-    double ff_offset;        /* m */
-    double series_gain;      /* m/V: series target x_ff + series_gain u_pi */
+    int feedforward;         /* structure: 0 none, 1 parallel, 2 series */
+    int inverse_kind;        /* inverse: 0 Bouc-Wen, 1 Prandtl-Ishlinskii */
+    double ff_scale;         /* x_ff = ff_scale r_loop + ff_offset; dimensionless */
+    double ff_offset;        /* target offset (the model's rest position), m */
+    double series_gain;      /* series target x_ff + series_gain u_pi, m/V */
     /* Bouc-Wen inverse (piezostage's convention x_h = d u - h) */
-    double bw_d;             /* m/V, > 0 */
-    double bw_alpha;         /* > 0 */
-    double bw_beta;          /* 1/V (n = 1) */
-    double bw_gamma;         /* 1/V (n = 1), beta + gamma > 0 */
-    double bw_n;             /* >= 1 */
-    double bw_du_max;        /* V, Heun sub-step, > 0 */
-    double bw_play;          /* V, play half-width, >= 0 */
-    double bw_h0;            /* m, initial model state */
-    double bw_q0;            /* V, initial play output */
+    double bw_d;             /* voltage-to-displacement coefficient d, m/V, > 0 */
+    double bw_alpha;         /* alpha, dimensionless, > 0 */
+    double bw_beta;          /* beta, 1/V (n = 1) */
+    double bw_gamma;         /* gamma, 1/V (n = 1), beta + gamma > 0 */
+    double bw_n;             /* smoothness exponent n, >= 1 */
+    double bw_du_max;        /* largest Heun sub-step of the operator, V, > 0 */
+    double bw_play;          /* play half-width ahead of the state, V, >= 0 */
+    double bw_h0;            /* initial model state h, m */
+    double bw_q0;            /* initial play output q, V */
     /* Prandtl-Ishlinskii inverse: z = sum ws_i dz(x - x_offset; rs_i),
        u = u_offset + sum wp_j F_{rp_j}[z] (play operators from their initial outputs) */
-    int pi_n_play;           /* 1 .. PIEZOCTL_MAX_PI_TERMS */
-    int pi_n_deadzone;       /* 1 .. PIEZOCTL_MAX_PI_TERMS */
-    double pi_play_thresholds[PIEZOCTL_MAX_PI_TERMS];   /* >= 0 */
-    double pi_play_weights[PIEZOCTL_MAX_PI_TERMS];
-    double pi_play_initial[PIEZOCTL_MAX_PI_TERMS];
-    double pi_deadzone_thresholds[PIEZOCTL_MAX_PI_TERMS];
-    double pi_deadzone_weights[PIEZOCTL_MAX_PI_TERMS];
-    double pi_u_offset;      /* V */
-    double pi_x_offset;      /* m */
+    int pi_n_play;           /* play terms, 1 .. PIEZOCTL_MAX_PI_TERMS */
+    int pi_n_deadzone;       /* dead-zone terms, 1 .. PIEZOCTL_MAX_PI_TERMS */
+    double pi_play_thresholds[PIEZOCTL_MAX_PI_TERMS];   /* rp_j, m, >= 0 */
+    double pi_play_weights[PIEZOCTL_MAX_PI_TERMS];      /* wp_j, V/m */
+    double pi_play_initial[PIEZOCTL_MAX_PI_TERMS];      /* initial play outputs, m */
+    double pi_deadzone_thresholds[PIEZOCTL_MAX_PI_TERMS];  /* rs_i, m */
+    double pi_deadzone_weights[PIEZOCTL_MAX_PI_TERMS];     /* ws_i, dimensionless */
+    double pi_u_offset;      /* voltage offset added to the sum, V */
+    double pi_x_offset;      /* position offset subtracted from x, m */
 } piezoctl_params_t;
 
 /* Signals of the last step (for logs and simulations), SI units. */

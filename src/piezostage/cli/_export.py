@@ -1,0 +1,55 @@
+"""``piezostage export``: write a tracking design as a C controller directory (the piezoctl
+runtime, the design as C, its coefficients as JSON, test vectors; docs/runtime.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from .._errors import ParameterError
+from ..control import CONTROLLERS
+from ..stage import VirtualStage, load_stage_parameters
+from ._common import JSON_OPTION, STAGE_CONFIG_OPTION, emit, seed_option
+from ._control import _CONTROLLER_HELP, _tracking_design, with_design_options
+from ._main import app
+
+__all__ = ["export_command"]
+
+
+@app.command("export")
+@with_design_options
+def export_command(
+    controller: str = typer.Option("pi+ff+zpetc", "--controller", help=_CONTROLLER_HELP),
+    out: Path = typer.Option(..., "--out", help="Directory to write piezoctl.h, piezoctl.c, "
+                             "piezoctl_params.c, controller.json, vectors.csv and README.txt "
+                             "into (created if missing)."),
+    seed: int = seed_option(),
+    config: Path | None = STAGE_CONFIG_OPTION,
+    as_json: bool = JSON_OPTION,
+    design_options: dict | None = None,
+) -> None:
+    """Export a tracking design (every design option of `track`) as a C99 controller for a
+    real-time loop, with test vectors from a closed-loop run on the virtual stage."""
+    from ..runtime import export_controller
+
+    if controller not in CONTROLLERS:
+        raise ParameterError("--controller", controller, "one of: " + ", ".join(CONTROLLERS))
+    if out.exists() and not out.is_dir():
+        raise ParameterError("--out", str(out), "a directory (or a path to create one)")
+    stage = VirtualStage(load_stage_parameters(config))
+    design = _tracking_design(stage, seed=seed, **design_options)
+    res = export_controller(design, controller, out, stage=stage, seed=seed)
+    result = {"controller": controller, "out": str(out), "files": [p.name for p in res.files],
+              "preview_steps": res.preview_steps, "vector_samples": res.samples,
+              "saturated_samples": res.saturated_samples,
+              "sample_time": stage.params.sample_time, **design.info()}
+
+    def lines() -> list[str]:
+        return [f"{controller} exported to {out}/: " + ", ".join(p.name for p in res.files),
+                f"  preview {res.preview_steps} samples; vectors.csv: {res.samples} samples of "
+                f"a closed-loop run on the virtual stage ({res.saturated_samples} saturated)",
+                f"  build: cc -std=c99 -O2 -o myloop main.c {out}/piezoctl.c "
+                f"{out}/piezoctl_params.c -I{out} -lm   (see {out}/README.txt)"]
+
+    emit(result, as_json=as_json, lines=lines)
