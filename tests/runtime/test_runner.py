@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from piezostage.cli._main import main
-from piezostage.control import design_tracking, thesis_reference, track
+from piezostage.control import thesis_reference, track
 from piezostage.runtime import (
     CFLAGS,
     Controller,
@@ -34,54 +34,16 @@ NO_SLEW = 1e9
 MANY = 10**9  # overruns tolerated where the test is not about them (the machine is shared)
 
 
-@pytest.fixture(scope="module")
-def design(stage):
-    return design_tracking(stage)
-
-
-def _write_params(design, controller, out):
-    # TEMPORARY until the runtime's export lands
-    import shutil
-
-    from piezostage.runtime import c_sources, params_fields
-
-    out.mkdir(parents=True, exist_ok=True)
-    f = params_fields(controller_params(design, controller))
-    lines = ['#include "piezoctl.h"', "const piezoctl_params_t piezoctl_design = {"]
-    for k, v in f.items():
-        if k == "learned" or (isinstance(v, list) and not v):
-            continue
-        if isinstance(v, list):
-            rows = ["{" + ", ".join(f"{x:.17g}" for x in row) + "}" if isinstance(row, list)
-                    else f"{row:.17g}" for row in v]
-            lines.append(f"  .{k} = {{{', '.join(rows)}}},")
-        elif isinstance(v, float):
-            lines.append(f"  .{k} = {v:.17g},")
-        else:
-            lines.append(f"  .{k} = {v},")
-    lines.append("};")
-    (out / "piezoctl_params.c").write_text("\n".join(lines) + "\n")
-    for src in c_sources():
-        shutil.copyfile(src, out / src.name)
-
-
-@pytest.fixture(scope="module")
-def design_dir(design, stage, tmp_path_factory):
-    out = tmp_path_factory.mktemp("export") / "pi_ff_zpetc"
-    _write_params(design, "pi+ff+zpetc", out)
-    return out
-
-
 def _ramp(n_up: int, n: int, top: float) -> np.ndarray:
     """0 to ``top`` (m) over ``n_up`` samples, then held, ``n`` samples."""
     return np.minimum(np.arange(n) / n_up, 1.0) * top
 
 
 @pytest.fixture(scope="module")
-def cli_run(design_dir, tmp_path_factory):
+def cli_run(export_dir, tmp_path_factory):
     """One 1 s sim run through the CLI (staircase scaled to 1 s, seed 3)."""
     log = tmp_path_factory.mktemp("rt") / "run.csv"
-    code = main(["rt", "run", "--backend", "sim", "--design", str(design_dir), "--reference",
+    code = main(["rt", "run", "--backend", "sim", "--design", str(export_dir), "--reference",
                  "staircase", "--duration", "1", "--seed", "3", "--log", str(log),
                  "--slew-v-per-s", str(NO_SLEW), "--max-overruns", str(MANY), "--json"])
     return code, log
@@ -102,10 +64,10 @@ def test_one_second_sim_run_logs_10000_rows_and_timing(cli_run):
     assert any(ln.startswith("# latency_us = median ") for ln in text)
 
 
-def test_cli_json_summary(design_dir, tmp_path, capsys):
+def test_cli_json_summary(export_dir, tmp_path, capsys):
     import json
 
-    code = main(["rt", "run", "--design", str(design_dir), "--reference", "sine", "--duration",
+    code = main(["rt", "run", "--design", str(export_dir), "--reference", "sine", "--duration",
                  "0.1", "--log", str(tmp_path / "s.csv"), "--max-overruns", str(MANY),
                  "--json"])
     assert code == 0
@@ -117,7 +79,7 @@ def test_cli_json_summary(design_dir, tmp_path, capsys):
     assert 0 <= lat["median"] <= lat["p99"] <= lat["p999"] <= lat["max"]
 
 
-def test_sim_run_equals_software_in_the_loop(cli_run, design, stage):
+def test_sim_run_equals_software_in_the_loop(cli_run, rt_design, stage):
     """The runner only paces the arithmetic: its sim run is the simulation, sample for sample."""
     _, log = cli_run
     text = log.read_text().splitlines()
@@ -126,7 +88,7 @@ def test_sim_run_equals_software_in_the_loop(cli_run, design, stage):
     r, y, u = data[:, 1], data[:, 2], data[:, 3]
     sig = thesis_reference("staircase", duration=1.0)
     np.testing.assert_array_equal(r, sig.values)
-    sim = track(sig, "pi+ff+zpetc", design=design, stage=stage, seed=3)
+    sim = track(sig, "pi+ff+zpetc", design=rt_design, stage=stage, seed=3)
     # the twin's amplifier turns the command written into the stack voltage track reports
     pv = stage.packed_parameters()
     stack = np.empty_like(u)
@@ -140,18 +102,18 @@ def test_sim_run_equals_software_in_the_loop(cli_run, design, stage):
     # the same measurements (16-bit ADC steps of 0.46 um; equal arithmetic gives equal codes)
     assert np.max(np.abs(y - sim.y)) <= 1e-12
     # and the commands are piezoctl_step's for r_ahead = r[min(k + P, n - 1)]
-    ctl = Controller(controller_params(design, "pi+ff+zpetc"))
+    ctl = Controller(controller_params(rt_design, "pi+ff+zpetc"))
     p = ctl.preview
     r_ahead = r[np.minimum(np.arange(r.size) + p, r.size - 1)]
     np.testing.assert_allclose(np.clip(ctl.run(r_ahead, y), 0.0, 150.0), u, rtol=0, atol=1e-9)
 
 
-def test_nan_measurement_goes_to_rest(design_dir, stage):
+def test_nan_measurement_goes_to_rest(export_dir, stage):
     n, k_bad = 600, 300
     noise = stage.noise(n, 1)
     noise[k_bad] = np.nan  # the sensor's reading turns NaN at that sample
     s = RunnerSettings(slew_v_per_s=2e4, rest_v=0.0, max_overruns=MANY)
-    res = run_design(design_dir, _ramp(200, n, 60e-6), settings=s, stage=stage, noise=noise)
+    res = run_design(export_dir, _ramp(200, n, 60e-6), settings=s, stage=stage, noise=noise)
     assert res.stop == "measurement-nan"
     assert "not finite" in res.stop_reason and f"sample {k_bad}" in res.stop_reason
     assert res.samples == k_bad + 1 and math.isnan(res.y[-1])
@@ -165,20 +127,20 @@ def test_nan_measurement_goes_to_rest(design_dir, stage):
     assert res.info["stage_samples"] == res.samples + res.rest_samples
 
 
-def test_measurement_out_of_range_stops(design_dir, stage):
+def test_measurement_out_of_range_stops(export_dir, stage):
     s = RunnerSettings(y_max=30e-6, max_overruns=MANY)
-    res = run_design(design_dir, _ramp(300, 800, 60e-6), settings=s, stage=stage, seed=2)
+    res = run_design(export_dir, _ramp(300, 800, 60e-6), settings=s, stage=stage, seed=2)
     assert res.stop == "measurement-range"
     assert res.y[-1] > 30e-6 and np.all(res.y[:-1] <= 30e-6)
     assert "out of range" in res.stop_reason
     assert res.final_output_v == 0.0 and res.info["stage_voltage_final_v"] == 0.0
 
 
-def test_voltage_and_slew_limits_hold(design_dir, stage):
+def test_voltage_and_slew_limits_hold(export_dir, stage):
     # the staircase's 120 um needs ~130 V: the 60 V limit and 2 V/sample must both act
     s = RunnerSettings(u_max=60.0, slew_v_per_s=2e4, max_overruns=MANY)
     sig = thesis_reference("staircase", duration=0.45)
-    res = run_design(design_dir, sig, settings=s, stage=stage, seed=4)
+    res = run_design(export_dir, sig, settings=s, stage=stage, seed=4)
     assert res.stop == "completed" and res.samples == sig.values.size
     du = 2e4 * TS
     assert res.u.max() == 60.0 and res.u.min() >= 0.0
@@ -186,29 +148,29 @@ def test_voltage_and_slew_limits_hold(design_dir, stage):
     assert steps.max() <= du * (1 + 1e-12)
     assert np.sum(steps >= du * (1 - 1e-12)) > 5  # the slew limit was reached, not idle
     # without the runner's limits the same design commands more than 60 V
-    free = run_design(design_dir, sig, settings=RunnerSettings(slew_v_per_s=NO_SLEW,
+    free = run_design(export_dir, sig, settings=RunnerSettings(slew_v_per_s=NO_SLEW,
                                                                max_overruns=MANY),
                       stage=stage, seed=4)
     assert free.u.max() > 100.0
 
 
-def test_overrun_limit_stops(design_dir, stage):
+def test_overrun_limit_stops(export_dir, stage):
     # a 1 us period cannot be kept (a wake-up alone takes longer): every sample overruns
     s = RunnerSettings(period_s=1e-6, max_overruns=5)
-    res = run_design(design_dir, np.zeros(1000), settings=s, stage=stage)
+    res = run_design(export_dir, np.zeros(1000), settings=s, stage=stage)
     assert res.stop == "overruns"
     assert res.overruns == 6 and res.samples == 6
     assert "too many overruns" in res.stop_reason
     assert any("differs from the design's sample time" in w for w in res.warnings)
 
 
-def test_sigint_stops_and_restores_the_handler(design_dir, stage):
-    run_design(design_dir, np.zeros(10), stage=stage)  # build and load before the timer runs
+def test_sigint_stops_and_restores_the_handler(export_dir, stage):
+    run_design(export_dir, np.zeros(10), stage=stage)  # build and load before the timer runs
     before = signal.getsignal(signal.SIGINT)
     timer = threading.Timer(0.4, os.kill, (os.getpid(), signal.SIGINT))
     timer.start()
     try:
-        res = run_design(design_dir, _ramp(2000, 15_000, 50e-6),
+        res = run_design(export_dir, _ramp(2000, 15_000, 50e-6),
                          settings=RunnerSettings(max_overruns=MANY), stage=stage)
     finally:
         timer.cancel()
@@ -218,10 +180,10 @@ def test_sigint_stops_and_restores_the_handler(design_dir, stage):
     assert signal.getsignal(signal.SIGINT) is before
 
 
-def test_log_records_the_stop(design_dir, stage, tmp_path):
+def test_log_records_the_stop(export_dir, stage, tmp_path):
     noise = stage.noise(200, 0)
     noise[50] = np.inf  # the ADC saturates: a finite reading at its top, far out of range
-    res = run_design(design_dir, np.full(200, 10e-6), stage=stage, noise=noise,
+    res = run_design(export_dir, np.full(200, 10e-6), stage=stage, noise=noise,
                      settings=RunnerSettings(max_overruns=MANY))
     path = write_run_log(tmp_path / "stop.csv", res)
     text = path.read_text().splitlines()
@@ -277,8 +239,8 @@ def test_comedi_backend_compiles_warning_free(cc, tmp_path):
     assert proc.returncode == 0, proc.stderr
 
 
-def test_comedi_without_a_device_fails_cleanly(design_dir, tmp_path, capsys):
-    code = main(["rt", "run", "--backend", "comedi", "--design", str(design_dir), "--device",
+def test_comedi_without_a_device_fails_cleanly(export_dir, tmp_path, capsys):
+    code = main(["rt", "run", "--backend", "comedi", "--design", str(export_dir), "--device",
                  str(tmp_path / "comedi0"), "--amplifier-gain", "50",
                  "--sensor-scale-m-per-v", "3e-4", "--log", str(tmp_path / "l.csv")])
     assert code == 2
@@ -290,8 +252,8 @@ def test_comedi_without_a_device_fails_cleanly(design_dir, tmp_path, capsys):
     assert not (tmp_path / "l.csv").exists()
 
 
-def test_comedi_needs_the_gain_and_scale(design_dir, tmp_path, capsys):
-    code = main(["rt", "run", "--backend", "comedi", "--design", str(design_dir), "--log",
+def test_comedi_needs_the_gain_and_scale(export_dir, tmp_path, capsys):
+    code = main(["rt", "run", "--backend", "comedi", "--design", str(export_dir), "--log",
                  str(tmp_path / "l.csv"), "--sensor-scale-m-per-v", "3e-4"])
     assert code == 2
     assert "--amplifier-gain" in _one_error_line(capsys)
@@ -356,7 +318,7 @@ int main(void)
 
 
 @pytest.mark.parametrize("cc", ["gcc", pytest.param("clang", marks=pytest.mark.slow)])
-def test_runner_c_under_sanitizers(cc, design_dir, tmp_path):
+def test_runner_c_under_sanitizers(cc, export_dir, tmp_path):
     """runner.c with the exported design and a C stage, under ASan/UBSan: the three ways out
     (completed, NaN measurement, SIGINT), limits held, output brought to rest."""
     from shutil import which
@@ -368,10 +330,10 @@ def test_runner_c_under_sanitizers(cc, design_dir, tmp_path):
         pytest.skip(f"{cc} not installed")
     main_c = tmp_path / "main.c"
     main_c.write_text(_C_MAIN)
-    exe = compile_c([_C_DIR / "runner.c", design_dir / "piezoctl.c",
-                     design_dir / "piezoctl_params.c", main_c], tmp_path / "rt", cc=cc,
+    exe = compile_c([_C_DIR / "runner.c", export_dir / "piezoctl.c",
+                     export_dir / "piezoctl_params.c", main_c], tmp_path / "rt", cc=cc,
                     flags=["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g"],
-                    include_dirs=[design_dir, _C_DIR])
+                    include_dirs=[export_dir, _C_DIR])
     proc = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     rows = [ln.split() for ln in proc.stdout.splitlines()]

@@ -52,7 +52,7 @@ def run_command(
                                 "export` (piezoctl.h, piezoctl.c, piezoctl_params.c)."),
     reference: str = typer.Option("staircase", "--reference", help="staircase (0-120 um, 30 um "
                                   "steps), sine (1 Hz, 0-150 um), or a file with columns t [s], "
-                                  "r [m] (.csv) or a record with r, sampled at the period."),
+                                  "r [m] (.csv) or a record with r, sampled at the design's sample time."),
     duration: float | None = typer.Option(None, "--duration", help="Length, s (staircase: 9 s, "
                                           "scales the dwell; sine: 5 s; a file: its first S s)."),
     log: Path = typer.Option(..., "--log", help="Write the log t [s], r [m], y [m], u [V], "
