@@ -600,6 +600,11 @@ def run_design(design_dir: str | os.PathLike[str], reference, *, backend: str = 
         if noise.shape != r.shape:
             raise ParameterError("noise", f"shape {noise.shape}", f"the reference's {r.shape}")
         ffi, lib = _load(design_dir, comedi=False)
+        ts = float(lib.rt_design_sample_time())
+        if abs(stage.params.sample_time - ts) > 1e-9 * ts:
+            raise ParameterError("stage sample_time", stage.params.sample_time,
+                                 f"the design's sample time {ts:g} s (the twin steps once per "
+                                 "controller sample)", unit="s")
         sim = _SimStage(stage, noise)
         read = ffi.cast("int (*)(void *, double *)", _sim_read.address)
         write = ffi.cast("int (*)(void *, double)", _sim_write.address)
@@ -689,8 +694,9 @@ def run_baseline(design_dir: str | os.PathLike[str], n: int, *,
 def write_run_log(path: str | os.PathLike[str], result: RunResult) -> Path:
     """Write the run's log as CSV atomically; returns the path.
 
-    Columns ``t,r,y,u,latency_us,compute_us`` (s, m, m, V, us, us; t, r, y, u with 17
-    significant digits, exact on reading back); ``#`` comment lines before the header give
+    Columns ``t,r,y,u,latency_us,compute_us`` (s, m, m, V, us, us; r, y, u with 17
+    significant digits, exact on reading back, t with 12, latency and compute to the ns);
+    ``#`` comment lines before the header give
     the settings, and after the last row the stop (``# stop = ...``, ``# stop_reason = ...``)
     and the timing summary.
     """
@@ -722,7 +728,7 @@ def write_run_log(path: str | os.PathLike[str], result: RunResult) -> Path:
     if result.samples:
         np.savetxt(buf, np.column_stack([result.t, result.r, result.y, result.u,
                                          result.latency_us, result.compute_us]),
-                   fmt=["%.17g"] * 4 + ["%.3f"] * 2, delimiter=",")
+                   fmt=["%.12g"] + ["%.17g"] * 3 + ["%.3f"] * 2, delimiter=",")
     text = "\n".join(head) + "\n" + buf.getvalue() + "\n".join(tail) + "\n"
     with atomic_path(p) as tmp:
         tmp.write_text(text)
