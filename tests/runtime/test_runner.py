@@ -344,3 +344,11 @@ def test_runner_c_under_sanitizers(cc, export_dir, tmp_path):
     assert (s2, n2, b2) == ("1", "301", "0")   # SIGINT during sample 300's read
     assert float(f0) == float(f1) == float(f2) == 0.0  # all at rest afterwards
     assert int(k0) >= 2000
+
+
+def test_sim_refuses_a_twin_at_another_sample_time(export_dir):
+    from piezostage.stage import StageParameters, VirtualStage
+
+    slow = VirtualStage(StageParameters(sample_time=2e-4))
+    with pytest.raises(ValueError, match=r"design's sample time 0\.0001 s"):
+        run_design(export_dir, np.zeros(10), stage=slow)
