@@ -352,3 +352,27 @@ def test_sim_refuses_a_twin_at_another_sample_time(export_dir):
     slow = VirtualStage(StageParameters(sample_time=2e-4))
     with pytest.raises(ValueError, match=r"design's sample time 0\.0001 s"):
         run_design(export_dir, np.zeros(10), stage=slow)
+
+
+@pytest.mark.slow
+def test_warns_where_sched_fifo_and_mlockall_are_refused(export_dir, tmp_path):
+    """Without CAP_SYS_NICE and CAP_IPC_LOCK (and a 64 KiB memlock limit) the run goes on
+    under the normal scheduler and says so, on stderr and in the JSON."""
+    import json
+    import shutil
+    import sys
+
+    if shutil.which("setpriv") is None or os.geteuid() != 0:
+        pytest.skip("needs root and util-linux's setpriv to drop the capabilities")
+    caps = "-sys_nice,-ipc_lock"
+    cmd = (f"ulimit -l 64; exec {sys.executable} -m piezostage rt run --design {export_dir} "
+           f"--duration 0.05 --log {tmp_path / 'l.csv'} --max-overruns {MANY} --json")
+    proc = subprocess.run(["setpriv", f"--inh-caps={caps}", f"--bounding-set={caps}", "bash",
+                           "-c", cmd], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    res = json.loads(proc.stdout)
+    assert res["samples"] == 500
+    err = proc.stderr
+    assert "warning: SCHED_FIFO priority 80 not permitted" in err
+    assert "warning: mlockall refused" in err
+    assert len(res["warnings"]) == 2
