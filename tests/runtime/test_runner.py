@@ -376,3 +376,24 @@ def test_warns_where_sched_fifo_and_mlockall_are_refused(export_dir, tmp_path):
     assert "warning: SCHED_FIFO priority 80 not permitted" in err
     assert "warning: mlockall refused" in err
     assert len(res["warnings"]) == 2
+
+
+def test_cli_ctrl_c_exit_status_and_log(export_dir, tmp_path, capsys):
+    import json
+
+    log = tmp_path / "int.csv"
+    argv = ["rt", "run", "--design", str(export_dir), "--reference", "sine", "--duration", "3",
+            "--log", str(log), "--max-overruns", str(MANY), "--json"]
+    main([*argv[:7], "0.01", *argv[8:]])  # warm: build, load, compile before the timer
+    capsys.readouterr()
+    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        code = main(argv)
+    finally:
+        timer.cancel()
+    assert code == 130
+    res = json.loads(capsys.readouterr().out)
+    assert res["stop"] == "interrupted" and res["samples"] < 30_000
+    assert res["final_output_v"] == 0.0
+    assert "# stop = interrupted" in log.read_text().splitlines()
