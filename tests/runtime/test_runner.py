@@ -397,3 +397,17 @@ def test_cli_ctrl_c_exit_status_and_log(export_dir, tmp_path, capsys):
     assert res["stop"] == "interrupted" and res["samples"] < 30_000
     assert res["final_output_v"] == 0.0
     assert "# stop = interrupted" in log.read_text().splitlines()
+
+
+def test_cli_refuses_a_design_init_refuses(export_dir, tmp_path, capsys):
+    import re
+    import shutil
+
+    bad = tmp_path / "bad"
+    shutil.copytree(export_dir, bad)
+    src = (bad / "piezoctl_params.c").read_text()
+    (bad / "piezoctl_params.c").write_text(re.sub(r"\.kp = [^,]+,", ".kp = -1.0,", src))
+    code = main(["rt", "run", "--design", str(bad), "--log", str(tmp_path / "l.csv")])
+    assert code == 2
+    assert "piezoctl_init refused the design" in _one_error_line(capsys)
+    assert not (tmp_path / "l.csv").exists()
