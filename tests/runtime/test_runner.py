@@ -155,8 +155,9 @@ def test_voltage_and_slew_limits_hold(export_dir, stage):
 
 
 def test_overrun_limit_stops(export_dir, stage):
-    # a 1 us period cannot be kept (a wake-up alone takes longer): every sample overruns
-    s = RunnerSettings(period_s=1e-6, max_overruns=5)
+    # a 1 ns period cannot be kept (reading the clock alone takes longer): every sample
+    # overruns
+    s = RunnerSettings(period_s=1e-9, max_overruns=5)
     res = run_design(export_dir, np.zeros(1000), settings=s, stage=stage)
     assert res.stop == "overruns"
     assert res.overruns == 6 and res.samples == 6
