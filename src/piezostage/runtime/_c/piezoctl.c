@@ -87,6 +87,25 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
         return uk;
     }
     e = xd - (d * edge - h);
+    if (b->n == 1.0) {
+        /* n = 1 and a move within one Heun sub-step: x_h(edge + dq) is a quadratic in dq
+           (for a given sign of the predictor h + dq k1), so the root is closed-form; it is the
+           root Newton converges to, found without iterating (the usual case at 10 kHz) */
+        double k1 = bw_rate(b, h, s);
+        double g0 = e / (d - k1);
+        double sg = h + g0 * k1 >= 0.0 ? 1.0 : -1.0;
+        double cc = b->beta * s + b->gamma * sg;
+        double qa = 0.5 * cc * k1;
+        double qb = d - 0.5 * (k1 + (b->alpha * d - cc * h));
+        double disc = qb * qb + 4.0 * qa * e;
+        if (qb > 0.0 && disc >= 0.0) {
+            double root = 2.0 * e / (qb + sqrt(disc));
+            if (s * root >= 0.0 && fabs(root) <= b->du_max && s * root <= s * span
+                && (h + root * k1 >= 0.0) == (sg > 0.0)) {
+                return edge + root;
+            }
+        }
+    }
     slope = d - bw_rate(b, h, s);
     dq = slope > 1e-3 * d ? e / slope : e / d;
     if (s * dq > s * span) {
