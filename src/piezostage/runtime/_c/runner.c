@@ -118,6 +118,12 @@ static void rt_enter(const rt_config_t *cfg, rt_sched_t *s, rt_result_t *res)
     s->locked = 0;
     res->fifo_errno = 0;
     res->mlock_errno = 0;
+    /* first, so that a Ctrl-C during the set-up (mlockall takes a while) stops the run */
+    rt_sigint = 0;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = rt_on_sigint;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &s->old_int);
     if (cfg->lock_memory) {
         if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
             s->locked = 1;
@@ -145,11 +151,6 @@ static void rt_enter(const rt_config_t *cfg, rt_sched_t *s, rt_result_t *res)
     s->slack = (long)prctl(PR_GET_TIMERSLACK, 0, 0, 0, 0);
     prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);
 #endif
-    rt_sigint = 0;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = rt_on_sigint;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &s->old_int);
 }
 
 static void rt_leave(rt_sched_t *s)
