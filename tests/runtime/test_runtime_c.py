@@ -256,3 +256,42 @@ def test_learned_table_is_added_to_the_loop_reference(rt_design, stage):
     assert not np.array_equal(a.u, b.u)
     with pytest.raises(ValueError, match="learned"):
         track(ref, "pi", design=rt_design, stage=stage, learned=learned[:-1])
+
+
+def _pi_inverse_numpy(x, inv):
+    # independent evaluation of contract B's generic inverse: weighted one-sided dead zones,
+    # then weighted play operators from their initial outputs (numpy, per sample)
+    rs, ws = np.asarray(inv.deadzone_thresholds), np.asarray(inv.deadzone_weights)
+    rp, wp = np.asarray(inv.play_thresholds), np.asarray(inv.play_weights)
+    state = np.array(inv.play_initial, dtype=float)
+    out = np.empty(x.size)
+    for k, xk in enumerate(x - inv.x_offset):
+        dz = np.where(rs >= 0, np.maximum(xk - rs, 0.0), np.minimum(xk - rs, 0.0))
+        z = float(np.dot(ws, dz))
+        state = np.maximum(z - rp, np.minimum(z + rp, state))
+        out[k] = inv.u_offset + float(np.dot(wp, state))
+    return out
+
+
+def test_c_prandtl_ishlinskii_inverse_equals_a_numpy_evaluation(rt_design):
+    import dataclasses
+    from types import SimpleNamespace
+
+    rng = np.random.default_rng(11)
+    inv = SimpleNamespace(  # 8 plays, 5 dead zones (thresholds of both signs), offsets
+        play_thresholds=np.linspace(0.0, 60e-6, 8), play_weights=rng.uniform(0.2, 1.0, 8) * 1e6,
+        play_initial=np.zeros(8), deadzone_thresholds=np.array([-20e-6, 0.0, 10e-6, 30e-6,
+                                                                 60e-6]),
+        deadzone_weights=np.array([0.3, 1.0, 0.2, 0.15, 0.1]), u_offset=2.0, x_offset=5e-6)
+    d = dataclasses.replace(rt_design, feedforward_structure="parallel", shaper=None)
+    p = controller_params(d, "pi+ff", inverse=inv)
+    t = np.arange(8000) * 1e-4
+    x = 60e-6 + 50e-6 * np.sin(2 * np.pi * 2 * t) * np.cos(2 * np.pi * 0.7 * t)  # minor loops
+    ctl = Controller(p)
+    u_ff = np.empty(x.size)
+    for k in range(x.size):
+        ctl.step(x[k], x[k])
+        u_ff[k] = ctl.signals()["u_ff"]
+    # sums of 13 terms of ~100 V in another order: round-off of 1e-13 V
+    np.testing.assert_allclose(u_ff, _pi_inverse_numpy(x, inv), rtol=0, atol=1e-10)
+    assert np.ptp(u_ff) > 10.0  # the inverse did something

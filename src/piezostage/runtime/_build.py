@@ -137,7 +137,7 @@ def _cdef_text() -> tuple[str, dict[str, int]]:
         raise RuntimeError("piezoctl.h lacks its cdef-begin/cdef-end markers")
     body = m.group(1)
     consts = {k: int(v) for k, v in re.findall(r"#define (PIEZOCTL_\w+) (\d+)", body)}
-    body = re.sub(r"#define [^\n]*\n", "", body)
+    body = re.sub(r"#[^\n]*\n", "", body)  # #define, #ifndef, #endif
     body = re.sub(r"/\*.*?\*/", "", body, flags=re.S)
     for name in sorted(consts, key=len, reverse=True):
         body = re.sub(rf"\b{name}\b", str(consts[name]), body)

@@ -85,7 +85,7 @@ def _set_array(s, name: str, values, limit: str) -> int:
 
 
 def controller_params(design, controller: str = "pi+ff+zpetc", *,
-                      learned: np.ndarray | None = None) -> ControllerParams:
+                      learned: np.ndarray | None = None, inverse=None) -> ControllerParams:
     """Fill ``piezoctl_params_t`` from a tracking design.
 
     Parameters
@@ -98,6 +98,12 @@ def controller_params(design, controller: str = "pi+ff+zpetc", *,
         one designed for the PI + feedforward loop (``design.zpetc_ff``).
     learned : array_like, optional
         Learned feedforward added to the loop reference, m (``learned[k mod len]``).
+    inverse : PrandtlIshlinskiiInverse, optional
+        A Prandtl-Ishlinskii inverse (attributes ``play_thresholds``, ``play_weights``,
+        ``play_initial``, ``deadzone_thresholds``, ``deadzone_weights``, ``u_offset``,
+        ``x_offset``, SI) to use instead of the design's Bouc-Wen inverse: it maps the
+        target position (m; ``x_ff = r_loop``, in series ``r_loop + K0 u_pi``) to a voltage,
+        ``u = u_offset + sum wp_j F_{rp_j}[z]``, ``z = sum ws_i dz(x - x_offset; rs_i)``.
 
     Returns
     -------
@@ -148,6 +154,10 @@ def controller_params(design, controller: str = "pi+ff+zpetc", *,
         s.bw_play = design.hysteresis_play
         s.bw_h0 = design.hysteresis_rest_state
         s.bw_q0 = st.u_min
+    if use_ff and inverse is not None:
+        _set_prandtl_ishlinskii(s, inverse)
+        s.ff_scale, s.ff_offset = 1.0, 0.0
+        s.series_gain = design.feedforward_gain
     table = None
     if learned is not None:
         table = np.ascontiguousarray(learned, dtype=float)
@@ -162,6 +172,23 @@ def controller_params(design, controller: str = "pi+ff+zpetc", *,
                                    "pi_method": design.pi.method})
     out.check()
     return out
+
+
+def _set_prandtl_ishlinskii(s, inv) -> None:
+    s.inverse_kind = _const("PIEZOCTL_INV_PRANDTL_ISHLINSKII")
+    n_play = _set_array(s, "pi_play_thresholds", inv.play_thresholds, "PIEZOCTL_MAX_PI_TERMS")
+    for name, values in (("pi_play_weights", inv.play_weights),
+                         ("pi_play_initial", inv.play_initial)):
+        if _set_array(s, name, values, "PIEZOCTL_MAX_PI_TERMS") != n_play:
+            raise ParameterError(name, len(values), f"{n_play} values (one per play threshold)")
+    n_dz = _set_array(s, "pi_deadzone_thresholds", inv.deadzone_thresholds,
+                      "PIEZOCTL_MAX_PI_TERMS")
+    if _set_array(s, "pi_deadzone_weights", inv.deadzone_weights,
+                  "PIEZOCTL_MAX_PI_TERMS") != n_dz:
+        raise ParameterError("deadzone_weights", len(inv.deadzone_weights),
+                             f"{n_dz} values (one per dead-zone threshold)")
+    s.pi_n_play, s.pi_n_deadzone = n_play, n_dz
+    s.pi_u_offset, s.pi_x_offset = float(inv.u_offset), float(inv.x_offset)
 
 
 def params_fields(params: ControllerParams) -> dict:

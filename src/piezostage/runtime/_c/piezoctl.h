@@ -34,11 +34,21 @@ extern "C" {
 #endif
 
 /* cdef-begin (the Python side reads the declarations from here to cdef-end) */
+/* buffer sizes: a small target may define smaller ones (-DPIEZOCTL_MAX_SHAPER_TAPS=128 ...)
+   when compiling every file; piezoctl_init refuses a design that does not fit */
 #define PIEZOCTL_MAX_NOTCHES 2
+#ifndef PIEZOCTL_MAX_SHAPER_TAPS
 #define PIEZOCTL_MAX_SHAPER_TAPS 1024
+#endif
+#ifndef PIEZOCTL_MAX_ZPETC
 #define PIEZOCTL_MAX_ZPETC 48
+#endif
+#ifndef PIEZOCTL_MAX_PREVIEW
 #define PIEZOCTL_MAX_PREVIEW 1024
+#endif
+#ifndef PIEZOCTL_MAX_PI_TERMS
 #define PIEZOCTL_MAX_PI_TERMS 32
+#endif
 
 /* anti_windup */
 #define PIEZOCTL_AW_NONE 0
