@@ -240,9 +240,11 @@ def test_comedi_backend_compiles_warning_free(cc, tmp_path):
     assert proc.returncode == 0, proc.stderr
 
 
-def test_comedi_without_a_device_fails_cleanly(export_dir, tmp_path, capsys):
+@pytest.mark.parametrize("device", ["missing", "/dev/null"])  # absent; not a Comedi device
+def test_comedi_without_a_device_fails_cleanly(device, export_dir, tmp_path, capsys):
+    dev = str(tmp_path / "comedi0") if device == "missing" else device
     code = main(["rt", "run", "--backend", "comedi", "--design", str(export_dir), "--device",
-                 str(tmp_path / "comedi0"), "--amplifier-gain", "50",
+                 dev, "--amplifier-gain", "50",
                  "--sensor-scale-m-per-v", "3e-4", "--log", str(tmp_path / "l.csv")])
     assert code == 2
     line = _one_error_line(capsys)
