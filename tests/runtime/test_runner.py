@@ -34,6 +34,17 @@ NO_SLEW = 1e9
 MANY = 10**9  # overruns tolerated where the test is not about them (the machine is shared)
 
 
+def _stack_voltage(u: np.ndarray, stage) -> np.ndarray:
+    """The twin's stack voltage for the commands ``u`` (its amplifier: DAC, range, slew)."""
+    pv = stage.packed_parameters()
+    out = np.empty_like(u)
+    prev = stage.params.voltage_min
+    for k, uk in enumerate(u):
+        prev = amplifier_output(uk, prev, pv)
+        out[k] = prev
+    return out
+
+
 def _ramp(n_up: int, n: int, top: float) -> np.ndarray:
     """0 to ``top`` (m) over ``n_up`` samples, then held, ``n`` samples."""
     return np.minimum(np.arange(n) / n_up, 1.0) * top
@@ -90,12 +101,7 @@ def test_sim_run_equals_software_in_the_loop(cli_run, rt_design, stage):
     np.testing.assert_array_equal(r, sig.values)
     sim = track(sig, "pi+ff+zpetc", design=rt_design, stage=stage, seed=3)
     # the twin's amplifier turns the command written into the stack voltage track reports
-    pv = stage.packed_parameters()
-    stack = np.empty_like(u)
-    prev = stage.params.voltage_min
-    for k, uk in enumerate(u):
-        prev = amplifier_output(uk, prev, pv)
-        stack[k] = prev
+    stack = _stack_voltage(u, stage)
     assert sim.u.max() > 100.0  # the run goes through the range (not a trivial zero)
     # 1e-9 V: the issue's bound; the arithmetic is the same, so it is met with margin
     assert np.max(np.abs(stack - sim.u)) <= 1e-9
@@ -414,3 +420,23 @@ def test_cli_refuses_a_design_init_refuses(export_dir, tmp_path, capsys):
     assert code == 2
     assert "piezoctl_init refused the design" in _one_error_line(capsys)
     assert not (tmp_path / "l.csv").exists()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("controller,structure", [("pi", "series"), ("pi+zpetc", "series"),
+                                                  ("pi+ff", "series"),
+                                                  ("pi+ff+zpetc", "parallel")])
+def test_sim_run_equals_simulation_every_architecture(controller, structure, stage,
+                                                      tmp_path):
+    from piezostage.control import design_tracking
+    from piezostage.runtime import export_controller
+
+    d = design_tracking(stage, feedforward_structure=structure)
+    export_controller(d, controller, tmp_path / "d", stage=stage)
+    sig = thesis_reference("sine", duration=1.0)
+    res = run_design(tmp_path / "d", sig, stage=stage, seed=5,
+                     settings=RunnerSettings(slew_v_per_s=NO_SLEW, max_overruns=MANY))
+    sim = track(sig, controller, design=d, stage=stage, seed=5)
+    assert res.stop == "completed"
+    assert np.max(np.abs(_stack_voltage(res.u, stage) - sim.u)) <= 1e-9  # the issue's bound
+    assert np.max(np.abs(res.y - sim.y)) <= 1e-12
