@@ -104,7 +104,8 @@ def test_sim_run_equals_software_in_the_loop(cli_run, rt_design, stage):
     stack = _stack_voltage(u, stage)
     assert sim.u.max() > 100.0  # the run goes through the range (not a trivial zero)
     # 1e-9 V: the bound; the arithmetic is the same, so it is met with margin
-    assert np.max(np.abs(stack - sim.u)) <= 1e-9
+    assert np.max(np.abs(u - sim.u_command)) <= 1e-9  # the commands
+    assert np.max(np.abs(stack - sim.u)) <= 1e-9  # and what the stack received
     # the same measurements (16-bit ADC steps of 0.46 um; equal arithmetic gives equal codes)
     assert np.max(np.abs(y - sim.y)) <= 1e-12
     # and the commands are piezoctl_step's for r_ahead = r[min(k + P, n - 1)]
@@ -438,5 +439,6 @@ def test_sim_run_equals_simulation_every_architecture(controller, structure, sta
                      settings=RunnerSettings(slew_v_per_s=NO_SLEW, max_overruns=MANY))
     sim = track(sig, controller, design=d, stage=stage, seed=5)
     assert res.stop == "completed"
-    assert np.max(np.abs(_stack_voltage(res.u, stage) - sim.u)) <= 1e-9  # the bound
+    assert np.max(np.abs(res.u - sim.u_command)) <= 1e-9  # the bound
+    assert np.max(np.abs(_stack_voltage(res.u, stage) - sim.u)) <= 1e-9
     assert np.max(np.abs(res.y - sim.y)) <= 1e-12
