@@ -106,7 +106,7 @@ def test_sim_run_equals_software_in_the_loop(cli_run, rt_design, stage):
     # 1e-9 V: the bound; the arithmetic is the same, so it is met with margin
     assert np.max(np.abs(u - sim.u_command)) <= 1e-9  # the commands
     assert np.max(np.abs(stack - sim.u)) <= 1e-9  # and what the stack received
-    # the same measurements (16-bit ADC steps of 0.46 um; equal arithmetic gives equal codes)
+    # the same measurements (16-bit ADC steps of 0.09 um; equal arithmetic gives equal codes)
     assert np.max(np.abs(y - sim.y)) <= 1e-12
     # and the commands are piezoctl_step's for r_ahead = r[min(k + P, n - 1)]
     ctl = Controller(controller_params(rt_design, "pi+ff+zpetc"))
