@@ -295,3 +295,13 @@ def test_c_prandtl_ishlinskii_inverse_equals_a_numpy_evaluation(rt_design):
     # sums of 13 terms of ~100 V in another order: round-off of 1e-13 V
     np.testing.assert_allclose(u_ff, _pi_inverse_numpy(x, inv), rtol=0, atol=1e-10)
     assert np.ptp(u_ff) > 10.0  # the inverse did something
+
+
+def test_compile_errors_are_reported(tmp_path):
+    bad = tmp_path / "bad.c"
+    bad.write_text("int main(void) { int unused; return 0; }\n")  # -Wall -Werror: an error
+    with pytest.raises(RuntimeError, match="unused"):
+        compile_c([bad], tmp_path / "bad")
+    assert not (tmp_path / "bad").exists()
+    with pytest.raises(ValueError, match="C compiler"):
+        compile_c([bad], tmp_path / "bad", cc="no-such-compiler-piezostage")
