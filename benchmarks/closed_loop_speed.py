@@ -50,14 +50,14 @@ def best_of(fn, repeats: int = REPEATS) -> float:
     return min(times)
 
 
-def command_time(duration: float) -> tuple[float, float]:
-    """(wall, CPU) seconds of one `piezostage track` process, best of 3 each."""
+def command_time(duration: float, repeats: int = 3) -> tuple[float, float]:
+    """(wall, CPU) seconds of one `piezostage track` process, best of ``repeats``."""
     cmd = [sys.executable, "-m", "piezostage", "track", "--controller", "pi+ff+zpetc",
            "--reference", "sine", "--duration", str(duration), "--json"]
     walls, cpus = [], []
     # one BLAS thread: idle OpenBLAS threads spin and would add random CPU time
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-    for _ in range(3):
+    for _ in range(repeats):
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, capture_output=True, env=env)
@@ -93,7 +93,7 @@ def main() -> None:
     f_open = lambda: stage.simulate(u_open, seed=1)  # noqa: E731
     t_track, t_loop, t_open = best_of(f_track), best_of(f_loop), best_of(f_open)
     c_track, c_loop, c_open = cpu_of(f_track), cpu_of(f_loop), cpu_of(f_open)
-    command_time(SHORT)  # warm the on-disk caches
+    command_time(SHORT, 1)  # warm the on-disk caches
     (w_long, c_long), (w_short, c_short) = command_time(LONG), command_time(SHORT)
     span = LONG - SHORT
     rt_wall, rt_cpu = span / (w_long - w_short), span / (c_long - c_short)
