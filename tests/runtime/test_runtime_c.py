@@ -13,13 +13,15 @@ from piezostage.control import thesis_reference, track
 from piezostage.hysteresis import invert_bouc_wen
 from piezostage.runtime import (
     CFLAGS,
+    CONSTANTS,
     Controller,
     c_sources,
     compile_c,
     controller_params,
+    ffi,
+    lib,
     strerror,
 )
-from piezostage.runtime._build import CONSTANTS, ffi, lib
 
 from .conftest import compilers
 

@@ -6,8 +6,7 @@ import re
 
 import numpy as np
 
-from piezostage.runtime import controller_params, params_fields
-from piezostage.runtime._build import ffi
+from piezostage.runtime import controller_params, ffi, params_fields
 
 
 def test_export_writes_every_file(export_dir):

@@ -27,8 +27,7 @@ import numpy as np
 
 from .._errors import ParameterError
 from .._validate import check_choice
-from ..runtime import Controller, ControllerParams
-from ..runtime._build import CONSTANTS, ffi, lib
+from ..runtime import CONSTANTS, Controller, ControllerParams, ffi, lib
 from ..stage._kernel import output, sensor_reading, stage_step
 from ._discrete import DiscretePI, Notch
 

@@ -24,6 +24,7 @@ from .._errors import DataFileError, ParameterError
 from .._validate import check_choice, check_positive, check_range
 from ..hysteresis import BoucWenParameters, bouc_wen_response, exercised_state
 from ..metrics import max_abs_error, rms_error, steady_state_error, vaf
+from ..runtime import controller_params
 from ..signals import Signal, sine, staircase
 from ..stage import VirtualStage
 from ._discrete import Notch, closed_loop, discretize_pi
@@ -577,8 +578,6 @@ def track(
         if learned.shape != r.shape or not np.all(np.isfinite(learned)):
             raise ParameterError("learned", f"array of shape {learned.shape}",
                                  f"a finite 1-D array of the reference's length {r.size} (m)")
-    from ..runtime import controller_params
-
     params = controller_params(design, controller, learned=learned)
     use_ff_or_zpetc = controller != "pi"
     lead = design.shaper.advance_steps if design.shaper is not None and use_ff_or_zpetc else 0

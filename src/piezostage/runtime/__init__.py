@@ -5,7 +5,7 @@ shipped with the package, compiled on first use, run by the simulations (numba c
 See ``docs/runtime.md``.
 """
 
-from ._build import CFLAGS, c_sources, compile_c, library_path
+from ._build import CFLAGS, CONSTANTS, c_sources, compile_c, ffi, lib, library_path
 from ._export import ExportResult, export_controller, field_meanings, vectors_reference
 from ._params import (
     ARCHITECTURES,
@@ -31,6 +31,7 @@ from ._runner import (
 __all__ = [
     "ARCHITECTURES",
     "CFLAGS",
+    "CONSTANTS",
     "STOP_REASONS",
     "ComediSettings",
     "Controller",
@@ -43,8 +44,10 @@ __all__ = [
     "compile_c",
     "controller_params",
     "export_controller",
+    "ffi",
     "field_meanings",
     "latency_summary",
+    "lib",
     "library_path",
     "params_fields",
     "replay",
