@@ -27,7 +27,7 @@ import numpy as np
 
 from .._errors import ParameterError
 from .._validate import check_choice
-from ..runtime import CONSTANTS, Controller, ControllerParams, ffi, lib
+from ..runtime import Controller, ControllerParams, ffi, lib
 from ..stage._kernel import output, sensor_reading, stage_step
 from ._discrete import DiscretePI, Notch
 
@@ -103,9 +103,11 @@ class LoopRun:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _loop(step, series_ff, series, cbuf, i_rloop, i_uff, r, k0, preview, noise, A, B, C,
-          band, pv, x, st, u_out, y_true, y_meas, u_cmd, r_loop, u_ff):
+def _loop(step_ff, cbuf, i_rloop, r, k0, preview, noise, A, B, C, band, pv, x, st, u_out,
+          y_true, y_meas, u_cmd, r_loop, u_ff):
     c = ffi.from_buffer(cbuf)
+    ff = np.zeros(1)
+    pff = ffi.from_buffer(ff)
     last = r.shape[0] - 1
     h, u_prev, q = st[0], st[1], st[2]
     work = np.empty_like(x)
@@ -115,14 +117,14 @@ def _loop(step, series_ff, series, cbuf, i_rloop, i_uff, r, k0, preview, noise, 
         ka = k0 + j + preview
         if ka > last:
             ka = last
-        uc = step(c, r[ka], ym)
-        u_ff[j] = series_ff(c) if series else cbuf[i_uff]
+        uc = step_ff(c, r[ka], ym, pff)
         u_prev, h, q = stage_step(x, h, q, u_prev, uc, A, B, band, pv, work)
         u_out[j] = u_prev
         y_true[j] = yt
         y_meas[j] = ym
         u_cmd[j] = uc
         r_loop[j] = cbuf[i_rloop]
+        u_ff[j] = ff[0]
     st[0], st[1], st[2] = h, u_prev, q
 
 
@@ -158,16 +160,14 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
     rng = np.random.default_rng(seed)
     out = [np.empty(n) for _ in range(6)]
     noise = np.empty(min(n, _BLOCK))
-    lb = lib()
-    series = bool(params.struct.feedforward == CONSTANTS["PIEZOCTL_FF_SERIES"])
+    step_ff = lib().piezoctl_step_ff
     for k0 in range(0, n, _BLOCK):
         k1 = min(n, k0 + _BLOCK)
         w = noise[: k1 - k0]
         rng.standard_normal(out=w)
         w *= stage.params.noise_rms
-        _loop(lb.piezoctl_step, lb.piezoctl_series_feedforward, series, ctl.buffer,
-              _SIG["r_loop"], _SIG["u_ff"], r, k0, ctl.preview, w, A, B, C, band, pv, x, st,
-              *(a[k0:k1] for a in out))
+        _loop(step_ff, ctl.buffer, _SIG["r_loop"], r, k0, ctl.preview, w, A, B, C, band, pv,
+              x, st, *(a[k0:k1] for a in out))
         if progress is not None:
             progress(k1, n)
     u, y_true, y_meas, u_cmd, r_loop, u_ff = out

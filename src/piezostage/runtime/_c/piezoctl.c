@@ -633,6 +633,13 @@ double piezoctl_series_feedforward(const piezoctl_t *c)
     return u < p->u_min ? p->u_min : (u > p->u_max ? p->u_max : u);
 }
 
+double piezoctl_step_ff(piezoctl_t *c, double r_ahead, double y, double *u_ff)
+{
+    double u = piezoctl_step(c, r_ahead, y);
+    *u_ff = piezoctl_series_feedforward(c);
+    return u;
+}
+
 void piezoctl_signals(const piezoctl_t *c, piezoctl_signals_t *out)
 {
     *out = c->sig;

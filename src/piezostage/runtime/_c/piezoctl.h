@@ -188,6 +188,9 @@ void piezoctl_signals(const piezoctl_t *c, piezoctl_signals_t *out);
 /* series feedforward: the voltage for the feedforward target alone (signals.u_ff, which the
    step does not compute in series, to keep its time down); otherwise c->sig.u_ff */
 double piezoctl_series_feedforward(const piezoctl_t *c);
+/* piezoctl_step and the feedforward voltage of that step (piezoctl_signals' u_ff) in one call,
+   for simulations */
+double piezoctl_step_ff(piezoctl_t *c, double r_ahead, double y, double *u_ff);
 int piezoctl_check(const piezoctl_params_t *p);                 /* init's checks alone */
 /* cdef-end */
 
