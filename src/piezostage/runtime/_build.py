@@ -124,7 +124,7 @@ def library_path() -> Path:
     if not target.exists():
         try:
             compile_c([c], target, shared=True, include_dirs=[h.parent])
-        except PermissionError:  # an unwritable cache: build into a temporary directory
+        except OSError:  # an unwritable cache: build into a temporary directory
             target = Path(tempfile.mkdtemp(prefix="piezoctl-")) / "libpiezoctl.so"
             compile_c([c], target, shared=True, include_dirs=[h.parent])
     return target
