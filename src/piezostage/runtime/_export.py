@@ -148,9 +148,9 @@ def params_c_source(params: ControllerParams, *, comment: str = "") -> str:
 
 
 _README = """piezoctl controller exported by piezostage {version}
-==========================================
+{underline}
 
-Design: {controller} ({source})
+Design: {source}
 Sample time {ts:g} s, preview {preview} samples, command limits {u_min:g} .. {u_max:g} V.
 
 Files
@@ -170,6 +170,7 @@ Use, once per sample period Ts (e.g. 10 kHz):
   int P = piezoctl_preview(&piezoctl_design);     /* the controller needs r[k + P] at step k */
   ...
   u = piezoctl_step(&c, r[k + P], y_measured_m);  /* command in V; send it to the amplifier */
+                                  /* (after the end of the reference, keep giving its last sample) */
 
 Check: replaying vectors.csv through piezoctl_step from a fresh init must give
 max |u - u_expected| <= 1e-9 V. Docs: docs/runtime.md of piezostage.
@@ -246,7 +247,8 @@ def export_controller(design, controller: str, out_dir: str | Path, *, stage=Non
     atomic_write_text(out / "controller.json", json.dumps(jsonable(info), indent=1) + "\n")
     files.append(out / "controller.json")
     atomic_write_text(out / "README.txt", _README.format(
-        version=__version__, controller=controller, source=source, ts=s.sample_time,
+        version=__version__, underline="=" * len(f"piezoctl controller exported by piezostage "
+                                                  f"{__version__}"), source=source, ts=s.sample_time,
         preview=p_steps, u_min=s.u_min, u_max=s.u_max, samples=n,
         state_kb=ffi.sizeof("piezoctl_t") / 1024))
     files.append(out / "README.txt")
