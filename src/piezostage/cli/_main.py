@@ -49,12 +49,14 @@ def _root(
 # one module per command group; importing it adds its commands to ``app``
 _GROUPS = (
     "_control",
+    "_export",
     "_design",
     "_fem",
     "_identify",
     "_simulate",
     "_demo",
     "_reproduce",
+    "_rt",
 )
 
 

@@ -23,7 +23,7 @@ from ._ilc import (
     read_learned,
     write_learned,
 )
-from ._loop import ANTI_WINDUP, LoopSettings, SeriesInverse, run_closed_loop
+from ._loop import ANTI_WINDUP, LoopRun, LoopSettings, run_closed_loop
 from ._pi import FOPDT, PIDesign, check_plant, fopdt_tangent, spec_pi, thesis_pi, ziegler_nichols_pi
 from ._shaper import SHAPERS, InputShaper, input_shaper, lightly_damped_pair, residual_vibration
 from ._tracking import (
@@ -57,10 +57,10 @@ __all__ = [
     "ILCResult",
     "InputShaper",
     "LearnedFeedforward",
+    "LoopRun",
     "LoopSettings",
     "Notch",
     "PIDesign",
-    "SeriesInverse",
     "TrackingDesign",
     "TrackingMetrics",
     "TrackingResult",
