@@ -25,6 +25,10 @@ def export_command(
                              "piezoctl_params.c, controller.json, vectors.csv and README.txt "
                              "into (created if missing)."),
     seed: int = seed_option(),
+    learned_in: Path | None = typer.Option(None, "--learned-in", help="Add a learned "
+                                           "feedforward (a track --learned-out file) as a "
+                                           "stored table: the runtime adds sample k mod its "
+                                           "length to the loop reference."),
     config: Path | None = STAGE_CONFIG_OPTION,
     as_json: bool = JSON_OPTION,
     design_options: dict | None = None,
@@ -38,12 +42,19 @@ def export_command(
     if out.exists() and not out.is_dir():
         raise ParameterError("--out", str(out), "a directory (or a path to create one)")
     stage = VirtualStage(load_stage_parameters(config))
+    learned = None
+    if learned_in is not None:
+        from ..control import read_learned
+
+        learned = read_learned(learned_in, sample_time=stage.params.sample_time).learned
     design = _tracking_design(stage, seed=seed, **design_options)
-    res = export_controller(design, controller, out, stage=stage, seed=seed)
+    res = export_controller(design, controller, out, stage=stage, seed=seed, learned=learned)
     result = {"controller": controller, "out": str(out), "files": [p.name for p in res.files],
               "preview_steps": res.preview_steps, "vector_samples": res.samples,
               "saturated_samples": res.saturated_samples,
-              "sample_time": stage.params.sample_time, **design.info()}
+              "sample_time": stage.params.sample_time,
+              "learned_in": None if learned_in is None else str(learned_in),
+              "learned_samples": 0 if learned is None else int(learned.size), **design.info()}
 
     def lines() -> list[str]:
         return [f"{controller} exported to {out}/: " + ", ".join(p.name for p in res.files),
