@@ -1,15 +1,35 @@
-"""Atomic file writing: results files appear whole or not at all (temp file, then rename)."""
+"""Atomic file writing: results files appear whole or not at all (temp file, then rename).
+
+Inside a :func:`staged` block every :func:`atomic_path` write is held back: the temporary files
+are renamed onto their targets only when the whole block succeeds, so a command that fails
+half-way (after writing its record, before its figure) replaces nothing.
+"""
 
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import os
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO
 
-__all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text"]
+__all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "staged"]
+
+# (temporary, target) pairs of the innermost staged() block, or None outside one
+_STAGED: contextvars.ContextVar[list[tuple[Path, Path]] | None] = contextvars.ContextVar(
+    "piezostage_staged", default=None)
+
+
+def _temporary(target: Path) -> Path:
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=f".tmp{target.suffix}",
+                               dir=target.parent)
+    os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; results are ordinary files
+    return Path(tmp)
 
 
 @contextlib.contextmanager
@@ -18,22 +38,55 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
 
     The temporary file keeps the target's suffix, so libraries that choose a format from the
     suffix (``scipy.io.savemat``, ``matplotlib.savefig``) behave as they would on ``path``.
+    Inside :func:`staged`, the rename waits for the end of the staged block.
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=f".tmp{target.suffix}",
-                               dir=target.parent)
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; results are ordinary files
-    tmp_path = Path(tmp)
+    tmp_path = _temporary(target)
+    pending = _STAGED.get()
     try:
         yield tmp_path
-        os.replace(tmp_path, target)
+        if pending is None:
+            os.replace(tmp_path, target)
+        else:
+            # a second write to the same target within one command replaces the first
+            for i, (old_tmp, old_target) in enumerate(pending):
+                if old_target == target:
+                    old_tmp.unlink(missing_ok=True)
+                    del pending[i]
+                    break
+            pending.append((tmp_path, target))
+    except BaseException:
+        tmp_path.unlink(missing_ok=True)
+        raise
     finally:
-        if tmp_path.exists():
+        if pending is None and tmp_path.exists():
             tmp_path.unlink()
+
+
+@contextlib.contextmanager
+def staged() -> Iterator[None]:
+    """Hold back every :func:`atomic_path` rename until the block ends without an exception.
+
+    On success the temporary files are renamed onto their targets (in the order written); on any
+    exception they are deleted and no target is touched.
+    """
+    pending: list[tuple[Path, Path]] = []
+    token = _STAGED.set(pending)
+    try:
+        yield
+    except BaseException:
+        _STAGED.reset(token)
+        for tmp, _ in pending:
+            tmp.unlink(missing_ok=True)
+        raise
+    _STAGED.reset(token)
+    try:
+        for tmp, target in pending:
+            os.replace(tmp, target)
+    finally:
+        for tmp, _ in pending:
+            tmp.unlink(missing_ok=True)
 
 
 def _write(path: str | os.PathLike[str], mode: str, writer: Callable[[IO], None]) -> None:

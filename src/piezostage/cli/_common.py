@@ -1,24 +1,53 @@
-"""Shared pieces of the command-line interface: JSON output, progress bars, error handling."""
+"""Shared pieces of the command-line interface: JSON output, progress bars, output files.
+
+Output files: every option that names a file a command writes is declared with
+:func:`output_option` and a kind (:data:`FIGURE`, :data:`RECORD`, :data:`MODEL`, :data:`TABLE`,
+:data:`FOLDER`, or a new :class:`OutputKind`). :func:`guard_outputs` (applied by ``main`` to every
+command) checks them all before the command runs -- the folder exists and is writable, the suffix
+is one the kind knows, the path is not a folder, not under a file, not one of the command's input
+files, not another output -- and runs the command in :func:`piezostage._atomic.staged`, so every
+file is written to a temporary and renamed only when the whole command has succeeded.
+
+This module is imported by ``piezostage --help``: keep heavy libraries out of it.
+"""
 
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import json
+import os
 import sys
+import tempfile
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import typer
 
+from .._atomic import staged
+from .._errors import ParameterError
 from .._json import jsonable
 
 __all__ = [
+    "FIGURE",
+    "FOLDER",
     "JSON_OPTION",
+    "MODEL",
+    "OUTPUT_KINDS",
+    "RECORD",
     "STAGE_CONFIG_OPTION",
+    "TABLE",
+    "OutputKind",
+    "check_outputs",
     "emit",
+    "guard_outputs",
     "jsonable",
+    "output_option",
     "progress_bar",
     "seed_option",
+    "steps",
     "to_json",
 ]
 
@@ -41,25 +70,199 @@ def emit(result: dict[str, Any], *, as_json: bool, lines: Callable[[], list[str]
             typer.echo(line)
 
 
-@contextlib.contextmanager
-def progress_bar(description: str, *, total: float) -> Iterator[Callable[[float, float], None]]:
-    """A rich progress bar on a terminal (stderr), nothing when piped.
+# ---------------------------------------------------------------------------------------------
+# progress
 
-    Yields a callback ``update(done, total)``.
+# False under --quiet or --json (set by guard_outputs for the running command)
+_PROGRESS: contextvars.ContextVar[bool] = contextvars.ContextVar("piezostage_progress",
+                                                                 default=True)
+
+
+@contextlib.contextmanager
+def progress_bar(description: str, *, total: float) -> Iterator[Callable[..., None]]:
+    """A rich progress bar on stderr when it is a terminal; nothing when piped, under ``--json``
+    or with ``piezostage --quiet``.
+
+    Yields a callback ``update(done, total, description=None)`` (``description`` renames the
+    bar, e.g. to the step being run).
     """
-    if not sys.stderr.isatty():
-        yield lambda done, total: None
+    if not (_PROGRESS.get() and sys.stderr.isatty()):
+        yield lambda done, total, description=None: None
         return
     from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+    from rich.progress import (
+        BarColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
-    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
+    with Progress(TextColumn("{task.description:<28}"), BarColumn(),
+                  TextColumn("{task.percentage:>3.0f}%"), TimeElapsedColumn(),
                   TimeRemainingColumn(), console=Console(stderr=True), transient=True) as prog:
         task = prog.add_task(description, total=total)
-        yield lambda done, tot: prog.update(task, completed=done, total=tot)
+
+        def update(done: float, tot: float, description: str | None = None) -> None:
+            if description is None:
+                prog.update(task, completed=done, total=tot)
+            else:
+                prog.update(task, completed=done, total=tot, description=description)
+
+        yield update
+
+
+@contextlib.contextmanager
+def steps(description: str, names: list[str]) -> Iterator[Callable[[str], None]]:
+    """Progress over a few named steps: yields ``step(name)``, called as each one starts."""
+    with progress_bar(description, total=len(names)) as update:
+        yield lambda name: update(names.index(name), len(names), f"{description}: {name}")
+        update(len(names), len(names))
 
 
 def seed_option(default: int = 0):
     """The ``--seed`` option every stochastic command takes."""
     return typer.Option(default, "--seed", help="Seed of every random generator (noise, GA, phases): "
                         "same seed, same numbers.", min=0)
+
+
+# ---------------------------------------------------------------------------------------------
+# output files
+
+
+@dataclass(frozen=True)
+class OutputKind:
+    """A kind of file a command writes: its metavar in ``--help`` and the suffixes it takes
+    (``folder``: a directory that is created if missing, its parent must exist)."""
+
+    metavar: str
+    suffixes: tuple[str, ...] = ()
+    folder: bool = False
+
+    def describe(self) -> str:
+        if self.folder:
+            return "a folder (created if missing, inside an existing writable folder)"
+        if len(self.suffixes) == 1:
+            return f"a file name ending in {self.suffixes[0]}"
+        return ("a file name ending in " + ", ".join(self.suffixes[:-1]) + " or "
+                + self.suffixes[-1])
+
+
+FIGURE = OutputKind("FIGURE", (".png", ".svg", ".pdf"))
+RECORD = OutputKind("RECORD", (".csv", ".mat"))
+MODEL = OutputKind("MODEL", (".json",))
+TABLE = OutputKind("TABLE", (".csv",))
+FOLDER = OutputKind("FOLDER", folder=True)
+
+OUTPUT_KINDS: dict[str, OutputKind] = {k.metavar: k for k in (FIGURE, RECORD, MODEL, TABLE,
+                                                              FOLDER)}
+
+
+def output_option(kind: OutputKind, default: Any, *flags: str, help: str) -> Any:
+    """A typer option naming a file (or folder) the command writes, checked by
+    :func:`guard_outputs` before the command runs (``--help`` shows the kind as its metavar)."""
+    if OUTPUT_KINDS.setdefault(kind.metavar, kind) != kind:
+        raise ValueError(f"output kind {kind.metavar} defined twice")
+    return typer.Option(default, *flags, help=help, metavar=kind.metavar)
+
+
+def _flag(param) -> str:
+    longs = [o for o in param.opts if o.startswith("--")]
+    return longs[0] if longs else param.opts[0]
+
+
+def _check_folder(flag: str, shown: str, folder: Path) -> None:
+    """``folder`` must exist (not be a file, nor under one) and accept new files."""
+    probe = folder
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        raise ParameterError(flag, shown, f"a path in a folder ({str(probe)!r} is a file)")
+    if probe != folder:
+        raise ParameterError(flag, shown, f"a path in an existing folder ({str(folder)!r} does "
+                             "not exist)")
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise ParameterError(flag, shown, f"a path in a writable folder ({str(folder)!r}: "
+                             f"{exc.strerror or exc})") from None
+
+
+def check_outputs(outputs: list[tuple[str, Any, OutputKind]], inputs: list[tuple[str, Any]]) -> None:
+    """Check every output ``(flag, path, kind)`` of one command before it runs.
+
+    ``inputs`` are the command's other ``(flag, value)`` pairs: an output that is the same file
+    as one of them (an input record, model or config) is refused. Raises ParameterError naming
+    the flag.
+    """
+    seen: list[tuple[str, Path]] = []
+    for flag, value, kind in outputs:
+        if value is None:
+            continue
+        shown = str(value)
+        path = Path(value)
+        if shown.strip() == "":
+            raise ParameterError(flag, shown, kind.describe())
+        if kind.folder:
+            if path.exists() and not path.is_dir():
+                raise ParameterError(flag, shown, f"{kind.describe()}; {shown!r} is a file")
+            _check_folder(flag, shown, path if path.exists() else (path.parent or Path(".")))
+        else:
+            if path.is_dir() or shown.endswith(("/", os.sep)):
+                raise ParameterError(flag, shown, f"{kind.describe()}, not a folder")
+            if path.suffix.lower() not in kind.suffixes:
+                got = f"suffix {path.suffix!r}" if path.suffix else "no suffix"
+                raise ParameterError(flag, shown, f"{kind.describe()} ({got})")
+            _check_folder(flag, shown, path.parent)
+        for other_flag, other in inputs:
+            for v in (other if isinstance(other, list | tuple) else [other]):
+                if isinstance(v, str | os.PathLike) and str(v) and Path(v).exists() \
+                        and path.exists() and os.path.samefile(v, path):
+                    raise ParameterError(flag, shown, f"a file other than the input "
+                                         f"{other_flag} (it would be overwritten)")
+        for other_flag, other_path in seen:
+            if other_path.resolve() == path.resolve():
+                raise ParameterError(flag, shown, f"a path other than {other_flag}'s")
+        seen.append((flag, path))
+
+
+def guard_outputs(command) -> None:
+    """Wrap every command of the click tree ``command`` so that its output options are checked
+    before it runs and its files are written only if it succeeds (see the module docstring)."""
+    subs = getattr(command, "commands", None)
+    if subs is not None:
+        for sub in subs.values():
+            guard_outputs(sub)
+        return
+    if getattr(command, "_piezostage_guarded", False):
+        return
+    invoke = command.invoke
+
+    def guarded_invoke(ctx):
+        outputs, inputs, quiet = [], [], False
+        for param in ctx.command.params:
+            value = ctx.params.get(param.name)
+            flag = _flag(param)
+            kind = OUTPUT_KINDS.get(getattr(param, "metavar", None) or "")
+            if kind is not None:
+                outputs.append((flag, value, kind))
+            else:
+                inputs.append((flag, value))
+            if flag == "--json" and value is True:
+                quiet = True
+        root = ctx.find_root()
+        if root.params.get("quiet"):
+            quiet = True
+        check_outputs(outputs, inputs)
+        token = _PROGRESS.set(not quiet)
+        try:
+            with staged():
+                return invoke(ctx)
+        finally:
+            _PROGRESS.reset(token)
+
+    command.invoke = guarded_invoke
+    command._piezostage_guarded = True

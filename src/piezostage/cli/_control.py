@@ -32,7 +32,16 @@ from ..control._discrete import closed_loop, discretize_pi
 from ..control._pi import check_plant
 from ..data import Record, write_record
 from ..stage import VirtualStage, load_stage_parameters
-from ._common import JSON_OPTION, STAGE_CONFIG_OPTION, emit, progress_bar, seed_option
+from ._common import (
+    FIGURE,
+    JSON_OPTION,
+    RECORD,
+    STAGE_CONFIG_OPTION,
+    emit,
+    output_option,
+    progress_bar,
+    seed_option,
+)
 from ._main import app
 
 __all__ = ["control_app"]
@@ -180,7 +189,7 @@ def zpetc_command(
                                       "unacceptable (not cancelled); 1 = Tomizuka's rule."),
     minus_one_margin: float = typer.Option(0.0, "--minus-one-margin", help="Zeros closer than "
                                            "this to z = -1 are unacceptable too (0: off)."),
-    plot: Path | None = typer.Option(None, "--plot", help="Write the Bode plots of ZPETC, closed "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the Bode plots of ZPETC, closed "
                                      "loop and product (Fig. 3.20) to this .png/.svg/.pdf."),
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
@@ -414,9 +423,9 @@ def track_command(
     duration: float | None = typer.Option(None, "--duration", help="Length, s (staircase: 9 s, "
                                           "scales the dwell; sine: 5 s)."),
     seed: int = seed_option(),
-    out: Path | None = typer.Option(None, "--out", help="Write t [s], u [V], y [m, measured], "
+    out: Path | None = output_option(RECORD, None, "--out", help="Write t [s], u [V], y [m, measured], "
                                     "r [m] to this .csv/.mat (atomically)."),
-    plot: Path | None = typer.Option(None, "--plot", help="Write the tracking and error figure "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the tracking and error figure "
                                      "to this .png/.svg/.pdf."),
     zoom: str | None = typer.Option(None, "--zoom-s", help="Time window of the figure, "
                                     "'t0,t1' in s (Fig. 3.27: 3.98,4.2)."),
@@ -498,7 +507,7 @@ def compare_command(
                                   "t,r file (m)."),
     duration: float | None = typer.Option(None, "--duration", help="Length, s."),
     seed: int = seed_option(),
-    plot: Path | None = typer.Option(None, "--plot", help="Write the tracking and error figure "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the tracking and error figure "
                                      "of the four runs to this .png/.svg/.pdf."),
     zoom: str | None = typer.Option(None, "--zoom-s", help="Time window of the figure, "
                                     "'t0,t1' in s (Fig. 3.27: 3.98,4.2)."),

@@ -4,18 +4,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import typer
-
 from ..experiments import run_demo
 from ..plotting import plot_demo, save_figure
 from ..stage import VirtualStage, load_stage_parameters
-from ._common import JSON_OPTION, STAGE_CONFIG_OPTION, emit, seed_option
+from ._common import FOLDER, JSON_OPTION, STAGE_CONFIG_OPTION, emit, output_option, seed_option
 from ._main import app
 
 
 @app.command("demo")
 def demo(
-    out: Path = typer.Option(Path("demo-out"), "--out", help="Folder for the figure."),
+    out: Path = output_option(FOLDER, Path("demo-out"), "--out", help="Folder for the figure."),
     seed: int = seed_option(),
     config: Path | None = STAGE_CONFIG_OPTION,
     as_json: bool = JSON_OPTION,

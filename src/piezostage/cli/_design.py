@@ -27,7 +27,7 @@ from ..design import (
     load_materials_toml,
     optimize_bridge,
 )
-from ._common import JSON_OPTION, emit, progress_bar, seed_option
+from ._common import FIGURE, JSON_OPTION, emit, output_option, progress_bar, seed_option
 from ._main import app
 
 __all__ = ["design_app"]
@@ -116,7 +116,7 @@ def analyze(
     strict: bool = typer.Option(False, "--strict",
                                 help="Refuse t/R outside a hinge model's validity range "
                                 "(default: warn)."),
-    plot: Path | None = typer.Option(None, "--plot",
+    plot: Path | None = output_option(FIGURE, None, "--plot",
                                      help="Write the load-line figure (Fig. 2.21) to this "
                                      ".png/.svg/.pdf."),
     as_json: bool = _JSON,
@@ -191,7 +191,7 @@ def optimize(
     safety_factor: float = _SF,
     no_polish: bool = typer.Option(False, "--no-polish",
                                    help="Skip the SLSQP polish from the GA's best."),
-    plot: Path | None = typer.Option(None, "--plot",
+    plot: Path | None = output_option(FIGURE, None, "--plot",
                                      help="Write the convergence figure to this .png/.svg/.pdf."),
     as_json: bool = _JSON,
 ) -> None:

@@ -11,7 +11,7 @@ import typer
 from .._errors import ParameterError
 from .._validate import check_choice, check_finite, check_integer, check_positive
 from ..design import THESIS_DESIGN
-from ._common import JSON_OPTION, emit, progress_bar, seed_option
+from ._common import FIGURE, JSON_OPTION, emit, output_option, progress_bar, seed_option
 from ._design import _geometry, _lookup
 from ._main import app
 
@@ -137,7 +137,7 @@ def static(
     output_half_length_mm: float = _OUT_L, upright_length_mm: float = _UP_L,
     tongue_half_height_mm: float | None = _TONGUE, land_mm: float = _LAND,
     margin_mm: float = _MARGIN, gap_mm: float = _GAP,
-    plot: Path | None = typer.Option(None, "--plot", help="Write the deformed shape and von "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the deformed shape and von "
                                      "Mises stress (Fig. 2.27, 2.29) to this .png/.svg/.pdf."),
     as_json: bool = _JSON,
 ) -> None:
@@ -190,7 +190,7 @@ def modal(
     modes: int = typer.Option(6, "--modes", help="Number of modes, 1 to 50."),
     payload_kg: float = typer.Option(0.0, "--payload-kg",
                                      help="Payload mass on each free output block, kg."),
-    plot: Path | None = typer.Option(None, "--plot", help="Write the first mode shapes to this "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the first mode shapes to this "
                                      ".png/.svg/.pdf."),
     as_json: bool = _JSON,
 ) -> None:
@@ -255,7 +255,7 @@ def harmonic(
                                           help="Also solve with the payload (kg, reported) that "
                                           "puts the working mode at the identified model's "
                                           "resonance (Eq. 3.1, 132 Hz)."),
-    plot: Path | None = typer.Option(None, "--plot", help="Write the FRF beside the identified "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the FRF beside the identified "
                                      "model (Fig. 3.32) to this .png/.svg/.pdf."),
     as_json: bool = _JSON,
 ) -> None:
@@ -353,7 +353,7 @@ def convergence(
     size_factors: str = typer.Option("2,1.41,1,0.71,0.5,0.35", "--size-factors",
                                      help="Comma-separated mesh size factors, dimensionless "
                                      "(1 = default mesh)."),
-    plot: Path | None = typer.Option(None, "--plot", help="Write ratio and peak stress against "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write ratio and peak stress against "
                                      "element size to this .png/.svg/.pdf."),
     as_json: bool = _JSON,
 ) -> None:
@@ -448,7 +448,7 @@ def compare(
     material: str = _MAT, stack: str = _STK, materials_file: Path | None = _MATFILE,
     voltage_v: float = _VOLT, mesh_size_factor: float = _MSF,
     seed: int = seed_option(0),
-    plot: Path | None = typer.Option(None, "--plot", help="Write the PRBM error plots to this "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the PRBM error plots to this "
                                      ".png/.svg/.pdf."),
     as_json: bool = _JSON,
 ) -> None:

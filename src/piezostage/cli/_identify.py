@@ -13,7 +13,16 @@ import typer
 from .._atomic import atomic_write_text
 from .._errors import ParameterError
 from ..data import read_record
-from ._common import JSON_OPTION, emit, progress_bar, seed_option
+from ._common import (
+    FIGURE,
+    JSON_OPTION,
+    MODEL,
+    TABLE,
+    emit,
+    output_option,
+    progress_bar,
+    seed_option,
+)
 from ._main import app
 
 __all__ = ["identify_app"]
@@ -33,7 +42,7 @@ _FMAX = typer.Option(None, "--f-max-hz", help="Highest frequency used, Hz (below
                      "default: where the input's excitation ends).")
 _METHOD = typer.Option("fft", "--method", help="FRF estimator: fft (full-point FFT, as the "
                        "thesis) or h1 (Welch-averaged H1 with coherence).")
-_PLOT = typer.Option(None, "--plot", help="Also save a figure (.png, .svg, .pdf).")
+_PLOT = output_option(FIGURE, None, "--plot", help="Also save a figure (.png, .svg, .pdf).")
 
 
 @contextlib.contextmanager
@@ -71,7 +80,7 @@ def frf_command(
                                 "constant (the mean), linear or none."),
     resolution: float | None = typer.Option(None, "--resolution-hz", help="H1 segment "
                                             "resolution, Hz (default f-min / 4)."),
-    out: Path | None = typer.Option(None, "--out", help="CSV of frequency_hz, re, im, "
+    out: Path | None = output_option(TABLE, None, "--out", help="CSV of frequency_hz, re, im, "
                                     "magnitude [m/V], phase_rad, coherence (atomic)."),
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
@@ -154,7 +163,7 @@ def tf_command(
                                        "fitting, s (default: half a sample, the DAQ's ZOH)."),
     select: int | None = typer.Option(None, "--select", help="Order written to --out "
                                       "(default: the smallest within 1 point of the best fit)."),
-    out: Path | None = typer.Option(None, "--out", help="Model file (JSON) of the selected "
+    out: Path | None = output_option(MODEL, None, "--out", help="Model file (JSON) of the selected "
                                     "order, read by 'identify validate' and the control commands."),
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
@@ -241,7 +250,7 @@ def hysteresis_command(
     n: float = typer.Option(1.0, "--n", help="Bouc-Wen exponent n (thesis: 1)."),
     refine: bool = typer.Option(True, "--refine/--no-refine", help="Polish the GA's best with "
                                 "Nelder-Mead."),
-    out: Path | None = typer.Option(None, "--out", help="Bouc-Wen model file (JSON)."),
+    out: Path | None = output_option(MODEL, None, "--out", help="Bouc-Wen model file (JSON)."),
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
 ) -> None:

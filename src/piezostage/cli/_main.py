@@ -13,6 +13,7 @@ import typer
 
 from .. import __version__
 from .._errors import PiezostageError
+from ._common import guard_outputs
 
 __all__ = ["app", "main"]
 
@@ -42,6 +43,8 @@ def _version(value: bool) -> None:
 def _root(
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
                                  help="Print the version and exit."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bars (they are also off "
+                               "under --json and when stderr is not a terminal)."),
 ) -> None:
     """piezostage command line."""
 
@@ -69,6 +72,7 @@ _register()
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
     command = typer.main.get_command(app)
+    guard_outputs(command)
     try:
         rc = command.main(args=argv if argv is not None else sys.argv[1:],
                           prog_name="piezostage", standalone_mode=False)

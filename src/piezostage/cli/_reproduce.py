@@ -9,13 +9,13 @@ import typer
 
 from ..experiments import reproduce
 from ..stage import VirtualStage, load_stage_parameters
-from ._common import STAGE_CONFIG_OPTION, emit, seed_option
+from ._common import FOLDER, STAGE_CONFIG_OPTION, emit, output_option, seed_option
 from ._main import app
 
 
 @app.command("reproduce")
 def reproduce_cmd(
-    out: Path = typer.Option(Path("report"), "--out", help="Folder for report.html, "
+    out: Path = output_option(FOLDER, Path("report"), "--out", help="Folder for report.html, "
                              "results.json and figures/ (PNG and SVG)."),
     seed: int = seed_option(),
     quick: bool = typer.Option(False, "--quick", help="Shorter records, coarser mesh, smaller "

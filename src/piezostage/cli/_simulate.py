@@ -12,7 +12,15 @@ from .._errors import ParameterError
 from ..data import Record, write_record
 from ..hysteresis import loop_width
 from ..stage import VirtualStage, load_stage_parameters
-from ._common import JSON_OPTION, STAGE_CONFIG_OPTION, emit, progress_bar, seed_option
+from ._common import (
+    JSON_OPTION,
+    RECORD,
+    STAGE_CONFIG_OPTION,
+    emit,
+    output_option,
+    progress_bar,
+    seed_option,
+)
 from ._main import app
 
 __all__ = ["simulate_app"]
@@ -24,7 +32,7 @@ simulate_app = typer.Typer(
 )
 app.add_typer(simulate_app, name="simulate")
 
-_OUT = typer.Option(..., "--out", help="Output file, .csv or .mat (written atomically).")
+_OUT = output_option(RECORD, ..., "--out", help="Output file, .csv or .mat (written atomically).")
 _CONFIG = STAGE_CONFIG_OPTION
 _JSON = JSON_OPTION
 
