@@ -5,33 +5,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import control as ct
 import numpy as np
 import typer
 
 from .._errors import ParameterError
-from ..control import (
-    CONTROLLERS,
-    FEEDFORWARD_STRUCTURES,
-    SHAPER_CHOICES,
-    PIDesign,
-    design_tracking,
-    identified_hysteresis,
-    notch,
-    read_reference,
-    resonance_notches,
-    spec_pi,
-    stroke_limits,
-    thesis_pi,
-    thesis_reference,
-    track,
-    ziegler_nichols_pi,
-    zpetc,
-)
-from ..control._discrete import closed_loop, discretize_pi
-from ..control._pi import check_plant
-from ..data import Record, write_record
-from ..stage import VirtualStage, load_stage_parameters
 from ._common import (
     FIGURE,
     JSON_OPTION,
@@ -74,8 +51,10 @@ def _floats(text: str, flag: str) -> list[float]:
     return vals
 
 
-def _plant(model: Path | None, num: str | None, den: str | None, stage: VirtualStage):
+def _plant(model: Path | None, num: str | None, den: str | None, stage):
     """(plant, source) from --model, --num/--den, or the stage's nominal model."""
+    import control as ct
+
     if model is not None and (num is not None or den is not None):
         raise ParameterError("--model", str(model), "either --model or --num/--den, not both")
     if model is not None:
@@ -101,6 +80,8 @@ def _plant(model: Path | None, num: str | None, den: str | None, stage: VirtualS
 
 
 def _checked(plant, flag):
+    from ..control import check_plant
+
     try:
         return check_plant(plant, name=flag)
     except ParameterError as exc:
@@ -135,6 +116,9 @@ def pi_command(
     as_json: bool = _JSON,
 ) -> None:
     """Tune a PI controller kp + ki/s (V/m, V/(m s)) for a plant model (default: the stage's)."""
+    from ..control import spec_pi, thesis_pi, ziegler_nichols_pi
+    from ..stage import VirtualStage, load_stage_parameters
+
     if method not in ("ziegler-nichols", "spec"):
         raise ParameterError("--method", method, "one of: ziegler-nichols, spec")
     if discretisation not in ("tustin", "zoh"):
@@ -195,6 +179,9 @@ def zpetc_command(
     as_json: bool = _JSON,
 ) -> None:
     """ZPETC filter G_zpetc(z) = z^p num(z^-1)/den(z^-1) for a discrete closed loop."""
+    from ..control import closed_loop, discretize_pi, spec_pi, zpetc
+    from ..stage import VirtualStage, load_stage_parameters
+
     if (num is None) != (den is None):
         raise ParameterError("--num" if num is None else "--den", None, "both --num and --den")
     if num is None:
@@ -252,6 +239,18 @@ def _tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discr
                      anti_windup, notch_hz, notch_damping, notch_depth, zero_radius,
                      hysteresis="twin", seed=0, notch_auto=False, shaper="auto",
                      ff_structure="series"):
+    from ..control import (
+        FEEDFORWARD_STRUCTURES,
+        SHAPER_CHOICES,
+        PIDesign,
+        design_tracking,
+        identified_hysteresis,
+        notch,
+        resonance_notches,
+        thesis_pi,
+        ziegler_nichols_pi,
+    )
+
     if shaper not in SHAPER_CHOICES:
         raise ParameterError("--shaper", shaper, "one of: " + ", ".join(SHAPER_CHOICES))
     if ff_structure not in FEEDFORWARD_STRUCTURES:
@@ -312,7 +311,9 @@ def _tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discr
         raise
 
 
-def _reference(reference: str, duration: float | None, stage: VirtualStage):
+def _reference(reference: str, duration: float | None, stage):
+    from ..control import read_reference, stroke_limits, thesis_reference
+
     ts = stage.params.sample_time
     if reference in ("staircase", "sine"):
         sig = thesis_reference(reference, duration=duration, sample_time=ts)
@@ -364,7 +365,9 @@ def _divergence_warning(res) -> str | None:
     return None
 
 
-_CONTROLLER_HELP = "Architecture: " + ", ".join(CONTROLLERS) + " (Fig. 3.22-3.25)."
+# written out, not built from control.CONTROLLERS, so --help need not import python-control
+# (tests/core/test_cli_startup.py checks it against CONTROLLERS)
+_CONTROLLER_HELP = "Architecture: pi, pi+ff, pi+zpetc, pi+ff+zpetc (Fig. 3.22-3.25)."
 
 
 def _shaper_line(sh) -> str:
@@ -448,6 +451,10 @@ def track_command(
     as_json: bool = _JSON,
 ) -> None:
     """Closed-loop tracking on the virtual stage at 10 kHz (thesis 3.7)."""
+    from ..control import CONTROLLERS, track
+    from ..data import Record, write_record
+    from ..stage import VirtualStage, load_stage_parameters
+
     if controller not in CONTROLLERS:
         raise ParameterError("--controller", controller, "one of: " + ", ".join(CONTROLLERS))
     window = _zoom(zoom)
@@ -530,6 +537,9 @@ def compare_command(
     as_json: bool = _JSON,
 ) -> None:
     """The four architectures on one reference, as Tables 3.3 / 3.4 (same seed for all)."""
+    from ..control import CONTROLLERS, track
+    from ..stage import VirtualStage, load_stage_parameters
+
     window = _zoom(zoom)
     stage = VirtualStage(load_stage_parameters(config))
     sig = _reference(reference, duration, stage)

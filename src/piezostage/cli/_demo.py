@@ -4,9 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..experiments import run_demo
-from ..plotting import plot_demo, save_figure
-from ..stage import VirtualStage, load_stage_parameters
 from ._common import FOLDER, JSON_OPTION, STAGE_CONFIG_OPTION, emit, output_option, seed_option
 from ._main import app
 
@@ -19,6 +16,10 @@ def demo(
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Step to the stack's maximum voltage and the triangle test on the virtual stage."""
+    from ..experiments import run_demo
+    from ..plotting import plot_demo, save_figure
+    from ..stage import VirtualStage, load_stage_parameters
+
     res = run_demo(VirtualStage(load_stage_parameters(config)), seed=seed)
     fig_path = save_figure(plot_demo(res), out / "demo.png")
     result = {"stroke": res.stroke, "step_voltage": res.step_voltage,

@@ -11,7 +11,7 @@ import typer
 from .._errors import ParameterError
 from .._validate import check_choice, check_finite, check_integer, check_positive
 from ..design import THESIS_DESIGN
-from ._common import FIGURE, JSON_OPTION, emit, output_option, progress_bar, seed_option
+from ._common import FIGURE, JSON_OPTION, emit, output_option, progress_bar, seed_option, steps
 from ._design import _geometry, _lookup
 from ._main import app
 
@@ -151,8 +151,11 @@ def static(
                                                     tongue_half_height_mm, land_mm, margin_mm,
                                                     gap_mm))
     v = _voltage(voltage_v, stk)
-    fm = build_bridge_mesh(geom, stk, layout=layout, model=model, mesh_size_factor=msf)
-    res = static_analysis(geom, mat, stk, voltage=v, plane=plane, mounting=mounting, fmesh=fm)
+    with steps("FEM static", ["mesh", "solve"]) as step:
+        step("mesh")
+        fm = build_bridge_mesh(geom, stk, layout=layout, model=model, mesh_size_factor=msf)
+        step("solve")
+        res = static_analysis(geom, mat, stk, voltage=v, plane=plane, mounting=mounting, fmesh=fm)
     if plot is not None:
         from ..plotting import plot_fem_static
 
@@ -205,9 +208,12 @@ def modal(
                                                     gap_mm))
     n = check_integer("--modes", modes, low=1, high=50)
     m = check_positive("--payload-kg", payload_kg, unit="kg", allow_zero=True)
-    fm = build_bridge_mesh(geom, stk, layout=layout, model=model, mesh_size_factor=msf)
-    res = modal_analysis(geom, mat, stk, n_modes=n, plane=plane, mounting=mounting,
-                         payload_mass=m, fmesh=fm)
+    with steps("FEM modes", ["mesh", "eigenmodes"]) as step:
+        step("mesh")
+        fm = build_bridge_mesh(geom, stk, layout=layout, model=model, mesh_size_factor=msf)
+        step("eigenmodes")
+        res = modal_analysis(geom, mat, stk, n_modes=n, plane=plane, mounting=mounting,
+                             payload_mass=m, fmesh=fm)
     if plot is not None:
         from ..plotting import plot_fem_modes
 
@@ -284,11 +290,15 @@ def harmonic(
         zeta = check_positive("--damping-ratio", damping_ratio, allow_zero=True)
         if zeta >= 1.0:
             raise ParameterError("--damping-ratio", zeta, "[0, 1)")
-    fm = build_bridge_mesh(geom, stk, layout=layout, model=model, mesh_size_factor=msf)
-    mod = modal_analysis(geom, mat, stk, n_modes=n, plane=plane, mounting=mounting,
-                         payload_mass=m, fmesh=fm)
-    res = harmonic_analysis(geom, mat, stk, f_max=fmax, n_frequencies=nf, damping_ratio=zeta,
-                            rayleigh=rayleigh, modal=mod)
+    with steps("FEM harmonic", ["mesh", "eigenmodes", "FRF"]) as step:
+        step("mesh")
+        fm = build_bridge_mesh(geom, stk, layout=layout, model=model, mesh_size_factor=msf)
+        step("eigenmodes")
+        mod = modal_analysis(geom, mat, stk, n_modes=n, plane=plane, mounting=mounting,
+                             payload_mass=m, fmesh=fm)
+        step("FRF")
+        res = harmonic_analysis(geom, mat, stk, f_max=fmax, n_frequencies=nf,
+                                damping_ratio=zeta, rayleigh=rayleigh, modal=mod)
     out = res.summary()
     matched = None
     identified = None
@@ -302,10 +312,12 @@ def harmonic(
         poles = np.asarray(identified.poles())
         pair = poles[np.abs(poles.imag) > 0]
         f_id = float(np.abs(pair[0]) / (2 * math.pi))
-        m_id, mod_id = payload_for_frequency(geom, mat, stk, f_id, fmesh=fm, mounting=mounting,
-                                             plane=plane, n_modes=n)
-        matched = harmonic_analysis(geom, mat, stk, f_max=fmax, n_frequencies=nf,
-                                    damping_ratio=zeta, rayleigh=rayleigh, modal=mod_id)
+        with steps("FEM harmonic", ["matching payload"]) as step:
+            step("matching payload")
+            m_id, mod_id = payload_for_frequency(geom, mat, stk, f_id, fmesh=fm,
+                                                 mounting=mounting, plane=plane, n_modes=n)
+            matched = harmonic_analysis(geom, mat, stk, f_max=fmax, n_frequencies=nf,
+                                        damping_ratio=zeta, rayleigh=rayleigh, modal=mod_id)
         out["identified_frequency"] = f_id
         out["matched_payload_mass"] = m_id
         out["matched_magnitude"] = matched.magnitude

@@ -12,7 +12,6 @@ import typer
 
 from .._atomic import atomic_write_text
 from .._errors import ParameterError
-from ..data import read_record
 from ._common import (
     FIGURE,
     JSON_OPTION,
@@ -61,6 +60,7 @@ _FRF_FLAGS = dict(f_min="--f-min-hz", f_max="--f-max-hz", method="--method",
 
 
 def _frf(data: Path, method: str, f_min, f_max, detrend: str, resolution):
+    from ..data import read_record
     from ..identification import estimate_frf
 
     rec = read_record(data)
@@ -255,6 +255,7 @@ def hysteresis_command(
     as_json: bool = _JSON,
 ) -> None:
     """Fit the Bouc-Wen model (Eq. 3.2, 3.3) to a triangle test with the GA (thesis 3.4)."""
+    from ..data import read_record
     from ..identification import (
         TABLE_3_1,
         identify_bouc_wen,
@@ -337,6 +338,7 @@ def validate_command(
     as_json: bool = _JSON,
 ) -> None:
     """Simulate a model on a record's input and compare with its output (Fig. 3.7, 3.15)."""
+    from ..data import read_record
     from ..identification import load_model, validate_model
 
     mdl = load_model(model)

@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import typer
 
-from ..experiments import reproduce
-from ..stage import VirtualStage, load_stage_parameters
-from ._common import FOLDER, STAGE_CONFIG_OPTION, emit, output_option, seed_option
+from ._common import FOLDER, STAGE_CONFIG_OPTION, emit, output_option, progress_bar, seed_option
 from ._main import app
 
 
@@ -26,22 +23,12 @@ def reproduce_cmd(
 ) -> None:
     """Run the thesis pipeline end to end (design, FEM, identification, hysteresis, control,
     tracking) and write a self-contained report."""
+    from ..experiments import reproduce
+    from ..stage import VirtualStage, load_stage_parameters
+
     stage = VirtualStage(load_stage_parameters(config))
-    if sys.stderr.isatty() and not as_json:
-        from rich.console import Console
-        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-        with Progress(TextColumn("{task.description:<40}"), BarColumn(),
-                      TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(),
-                      console=Console(stderr=True)) as prog:
-            task = prog.add_task("reproducing", total=1)
-
-            def update(done: int, total: int, title: str) -> None:
-                prog.update(task, completed=done, total=total, description=title)
-
-            res = reproduce(out, seed=seed, quick=quick, stage=stage, progress=update)
-    else:
-        res = reproduce(out, seed=seed, quick=quick, stage=stage)
+    with progress_bar("reproducing", total=1) as update:
+        res = reproduce(out, seed=seed, quick=quick, stage=stage, progress=update)
     result = {"report": str(res.report), "results": str(res.results_file),
               "figures": str(res.figure_dir), "sections": len(res.sections),
               "elapsed": res.elapsed, "seed": seed, "quick": quick}

@@ -4,14 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import typer
 
-from .. import signals
 from .._errors import ParameterError
-from ..data import Record, write_record
-from ..hysteresis import loop_width
-from ..stage import VirtualStage, load_stage_parameters
 from ._common import (
     JSON_OPTION,
     RECORD,
@@ -49,8 +44,10 @@ def _offset(default: float, what: str = "Mean voltage"):
     return typer.Option(default, "--offset", help=f"{what}, V at the stack.")
 
 
-def _run(sig: signals.Signal, *, seed: int, config: Path | None, out: Path, as_json: bool,
-         extra) -> None:
+def _run(sig, *, seed: int, config: Path | None, out: Path, as_json: bool, extra) -> None:
+    from ..data import Record, write_record
+    from ..stage import VirtualStage, load_stage_parameters
+
     stage = VirtualStage(load_stage_parameters(config))
     p = stage.params
     lo, hi = float(sig.values.min()), float(sig.values.max())
@@ -116,6 +113,8 @@ def chirp(
     as_json: bool = _JSON,
 ) -> None:
     """Logarithmic chirp f0 -> f1 (thesis 3.2: 1 to 150 Hz in 300 s)."""
+    from .. import signals
+
     sig = signals.log_chirp(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset)
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)
 
@@ -132,6 +131,9 @@ def triangle(
     as_json: bool = _JSON,
 ) -> None:
     """Triangle test of Fig. 3.10 (Bouc-Wen identification): prints the loop width."""
+    from .. import signals
+    from ..hysteresis import loop_width
+
     sig = signals.triangle(amplitude=amplitude, offset=offset, duration=duration, cycles=cycles)
 
     def extra(resp) -> dict:
@@ -154,6 +156,8 @@ def staircase(
     as_json: bool = _JSON,
 ) -> None:
     """Staircase with sharp corners (Fig. 3.21), duration (2 steps + 1) x dwell."""
+    from .. import signals
+
     sig = signals.staircase(amplitude=amplitude, offset=offset, steps=steps, dwell=dwell)
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)
 
@@ -170,6 +174,8 @@ def sine(
     as_json: bool = _JSON,
 ) -> None:
     """Sine starting at its minimum (thesis 3.7 uses 1 Hz, 0 to 150 um)."""
+    from .. import signals
+
     sig = signals.sine(frequency=frequency, amplitude=amplitude, offset=offset, duration=duration)
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)
 
@@ -186,6 +192,10 @@ def step(
     as_json: bool = _JSON,
 ) -> None:
     """Voltage step (thesis 3.2, Fig. 3.7): prints the settled displacement."""
+    import numpy as np
+
+    from .. import signals
+
     sig = signals.step(amplitude=amplitude, offset=offset, step_time=step_time, duration=duration)
 
     def extra(resp) -> dict:
@@ -209,6 +219,8 @@ def multisine(
     as_json: bool = _JSON,
 ) -> None:
     """Random-phase multisine (phases and noise from --seed)."""
+    from .. import signals
+
     sig = signals.multisine(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset,
                             periods=periods, seed=seed)
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)

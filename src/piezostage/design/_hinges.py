@@ -46,7 +46,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import quad
 
 from .._errors import ParameterError
 from .._validate import check_choice, check_positive
@@ -218,6 +217,8 @@ def _exact_integral(R: float, t: float, kind: str) -> float:
                  "i3x2": lambda x: x * x * h(x) ** -3}[kind]
     # symmetric integrands: integrate over [0, R] and double; the peak at x = 0 has width
     # sqrt(R t), so give quad that breakpoint
+    from scipy.integrate import quad  # here, not at import: `piezostage --help` stays fast
+
     pts = [min(math.sqrt(R * t), 0.5 * R)]
     return 2.0 * quad(integrand, 0.0, R, epsabs=0.0, epsrel=1e-12, limit=400, points=pts)[0]
 

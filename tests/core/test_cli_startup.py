@@ -1,0 +1,54 @@
+"""`piezostage --help` and every command's --help import no heavy library (python-control, scipy,
+numba, matplotlib, scikit-fem, gmsh, pymoo): they are imported where a command uses them. Not a
+timing test (benchmarks/cli_startup.py measures the times); it checks sys.modules."""
+
+import json
+import subprocess
+import sys
+
+from piezostage.cli._main import main
+
+HEAVY = ("control", "scipy", "numba", "matplotlib", "skfem", "gmsh", "pymoo")
+
+_PROBE = """
+import contextlib, io, json, sys
+import typer
+from piezostage.cli._main import main
+from piezostage.cli._main import app
+
+def walk(cmd, path):
+    yield path
+    for name, sub in getattr(cmd, "commands", {}).items():
+        yield from walk(sub, path + [name])
+
+paths = list(walk(typer.main.get_command(app), []))
+codes = []
+for path in paths:
+    with contextlib.redirect_stdout(io.StringIO()):
+        codes.append(main(path + ["--help"]))
+heavy = sorted({m.split(".")[0] for m in sys.modules} & set(json.loads(sys.argv[1])))
+print(json.dumps({"commands": [" ".join(p) for p in paths], "codes": codes, "heavy": heavy}))
+"""
+
+
+def test_every_help_imports_no_heavy_library():
+    res = subprocess.run([sys.executable, "-c", _PROBE, json.dumps(HEAVY)], capture_output=True,
+                         text=True, timeout=120, check=True)
+    out = json.loads(res.stdout)
+    assert len(out["commands"]) > 20  # the whole tree was walked, groups and leaves
+    assert set(out["codes"]) == {0}
+    assert out["heavy"] == []
+
+
+def test_controller_help_lists_every_architecture(capsys):
+    from piezostage.control import CONTROLLERS
+
+    assert main(["track", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "Architecture: " + ", ".join(CONTROLLERS) + " (Fig." in text
+
+
+def test_quiet_is_a_root_option(capsys, tmp_path):
+    rc = main(["--quiet", "simulate", "step", "--duration", "0.2", "--out",
+               str(tmp_path / "s.csv"), "--json"])
+    assert rc == 0 and json.loads(capsys.readouterr().out)["samples"] == 2000
