@@ -6,6 +6,7 @@ without a traceback; usage errors from the parser are shortened to one line the 
 
 from __future__ import annotations
 
+import functools
 import importlib
 import sys
 
@@ -69,10 +70,18 @@ def _register() -> None:
 _register()
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the console script; returns the exit status."""
+@functools.cache
+def _command():
+    """The click command tree, built once per process, every command guarded (output files
+    checked before it runs, written only if it succeeds: see ``_common.guard_outputs``)."""
     command = typer.main.get_command(app)
     guard_outputs(command)
+    return command
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    command = _command()
     try:
         rc = command.main(args=argv if argv is not None else sys.argv[1:],
                           prog_name="piezostage", standalone_mode=False)
