@@ -3,19 +3,98 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+import os
+from collections.abc import Callable, Iterable
 
 import numpy as np
 
 from ._errors import ParameterError
 
 __all__ = [
+    "MEMORY_FRACTION",
+    "RUN_BYTES_PER_SAMPLE",
     "check_choice",
     "check_finite",
     "check_integer",
+    "check_memory",
     "check_positive",
     "check_range",
+    "check_samples",
+    "memory_budget",
 ]
+
+MEMORY_FRACTION = 0.5  # of the memory available when a run starts
+
+# memory a run takes per sample: the signal (t, values), the stage's command and response
+# (u, y, y_true, t), a tracking loop's reference, error, feedforward and shaped reference, the
+# record writer's block: about 20 float64 columns
+RUN_BYTES_PER_SAMPLE = 160
+
+
+def _available_memory() -> int:
+    """Bytes of memory available to a new allocation (Linux MemAvailable, else physical)."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return 8 << 30
+
+
+def memory_budget() -> int:
+    """Bytes one run may allocate: :data:`MEMORY_FRACTION` of the available memory, or the
+    ``PIEZOSTAGE_MEMORY_BUDGET`` environment variable (bytes) when set."""
+    env = os.environ.get("PIEZOSTAGE_MEMORY_BUDGET")
+    if env:
+        try:
+            return max(int(float(env)), 1)
+        except ValueError:
+            raise ParameterError("PIEZOSTAGE_MEMORY_BUDGET", env, "a number of bytes") from None
+    return int(MEMORY_FRACTION * _available_memory())
+
+
+def _bytes(n: float) -> str:
+    for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n:.0f} B"
+
+
+def check_memory(
+    name: str,
+    value: float,
+    *,
+    items: float,
+    bytes_per_item: float,
+    what: str = "samples",
+    unit: str = "",
+    allowed: Callable[[float], str] | None = None,
+) -> None:
+    """Refuse, before allocating, a run whose ``items`` (samples, nodes, individuals) would need
+    more than :func:`memory_budget` at ``bytes_per_item`` each.
+
+    ``name``/``value``/``unit`` are the parameter the user set (``duration``, ``population``);
+    ``allowed(max_items)`` gives its valid range in words (default: ``value`` scaled down in
+    proportion, "at most ..."). The message carries the memory needed and the budget.
+    """
+    need = float(items) * float(bytes_per_item)
+    budget = memory_budget()
+    if need <= budget:
+        return
+    max_items = budget / float(bytes_per_item)
+    if allowed is None:
+        u = f" {unit}" if unit else ""
+        valid = f"at most {value * max_items / items:.3g}{u}"
+    else:
+        valid = allowed(max_items)
+    raise ParameterError(name, value, f"{valid} on this machine: {items:.3g} {what} need about "
+                         f"{_bytes(need)} of memory, above the budget of {_bytes(budget)} "
+                         f"({MEMORY_FRACTION:.0%} of the available memory)", unit=unit)
 
 
 def check_finite(name: str, value: float, *, unit: str = "") -> float:
@@ -80,3 +159,10 @@ def check_choice(name: str, value: str, choices: Iterable[str]) -> str:
     if value not in options:
         raise ParameterError(name, value, "one of: " + ", ".join(options))
     return value
+
+
+def check_samples(name: str, value: float, samples: float, *, unit: str = "s",
+                  bytes_per_sample: float = RUN_BYTES_PER_SAMPLE) -> None:
+    """:func:`check_memory` for a time series of ``samples`` samples set by ``name = value``
+    (a duration, a dwell: the valid range scales with it)."""
+    check_memory(name, value, items=samples, bytes_per_item=bytes_per_sample, unit=unit)

@@ -9,6 +9,7 @@ import numpy as np
 import typer
 
 from .._errors import ParameterError
+from .._validate import check_positive, check_samples
 from ._common import (
     FIGURE,
     JSON_OPTION,
@@ -315,6 +316,8 @@ def _reference(reference: str, duration: float | None, stage):
     from ..control import read_reference, stroke_limits, thesis_reference
 
     ts = stage.params.sample_time
+    if duration is not None:
+        check_samples("--duration", check_positive("--duration", duration, unit="s"), duration / ts)
     if reference in ("staircase", "sine"):
         sig = thesis_reference(reference, duration=duration, sample_time=ts)
     else:

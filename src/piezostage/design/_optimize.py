@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._errors import ParameterError
-from .._validate import check_choice, check_integer, check_positive, check_range
+from .._validate import check_choice, check_integer, check_memory, check_positive, check_range
 from ._bridge import (
     DEFAULT_AXIAL_MODEL,
     DEFAULT_ROTATION_MODEL,
@@ -242,6 +242,10 @@ def optimize_bridge(material: Material | str = "al5083",
 
     seed = check_integer("seed", seed, low=0, high=2**32 - 1)
     population = check_integer("population", population, low=4)
+    # pymoo keeps every individual as an object (its variables, objective, constraints, a few
+    # copies per generation): about 4 kB each
+    check_memory("population", population, items=population, bytes_per_item=4096,
+                 what="individuals")
     generations = check_integer("generations", generations, low=1)
     crossover = check_range("crossover", crossover, 0.0, 1.0)
     check_choice("rotation_model", rotation_model, ROTATION_MODELS)

@@ -11,13 +11,14 @@ raised as :class:`FemError`.
 from __future__ import annotations
 
 import contextlib
+import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._errors import PiezostageError
-from .._validate import check_choice, check_positive
+from .._validate import check_choice, check_memory, check_positive
 from ._layout import BridgeLayout
 
 __all__ = ["FemError", "FemMesh", "mesh_bridge", "mesh_notch_hinge", "mesh_rectangle"]
@@ -193,6 +194,12 @@ def mesh_bridge(layout: BridgeLayout, *, model: str = "quarter", mesh_size_facto
     factor = check_positive("mesh_size_factor", mesh_size_factor)
     if factor > 8.0:
         raise FemError(f"mesh_size_factor = {factor:g} is invalid: valid range is (0, 8]")
+    # nodes scale as 1/factor^2 (every element size scales with it); the thesis bridge has
+    # 5 057 (quarter) and 20 181 (full) at factor 1, other designs about as many. Per node: gmsh,
+    # the P2 stiffness and mass matrices and the sparse factorisation, about 8 kB
+    nodes = (6e3 if model == "quarter" else 2.4e4) / factor ** 2
+    check_memory("mesh_size_factor", factor, items=nodes, bytes_per_item=8e3, what="nodes",
+                 allowed=lambda max_nodes: f">= {factor * math.sqrt(nodes / max_nodes):.3g}")
     g = layout.geometry
     R, t = g.notch_radius, g.neck_thickness
     h = g.strip_thickness

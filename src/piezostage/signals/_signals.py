@@ -20,7 +20,7 @@ import numpy as np
 import scipy.signal
 
 from .._errors import ParameterError
-from .._validate import check_finite, check_integer, check_positive, check_range
+from .._validate import check_finite, check_integer, check_positive, check_range, check_samples
 
 __all__ = ["Signal", "log_chirp", "multisine", "sine", "staircase", "step", "triangle"]
 
@@ -57,12 +57,17 @@ class Signal:
         return int(self.values.size)
 
 
-def _grid(duration: float, sample_time: float) -> np.ndarray:
-    check_positive("duration", duration, unit="s")
+def _grid(duration: float, sample_time: float, *, name: str = "duration",
+          value: float | None = None) -> np.ndarray:
+    """Sample times of a signal of ``duration`` s; ``name``/``value`` are what the user set
+    (the duration, or a dwell it is made of), blamed when it is too short or too long."""
+    value = duration if value is None else value
+    check_positive(name, value, unit="s")
     check_positive("sample_time", sample_time, unit="s")
     n = int(round(duration / sample_time))
     if n < 2:
-        raise ParameterError("duration", duration, f">= 2 samples of {sample_time:g} s", unit="s")
+        raise ParameterError(name, value, f">= 2 samples of {sample_time:g} s in all", unit="s")
+    check_samples(name, value, n)
     return np.arange(n) * sample_time
 
 
@@ -139,7 +144,7 @@ def staircase(
     check_positive("amplitude", amplitude)
     check_finite("offset", offset)
     levels = np.concatenate([np.arange(steps + 1), np.arange(steps - 1, -1, -1)]) / steps
-    t = _grid(levels.size * dwell, sample_time)
+    t = _grid(levels.size * dwell, sample_time, name="dwell", value=dwell)
     idx = np.minimum((t / dwell).astype(np.int64), levels.size - 1)
     return Signal(t, offset + amplitude * levels[idx], "staircase",
                   info=dict(amplitude=amplitude, offset=offset, steps=steps, dwell=dwell))
