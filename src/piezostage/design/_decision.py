@@ -125,11 +125,7 @@ THESIS_PRINTED_TOTALS = {"Scott Russel": 16, "Moonie": 16, "Bridge Type": 19,
 
 def load_decision_toml(path: str | Path) -> DecisionMatrix:
     """Read a decision matrix from TOML (format in the module docstring)."""
-    doc = read_toml(path, name="--config")
-    unknown = set(doc) - {"criteria", "weights", "scores", "max_score"}
-    if unknown:
-        raise ParameterError(f"{path}: key", sorted(unknown)[0],
-                             "one of: criteria, weights, scores, max_score")
+    doc = read_toml(path, name="--config", tables=("criteria", "weights", "scores", "max_score"))
     if "criteria" not in doc or "scores" not in doc:
         raise ParameterError(f"{path}", "missing criteria/scores", "both 'criteria' and [scores]")
     criteria = tuple(str(c) for c in doc["criteria"])

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .._errors import ParameterError
-from .._toml import read_toml
+from .._toml import check_keys, read_toml
 from .._validate import check_positive, check_range
 
 __all__ = [
@@ -212,10 +212,7 @@ def load_materials_toml(path: str | Path) -> tuple[dict[str, Material], dict[str
     The file holds ``[material.NAME]`` tables with the fields of :class:`Material` and
     ``[stack.NAME]`` tables with the fields of :class:`StackActuator`, all in SI units.
     """
-    doc = read_toml(path, name="materials file")
-    unknown = set(doc) - {"material", "stack"}
-    if unknown:
-        raise ParameterError(f"{path}: table", sorted(unknown)[0], "one of: material, stack")
+    doc = read_toml(path, name="materials file", tables=("material", "stack"))
     mats = {}
     for name, fields in doc.get("material", {}).items():
         mats[name] = _build(Material, name, fields, path)
@@ -227,9 +224,7 @@ def load_materials_toml(path: str | Path) -> tuple[dict[str, Material], dict[str
 
 def _build(cls: type, name: str, fields: dict, path: str | Path):
     allowed = {f.name for f in dataclasses.fields(cls)} - {"name"}
-    for key in fields:
-        if key not in allowed:
-            raise ParameterError(f"{path}: [{name}].{key}", key, "one of: " + ", ".join(sorted(allowed)))
+    check_keys(f"{path}: [{name}]", fields, allowed)
     missing = [f.name for f in dataclasses.fields(cls)
                if f.name not in fields and f.name != "name" and f.default is dataclasses.MISSING]
     if missing:

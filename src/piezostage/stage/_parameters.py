@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._errors import ParameterError
-from .._toml import read_toml
+from .._toml import check_keys, read_toml, unknown_key
 from .._validate import check_integer, check_positive, check_range
 
 __all__ = ["PARAMETER_DOCS", "StageParameters", "load_stage_parameters"]
@@ -121,7 +121,7 @@ def _coerce(changes: dict) -> dict:
     fields = {f.name: f for f in dataclasses.fields(StageParameters)}
     for key, value in changes.items():
         if key not in fields:
-            raise ParameterError(f"stage.{key}", value, "one of: " + ", ".join(fields))
+            raise unknown_key("[stage]", key, fields)
         if key in ("plant_num", "plant_den", "creep_time_constants"):
             value = tuple(float(v) for v in value)
         elif key in ("dac_bits", "adc_bits"):
@@ -139,8 +139,9 @@ def load_stage_parameters(path: str | Path | None = None) -> StageParameters:
     """Read stage parameters: defaults, overridden by ``[stage]`` in the TOML file ``path``."""
     if path is None:
         return StageParameters()
-    doc = read_toml(path, name="config")
+    doc = read_toml(path, name="config", tables=("stage",))
     table = doc.get("stage", {})
     if not isinstance(table, dict):
         raise ParameterError("config: stage", table, "a TOML table [stage]")
+    check_keys(f"{path}: [stage]", table, [f.name for f in dataclasses.fields(StageParameters)])
     return StageParameters().replace(**table)
