@@ -26,13 +26,18 @@ class ParameterError(PiezostageError, ValueError):
         The valid range or set, in words (``"> 0"``, ``"0 to 150 V"``, ``"one of: a, b"``).
     unit : str, optional
         Unit of ``value`` when it is not obvious.
+    bounds : tuple, optional
+        ``(low, high, low_open, high_open)`` when the valid range is an interval in ``unit``
+        (set by ``check_range``), so the CLI can restate it in a flag's unit (um, mm).
     """
 
-    def __init__(self, name: str, value: object, valid: str, *, unit: str = "") -> None:
+    def __init__(self, name: str, value: object, valid: str, *, unit: str = "",
+                 bounds: tuple[float, float, bool, bool] | None = None) -> None:
         self.name = name
         self.value = value
         self.valid = valid
         self.unit = unit
+        self.bounds = bounds
         shown = f"{value!r}" if not isinstance(value, float) else f"{value:.6g}"
         if unit:
             shown = f"{shown} {unit}"

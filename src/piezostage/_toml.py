@@ -11,16 +11,21 @@ from typing import Any
 
 from ._errors import ParameterError
 
-__all__ = ["check_keys", "read_toml", "unknown_key"]
+__all__ = ["check_keys", "closest", "read_toml", "unknown_key"]
+
+
+def closest(key: str, valid: Iterable[str]) -> str:
+    """`` (did you mean 'x'?)`` for the valid name closest to ``key``, or ``""``."""
+    close = difflib.get_close_matches(str(key), sorted(str(v) for v in valid), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def unknown_key(where: str, key: str, valid: Iterable[str], *, what: str = "key") -> ParameterError:
     """The error for an unknown ``key`` in ``where`` (a file and table): lists the valid names
     and suggests the closest one."""
     names = sorted(str(v) for v in valid)
-    close = difflib.get_close_matches(str(key), names, n=1, cutoff=0.6)
-    hint = f" (did you mean {close[0]!r}?)" if close else ""
-    return ParameterError(f"{where}: {what}", str(key), "one of: " + ", ".join(names) + hint)
+    return ParameterError(f"{where}: {what}", str(key),
+                          "one of: " + ", ".join(names) + closest(key, names))
 
 
 def check_keys(where: str, table: dict[str, Any], valid: Iterable[str], *,

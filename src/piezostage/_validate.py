@@ -20,6 +20,7 @@ __all__ = [
     "check_positive",
     "check_range",
     "check_samples",
+    "interval",
     "memory_budget",
 ]
 
@@ -131,11 +132,22 @@ def check_range(
     bad_low = v <= low if low_open else v < low
     bad_high = v >= high if high_open else v > high
     if bad_low or bad_high:
-        lb = "(" if low_open else "["
-        hb = ")" if high_open else "]"
-        u = f" {unit}" if unit else ""
-        raise ParameterError(name, value, f"{lb}{low:g}, {high:g}{hb}{u}", unit=unit)
+        raise ParameterError(name, value, interval(low, high, low_open, high_open, unit),
+                             unit=unit, bounds=(low, high, low_open, high_open))
     return v
+
+
+def interval(low: float, high: float, low_open: bool = False, high_open: bool = False,
+             unit: str = "") -> str:
+    """An interval in words: ``[0, 150] V``, ``< 5e-05 m`` (no infinite end printed)."""
+    u = f" {unit}" if unit else ""
+    if math.isinf(low) and math.isinf(high):
+        return f"a finite number{u}"
+    if math.isinf(low):
+        return f"{'<' if high_open else '<='} {high:g}{u}"
+    if math.isinf(high):
+        return f"{'>' if low_open else '>='} {low:g}{u}"
+    return f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}{u}"
 
 
 def check_integer(name: str, value: int, *, low: int | None = None, high: int | None = None) -> int:

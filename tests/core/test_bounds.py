@@ -50,3 +50,25 @@ def test_huge_duration_refused_on_any_machine(capsys, tmp_path):
     # 1e5 s = 1e9 samples = 160 GB: above half of any workstation's memory today
     assert main(["simulate", "chirp", "--duration", "1e5", "--out", str(tmp_path / "x.csv")]) == 2
     assert "1e+09 samples need about 160 GB of memory" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("args", "err"), [
+    (["identify", "feedforward", "--x-min-um", "-inf"],
+     "error: --x-min-um = -inf um is invalid: valid range is a finite real number\n"),
+    (["identify", "feedforward", "--x-min-um", "100", "--x-max-um", "50"],
+     "error: --x-min-um = 100 um is invalid: valid range is < 50 um\n"),
+    (["control", "pi", "--ts", "0"], "error: --ts = 0 s is invalid: valid range is > 0\n"),
+    (["design", "optimize", "--min-stroke-um", "1e6"],
+     "error: --min-stroke-um = 1e+06 um is invalid: valid range is [0, 540] um (the stack's "
+     "free stroke 28.3 um x cot of the smallest arm angle: no design in the bounds reaches "
+     "more)\n"),
+])
+def test_errors_blame_the_flag_in_its_unit(capsys, tmp_path, args, err):
+    if args[0] == "identify":
+        model = tmp_path / "bw.json"
+        model.write_text('{"kind": "bouc_wen", "mass": 0.1, "stiffness": 76700, "damping": 470, '
+                         '"d": 1e-6, "alpha": 0.3, "beta": 0.01, "gamma": 0.005, "n": 1, '
+                         '"offset": 0, "vaf_percent": 99, "source": "test"}')
+        args = [*args, "--model", str(model)]
+    assert main(args) == 2
+    assert capsys.readouterr().err == err

@@ -46,3 +46,15 @@ def test_config_folder_is_refused(capsys, tmp_path):
     assert main(["simulate", "step", "--config", str(tmp_path), "--out",
                  str(tmp_path / "s.csv")]) == 2
     assert "a TOML file, not a folder" in capsys.readouterr().err
+
+
+def test_stage_sample_time_from_config_is_used_by_simulate(capsys, tmp_path):
+    """The signal is made at the configured stage's sample time (no sample_time error)."""
+    cfg = tmp_path / "ts.toml"
+    cfg.write_text("[stage]\nsample_time = 2e-4\n")
+    assert main(["simulate", "step", "--duration", "0.2", "--config", str(cfg), "--out",
+                 str(tmp_path / "s.csv"), "--json"]) == 0
+    import json
+
+    res = json.loads(capsys.readouterr().out)
+    assert res["samples"] == 1000 and res["sample_time"] == 2e-4

@@ -40,6 +40,7 @@ __all__ = [
     "STAGE_CONFIG_OPTION",
     "TABLE",
     "OutputKind",
+    "api_flags",
     "check_outputs",
     "emit",
     "guard_outputs",
@@ -118,6 +119,36 @@ def steps(description: str, names: list[str]) -> Iterator[Callable[[str], None]]
     with progress_bar(description, total=len(names)) as update:
         yield lambda name: update(names.index(name), len(names), f"{description}: {name}")
         update(len(names), len(names))
+
+
+@contextlib.contextmanager
+def api_flags(**names: str | tuple[str, float, str]) -> Iterator[None]:
+    """Report a ParameterError of the API under the CLI flag the user wrote, in the flag's unit.
+
+    ``names`` maps an API parameter to its flag, or to ``(flag, scale, unit)`` for a flag in
+    another unit than SI (``x_min=("--x-min-um", 1e6, "um")``: the value and, when the error
+    carries an interval, the valid range are restated in um).
+    """
+    try:
+        yield
+    except ParameterError as exc:
+        if exc.name not in names:
+            raise
+        spec = names[exc.name]
+        if isinstance(spec, str):
+            raise ParameterError(spec, exc.value, exc.valid, unit=exc.unit,
+                                 bounds=exc.bounds) from None
+        from .._validate import interval
+
+        flag, scale, unit = spec
+        value = exc.value * scale if isinstance(exc.value, int | float) else exc.value
+        valid = exc.valid
+        bounds = None
+        if exc.bounds is not None:
+            lo, hi, lo_open, hi_open = exc.bounds
+            bounds = (lo * scale, hi * scale, lo_open, hi_open)
+            valid = interval(*bounds, unit=unit)
+        raise ParameterError(flag, value, valid, unit=unit, bounds=bounds) from None
 
 
 def seed_option(default: int = 0):

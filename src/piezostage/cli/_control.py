@@ -124,6 +124,10 @@ def pi_command(
         raise ParameterError("--method", method, "one of: ziegler-nichols, spec")
     if discretisation not in ("tustin", "zoh"):
         raise ParameterError("--discretisation", discretisation, "one of: tustin, zoh")
+    check_positive("--ts", sample_time, unit="s")
+    if method == "spec" and not sample_time < rise_time:
+        raise ParameterError("--ts", sample_time, f"(0, {rise_time:g}) s (below --rise-time-s)",
+                             unit="s")
     stage = VirtualStage(load_stage_parameters(config))
     plant, source = _plant(model, num, den, stage)
     if method == "ziegler-nichols":

@@ -25,6 +25,7 @@ from ..design import (
     analyze_bridge,
     load_decision_toml,
     load_materials_toml,
+    max_output_stroke,
     optimize_bridge,
 )
 from ._common import FIGURE, JSON_OPTION, emit, output_option, progress_bar, seed_option
@@ -207,6 +208,11 @@ def optimize(
     check_positive("--min-stroke-um", min_stroke_um, unit="um", allow_zero=True)
     check_positive("--safety-factor", safety_factor)
     mat, stk = _lookup(material, stack, materials_file)
+    reach = max_output_stroke(stk)
+    if min_stroke_um * 1e-6 > reach:
+        raise ParameterError("--min-stroke-um", min_stroke_um, f"[0, {reach * 1e6:.4g}] um (the "
+                             f"stack's free stroke {stk.free_stroke * 1e6:.4g} um x cot of the "
+                             "smallest arm angle: no design in the bounds reaches more)", unit="um")
     with progress_bar("GA", total=generations) as update:
         res = optimize_bridge(mat, stk, seed=seed, population=population,
                               generations=generations, crossover=crossover,

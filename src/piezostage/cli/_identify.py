@@ -17,6 +17,7 @@ from ._common import (
     JSON_OPTION,
     MODEL,
     TABLE,
+    api_flags,
     emit,
     output_option,
     progress_bar,
@@ -47,12 +48,8 @@ _PLOT = output_option(FIGURE, None, "--plot", help="Also save a figure (.png, .s
 @contextlib.contextmanager
 def _flags(**names: str):
     """Report a ParameterError of the API under the CLI flag the user wrote."""
-    try:
+    with api_flags(**names):
         yield
-    except ParameterError as exc:
-        if exc.name in names:
-            raise ParameterError(names[exc.name], exc.value, exc.valid, unit=exc.unit) from None
-        raise
 
 
 _FRF_FLAGS = dict(f_min="--f-min-hz", f_max="--f-max-hz", method="--method",
@@ -388,7 +385,8 @@ def feedforward_command(
     if not isinstance(mdl, BoucWenModel):
         raise ParameterError("--model", str(model), "a bouc_wen model file")
     stage = VirtualStage(load_stage_parameters(config))
-    with _flags(x_min="--x-min-um", x_max="--x-max-um", frequency="--frequency-hz",
+    with _flags(x_min=("--x-min-um", 1e6, "um"), x_max=("--x-max-um", 1e6, "um"),
+                frequency="--frequency-hz",
                 cycles="--cycles"):
         res = compare_feedforward(mdl, stage, x_min=x_min_um * 1e-6, x_max=x_max_um * 1e-6,
                                   frequency=frequency, cycles=cycles, dynamics=not static,

@@ -57,8 +57,6 @@ def _run(sig, *, seed: int, config: Path | None, out: Path, as_json: bool, extra
             which = "--offset" if lo < p.voltage_min else "--offset + --amplitude"
         raise ParameterError(which, bad, f"[{p.voltage_min:g}, {p.voltage_max:g}] V "
                              "(the stack's voltage range)", unit="V")
-    if abs(sig.sample_time - p.sample_time) > 1e-12:
-        raise ParameterError("sample_time", sig.sample_time, f"{p.sample_time:g} s (the stage's)")
     with progress_bar(f"simulating {sig.name}", total=len(sig)) as update:
         resp = stage.simulate(sig.values, seed=seed, progress=update)
     meta = {"signal": sig.name, "seed": seed,
@@ -96,6 +94,13 @@ def _run(sig, *, seed: int, config: Path | None, out: Path, as_json: bool, extra
     emit(result, as_json=as_json, lines=lines)
 
 
+def _sample_time(config: Path | None) -> float:
+    """The stage's sample time (its --config may change it): every signal is made at it."""
+    from ..stage import load_stage_parameters
+
+    return load_stage_parameters(config).sample_time
+
+
 def _no_extra(resp) -> dict:
     return {}
 
@@ -115,7 +120,8 @@ def chirp(
     """Logarithmic chirp f0 -> f1 (thesis 3.2: 1 to 150 Hz in 300 s)."""
     from .. import signals
 
-    sig = signals.log_chirp(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset)
+    sig = signals.log_chirp(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset,
+                            sample_time=_sample_time(config))
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)
 
 
@@ -134,7 +140,8 @@ def triangle(
     from .. import signals
     from ..hysteresis import loop_width
 
-    sig = signals.triangle(amplitude=amplitude, offset=offset, duration=duration, cycles=cycles)
+    sig = signals.triangle(amplitude=amplitude, offset=offset, duration=duration, cycles=cycles,
+                           sample_time=_sample_time(config))
 
     def extra(resp) -> dict:
         last = resp.t >= resp.t[-1] - duration / cycles
@@ -158,7 +165,8 @@ def staircase(
     """Staircase with sharp corners (Fig. 3.21), duration (2 steps + 1) x dwell."""
     from .. import signals
 
-    sig = signals.staircase(amplitude=amplitude, offset=offset, steps=steps, dwell=dwell)
+    sig = signals.staircase(amplitude=amplitude, offset=offset, steps=steps, dwell=dwell,
+                            sample_time=_sample_time(config))
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)
 
 
@@ -176,7 +184,8 @@ def sine(
     """Sine starting at its minimum (thesis 3.7 uses 1 Hz, 0 to 150 um)."""
     from .. import signals
 
-    sig = signals.sine(frequency=frequency, amplitude=amplitude, offset=offset, duration=duration)
+    sig = signals.sine(frequency=frequency, amplitude=amplitude, offset=offset, duration=duration,
+                       sample_time=_sample_time(config))
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)
 
 
@@ -196,7 +205,8 @@ def step(
 
     from .. import signals
 
-    sig = signals.step(amplitude=amplitude, offset=offset, step_time=step_time, duration=duration)
+    sig = signals.step(amplitude=amplitude, offset=offset, step_time=step_time, duration=duration,
+                       sample_time=_sample_time(config))
 
     def extra(resp) -> dict:
         tail = resp.y[-max(1, resp.y.size // 10):]
@@ -222,5 +232,6 @@ def multisine(
     from .. import signals
 
     sig = signals.multisine(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset,
-                            periods=periods, seed=seed)
+                            periods=periods, seed=seed,
+                            sample_time=_sample_time(config))
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)

@@ -38,7 +38,13 @@ from ._materials import (
     get_stack,
     load_materials_toml,
 )
-from ._optimize import THESIS_BOUNDS, DesignBounds, OptimizationResult, optimize_bridge
+from ._optimize import (
+    THESIS_BOUNDS,
+    DesignBounds,
+    OptimizationResult,
+    max_output_stroke,
+    optimize_bridge,
+)
 
 __all__ = [
     "AXIAL_MODELS",
@@ -77,6 +83,7 @@ __all__ = [
     "load_decision_toml",
     "load_materials_toml",
     "match_actuator",
+    "max_output_stroke",
     "optimize_bridge",
     "optimum_angle",
     "rotational_compliance",

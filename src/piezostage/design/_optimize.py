@@ -40,7 +40,8 @@ from ._geometry import BridgeGeometry
 from ._hinges import AXIAL_MODELS, HINGE_MODELS, ROTATION_MODELS
 from ._materials import Material, StackActuator, get_material, get_stack
 
-__all__ = ["THESIS_BOUNDS", "DesignBounds", "OptimizationResult", "optimize_bridge"]
+__all__ = ["THESIS_BOUNDS", "DesignBounds", "OptimizationResult", "max_output_stroke",
+           "optimize_bridge"]
 
 VARIABLES = ("notch_radius", "neck_thickness", "width", "alpha", "arm_length")
 
@@ -179,6 +180,19 @@ class _Evaluator:
                           "output_stroke": out_stroke}
 
 
+def max_output_stroke(stack: StackActuator | str = "pst150-10x10-20", *,
+                      bounds: DesignBounds | None = None) -> float:
+    """Upper bound of the output stroke any design within ``bounds`` reaches, m.
+
+    The PRBM ratio ``s c (k_a - k_r) / (k_r c^2 + k_a s^2)`` is at most ``cot(alpha)`` (the
+    ideal, lossless bridge) and the stack's elongation under load at most its free stroke, so
+    the output stroke is at most ``free_stroke * cot(alpha_min)``.
+    """
+    stk = get_stack(stack) if isinstance(stack, str) else stack
+    b = THESIS_BOUNDS if bounds is None else bounds
+    return stk.free_stroke / math.tan(b.alpha[0])
+
+
 def _model_range(rotation_model: str, axial_model: str) -> tuple[float, float]:
     lo, hi = THESIS_T_OVER_R
     for m in {rotation_model, axial_model}:
@@ -254,6 +268,11 @@ def optimize_bridge(material: Material | str = "al5083",
     check_positive("min_output_stroke", min_output_stroke, unit="m", allow_zero=True)
     mat = get_material(material) if isinstance(material, str) else material
     stk = get_stack(stack) if isinstance(stack, str) else stack
+    reach = max_output_stroke(stk, bounds=bounds)
+    if min_output_stroke > reach:
+        raise ParameterError("min_output_stroke", min_output_stroke, f"at most {reach:.4g} m "
+                             f"(free stroke {stk.free_stroke:.4g} m x cot of the smallest arm "
+                             f"angle, {math.degrees(bounds.alpha[0]):g} deg)", unit="m")
     tr_range = _model_range(rotation_model, axial_model)
     ev = _Evaluator(mat, stk, rotation_model=rotation_model, axial_model=axial_model,
                     safety_factor=safety_factor, min_output_stroke=min_output_stroke,

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._errors import ParameterError
-from .._toml import check_keys, read_toml, unknown_key
+from .._toml import check_keys, closest, read_toml
 from .._validate import check_integer, check_positive, check_range
 
 __all__ = ["PARAMETER_DOCS", "StageParameters", "load_stage_parameters"]
@@ -121,7 +121,8 @@ def _coerce(changes: dict) -> dict:
     fields = {f.name: f for f in dataclasses.fields(StageParameters)}
     for key, value in changes.items():
         if key not in fields:
-            raise unknown_key("[stage]", key, fields)
+            raise ParameterError(f"stage.{key}", value, "one of: " + ", ".join(fields)
+                                 + closest(key, fields))
         if key in ("plant_num", "plant_den", "creep_time_constants"):
             value = tuple(float(v) for v in value)
         elif key in ("dac_bits", "adc_bits"):
