@@ -73,3 +73,22 @@ def test_failed_write_leaves_no_file(tmp_path):
     with pytest.raises(DataFileError):
         write_record(tmp_path / "a.txt", _record())
     assert list(tmp_path.iterdir()) == []
+
+
+def test_mat_writer_bytes_equal_scipy_savemat(tmp_path):
+    """The streaming MAT writer produces scipy.io.savemat's bytes (header text aside)."""
+    import scipy.io
+
+    from piezostage.data._records import _MAT_HEADER
+
+    rng = np.random.default_rng(3)
+    n = 1001
+    rec = Record(t=np.arange(n) * 1e-4, u=rng.uniform(0, 150, n), y=rng.normal(0, 1e-5, n),
+                 r=rng.normal(0, 1e-5, n))
+    write_record(tmp_path / "a.mat", rec)
+    ref = tmp_path / "ref.mat"
+    scipy.io.savemat(ref, {k: getattr(rec, k)[:, None] for k in "tuyr"}, format="5",
+                     oned_as="column", do_compression=False)
+    expected = bytearray(ref.read_bytes())
+    expected[:116] = _MAT_HEADER.ljust(116, b" ")
+    assert (tmp_path / "a.mat").read_bytes() == bytes(expected)

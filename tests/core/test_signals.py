@@ -74,3 +74,16 @@ def test_multisine_lines_in_band_and_seeded():
 def test_bad_input_names_the_parameter(call, name):
     with pytest.raises(ParameterError, match=rf"^{name} = "):
         call()
+
+
+def test_log_chirp_equals_scipy_chirp():
+    """The in-place evaluation is scipy.signal.chirp's logarithmic chirp (the reference)."""
+    import scipy.signal
+
+    from piezostage.signals import log_chirp
+
+    sig = log_chirp(f0=2.0, f1=120.0, duration=3.0, amplitude=40.0, offset=70.0)
+    ref = 70.0 + 40.0 * scipy.signal.chirp(sig.t, f0=2.0, t1=sig.t[-1], f1=120.0,
+                                           method="logarithmic", phi=-90.0)
+    # both evaluate the same phase in float64: equal to a few ulp of the 2 pi f0 T phase scale
+    np.testing.assert_allclose(sig.values, ref, rtol=0, atol=1e-9)

@@ -18,13 +18,11 @@ optional). ``.mat`` files hold the variables ``t``, ``u``, ``y`` and optionally 
 
 from __future__ import annotations
 
-import io
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import scipy.io
 
 from .._atomic import atomic_path
 from .._errors import DataFileError
@@ -89,9 +87,8 @@ def _check_columns(cols: dict[str, np.ndarray | None], source: str) -> None:
         elif a.size != n:
             raise DataFileError(f"{source}: column {name} has {a.size} samples but t has {n}; "
                                 "all columns must have the same length")
-        bad = ~np.isfinite(a)
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
+        if not np.isfinite(a).all():
+            i = int(np.flatnonzero(~np.isfinite(a))[0])
             raise DataFileError(f"{source}: column {name} has a NaN or inf at sample {i}; "
                                 "valid range is finite numbers")
     t = np.asarray(t, dtype=float)
@@ -102,9 +99,11 @@ def _check_columns(cols: dict[str, np.ndarray | None], source: str) -> None:
         i = int(np.flatnonzero(dt <= 0)[0])
         raise DataFileError(f"{source}: time column t is not strictly increasing at sample {i + 1} "
                             f"(t = {t[i + 1]:.9g} s after {t[i]:.9g} s)")
-    med = float(np.median(dt))
-    dev = np.abs(dt - med) / med
-    if np.any(dev > _UNIFORM_TOL):
+    med = float(np.median(dt, overwrite_input=True))  # reorders dt: fine for max and min
+    # the largest deviation from two reductions; the per-step array only to report a failure
+    if max(float(dt.max()) - med, med - float(dt.min())) > _UNIFORM_TOL * med:
+        dt = np.diff(t)
+        dev = np.abs(dt - med) / med
         i = int(np.argmax(dev))
         raise DataFileError(f"{source}: time column t is not uniformly sampled: step {i + 1} is "
                             f"{dt[i]:.6g} s against a median of {med:.6g} s; valid range is "
@@ -115,30 +114,59 @@ def write_record(path: str | os.PathLike[str], record: Record) -> Path:
     """Write ``record`` to ``path`` (``.csv`` or ``.mat``) atomically; returns the path.
 
     CSV numbers are written with 17 significant digits for t and 10 for the signals, so a
-    write/read round trip keeps the sampling exact and the values to 1e-10 relative.
+    write/read round trip keeps the sampling exact and the values to 1e-10 relative. Both writers
+    stream: CSV in blocks of rows, MAT column by column into the file, so the memory a write
+    takes beyond the record is one block (CSV) or one column (MAT).
     """
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix == ".csv":
-        with atomic_path(p) as tmp:
-            tmp.write_bytes(_csv_bytes(record))
+        with atomic_path(p) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+            _write_csv(fh, record)
     elif suffix == ".mat":
-        data = {"t": record.t[:, None], "u": record.u[:, None], "y": record.y[:, None]}
+        cols = {"t": record.t, "u": record.u, "y": record.y}
         if record.r is not None:
-            data["r"] = record.r[:, None]
-        buf = io.BytesIO()
-        scipy.io.savemat(buf, data, format="5", oned_as="column", do_compression=False)
-        raw = bytearray(buf.getvalue())
-        # the MAT header carries a creation time; a fixed text keeps same-seed files identical
-        raw[:116] = _MAT_HEADER.ljust(116, b" ")
-        with atomic_path(p) as tmp:
-            tmp.write_bytes(bytes(raw))
+            cols["r"] = record.r
+        with atomic_path(p) as tmp, open(tmp, "wb") as fh:
+            _write_mat(fh, cols)
     else:
         raise DataFileError(f"output file {str(p)!r}: suffix {p.suffix!r}; valid range is .csv or .mat")
     return p
 
 
-def _csv_bytes(record: Record) -> bytes:
+_CSV_BLOCK = 1 << 15  # rows formatted at a time
+
+# MAT-file level 5 (MathWorks, "MAT-File Format", 2021): data element types and array class
+_MI_INT8, _MI_INT32, _MI_UINT32, _MI_DOUBLE, _MI_MATRIX = 1, 5, 6, 9, 14
+_MX_DOUBLE_CLASS = 6
+
+
+def _write_mat(fh, cols: dict[str, np.ndarray]) -> None:
+    """Write 1-D float64 columns as n x 1 double matrices of a level-5 MAT file, streaming each
+    column's bytes from the array (no copy). The same bytes as ``scipy.io.savemat(...,
+    format="5", oned_as="column")`` apart from the header text, which is fixed here so that
+    same-seed files are identical (savemat writes the creation time)."""
+    fh.write(_MAT_HEADER.ljust(116, b" ") + bytes(8) + np.array([0x0100], "<u2").tobytes()
+             + b"IM")
+    for name, col in cols.items():
+        a = np.ascontiguousarray(col, dtype="<f8")
+        if 8 * a.size + 64 >= 2**31:
+            raise DataFileError(f"record of {a.size} samples: above the 2 GB per variable of a "
+                                "level-5 MAT file; valid range is < 2.7e8 samples (or write .csv)")
+        raw = name.encode("ascii")
+        if len(raw) <= 4:  # small data element: tag and name in 8 bytes
+            name_el = np.array([(len(raw) << 16) | _MI_INT8], "<u4").tobytes() + raw.ljust(4, b"\0")
+        else:
+            pad = -len(raw) % 8
+            name_el = np.array([_MI_INT8, len(raw)], "<u4").tobytes() + raw + bytes(pad)
+        head = (np.array([_MI_UINT32, 8, _MX_DOUBLE_CLASS, 0], "<u4").tobytes()
+                + np.array([_MI_INT32, 8], "<u4").tobytes() + np.array([a.size, 1], "<i4").tobytes()
+                + name_el + np.array([_MI_DOUBLE, 8 * a.size], "<u4").tobytes())
+        fh.write(np.array([_MI_MATRIX, len(head) + 8 * a.size], "<u4").tobytes() + head)
+        fh.write(memoryview(a).cast("B"))
+
+
+def _write_csv(fh, record: Record) -> None:
     cols = [("t", record.t, "%.17g"), ("u", record.u, "%.10g"), ("y", record.y, "%.10g")]
     if record.r is not None:
         cols.append(("r", record.r, "%.10g"))
@@ -146,10 +174,15 @@ def _csv_bytes(record: Record) -> bytes:
     head = ["# piezostage record: " + ", ".join(f"{n} [{units[n]}]" for n, _, _ in cols)]
     head += [f"# {k} = {v}" for k, v in record.meta.items()]
     head.append(",".join(n for n, _, _ in cols))
-    buf = io.StringIO()
-    np.savetxt(buf, np.column_stack([c for _, c, _ in cols]),
-               fmt=[f for _, _, f in cols], delimiter=",")
-    return ("\n".join(head) + "\n" + buf.getvalue()).encode()
+    fh.write("\n".join(head) + "\n")
+    row = ",".join(f for _, _, f in cols) + "\n"
+    arrays = [c for _, c, _ in cols]
+    n = arrays[0].size
+    for k0 in range(0, n, _CSV_BLOCK):
+        k1 = min(n, k0 + _CSV_BLOCK)
+        block = np.column_stack([a[k0:k1] for a in arrays])
+        # one C-level format call per block (np.savetxt formats row by row in Python)
+        fh.write((row * (k1 - k0)) % tuple(block.ravel().tolist()))
 
 
 def read_record(path: str | os.PathLike[str]) -> Record:
@@ -167,6 +200,8 @@ def read_record(path: str | os.PathLike[str]) -> Record:
     if suffix == ".csv":
         cols, meta = _read_csv(p)
     elif suffix == ".mat":
+        import scipy.io
+
         try:
             mat = scipy.io.loadmat(p, squeeze_me=False)
         except Exception as exc:  # scipy raises several types for corrupt files

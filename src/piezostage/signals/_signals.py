@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.signal
 
 from .._errors import ParameterError
 from .._validate import check_finite, check_integer, check_positive, check_range, check_samples
@@ -68,7 +67,9 @@ def _grid(duration: float, sample_time: float, *, name: str = "duration",
     if n < 2:
         raise ParameterError(name, value, f">= 2 samples of {sample_time:g} s in all", unit="s")
     check_samples(name, value, n)
-    return np.arange(n) * sample_time
+    t = np.arange(n, dtype=np.float64)
+    t *= sample_time
+    return t
 
 
 def _check_band(f0: float, f1: float, sample_time: float, duration: float) -> None:
@@ -96,9 +97,19 @@ def log_chirp(
     _check_band(f0, f1, sample_time, duration)
     check_positive("amplitude", amplitude)
     check_finite("offset", offset)
-    # -90 deg phase: start at the offset with zero slope in the sin, i.e. at the mean
-    x = scipy.signal.chirp(t, f0=f0, t1=t[-1], f1=f1, method="logarithmic", phi=-90.0)
-    return Signal(t, offset + amplitude * x, "chirp",
+    # scipy.signal.chirp(t, f0, t[-1], f1, "logarithmic", phi=-90) evaluated in place (one
+    # array instead of five temporaries: a 300 s record is 3e6 samples):
+    # phase = 2 pi f0 T / ln(f1/f0) * ((f1/f0)^(t/T) - 1); cos(phase - 90 deg) = sin(phase),
+    # starting at the offset with zero slope
+    k = np.log(f1 / f0)
+    x = t * (k / t[-1])
+    np.exp(x, out=x)
+    x -= 1.0
+    x *= 2.0 * np.pi * f0 * t[-1] / k
+    np.sin(x, out=x)
+    x *= amplitude
+    x += offset
+    return Signal(t, x, "chirp",
                   info=dict(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset))
 
 
