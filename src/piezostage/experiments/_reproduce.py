@@ -10,8 +10,11 @@ SVG, ``results.json`` (every number, SI) and ``report.html`` rendered from ``res
 
 from __future__ import annotations
 
+import concurrent.futures
+import contextlib
 import json
 import math
+import multiprocessing
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -117,6 +120,25 @@ class Reproduction:
 STEPS: list[Step] = []
 
 
+@contextlib.contextmanager
+def _figure_pool(workers: int):
+    """Yields ``submit(fig) -> result()``: the figure's PNG and SVG bytes, rendered by
+    ``plotting.render_figure`` in ``workers`` spawned processes (0: here, at once)."""
+    from ..plotting import render_figure
+
+    n = int(workers)
+    if n <= 0:
+        def here(fig):
+            data = render_figure(fig, ("png", "svg"))
+            return lambda: data
+
+        yield here
+        return
+    with concurrent.futures.ProcessPoolExecutor(
+            max_workers=n, mp_context=multiprocessing.get_context("spawn")) as pool:
+        yield lambda fig: pool.submit(render_figure, fig, ("png", "svg")).result
+
+
 def reproduce(
     out_dir: str | Path,
     *,
@@ -125,6 +147,7 @@ def reproduce(
     stage: VirtualStage | None = None,
     progress: Callable[[int, int, str], None] | None = None,
     steps: list[Step] | None = None,
+    workers: int = 0,
 ) -> Reproduction:
     """Run the thesis pipeline and write the report.
 
@@ -138,8 +161,12 @@ def reproduce(
         Shorter records, coarser meshes, smaller GAs (under a minute).
     progress : callable, optional
         ``progress(done, total, title)`` before each step and at the end.
+    workers : int
+        Processes rendering the figures while the steps compute (``piezostage reproduce``: the
+        CPU count minus one); 0 (default) renders in this process after each step. Workers are
+        spawned, so a script that passes ``workers > 0`` needs the ``if __name__ ==
+        "__main__":`` guard.
     """
-    from ..plotting import save_figure
     from ..report import render_html
 
     t0 = time.perf_counter()
@@ -149,15 +176,24 @@ def reproduce(
     todo = steps if steps is not None else STEPS
     sections = []
     pngs: dict[str, bytes] = {}
-    for i, step in enumerate(todo):
+    # figures are laid out once and rendered to PNG and SVG from the same figure, in worker
+    # processes while the next steps compute (matplotlib rendering is most of a quick run)
+    with _figure_pool(workers) as pool:
+        pending = []
+        for i, step in enumerate(todo):
+            if progress is not None:
+                progress(i, len(todo), step.title)
+            sec = step.run(ctx)
+            sections.append(sec)
+            for name, _caption, fig in sec.figures:
+                pending.append((name, pool(fig)))
         if progress is not None:
-            progress(i, len(todo), step.title)
-        sec = step.run(ctx)
-        sections.append(sec)
-        for name, _caption, fig in sec.figures:
-            png = save_figure(fig, fig_dir / f"{name}.png")
-            save_figure(fig, fig_dir / f"{name}.svg")
-            pngs[name] = png.read_bytes()
+            progress(len(todo), len(todo), "rendering figures")
+        for name, result in pending:
+            data = result()
+            for fmt, raw in data.items():
+                atomic_write_bytes(fig_dir / f"{name}.{fmt}", raw)
+            pngs[name] = data["png"]
     if progress is not None:
         progress(len(todo), len(todo), "done")
     results = jsonable({
