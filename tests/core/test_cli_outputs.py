@@ -233,3 +233,17 @@ def test_command_failing_after_its_first_write_replaces_nothing(capsys, tmp_path
         sys.stdout = old
     assert rec.read_text() == "precious\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.csv"]
+
+
+def test_reproduce_writes_under_staging(tmp_path):
+    """reproduce keeps the figure bytes it embeds (it reads no file back), so it works when
+    its writes are held back until the command succeeds, as `piezostage reproduce` runs it."""
+    from piezostage.experiments import STEPS, reproduce
+
+    steps = [s for s in STEPS if s.key in ("mechanism_choice", "bridge_model")]
+    out = tmp_path / "report"
+    with staged():
+        res = reproduce(out, quick=True, steps=steps)
+        assert not res.report.exists()  # held back
+    assert res.report.read_text().count("data:image/png;base64,") >= 1
+    assert sorted(p.name for p in (out / "figures").iterdir()) == ["load_line.png"]

@@ -24,10 +24,12 @@ def _section(doc, key):
 def test_every_step_is_a_section(quick_run):
     res, doc = quick_run
     assert [s["key"] for s in doc["sections"]] == [s.key for s in STEPS]
+    # a quick run writes PNG only (embedded in the page), a full run PNG and SVG
+    assert doc["meta"]["figure_formats"] == (["png"] if doc["meta"]["quick"] else ["png", "svg"])
     for sec in doc["sections"]:
         for fig in sec["figures"]:
-            for suffix in (".png", ".svg"):
-                assert (res.figure_dir / f"{fig['name']}{suffix}").stat().st_size > 1000
+            for fmt in doc["meta"]["figure_formats"]:
+                assert (res.figure_dir / f"{fig['name']}.{fmt}").stat().st_size > 1000
 
 
 def test_virtual_stage_numbers_match_an_independent_run(quick_run):

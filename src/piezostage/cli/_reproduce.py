@@ -25,7 +25,7 @@ def _render_workers() -> int:
 @app.command("reproduce")
 def reproduce_cmd(
     out: Path = output_option(FOLDER, Path("report"), "--out", help="Folder for report.html, "
-                             "results.json and figures/ (PNG and SVG)."),
+                             "results.json and figures/ (PNG; and SVG without --quick)."),
     seed: int = seed_option(),
     quick: bool = typer.Option(False, "--quick", help="Shorter records, coarser mesh, smaller "
                                "GAs: under a minute."),

@@ -121,22 +121,22 @@ STEPS: list[Step] = []
 
 
 @contextlib.contextmanager
-def _figure_pool(workers: int):
-    """Yields ``submit(fig) -> result()``: the figure's PNG and SVG bytes, rendered by
+def _figure_pool(workers: int, formats: tuple[str, ...]):
+    """Yields ``submit(fig) -> result()``: the figure's bytes per format, rendered by
     ``plotting.render_figure`` in ``workers`` spawned processes (0: here, at once)."""
     from ..plotting import render_figure
 
     n = int(workers)
     if n <= 0:
         def here(fig):
-            data = render_figure(fig, ("png", "svg"))
+            data = render_figure(fig, formats)
             return lambda: data
 
         yield here
         return
     with concurrent.futures.ProcessPoolExecutor(
             max_workers=n, mp_context=multiprocessing.get_context("spawn")) as pool:
-        yield lambda fig: pool.submit(render_figure, fig, ("png", "svg")).result
+        yield lambda fig: pool.submit(render_figure, fig, formats).result
 
 
 def reproduce(
@@ -154,7 +154,8 @@ def reproduce(
     Parameters
     ----------
     out_dir : path
-        Folder for ``report.html``, ``results.json`` and ``figures/`` (PNG and SVG).
+        Folder for ``report.html``, ``results.json`` and ``figures/`` (PNG; and SVG in a full
+        run).
     seed : int
         Seed of every stochastic step: same seed, same ``results.json``.
     quick : bool
@@ -178,7 +179,9 @@ def reproduce(
     pngs: dict[str, bytes] = {}
     # figures are laid out once and rendered to PNG and SVG from the same figure, in worker
     # processes while the next steps compute (matplotlib rendering is most of a quick run)
-    with _figure_pool(workers) as pool:
+    # a quick run renders PNG only (embedded in the page); a full run adds the SVG files
+    formats = ("png",) if ctx.quick else ("png", "svg")
+    with _figure_pool(workers, formats) as pool:
         pending = []
         for i, step in enumerate(todo):
             if progress is not None:
@@ -199,6 +202,7 @@ def reproduce(
     results = jsonable({
         "meta": {"title": "piezostage: reproduction of the thesis on the virtual stage",
                  "version": __version__, "seed": ctx.seed, "quick": ctx.quick,
+                 "figure_formats": list(formats),
                  "provenance": PROVENANCE},
         "thesis": THESIS,
         "sections": [s.to_json() for s in sections],

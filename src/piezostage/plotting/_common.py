@@ -33,53 +33,66 @@ def save_figure(fig, path: str | os.PathLike[str], **kwargs) -> Path:
     return p
 
 
-def _freeze_layout(fig) -> None:
-    """Lay ``fig`` out once and keep it: the layout engine's axes positions and every
-    ``loc="best"`` legend's place, so that rendering it to several formats does the work once.
+def _best_legends(fig):
+    return [(ax, leg) for ax in fig.axes if (leg := ax.get_legend()) is not None
+            and getattr(leg, "_loc", None) == 0]  # 0: loc="best"
 
-    matplotlib places a "best" legend by testing its candidate boxes against every vertex of
-    every line (seconds for a 1e5-sample record, at each save); the place is found here on the
-    lines decimated to a few thousand points, with the axis limits first fixed at the full
-    data's, so ticks, labels and layout are those of the full figure.
-    """
+
+def _place_best_legends(fig) -> bool:
+    """Lay ``fig`` out with every long line decimated, so that matplotlib's search for the
+    place of ``loc="best"`` legends (a test of each candidate box against every vertex of every
+    line: seconds for a 1e5-sample record, at every save) runs on a few thousand points. The
+    axis limits are first fixed at the full data's, so ticks, labels and layout are those of the
+    full figure. Returns False (nothing done) when no such legend sits over a long line."""
     saved = []
-    for ax in fig.axes:
-        leg = ax.get_legend()
-        if leg is None or getattr(leg, "_loc", None) != 0:  # 0: "best"
+    for ax, _ in _best_legends(fig):
+        lines = [ln for ln in ax.get_lines() if len(ln.get_xdata(orig=True)) > 2 * _BEST_SEARCH_POINTS]
+        if not lines:
             continue
         ax.set_xlim(ax.get_xlim())
         ax.set_ylim(ax.get_ylim())
-        for line in ax.get_lines():
+        for line in lines:
             x, y = line.get_data(orig=True)
-            if len(x) > 2 * _BEST_SEARCH_POINTS:
-                step = len(x) // _BEST_SEARCH_POINTS
-                saved.append((line, x, y))
-                line.set_data(x[::step], y[::step])
-    fig.draw_without_rendering()
-    for line, x, y in saved:
-        line.set_data(x, y)
-    for ax in fig.axes:
-        leg = ax.get_legend()
-        if leg is not None and getattr(leg, "_loc", None) == 0:
-            box = leg.get_window_extent().transformed(ax.transAxes.inverted())
-            leg.set_loc((box.x0, box.y0))
+            step = len(x) // _BEST_SEARCH_POINTS
+            saved.append((line, x, y))
+            line.set_data(x[::step], y[::step])
+    if not saved:
+        return False
+    try:
+        fig.draw_without_rendering()
+        _freeze_layout(fig)  # while the lines are short: the place is searched once more
+    finally:
+        for line, x, y in saved:
+            line.set_data(x, y)
+    return True
+
+
+def _freeze_layout(fig) -> None:
+    """Keep the layout of the last draw: the layout engine's axes positions and the place every
+    ``loc="best"`` legend was given, so that a further format does not redo them."""
+    for ax, leg in _best_legends(fig):
+        box = leg.get_window_extent().transformed(ax.transAxes.inverted())
+        leg.set_loc((box.x0, box.y0))
     fig.set_layout_engine("none")
 
 
 def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
-    """Render ``fig`` to each format (``"png"``, ``"svg"``, ``"pdf"``), laying it out once
-    (see :func:`_freeze_layout`); returns the bytes per format. SVG carries no date, so the
-    same figure gives the same bytes."""
+    """Render ``fig`` to each format (``"png"``, ``"svg"``, ``"pdf"``), laying it out once:
+    the first format lays it out (with ``loc="best"`` legends placed on decimated lines, see
+    :func:`_place_best_legends`), the others reuse that layout. Returns the bytes per format;
+    SVG carries no date."""
     import io
 
-    _freeze_layout(fig)
     kwargs.setdefault("dpi", 120)
+    placed = _place_best_legends(fig)
     out = {}
-    for fmt in formats:
+    for i, fmt in enumerate(formats):
         kw = dict(kwargs)
         if fmt == "svg":
             kw.setdefault("metadata", {"Date": None})
         buf = io.BytesIO()
         fig.savefig(buf, format=fmt, **kw)
         out[fmt] = buf.getvalue()
+        if i == 0 and not placed:
+            _freeze_layout(fig)
     return out

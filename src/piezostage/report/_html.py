@@ -127,11 +127,12 @@ def render_html(results: Mapping[str, Any], figures: Mapping[str, bytes]) -> str
         for fig in sec.get("figures", []):
             png = figures[fig["name"]]
             data = base64.b64encode(png).decode("ascii")
+            svg = (f" (also <a href='figures/{_esc(fig['name'])}.svg'>SVG</a>)"
+                   if "svg" in meta.get("figure_formats", ("png", "svg")) else "")
             parts.append(
                 f"<figure class='report-figure' data-name='{_esc(fig['name'])}'>"
                 f"<img alt='{_esc(fig['caption'])}' src='data:image/png;base64,{data}'>"
-                f"<figcaption>{_esc(fig['caption'])} (also <a href='figures/{_esc(fig['name'])}.svg'>"
-                "SVG</a>)</figcaption></figure>")
+                f"<figcaption>{_esc(fig['caption'])}{svg}</figcaption></figure>")
         parts.append("</section>")
     parts.append("</body></html>")
     return "\n".join(parts)
