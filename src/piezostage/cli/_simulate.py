@@ -58,7 +58,7 @@ def _run(sig, *, seed: int, config: Path | None, out: Path, as_json: bool, extra
         raise ParameterError(which, bad, f"[{p.voltage_min:g}, {p.voltage_max:g}] V "
                              "(the stack's voltage range)", unit="V")
     with progress_bar(f"simulating {sig.name}", total=len(sig)) as update:
-        resp = stage.simulate(sig.values, seed=seed, progress=update)
+        resp = stage.simulate(sig.values, seed=seed, progress=update, t=sig.t)
     meta = {"signal": sig.name, "seed": seed,
             **{k: v for k, v in sig.info.items() if k != "lines"}}
     write_record(out, Record(t=resp.t, u=resp.u, y=resp.y, meta=meta))

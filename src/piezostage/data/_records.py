@@ -30,6 +30,7 @@ from .._errors import DataFileError
 __all__ = ["Record", "read_record", "write_record"]
 
 _UNIFORM_TOL = 1e-3  # relative deviation of any time step from the median step
+_CHECK_BLOCK = 1 << 16  # samples per block of the time-step check
 _MAT_HEADER = b"MATLAB 5.0 MAT-file, written by piezostage"
 
 
@@ -94,6 +95,14 @@ def _check_columns(cols: dict[str, np.ndarray | None], source: str) -> None:
     t = np.asarray(t, dtype=float)
     if t.size < 2:
         raise DataFileError(f"{source}: {t.size} samples; valid range is >= 2 samples")
+    # steps block by block (no full-length temporaries): strictly increasing, and all within
+    # the tolerance of each other, which puts each within it of the median (between them)
+    lo, hi = np.inf, -np.inf
+    for k0 in range(0, t.size - 1, _CHECK_BLOCK):
+        d = np.diff(t[k0:k0 + _CHECK_BLOCK + 1])
+        lo, hi = min(lo, float(d.min())), max(hi, float(d.max()))
+    if lo > 0 and hi - lo <= _UNIFORM_TOL * lo:
+        return
     dt = np.diff(t)
     if np.any(dt <= 0):
         i = int(np.flatnonzero(dt <= 0)[0])

@@ -223,7 +223,8 @@ class VirtualStage:
                                  "(the stack's voltage range)", unit="V")
         return a
 
-    def simulate(self, u: np.ndarray, *, seed: int = 0, progress=None) -> StageResponse:
+    def simulate(self, u: np.ndarray, *, seed: int = 0, progress=None,
+                 t: np.ndarray | None = None) -> StageResponse:
         """Run the stage open loop on a stack-voltage command.
 
         Parameters
@@ -234,6 +235,9 @@ class VirtualStage:
             Seed of the measurement noise: the same seed gives the same numbers.
         progress : callable, optional
             Called as ``progress(done, total)`` (samples) after each block.
+        t : ndarray, optional
+            The command's sample times, s, to share with the response instead of a new
+            ``arange(n) * sample_time`` (a long record's signal already has them).
 
         Returns
         -------
@@ -241,6 +245,9 @@ class VirtualStage:
         """
         cmd = self.check_command(u)
         n = cmd.size
+        if t is not None and np.shape(t) != (n,):
+            raise ParameterError("t", f"array of shape {np.shape(t)}", f"shape ({n},), the "
+                                 "command's")
         A, B, C, band, pv = self.kernel_arrays()
         x, st = self.initial_state()
         rng = np.random.default_rng(seed)
@@ -258,7 +265,8 @@ class VirtualStage:
                           u_out[k0:k1], y_true[k0:k1], y_meas[k0:k1])
             if progress is not None:
                 progress(k1, n)
-        t = np.arange(n) * self.params.sample_time
+        if t is None:
+            t = np.arange(n) * self.params.sample_time
         return StageResponse(t=t, command=cmd, u=u_out, y=y_meas, y_true=y_true, seed=int(seed))
 
 
