@@ -4,9 +4,10 @@ two `savefig` calls per figure it replaces, measured in the same run.
 Prints the wall time of each step's computation, of rendering its figures the old way (a PNG and
 an SVG ``savefig`` each, every call laying the figure out and placing "best" legends again) and
 the new way (``plotting.render_figure``: laid out once, "best" legends placed on decimated
-lines, then PNG and SVG), and the total of ``reproduce(quick=True)`` with the figures rendered
-here (``workers=0``) and in a worker process beside the computation (``workers=1``; on a loaded
-machine the worker competes for the same cores). Goal (issue 14): reproduce --quick <= 5 s on an
+lines, then PNG and SVG; and PNG only, as ``--quick`` does), and the total of
+``reproduce(quick=True)`` with the figures rendered here (``workers=0``, the command's choice)
+and in a worker process beside the computation (``workers=1``: the figures are pickled to it, and
+on two cores it competes with the steps). Goal (issue 14): reproduce --quick <= 5 s on an
 idle machine; the ratios hold under load.
 """
 
@@ -39,26 +40,33 @@ def main() -> None:
     import pickle
 
     ctx = Context(seed=0, quick=True, stage=VirtualStage())
-    compute = old = new = 0.0
-    print(f"{'step':<22}{'compute s':>10}{'2x savefig s':>14}{'render_figure s':>17}")
+    compute = old = new = quick = 0.0
+    print(f"{'step':<22}{'compute s':>10}{'2x savefig s':>14}{'render PNG+SVG':>17}"
+          f"{'PNG only':>13}")
     for step in STEPS:
         t0 = time.perf_counter()
         sec = step.run(ctx)
         c = time.perf_counter() - t0
-        o = n = 0.0
+        o = n = q = 0.0
         for _name, _cap, fig in sec.figures:
-            twin = pickle.loads(pickle.dumps(fig))  # the same figure, untouched, for each way
+            # the same figure, untouched, for each way
+            twin, one = (pickle.loads(pickle.dumps(fig)) for _ in range(2))
             t0 = time.perf_counter()
             _old(twin)
             o += time.perf_counter() - t0
             t0 = time.perf_counter()
             render_figure(fig)
             n += time.perf_counter() - t0
-        compute, old, new = compute + c, old + o, new + n
-        print(f"{step.key:<22}{c:>10.2f}{o:>14.2f}{n:>17.2f}")
-    print(f"{'all':<22}{compute:>10.2f}{old:>14.2f}{new:>17.2f}   rendering: new / old = "
-          f"{new / old:.2f}; figures / compute: old {old / compute:.2f}, new {new / compute:.2f}")
-    out = {"compute": compute, "render_old": old, "render_new": new}
+            t0 = time.perf_counter()
+            render_figure(one, ("png",))
+            q += time.perf_counter() - t0
+        compute, old, new, quick = compute + c, old + o, new + n, quick + q
+        print(f"{step.key:<22}{c:>10.2f}{o:>14.2f}{n:>17.2f}{q:>13.2f}")
+    print(f"{'all':<22}{compute:>10.2f}{old:>14.2f}{new:>17.2f}{quick:>13.2f}")
+    print(f"rendering / old: PNG+SVG {new / old:.2f}, PNG only (--quick) {quick / old:.2f}; "
+          f"rendering / compute: old {old / compute:.2f}, PNG+SVG {new / compute:.2f}, "
+          f"PNG only {quick / compute:.2f}")
+    out = {"compute": compute, "render_old": old, "render_new": new, "render_quick": quick}
     if not args.no_total:
         with tempfile.TemporaryDirectory() as tmp:
             for w in (0, 1):

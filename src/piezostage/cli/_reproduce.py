@@ -2,24 +2,12 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import typer
 
 from ._common import FOLDER, STAGE_CONFIG_OPTION, emit, output_option, progress_bar, seed_option
 from ._main import app
-
-
-def _render_workers() -> int:
-    """Processes rendering the figures beside the computation: the idle CPUs (none on a
-    machine already busy: a worker would only compete with the steps for the same cores)."""
-    cpus = os.cpu_count() or 1
-    try:
-        busy = os.getloadavg()[0]
-    except OSError:
-        busy = 0.0
-    return max(0, min(cpus - 1, int(cpus - busy)))
 
 
 @app.command("reproduce")
@@ -40,8 +28,7 @@ def reproduce_cmd(
 
     stage = VirtualStage(load_stage_parameters(config))
     with progress_bar("reproducing", total=1) as update:
-        res = reproduce(out, seed=seed, quick=quick, stage=stage, progress=update,
-                        workers=_render_workers())
+        res = reproduce(out, seed=seed, quick=quick, stage=stage, progress=update)
     result = {"report": str(res.report), "results": str(res.results_file),
               "figures": str(res.figure_dir), "sections": len(res.sections),
               "elapsed": res.elapsed, "seed": seed, "quick": quick}
