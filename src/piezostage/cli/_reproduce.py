@@ -2,12 +2,25 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import typer
 
 from ._common import FOLDER, STAGE_CONFIG_OPTION, emit, output_option, progress_bar, seed_option
 from ._main import app
+
+
+def _render_workers() -> int:
+    """Processes rendering the figures beside the computation: one if a core is idle (the
+    1-minute load average leaves one), else none -- on a busy machine the worker would only
+    compete with the steps for the same cores."""
+    cpus = os.cpu_count() or 1
+    try:
+        busy = os.getloadavg()[0]
+    except OSError:
+        busy = float(cpus)
+    return 1 if cpus >= 2 and busy <= cpus - 1 else 0
 
 
 @app.command("reproduce")
@@ -28,7 +41,8 @@ def reproduce_cmd(
 
     stage = VirtualStage(load_stage_parameters(config))
     with progress_bar("reproducing", total=1) as update:
-        res = reproduce(out, seed=seed, quick=quick, stage=stage, progress=update)
+        res = reproduce(out, seed=seed, quick=quick, stage=stage, progress=update,
+                        workers=_render_workers())
     result = {"report": str(res.report), "results": str(res.results_file),
               "figures": str(res.figure_dir), "sections": len(res.sections),
               "elapsed": res.elapsed, "seed": seed, "quick": quick}

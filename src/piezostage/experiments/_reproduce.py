@@ -163,11 +163,10 @@ def reproduce(
     progress : callable, optional
         ``progress(done, total, title)`` before each step and at the end.
     workers : int
-        Processes rendering the figures while the steps compute; 0 (default, and
-        ``piezostage reproduce``) renders in this process after each step: on two cores,
-        pickling the figures to a worker (0.4 s for a quick run's 90 MB) and sharing the cores
-        cost more than the overlap gains (benchmarks/reproduce_speed.py). Workers are spawned,
-        so a script that passes ``workers > 0`` needs the ``if __name__ == "__main__":`` guard.
+        Processes rendering the figures while the steps compute (``piezostage reproduce``: one
+        when a core is idle); 0 (default) renders in this process after each step. The figures
+        are pickled to the workers (0.4 s for a quick run's 90 MB). Workers are spawned, so a
+        script that passes ``workers > 0`` needs the ``if __name__ == "__main__":`` guard.
     """
     from ..report import render_html
 
