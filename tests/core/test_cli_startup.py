@@ -3,6 +3,8 @@ numba, matplotlib, scikit-fem, gmsh, pymoo): they are imported where a command u
 timing test (benchmarks/cli_startup.py measures the times); it checks sys.modules."""
 
 import json
+
+import pytest
 import subprocess
 import sys
 
@@ -52,3 +54,18 @@ def test_quiet_is_a_root_option(capsys, tmp_path):
     rc = main(["--quiet", "simulate", "step", "--duration", "0.2", "--out",
                str(tmp_path / "s.csv"), "--json"])
     assert rc == 0 and json.loads(capsys.readouterr().out)["samples"] == 2000
+
+
+@pytest.mark.parametrize(("flags", "bar"), [([], True), (["--json"], False), (["--quiet"], False)])
+def test_progress_bar_on_a_terminal_only_without_json_or_quiet(monkeypatch, capsys, tmp_path,
+                                                                flags, bar):
+    """stderr made to look like a terminal: the bar shows, except under --json or --quiet."""
+    import sys
+
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    root = ["--quiet"] if flags == ["--quiet"] else []
+    tail = ["--json"] if flags == ["--json"] else []
+    rc = main([*root, "simulate", "step", "--duration", "0.2", "--out", str(tmp_path / "s.csv"),
+               *tail])
+    assert rc == 0
+    assert ("simulating step" in capsys.readouterr().err) == bar
