@@ -3,10 +3,10 @@ numba, matplotlib, scikit-fem, gmsh, pymoo): they are imported where a command u
 timing test (benchmarks/cli_startup.py measures the times); it checks sys.modules."""
 
 import json
-
-import pytest
 import subprocess
 import sys
+
+import pytest
 
 from piezostage.cli._main import main
 
