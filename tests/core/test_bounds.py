@@ -33,7 +33,9 @@ def test_check_samples_message_has_need_budget_and_limit(budget_100mb):
      "62.5 s"),
     (["design", "optimize", "--population", "100000"], "population = 100000 is invalid: valid "
      "range is at most 2.44e+04"),
-    (["fem", "static", "--mesh-size-factor", "0.05"], "mesh_size_factor = 0.05 is invalid: "
+    (["fem", "static", "--mesh-size-factor", "0.05"], "--mesh-size-factor = 0.05 is invalid: "
+     "valid range is >= 0.693"),
+    (["fem", "convergence", "--size-factors", "1,0.5,0.05"], "--size-factors = 0.05 is invalid: "
      "valid range is >= 0.693"),
 ])
 def test_too_large_refused_before_allocating(capsys, tmp_path, budget_100mb, args, needle):

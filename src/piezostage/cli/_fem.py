@@ -11,7 +11,16 @@ import typer
 from .._errors import ParameterError
 from .._validate import check_choice, check_finite, check_integer, check_positive
 from ..design import THESIS_DESIGN
-from ._common import FIGURE, JSON_OPTION, emit, output_option, progress_bar, seed_option, steps
+from ._common import (
+    FIGURE,
+    JSON_OPTION,
+    api_flags,
+    emit,
+    output_option,
+    progress_bar,
+    seed_option,
+    steps,
+)
 from ._design import _geometry, _lookup
 from ._main import app
 
@@ -103,6 +112,9 @@ def _setup(r_mm, t_mm, b_mm, alpha_deg, la_mm, material, stack, materials_file, 
     msf = check_positive("--mesh-size-factor", mesh_size_factor)
     if msf > 8.0:
         raise ParameterError("--mesh-size-factor", msf, "(0, 8]")
+    from ..fem import check_mesh_memory
+
+    check_mesh_memory(msf, model="quarter" if quarter else "full", name="--mesh-size-factor")
     try:
         layout = bridge_layout(geom, stk, fem_layout)
     except ParameterError as exc:
@@ -385,7 +397,8 @@ def convergence(
         raise ParameterError("--size-factors", size_factors, "comma-separated numbers") from None
     if len(levels) < 3 or any(not (0 < s <= 8) or not math.isfinite(s) for s in levels):
         raise ParameterError("--size-factors", size_factors, "at least 3 values in (0, 8]")
-    with progress_bar("mesh levels", total=len(levels)) as update:
+    with progress_bar("mesh levels", total=len(levels)) as update, \
+            api_flags(size_factors="--size-factors"):
         res = convergence_study(geom, mat, stk, size_factors=levels, voltage=v, model=model,
                                 plane=plane, layout=lay.layout, progress=update)
     if plot is not None:
@@ -471,6 +484,9 @@ def compare(
     mat, stk = _lookup(material, stack, materials_file)
     v = _voltage(voltage_v, stk)
     msf = check_positive("--mesh-size-factor", mesh_size_factor)
+    from ..fem import check_mesh_memory
+
+    check_mesh_memory(msf, name="--mesh-size-factor")
     geoms, refused = sample_designs(n, seed=seed, stack=stk)
     with progress_bar("FEM designs", total=n) as update:
         res = prbm_comparison(geoms, mat, stk, voltage=v, mesh_size_factor=msf, refused=refused,

@@ -11,7 +11,14 @@ from ._dynamics import (
     working_mode,
 )
 from ._layout import BridgeLayout, FemLayout, bridge_layout
-from ._mesh import FemError, FemMesh, mesh_bridge, mesh_notch_hinge, mesh_rectangle
+from ._mesh import (
+    FemError,
+    FemMesh,
+    check_mesh_memory,
+    mesh_bridge,
+    mesh_notch_hinge,
+    mesh_rectangle,
+)
 from ._static import StaticResult, build_bridge_mesh, static_analysis
 from ._studies import (
     COMPARED_MODELS,
@@ -47,6 +54,7 @@ __all__ = [
     "bridge_layout",
     "build_bridge_mesh",
     "cantilever",
+    "check_mesh_memory",
     "convergence_study",
     "harmonic_analysis",
     "mesh_bridge",

@@ -172,6 +172,19 @@ def _polygon(occ, pts) -> int:
     return occ.addPlaneSurface([occ.addCurveLoop(lines)])
 
 
+def check_mesh_memory(factor: float, *, model: str = "quarter",
+                      name: str = "mesh_size_factor") -> None:
+    """Refuse, before meshing, a ``mesh_size_factor`` whose mesh would not fit in memory.
+
+    Nodes scale as 1/factor^2 (every element size scales with it); the thesis bridge has 5 057
+    (quarter) and 20 181 (full) nodes at factor 1, other designs about as many. Per node: gmsh,
+    the P2 stiffness and mass matrices and the sparse factorisation, about 8 kB.
+    """
+    nodes = (6e3 if model == "quarter" else 2.4e4) / factor ** 2
+    check_memory(name, factor, items=nodes, bytes_per_item=8e3, what="nodes",
+                 allowed=lambda max_nodes: f">= {factor * math.sqrt(nodes / max_nodes):.3g}")
+
+
 def mesh_bridge(layout: BridgeLayout, *, model: str = "quarter", mesh_size_factor: float = 1.0,
                 stack_length: float, stack_width: float) -> FemMesh:
     """Mesh the quarter (x, y >= 0) or the full bridge with its stack.
@@ -194,12 +207,7 @@ def mesh_bridge(layout: BridgeLayout, *, model: str = "quarter", mesh_size_facto
     factor = check_positive("mesh_size_factor", mesh_size_factor)
     if factor > 8.0:
         raise FemError(f"mesh_size_factor = {factor:g} is invalid: valid range is (0, 8]")
-    # nodes scale as 1/factor^2 (every element size scales with it); the thesis bridge has
-    # 5 057 (quarter) and 20 181 (full) at factor 1, other designs about as many. Per node: gmsh,
-    # the P2 stiffness and mass matrices and the sparse factorisation, about 8 kB
-    nodes = (6e3 if model == "quarter" else 2.4e4) / factor ** 2
-    check_memory("mesh_size_factor", factor, items=nodes, bytes_per_item=8e3, what="nodes",
-                 allowed=lambda max_nodes: f">= {factor * math.sqrt(nodes / max_nodes):.3g}")
+    check_mesh_memory(factor, model=model)
     g = layout.geometry
     R, t = g.notch_radius, g.neck_thickness
     h = g.strip_thickness

@@ -32,6 +32,7 @@ from ..design import (
     analyze_bridge,
 )
 from ._layout import FemLayout, bridge_layout
+from ._mesh import check_mesh_memory
 from ._static import static_analysis
 
 __all__ = ["COMPARED_MODELS", "ComparisonResult", "ConvergenceResult", "convergence_study",
@@ -132,6 +133,7 @@ def convergence_study(geometry: BridgeGeometry, material: Material, stack: Stack
     if len(sf) < 3 or np.any(~np.isfinite(sf)) or np.any(sf <= 0):
         raise ParameterError("size_factors", list(size_factors), "at least 3 positive values")
     sf = np.sort(sf)[::-1]
+    check_mesh_memory(float(sf[-1]), model=model, name="size_factors")  # before any level runs
     ratios, stresses, nodes, necks = [], [], [], []
     for i, f in enumerate(sf):
         r = static_analysis(geometry, material, stack, voltage=voltage, layout=layout,
