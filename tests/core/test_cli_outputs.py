@@ -7,6 +7,7 @@ it declares its outputs -- and a Path option named like an output but not declar
 test_every_output_like_option_is_declared."""
 
 import os
+import re
 import typing
 from pathlib import Path
 
@@ -17,7 +18,8 @@ from piezostage._atomic import atomic_write_text, staged
 from piezostage.cli._common import OUTPUT_KINDS
 from piezostage.cli._main import app, main
 
-_OUTPUT_NAMES = ("--out", "--plot", "--log", "--save", "--report", "--figure", "--write")
+# a Path option named like one of these writes a file: it must be declared with output_option
+_OUTPUT_NAME = re.compile(r"^--(out|output|plot|log|save|report|figure|write|export|dump)(-|$)|-out$")
 
 
 def _leaves(cmd, path=()):
@@ -123,7 +125,7 @@ def test_commands_declare_outputs():
 
 def test_every_output_like_option_is_declared():
     missing = [f"{' '.join(path)} {_flag(p)}" for path, cmd in _TREE for p in cmd.params
-               if any(o in _OUTPUT_NAMES for o in p.opts) and _takes_path(cmd, p)
+               if any(_OUTPUT_NAME.search(o) for o in p.opts) and _takes_path(cmd, p)
                and (p.metavar or "") not in OUTPUT_KINDS]
     assert missing == []
 
