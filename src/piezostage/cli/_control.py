@@ -7,37 +7,22 @@ import functools
 import inspect
 from pathlib import Path
 
-import control as ct
 import numpy as np
 import typer
 
 from .._errors import ParameterError
-from ..control import (
-    CONTROLLERS,
-    FEEDFORWARD_STRUCTURES,
-    SHAPER_CHOICES,
-    PIDesign,
-    design_tracking,
-    identified_hysteresis,
-    learn_ilc,
-    notch,
-    read_learned,
-    read_reference,
-    resonance_notches,
-    spec_pi,
-    stroke_limits,
-    thesis_pi,
-    thesis_reference,
-    track,
-    write_learned,
-    ziegler_nichols_pi,
-    zpetc,
+from .._validate import check_positive, check_samples
+from ._common import (
+    FIGURE,
+    JSON_OPTION,
+    MODEL,
+    RECORD,
+    STAGE_CONFIG_OPTION,
+    emit,
+    output_option,
+    progress_bar,
+    seed_option,
 )
-from ..control._discrete import closed_loop, discretize_pi
-from ..control._pi import check_plant
-from ..data import Record, write_record
-from ..stage import VirtualStage, load_stage_parameters
-from ._common import JSON_OPTION, STAGE_CONFIG_OPTION, emit, progress_bar, seed_option
 from ._main import app
 
 __all__ = ["control_app"]
@@ -70,8 +55,10 @@ def _floats(text: str, flag: str) -> list[float]:
     return vals
 
 
-def _plant(model: Path | None, num: str | None, den: str | None, stage: VirtualStage):
+def _plant(model: Path | None, num: str | None, den: str | None, stage):
     """(plant, source) from --model, --num/--den, or the stage's nominal model."""
+    import control as ct
+
     if model is not None and (num is not None or den is not None):
         raise ParameterError("--model", str(model), "either --model or --num/--den, not both")
     if model is not None:
@@ -97,6 +84,8 @@ def _plant(model: Path | None, num: str | None, den: str | None, stage: VirtualS
 
 
 def _checked(plant, flag):
+    from ..control import check_plant
+
     try:
         return check_plant(plant, name=flag)
     except ParameterError as exc:
@@ -131,10 +120,17 @@ def pi_command(
     as_json: bool = _JSON,
 ) -> None:
     """Tune a PI controller kp + ki/s (V/m, V/(m s)) for a plant model (default: the stage's)."""
+    from ..control import spec_pi, thesis_pi, ziegler_nichols_pi
+    from ..stage import VirtualStage, load_stage_parameters
+
     if method not in ("ziegler-nichols", "spec"):
         raise ParameterError("--method", method, "one of: ziegler-nichols, spec")
     if discretisation not in ("tustin", "zoh"):
         raise ParameterError("--discretisation", discretisation, "one of: tustin, zoh")
+    check_positive("--ts", sample_time, unit="s")
+    if method == "spec" and not sample_time < rise_time:
+        raise ParameterError("--ts", sample_time, f"(0, {rise_time:g}) s (below --rise-time-s)",
+                             unit="s")
     stage = VirtualStage(load_stage_parameters(config))
     plant, source = _plant(model, num, den, stage)
     if method == "ziegler-nichols":
@@ -185,12 +181,15 @@ def zpetc_command(
                                       "unacceptable (not cancelled); 1 = Tomizuka's rule."),
     minus_one_margin: float = typer.Option(0.0, "--minus-one-margin", help="Zeros closer than "
                                            "this to z = -1 are unacceptable too (0: off)."),
-    plot: Path | None = typer.Option(None, "--plot", help="Write the Bode plots of ZPETC, closed "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the Bode plots of ZPETC, closed "
                                      "loop and product (Fig. 3.20) to this .png/.svg/.pdf."),
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
 ) -> None:
     """ZPETC filter G_zpetc(z) = z^p num(z^-1)/den(z^-1) for a discrete closed loop."""
+    from ..control import closed_loop, discretize_pi, spec_pi, zpetc
+    from ..stage import VirtualStage, load_stage_parameters
+
     if (num is None) != (den is None):
         raise ParameterError("--num" if num is None else "--den", None, "both --num and --den")
     if num is None:
@@ -248,6 +247,18 @@ def _tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discr
                      anti_windup, notch_hz, notch_damping, notch_depth, zero_radius,
                      hysteresis="twin", seed=0, notch_auto=False, shaper="auto",
                      ff_structure="series"):
+    from ..control import (
+        FEEDFORWARD_STRUCTURES,
+        SHAPER_CHOICES,
+        PIDesign,
+        design_tracking,
+        identified_hysteresis,
+        notch,
+        resonance_notches,
+        thesis_pi,
+        ziegler_nichols_pi,
+    )
+
     if shaper not in SHAPER_CHOICES:
         raise ParameterError("--shaper", shaper, "one of: " + ", ".join(SHAPER_CHOICES))
     if ff_structure not in FEEDFORWARD_STRUCTURES:
@@ -308,8 +319,12 @@ def _tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discr
         raise
 
 
-def _reference(reference: str, duration: float | None, stage: VirtualStage):
+def _reference(reference: str, duration: float | None, stage):
+    from ..control import read_reference, stroke_limits, thesis_reference
+
     ts = stage.params.sample_time
+    if duration is not None:
+        check_samples("--duration", check_positive("--duration", duration, unit="s"), duration / ts)
     if reference in ("staircase", "sine"):
         sig = thesis_reference(reference, duration=duration, sample_time=ts)
     else:
@@ -360,7 +375,9 @@ def _divergence_warning(res) -> str | None:
     return None
 
 
-_CONTROLLER_HELP = "Architecture: " + ", ".join(CONTROLLERS) + " (Fig. 3.22-3.25)."
+# written out, not built from control.CONTROLLERS, so --help need not import python-control
+# (tests/core/test_cli_startup.py checks it against CONTROLLERS)
+_CONTROLLER_HELP = "Architecture: pi, pi+ff, pi+zpetc, pi+ff+zpetc (Fig. 3.22-3.25)."
 
 
 def _shaper_line(sh) -> str:
@@ -462,7 +479,7 @@ def _learning_options():
         ilc_stop_factor=typer.Option(1.2, "--ilc-stop-factor", help="ILC: stop when the "
                                      "in-band error is within this factor of the measured "
                                      "in-band noise floor, dimensionless (>= 1)."),
-        ilc_plot=typer.Option(None, "--ilc-plot", help="ILC: write the iteration curve (error "
+        ilc_plot=output_option(FIGURE, None, "--ilc-plot", help="ILC: write the iteration curve (error "
                               "per trial beside the noise floor) to this .png/.svg/.pdf."),
     )
 
@@ -488,6 +505,8 @@ def _run_ilc(sig, controller, *, design, stage, seed, iterations, gain, cutoff, 
              "cutoff_frequency": "--ilc-cutoff-hz", "filter_order": "--ilc-filter-order",
              "stop_factor": "--ilc-stop-factor"}
     try:
+        from ..control import learn_ilc
+
         return learn_ilc(sig, controller, design=design, stage=stage, iterations=iterations,
                          gain=gain, cutoff_frequency=cutoff, filter_order=order,
                          stop_factor=stop_factor, seed=seed, initial=initial,
@@ -526,9 +545,9 @@ def track_command(
     duration: float | None = typer.Option(None, "--duration", help="Length, s (staircase: 9 s, "
                                           "scales the dwell; sine: 5 s)."),
     seed: int = seed_option(),
-    out: Path | None = typer.Option(None, "--out", help="Write t [s], u [V], y [m, measured], "
+    out: Path | None = output_option(RECORD, None, "--out", help="Write t [s], u [V], y [m, measured], "
                                     "r [m] to this .csv/.mat (atomically)."),
-    plot: Path | None = typer.Option(None, "--plot", help="Write the tracking and error figure "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the tracking and error figure "
                                      "to this .png/.svg/.pdf."),
     zoom: str | None = typer.Option(None, "--zoom-s", help="Time window of the figure, "
                                     "'t0,t1' in s (Fig. 3.27: 3.98,4.2)."),
@@ -539,7 +558,7 @@ def track_command(
     ilc_filter_order: int = _L["ilc_filter_order"],
     ilc_stop_factor: float = _L["ilc_stop_factor"],
     ilc_plot: Path | None = _L["ilc_plot"],
-    learned_out: Path | None = typer.Option(None, "--learned-out", help="ILC: write the "
+    learned_out: Path | None = output_option(MODEL, None, "--learned-out", help="ILC: write the "
                                             "learned feedforward (JSON: design, reference, "
                                             "sample time, signal in m) to this file "
                                             "(atomically)."),
@@ -553,6 +572,10 @@ def track_command(
 ) -> None:
     """Closed-loop tracking on the virtual stage at 10 kHz (thesis 3.7), optionally with
     iterative learning control over repeated trials (--learning ilc)."""
+    from ..control import CONTROLLERS, read_learned, track, write_learned
+    from ..data import Record, write_record
+    from ..stage import VirtualStage, load_stage_parameters
+
     if controller not in CONTROLLERS:
         raise ParameterError("--controller", controller, "one of: " + ", ".join(CONTROLLERS))
     use_ilc = _check_learning(learning)
@@ -646,7 +669,7 @@ def compare_command(
                                   "t,r file (m)."),
     duration: float | None = typer.Option(None, "--duration", help="Length, s."),
     seed: int = seed_option(),
-    plot: Path | None = typer.Option(None, "--plot", help="Write the tracking and error figure "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the tracking and error figure "
                                      "of the four runs to this .png/.svg/.pdf."),
     zoom: str | None = typer.Option(None, "--zoom-s", help="Time window of the figure, "
                                     "'t0,t1' in s (Fig. 3.27: 3.98,4.2)."),
@@ -663,6 +686,9 @@ def compare_command(
 ) -> None:
     """The four architectures on one reference, as Tables 3.3 / 3.4 (same seed for all); with
     --learning ilc, each after iterative learning (the best trial's figures)."""
+    from ..control import CONTROLLERS, track
+    from ..stage import VirtualStage, load_stage_parameters
+
     use_ilc = _check_learning(learning)
     if ilc_plot is not None and not use_ilc:
         raise ParameterError("--ilc-plot", str(ilc_plot), "only with --learning ilc")

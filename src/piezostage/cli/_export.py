@@ -8,9 +8,7 @@ from pathlib import Path
 import typer
 
 from .._errors import ParameterError
-from ..control import CONTROLLERS
-from ..stage import VirtualStage, load_stage_parameters
-from ._common import JSON_OPTION, STAGE_CONFIG_OPTION, emit, seed_option
+from ._common import FOLDER, JSON_OPTION, STAGE_CONFIG_OPTION, emit, output_option, seed_option
 from ._control import _CONTROLLER_HELP, _tracking_design, with_design_options
 from ._main import app
 
@@ -21,7 +19,7 @@ __all__ = ["export_command"]
 @with_design_options
 def export_command(
     controller: str = typer.Option("pi+ff+zpetc", "--controller", help=_CONTROLLER_HELP),
-    out: Path = typer.Option(..., "--out", help="Directory to write piezoctl.h, piezoctl.c, "
+    out: Path = output_option(FOLDER, ..., "--out", help="Directory to write piezoctl.h, piezoctl.c, "
                              "piezoctl_params.c, controller.json, vectors.csv and README.txt "
                              "into (created if missing)."),
     seed: int = seed_option(),
@@ -35,7 +33,9 @@ def export_command(
 ) -> None:
     """Export a tracking design (every design option of `track`) as a C99 controller for a
     real-time loop, with test vectors from a closed-loop run on the virtual stage."""
+    from ..control import CONTROLLERS
     from ..runtime import export_controller
+    from ..stage import VirtualStage, load_stage_parameters
 
     if controller not in CONTROLLERS:
         raise ParameterError("--controller", controller, "one of: " + ", ".join(CONTROLLERS))

@@ -11,7 +11,16 @@ import typer
 from .._errors import ParameterError
 from .._validate import check_choice, check_finite, check_integer, check_positive
 from ..design import THESIS_DESIGN
-from ._common import JSON_OPTION, emit, progress_bar, seed_option
+from ._common import (
+    FIGURE,
+    JSON_OPTION,
+    api_flags,
+    emit,
+    output_option,
+    progress_bar,
+    seed_option,
+    steps,
+)
 from ._design import _geometry, _lookup
 from ._main import app
 
@@ -103,6 +112,9 @@ def _setup(r_mm, t_mm, b_mm, alpha_deg, la_mm, material, stack, materials_file, 
     msf = check_positive("--mesh-size-factor", mesh_size_factor)
     if msf > 8.0:
         raise ParameterError("--mesh-size-factor", msf, "(0, 8]")
+    from ..fem import check_mesh_memory
+
+    check_mesh_memory(msf, model="quarter" if quarter else "full", name="--mesh-size-factor")
     try:
         layout = bridge_layout(geom, stk, fem_layout)
     except ParameterError as exc:
@@ -137,7 +149,7 @@ def static(
     output_half_length_mm: float = _OUT_L, upright_length_mm: float = _UP_L,
     tongue_half_height_mm: float | None = _TONGUE, land_mm: float = _LAND,
     margin_mm: float = _MARGIN, gap_mm: float = _GAP,
-    plot: Path | None = typer.Option(None, "--plot", help="Write the deformed shape and von "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the deformed shape and von "
                                      "Mises stress (Fig. 2.27, 2.29) to this .png/.svg/.pdf."),
     as_json: bool = _JSON,
 ) -> None:
@@ -151,8 +163,11 @@ def static(
                                                     tongue_half_height_mm, land_mm, margin_mm,
                                                     gap_mm))
     v = _voltage(voltage_v, stk)
-    fm = build_bridge_mesh(geom, stk, layout=layout, model=model, mesh_size_factor=msf)
-    res = static_analysis(geom, mat, stk, voltage=v, plane=plane, mounting=mounting, fmesh=fm)
+    with steps("FEM static", ["mesh", "solve"]) as step:
+        step("mesh")
+        fm = build_bridge_mesh(geom, stk, layout=layout, model=model, mesh_size_factor=msf)
+        step("solve")
+        res = static_analysis(geom, mat, stk, voltage=v, plane=plane, mounting=mounting, fmesh=fm)
     if plot is not None:
         from ..plotting import plot_fem_static
 
@@ -190,7 +205,7 @@ def modal(
     modes: int = typer.Option(6, "--modes", help="Number of modes, 1 to 50."),
     payload_kg: float = typer.Option(0.0, "--payload-kg",
                                      help="Payload mass on each free output block, kg."),
-    plot: Path | None = typer.Option(None, "--plot", help="Write the first mode shapes to this "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the first mode shapes to this "
                                      ".png/.svg/.pdf."),
     as_json: bool = _JSON,
 ) -> None:
@@ -205,9 +220,12 @@ def modal(
                                                     gap_mm))
     n = check_integer("--modes", modes, low=1, high=50)
     m = check_positive("--payload-kg", payload_kg, unit="kg", allow_zero=True)
-    fm = build_bridge_mesh(geom, stk, layout=layout, model=model, mesh_size_factor=msf)
-    res = modal_analysis(geom, mat, stk, n_modes=n, plane=plane, mounting=mounting,
-                         payload_mass=m, fmesh=fm)
+    with steps("FEM modes", ["mesh", "eigenmodes"]) as step:
+        step("mesh")
+        fm = build_bridge_mesh(geom, stk, layout=layout, model=model, mesh_size_factor=msf)
+        step("eigenmodes")
+        res = modal_analysis(geom, mat, stk, n_modes=n, plane=plane, mounting=mounting,
+                             payload_mass=m, fmesh=fm)
     if plot is not None:
         from ..plotting import plot_fem_modes
 
@@ -255,7 +273,7 @@ def harmonic(
                                           help="Also solve with the payload (kg, reported) that "
                                           "puts the working mode at the identified model's "
                                           "resonance (Eq. 3.1, 132 Hz)."),
-    plot: Path | None = typer.Option(None, "--plot", help="Write the FRF beside the identified "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the FRF beside the identified "
                                      "model (Fig. 3.32) to this .png/.svg/.pdf."),
     as_json: bool = _JSON,
 ) -> None:
@@ -284,11 +302,15 @@ def harmonic(
         zeta = check_positive("--damping-ratio", damping_ratio, allow_zero=True)
         if zeta >= 1.0:
             raise ParameterError("--damping-ratio", zeta, "[0, 1)")
-    fm = build_bridge_mesh(geom, stk, layout=layout, model=model, mesh_size_factor=msf)
-    mod = modal_analysis(geom, mat, stk, n_modes=n, plane=plane, mounting=mounting,
-                         payload_mass=m, fmesh=fm)
-    res = harmonic_analysis(geom, mat, stk, f_max=fmax, n_frequencies=nf, damping_ratio=zeta,
-                            rayleigh=rayleigh, modal=mod)
+    with steps("FEM harmonic", ["mesh", "eigenmodes", "FRF"]) as step:
+        step("mesh")
+        fm = build_bridge_mesh(geom, stk, layout=layout, model=model, mesh_size_factor=msf)
+        step("eigenmodes")
+        mod = modal_analysis(geom, mat, stk, n_modes=n, plane=plane, mounting=mounting,
+                             payload_mass=m, fmesh=fm)
+        step("FRF")
+        res = harmonic_analysis(geom, mat, stk, f_max=fmax, n_frequencies=nf,
+                                damping_ratio=zeta, rayleigh=rayleigh, modal=mod)
     out = res.summary()
     matched = None
     identified = None
@@ -302,10 +324,12 @@ def harmonic(
         poles = np.asarray(identified.poles())
         pair = poles[np.abs(poles.imag) > 0]
         f_id = float(np.abs(pair[0]) / (2 * math.pi))
-        m_id, mod_id = payload_for_frequency(geom, mat, stk, f_id, fmesh=fm, mounting=mounting,
-                                             plane=plane, n_modes=n)
-        matched = harmonic_analysis(geom, mat, stk, f_max=fmax, n_frequencies=nf,
-                                    damping_ratio=zeta, rayleigh=rayleigh, modal=mod_id)
+        with steps("FEM harmonic", ["matching payload"]) as step:
+            step("matching payload")
+            m_id, mod_id = payload_for_frequency(geom, mat, stk, f_id, fmesh=fm,
+                                                 mounting=mounting, plane=plane, n_modes=n)
+            matched = harmonic_analysis(geom, mat, stk, f_max=fmax, n_frequencies=nf,
+                                        damping_ratio=zeta, rayleigh=rayleigh, modal=mod_id)
         out["identified_frequency"] = f_id
         out["matched_payload_mass"] = m_id
         out["matched_magnitude"] = matched.magnitude
@@ -353,7 +377,7 @@ def convergence(
     size_factors: str = typer.Option("2,1.41,1,0.71,0.5,0.35", "--size-factors",
                                      help="Comma-separated mesh size factors, dimensionless "
                                      "(1 = default mesh)."),
-    plot: Path | None = typer.Option(None, "--plot", help="Write ratio and peak stress against "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write ratio and peak stress against "
                                      "element size to this .png/.svg/.pdf."),
     as_json: bool = _JSON,
 ) -> None:
@@ -373,7 +397,8 @@ def convergence(
         raise ParameterError("--size-factors", size_factors, "comma-separated numbers") from None
     if len(levels) < 3 or any(not (0 < s <= 8) or not math.isfinite(s) for s in levels):
         raise ParameterError("--size-factors", size_factors, "at least 3 values in (0, 8]")
-    with progress_bar("mesh levels", total=len(levels)) as update:
+    with progress_bar("mesh levels", total=len(levels)) as update, \
+            api_flags(size_factors="--size-factors"):
         res = convergence_study(geom, mat, stk, size_factors=levels, voltage=v, model=model,
                                 plane=plane, layout=lay.layout, progress=update)
     if plot is not None:
@@ -448,7 +473,7 @@ def compare(
     material: str = _MAT, stack: str = _STK, materials_file: Path | None = _MATFILE,
     voltage_v: float = _VOLT, mesh_size_factor: float = _MSF,
     seed: int = seed_option(0),
-    plot: Path | None = typer.Option(None, "--plot", help="Write the PRBM error plots to this "
+    plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the PRBM error plots to this "
                                      ".png/.svg/.pdf."),
     as_json: bool = _JSON,
 ) -> None:
@@ -459,6 +484,9 @@ def compare(
     mat, stk = _lookup(material, stack, materials_file)
     v = _voltage(voltage_v, stk)
     msf = check_positive("--mesh-size-factor", mesh_size_factor)
+    from ..fem import check_mesh_memory
+
+    check_mesh_memory(msf, name="--mesh-size-factor")
     geoms, refused = sample_designs(n, seed=seed, stack=stk)
     with progress_bar("FEM designs", total=n) as update:
         res = prbm_comparison(geoms, mat, stk, voltage=v, mesh_size_factor=msf, refused=refused,

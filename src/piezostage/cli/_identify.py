@@ -12,8 +12,17 @@ import typer
 
 from .._atomic import atomic_write_text
 from .._errors import ParameterError
-from ..data import read_record
-from ._common import JSON_OPTION, emit, progress_bar, seed_option
+from ._common import (
+    FIGURE,
+    JSON_OPTION,
+    MODEL,
+    TABLE,
+    api_flags,
+    emit,
+    output_option,
+    progress_bar,
+    seed_option,
+)
 from ._main import app
 
 __all__ = ["identify_app"]
@@ -33,18 +42,14 @@ _FMAX = typer.Option(None, "--f-max-hz", help="Highest frequency used, Hz (below
                      "default: where the input's excitation ends).")
 _METHOD = typer.Option("fft", "--method", help="FRF estimator: fft (full-point FFT, as the "
                        "thesis) or h1 (Welch-averaged H1 with coherence).")
-_PLOT = typer.Option(None, "--plot", help="Also save a figure (.png, .svg, .pdf).")
+_PLOT = output_option(FIGURE, None, "--plot", help="Also save a figure (.png, .svg, .pdf).")
 
 
 @contextlib.contextmanager
 def _flags(**names: str):
     """Report a ParameterError of the API under the CLI flag the user wrote."""
-    try:
+    with api_flags(**names):
         yield
-    except ParameterError as exc:
-        if exc.name in names:
-            raise ParameterError(names[exc.name], exc.value, exc.valid, unit=exc.unit) from None
-        raise
 
 
 _FRF_FLAGS = dict(f_min="--f-min-hz", f_max="--f-max-hz", method="--method",
@@ -52,6 +57,7 @@ _FRF_FLAGS = dict(f_min="--f-min-hz", f_max="--f-max-hz", method="--method",
 
 
 def _frf(data: Path, method: str, f_min, f_max, detrend: str, resolution):
+    from ..data import read_record
     from ..identification import estimate_frf
 
     rec = read_record(data)
@@ -71,7 +77,7 @@ def frf_command(
                                 "constant (the mean), linear or none."),
     resolution: float | None = typer.Option(None, "--resolution-hz", help="H1 segment "
                                             "resolution, Hz (default f-min / 4)."),
-    out: Path | None = typer.Option(None, "--out", help="CSV of frequency_hz, re, im, "
+    out: Path | None = output_option(TABLE, None, "--out", help="CSV of frequency_hz, re, im, "
                                     "magnitude [m/V], phase_rad, coherence (atomic)."),
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
@@ -154,7 +160,7 @@ def tf_command(
                                        "fitting, s (default: half a sample, the DAQ's ZOH)."),
     select: int | None = typer.Option(None, "--select", help="Order written to --out "
                                       "(default: the smallest within 1 point of the best fit)."),
-    out: Path | None = typer.Option(None, "--out", help="Model file (JSON) of the selected "
+    out: Path | None = output_option(MODEL, None, "--out", help="Model file (JSON) of the selected "
                                     "order, read by 'identify validate' and the control commands."),
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
@@ -241,11 +247,12 @@ def hysteresis_command(
     n: float = typer.Option(1.0, "--n", help="Bouc-Wen exponent n (thesis: 1)."),
     refine: bool = typer.Option(True, "--refine/--no-refine", help="Polish the GA's best with "
                                 "Nelder-Mead."),
-    out: Path | None = typer.Option(None, "--out", help="Bouc-Wen model file (JSON)."),
+    out: Path | None = output_option(MODEL, None, "--out", help="Bouc-Wen model file (JSON)."),
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
 ) -> None:
     """Fit the Bouc-Wen model (Eq. 3.2, 3.3) to a triangle test with the GA (thesis 3.4)."""
+    from ..data import read_record
     from ..identification import (
         TABLE_3_1,
         identify_bouc_wen,
@@ -328,6 +335,7 @@ def validate_command(
     as_json: bool = _JSON,
 ) -> None:
     """Simulate a model on a record's input and compare with its output (Fig. 3.7, 3.15)."""
+    from ..data import read_record
     from ..identification import load_model, validate_model
 
     mdl = load_model(model)
@@ -377,7 +385,8 @@ def feedforward_command(
     if not isinstance(mdl, BoucWenModel):
         raise ParameterError("--model", str(model), "a bouc_wen model file")
     stage = VirtualStage(load_stage_parameters(config))
-    with _flags(x_min="--x-min-um", x_max="--x-max-um", frequency="--frequency-hz",
+    with _flags(x_min=("--x-min-um", 1e6, "um"), x_max=("--x-max-um", 1e6, "um"),
+                frequency="--frequency-hz",
                 cycles="--cycles"):
         res = compare_feedforward(mdl, stage, x_min=x_min_um * 1e-6, x_max=x_max_um * 1e-6,
                                   frequency=frequency, cycles=cycles, dynamics=not static,

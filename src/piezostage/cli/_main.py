@@ -6,6 +6,7 @@ without a traceback; usage errors from the parser are shortened to one line the 
 
 from __future__ import annotations
 
+import functools
 import importlib
 import sys
 
@@ -13,6 +14,7 @@ import typer
 
 from .. import __version__
 from .._errors import PiezostageError
+from ._common import guard_outputs
 
 __all__ = ["app", "main"]
 
@@ -42,6 +44,8 @@ def _version(value: bool) -> None:
 def _root(
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
                                  help="Print the version and exit."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bars (they are also off "
+                               "under --json and when stderr is not a terminal)."),
 ) -> None:
     """piezostage command line."""
 
@@ -68,9 +72,18 @@ def _register() -> None:
 _register()
 
 
+@functools.cache
+def _command():
+    """The click command tree, built once per process, every command guarded (output files
+    checked before it runs, written only if it succeeds: see ``_common.guard_outputs``)."""
+    command = typer.main.get_command(app)
+    guard_outputs(command)
+    return command
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
-    command = typer.main.get_command(app)
+    command = _command()
     try:
         rc = command.main(args=argv if argv is not None else sys.argv[1:],
                           prog_name="piezostage", standalone_mode=False)

@@ -2,21 +2,31 @@
 
 from __future__ import annotations
 
-import sys
+import os
 from pathlib import Path
 
 import typer
 
-from ..experiments import reproduce
-from ..stage import VirtualStage, load_stage_parameters
-from ._common import STAGE_CONFIG_OPTION, emit, seed_option
+from ._common import FOLDER, STAGE_CONFIG_OPTION, emit, output_option, progress_bar, seed_option
 from ._main import app
+
+
+def _render_workers() -> int:
+    """Processes rendering the figures beside the computation: one if a core is idle (the
+    1-minute load average leaves one), else none -- on a busy machine the worker would only
+    compete with the steps for the same cores."""
+    cpus = os.cpu_count() or 1
+    try:
+        busy = os.getloadavg()[0]
+    except OSError:
+        busy = float(cpus)
+    return 1 if cpus >= 2 and busy <= cpus - 1 else 0
 
 
 @app.command("reproduce")
 def reproduce_cmd(
-    out: Path = typer.Option(Path("report"), "--out", help="Folder for report.html, "
-                             "results.json and figures/ (PNG and SVG)."),
+    out: Path = output_option(FOLDER, Path("report"), "--out", help="Folder for report.html, "
+                             "results.json and figures/ (PNG; and SVG without --quick)."),
     seed: int = seed_option(),
     quick: bool = typer.Option(False, "--quick", help="Shorter records, coarser mesh, smaller "
                                "GAs: under a minute."),
@@ -26,22 +36,13 @@ def reproduce_cmd(
 ) -> None:
     """Run the thesis pipeline end to end (design, FEM, identification, hysteresis, control,
     tracking) and write a self-contained report."""
+    from ..experiments import reproduce
+    from ..stage import VirtualStage, load_stage_parameters
+
     stage = VirtualStage(load_stage_parameters(config))
-    if sys.stderr.isatty() and not as_json:
-        from rich.console import Console
-        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-        with Progress(TextColumn("{task.description:<40}"), BarColumn(),
-                      TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(),
-                      console=Console(stderr=True)) as prog:
-            task = prog.add_task("reproducing", total=1)
-
-            def update(done: int, total: int, title: str) -> None:
-                prog.update(task, completed=done, total=total, description=title)
-
-            res = reproduce(out, seed=seed, quick=quick, stage=stage, progress=update)
-    else:
-        res = reproduce(out, seed=seed, quick=quick, stage=stage)
+    with progress_bar("reproducing", total=1) as update:
+        res = reproduce(out, seed=seed, quick=quick, stage=stage, progress=update,
+                        workers=_render_workers())
     result = {"report": str(res.report), "results": str(res.results_file),
               "figures": str(res.figure_dir), "sections": len(res.sections),
               "elapsed": res.elapsed, "seed": seed, "quick": quick}

@@ -9,9 +9,7 @@ from pathlib import Path
 import typer
 
 from .._errors import ParameterError
-from ..runtime import ComediSettings, RunnerSettings, run_design, write_run_log
-from ..stage import VirtualStage, load_stage_parameters
-from ._common import JSON_OPTION, STAGE_CONFIG_OPTION, emit, seed_option
+from ._common import JSON_OPTION, STAGE_CONFIG_OPTION, TABLE, emit, output_option, seed_option
 from ._control import _reference
 from ._main import app
 
@@ -55,7 +53,7 @@ def run_command(
                                   "r [m] (.csv) or a record with r, sampled at the design's sample time."),
     duration: float | None = typer.Option(None, "--duration", help="Length, s (staircase: 9 s, "
                                           "scales the dwell; sine: 5 s; a file: its first S s)."),
-    log: Path = typer.Option(..., "--log", help="Write the log t [s], r [m], y [m], u [V], "
+    log: Path = output_option(TABLE, ..., "--log", help="Write the log t [s], r [m], y [m], u [V], "
                              "latency_us, compute_us to this .csv (atomically), with the stop "
                              "reason."),
     period_s: float = typer.Option(1e-4, "--period-s", help="Loop period, s (the design's "
@@ -111,6 +109,9 @@ def run_command(
     as_json: bool = JSON_OPTION,
 ) -> None:
     """Run an exported design at a fixed period, with voltage, slew and measurement limits."""
+    from ..runtime import ComediSettings, RunnerSettings, run_design, write_run_log
+    from ..stage import VirtualStage, load_stage_parameters
+
     if backend not in ("sim", "comedi"):
         raise ParameterError("--backend", backend, "one of: sim, comedi")
     if log.suffix.lower() != ".csv":

@@ -4,15 +4,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import typer
 
-from .. import signals
 from .._errors import ParameterError
-from ..data import Record, write_record
-from ..hysteresis import loop_width
-from ..stage import VirtualStage, load_stage_parameters
-from ._common import JSON_OPTION, STAGE_CONFIG_OPTION, emit, progress_bar, seed_option
+from ._common import (
+    JSON_OPTION,
+    RECORD,
+    STAGE_CONFIG_OPTION,
+    emit,
+    output_option,
+    progress_bar,
+    seed_option,
+)
 from ._main import app
 
 __all__ = ["simulate_app"]
@@ -24,7 +27,7 @@ simulate_app = typer.Typer(
 )
 app.add_typer(simulate_app, name="simulate")
 
-_OUT = typer.Option(..., "--out", help="Output file, .csv or .mat (written atomically).")
+_OUT = output_option(RECORD, ..., "--out", help="Output file, .csv or .mat (written atomically).")
 _CONFIG = STAGE_CONFIG_OPTION
 _JSON = JSON_OPTION
 
@@ -41,8 +44,10 @@ def _offset(default: float, what: str = "Mean voltage"):
     return typer.Option(default, "--offset", help=f"{what}, V at the stack.")
 
 
-def _run(sig: signals.Signal, *, seed: int, config: Path | None, out: Path, as_json: bool,
-         extra) -> None:
+def _run(sig, *, seed: int, config: Path | None, out: Path, as_json: bool, extra) -> None:
+    from ..data import Record, write_record
+    from ..stage import VirtualStage, load_stage_parameters
+
     stage = VirtualStage(load_stage_parameters(config))
     p = stage.params
     lo, hi = float(sig.values.min()), float(sig.values.max())
@@ -52,10 +57,8 @@ def _run(sig: signals.Signal, *, seed: int, config: Path | None, out: Path, as_j
             which = "--offset" if lo < p.voltage_min else "--offset + --amplitude"
         raise ParameterError(which, bad, f"[{p.voltage_min:g}, {p.voltage_max:g}] V "
                              "(the stack's voltage range)", unit="V")
-    if abs(sig.sample_time - p.sample_time) > 1e-12:
-        raise ParameterError("sample_time", sig.sample_time, f"{p.sample_time:g} s (the stage's)")
     with progress_bar(f"simulating {sig.name}", total=len(sig)) as update:
-        resp = stage.simulate(sig.values, seed=seed, progress=update)
+        resp = stage.simulate(sig.values, seed=seed, progress=update, t=sig.t)
     meta = {"signal": sig.name, "seed": seed,
             **{k: v for k, v in sig.info.items() if k != "lines"}}
     write_record(out, Record(t=resp.t, u=resp.u, y=resp.y, meta=meta))
@@ -91,6 +94,13 @@ def _run(sig: signals.Signal, *, seed: int, config: Path | None, out: Path, as_j
     emit(result, as_json=as_json, lines=lines)
 
 
+def _sample_time(config: Path | None) -> float:
+    """The stage's sample time (its --config may change it): every signal is made at it."""
+    from ..stage import load_stage_parameters
+
+    return load_stage_parameters(config).sample_time
+
+
 def _no_extra(resp) -> dict:
     return {}
 
@@ -108,7 +118,10 @@ def chirp(
     as_json: bool = _JSON,
 ) -> None:
     """Logarithmic chirp f0 -> f1 (thesis 3.2: 1 to 150 Hz in 300 s)."""
-    sig = signals.log_chirp(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset)
+    from .. import signals
+
+    sig = signals.log_chirp(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset,
+                            sample_time=_sample_time(config))
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)
 
 
@@ -124,7 +137,11 @@ def triangle(
     as_json: bool = _JSON,
 ) -> None:
     """Triangle test of Fig. 3.10 (Bouc-Wen identification): prints the loop width."""
-    sig = signals.triangle(amplitude=amplitude, offset=offset, duration=duration, cycles=cycles)
+    from .. import signals
+    from ..hysteresis import loop_width
+
+    sig = signals.triangle(amplitude=amplitude, offset=offset, duration=duration, cycles=cycles,
+                           sample_time=_sample_time(config))
 
     def extra(resp) -> dict:
         last = resp.t >= resp.t[-1] - duration / cycles
@@ -146,7 +163,10 @@ def staircase(
     as_json: bool = _JSON,
 ) -> None:
     """Staircase with sharp corners (Fig. 3.21), duration (2 steps + 1) x dwell."""
-    sig = signals.staircase(amplitude=amplitude, offset=offset, steps=steps, dwell=dwell)
+    from .. import signals
+
+    sig = signals.staircase(amplitude=amplitude, offset=offset, steps=steps, dwell=dwell,
+                            sample_time=_sample_time(config))
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)
 
 
@@ -162,7 +182,10 @@ def sine(
     as_json: bool = _JSON,
 ) -> None:
     """Sine starting at its minimum (thesis 3.7 uses 1 Hz, 0 to 150 um)."""
-    sig = signals.sine(frequency=frequency, amplitude=amplitude, offset=offset, duration=duration)
+    from .. import signals
+
+    sig = signals.sine(frequency=frequency, amplitude=amplitude, offset=offset, duration=duration,
+                       sample_time=_sample_time(config))
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)
 
 
@@ -178,7 +201,12 @@ def step(
     as_json: bool = _JSON,
 ) -> None:
     """Voltage step (thesis 3.2, Fig. 3.7): prints the settled displacement."""
-    sig = signals.step(amplitude=amplitude, offset=offset, step_time=step_time, duration=duration)
+    import numpy as np
+
+    from .. import signals
+
+    sig = signals.step(amplitude=amplitude, offset=offset, step_time=step_time, duration=duration,
+                       sample_time=_sample_time(config))
 
     def extra(resp) -> dict:
         tail = resp.y[-max(1, resp.y.size // 10):]
@@ -201,6 +229,9 @@ def multisine(
     as_json: bool = _JSON,
 ) -> None:
     """Random-phase multisine (phases and noise from --seed)."""
+    from .. import signals
+
     sig = signals.multisine(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset,
-                            periods=periods, seed=seed)
+                            periods=periods, seed=seed,
+                            sample_time=_sample_time(config))
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)

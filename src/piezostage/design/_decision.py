@@ -159,11 +159,7 @@ def load_decision_toml(path: str | Path) -> DecisionMatrix:
     ParameterError
         A missing or malformed file, an unknown key, or a value out of range.
     """
-    doc = read_toml(path, name="--config")
-    unknown = set(doc) - {"criteria", "weights", "scores", "max_score"}
-    if unknown:
-        raise ParameterError(f"{path}: key", sorted(unknown)[0],
-                             "one of: criteria, weights, scores, max_score")
+    doc = read_toml(path, name="--config", tables=("criteria", "weights", "scores", "max_score"))
     if "criteria" not in doc or "scores" not in doc:
         raise ParameterError(f"{path}", "missing criteria/scores", "both 'criteria' and [scores]")
     criteria = tuple(str(c) for c in doc["criteria"])

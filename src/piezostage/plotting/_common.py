@@ -7,7 +7,9 @@ from pathlib import Path
 
 from .._atomic import atomic_path
 
-__all__ = ["new_figure", "save_figure"]
+__all__ = ["new_figure", "render_figure", "save_figure"]
+
+_BEST_SEARCH_POINTS = 2000  # per line, for the placement of loc="best" legends
 
 
 def new_figure(*args, **kwargs):
@@ -60,3 +62,68 @@ def save_figure(fig, path: str | os.PathLike[str], **kwargs) -> Path:
     with atomic_path(p) as tmp:
         fig.savefig(tmp, format=p.suffix.lstrip(".") or "png", **kwargs)
     return p
+
+
+def _best_legends(fig):
+    return [(ax, leg) for ax in fig.axes if (leg := ax.get_legend()) is not None
+            and getattr(leg, "_loc", None) == 0]  # 0: loc="best"
+
+
+def _place_best_legends(fig) -> bool:
+    """Lay ``fig`` out with every long line decimated, so that matplotlib's search for the
+    place of ``loc="best"`` legends (a test of each candidate box against every vertex of every
+    line: seconds for a 1e5-sample record, at every save) runs on a few thousand points. The
+    axis limits are first fixed at the full data's, so ticks, labels and layout are those of the
+    full figure. Returns False (nothing done) when no such legend sits over a long line."""
+    saved = []
+    for ax, _ in _best_legends(fig):
+        lines = [ln for ln in ax.get_lines() if len(ln.get_xdata(orig=True)) > 2 * _BEST_SEARCH_POINTS]
+        if not lines:
+            continue
+        ax.set_xlim(ax.get_xlim())
+        ax.set_ylim(ax.get_ylim())
+        for line in lines:
+            x, y = line.get_data(orig=True)
+            step = len(x) // _BEST_SEARCH_POINTS
+            saved.append((line, x, y))
+            line.set_data(x[::step], y[::step])
+    if not saved:
+        return False
+    try:
+        fig.draw_without_rendering()
+        _freeze_layout(fig)  # while the lines are short: the place is searched once more
+    finally:
+        for line, x, y in saved:
+            line.set_data(x, y)
+    return True
+
+
+def _freeze_layout(fig) -> None:
+    """Keep the layout of the last draw: the layout engine's axes positions and the place every
+    ``loc="best"`` legend was given, so that a further format does not redo them."""
+    for ax, leg in _best_legends(fig):
+        box = leg.get_window_extent().transformed(ax.transAxes.inverted())
+        leg.set_loc((box.x0, box.y0))
+    fig.set_layout_engine("none")
+
+
+def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
+    """Render ``fig`` to each format (``"png"``, ``"svg"``, ``"pdf"``), laying it out once:
+    the first format lays it out (with ``loc="best"`` legends placed on decimated lines, see
+    :func:`_place_best_legends`), the others reuse that layout. Returns the bytes per format;
+    SVG carries no date."""
+    import io
+
+    kwargs.setdefault("dpi", 120)
+    placed = _place_best_legends(fig)
+    out = {}
+    for i, fmt in enumerate(formats):
+        kw = dict(kwargs)
+        if fmt == "svg":
+            kw.setdefault("metadata", {"Date": None})
+        buf = io.BytesIO()
+        fig.savefig(buf, format=fmt, **kw)
+        out[fmt] = buf.getvalue()
+        if i == 0 and not placed:
+            _freeze_layout(fig)
+    return out

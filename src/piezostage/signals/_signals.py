@@ -17,10 +17,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.signal
 
 from .._errors import ParameterError
-from .._validate import check_finite, check_integer, check_positive, check_range
+from .._validate import check_finite, check_integer, check_positive, check_range, check_samples
 
 __all__ = ["Signal", "log_chirp", "multisine", "sine", "staircase", "step", "triangle"]
 
@@ -67,13 +66,20 @@ class Signal:
         return int(self.values.size)
 
 
-def _grid(duration: float, sample_time: float) -> np.ndarray:
-    check_positive("duration", duration, unit="s")
+def _grid(duration: float, sample_time: float, *, name: str = "duration",
+          value: float | None = None) -> np.ndarray:
+    """Sample times of a signal of ``duration`` s; ``name``/``value`` are what the user set
+    (the duration, or a dwell it is made of), blamed when it is too short or too long."""
+    value = duration if value is None else value
+    check_positive(name, value, unit="s")
     check_positive("sample_time", sample_time, unit="s")
     n = int(round(duration / sample_time))
     if n < 2:
-        raise ParameterError("duration", duration, f">= 2 samples of {sample_time:g} s", unit="s")
-    return np.arange(n) * sample_time
+        raise ParameterError(name, value, f">= 2 samples of {sample_time:g} s in all", unit="s")
+    check_samples(name, value, n)
+    t = np.arange(n, dtype=np.float64)
+    t *= sample_time
+    return t
 
 
 def _check_band(f0: float, f1: float, sample_time: float, duration: float) -> None:
@@ -126,9 +132,19 @@ def log_chirp(
     _check_band(f0, f1, sample_time, duration)
     check_positive("amplitude", amplitude)
     check_finite("offset", offset)
-    # -90 deg phase: start at the offset with zero slope in the sin, i.e. at the mean
-    x = scipy.signal.chirp(t, f0=f0, t1=t[-1], f1=f1, method="logarithmic", phi=-90.0)
-    return Signal(t, offset + amplitude * x, "chirp",
+    # scipy.signal.chirp(t, f0, t[-1], f1, "logarithmic", phi=-90) evaluated in place (one
+    # array instead of five temporaries: a 300 s record is 3e6 samples):
+    # phase = 2 pi f0 T / ln(f1/f0) * ((f1/f0)^(t/T) - 1); cos(phase - 90 deg) = sin(phase),
+    # starting at the offset with zero slope
+    k = np.log(f1 / f0)
+    x = t * (k / t[-1])
+    np.exp(x, out=x)
+    x -= 1.0
+    x *= 2.0 * np.pi * f0 * t[-1] / k
+    np.sin(x, out=x)
+    x *= amplitude
+    x += offset
+    return Signal(t, x, "chirp",
                   info=dict(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset))
 
 
@@ -225,7 +241,7 @@ def staircase(
     check_positive("amplitude", amplitude)
     check_finite("offset", offset)
     levels = np.concatenate([np.arange(steps + 1), np.arange(steps - 1, -1, -1)]) / steps
-    t = _grid(levels.size * dwell, sample_time)
+    t = _grid(levels.size * dwell, sample_time, name="dwell", value=dwell)
     idx = np.minimum((t / dwell).astype(np.int64), levels.size - 1)
     return Signal(t, offset + amplitude * levels[idx], "staircase",
                   info=dict(amplitude=amplitude, offset=offset, steps=steps, dwell=dwell))
