@@ -30,8 +30,9 @@ def test_frf_and_tf(files, capsys):
     res = _json(capsys, ["identify", "frf", "--data", str(d / "chirp.csv"), "--f-min-hz", "1",
                          "--f-max-hz", "150", "--out", str(d / "frf.csv"), "--json"])
     assert res["method"] == "fft" and res["points"] > 1000
-    table = np.loadtxt(d / "frf.csv", delimiter=",", skiprows=2)
-    assert table.shape == (res["points"], 6)
+    table = np.genfromtxt(d / "frf.csv", delimiter=",", comments="#", skip_header=3, names=True)
+    assert len(table) == res["points"] and set(table.dtype.names) == {
+        "frequency_hz", "re", "im", "magnitude", "phase_rad", "coherence"}
     res = _json(capsys, ["identify", "tf", "--data", str(d / "chirp.csv"), "--orders", "2,3",
                          "--out", str(d / "tf.json"), "--json"])
     assert res["selected_order"] == 3
@@ -113,8 +114,10 @@ def test_bad_ga_options(files, capsys):
 
 def test_hysteresis_from_linear_model(files, capsys):
     d = files
+    # --phase-offset: the hysteresis's constant phase lag is fitted beside the linear model
+    # (off by default); without it the linear model absorbs the lag (b/k 2.6 ms, not 2.0)
     _json(capsys, ["identify", "tf", "--data", str(d / "chirp.csv"), "--orders", "3", "--out",
-                   str(d / "lin.json"), "--json"])
+                   str(d / "lin.json"), "--phase-offset", "--json"])
     res = _json(capsys, ["identify", "hysteresis", "--data", str(d / "tri.csv"), "--population",
                          "40", "--generations", "4", "--linear-model", str(d / "lin.json"),
                          "--mass", "0.2", "--json"])

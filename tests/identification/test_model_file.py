@@ -18,7 +18,9 @@ def test_transfer_function_round_trip(tmp_path):
     assert doc["kind"] == "transfer_function"
     assert doc["order"] == 3
     assert doc["fit_percent"] == 91.5
-    assert set(doc) == {"kind", "num", "den", "order", "fit_percent", "source"}
+    assert set(doc) == {"kind", "num", "den", "order", "fit_percent", "delay", "phase_lag",
+                        "source"}
+    assert doc["delay"] == 0.0 and doc["phase_lag"] == 0.0
     back = load_model(path)
     assert isinstance(back, ct.TransferFunction)
     w = np.logspace(0, 4, 50)
@@ -34,7 +36,8 @@ def test_bouc_wen_round_trip(tmp_path):
     path = save_model(tmp_path / "bw.json", m)
     doc = json.loads(path.read_text())
     assert list(doc) == ["kind", "mass", "stiffness", "damping", "d", "alpha", "beta", "gamma",
-                         "n", "offset", "vaf_percent", "source", "rest_state"]
+                         "n", "offset", "vaf_percent", "source", "rest_state", "initial_state",
+                         "rest_voltage"]
     back = load_model(path)
     assert back == m
     assert back.hysteresis.alpha == 0.6

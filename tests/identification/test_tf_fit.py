@@ -111,8 +111,11 @@ def test_stable_and_dc_gain_constraints(analytic_frf):
 def test_virtual_stage_third_order_recovers_eq31(chirp_record, stage):
     r = chirp_record
     frf = estimate_frf(u=r.u, y=r.y, sample_time=1e-4, method="fft", f_min=1.0, f_max=150.0)
-    fits = fit_orders(frf, (2, 3, 4))
+    # the twin's hysteresis adds a constant phase lag to the chirp FRF that no rational model
+    # holds: the (off by default) constant-phase term takes it, else the real pole comes out low
+    fits = fit_orders(frf, (2, 3, 4), fit_phase_offset=True)
     third = fits[1]
+    assert third.model.phase_lag == pytest.approx(-third.phase_offset) and third.model.phase_lag > 0
     true = stage.shape_model
     # issue 5: the 3rd-order fit recovers the stage's poles and zeros within 3 %
     _match(third.poles, true.poles(), 0.03)

@@ -4,15 +4,13 @@ validation and the inverse feedforward check (thesis 3.2-3.4)."""
 from __future__ import annotations
 
 import contextlib
-import io
 from pathlib import Path
 
 import numpy as np
 import typer
 
-from .._atomic import atomic_write_text
 from .._errors import ParameterError
-from ..data import read_record
+from ..data import parse_columns, read_record
 from ._common import JSON_OPTION, emit, progress_bar, seed_option
 from ._main import app
 
@@ -25,7 +23,16 @@ identify_app = typer.Typer(
 )
 app.add_typer(identify_app, name="identify")
 
-_DATA = typer.Option(..., "--data", help="Record file (.csv or .mat) with t [s], u [V], y [m].")
+_DATA = typer.Option(..., "--data", help="Record file (.csv or .mat with t [s], u [V], y [m]; "
+                     "other layouts and .dat/.txt with --columns).")
+_COLUMNS = typer.Option(None, "--columns", help="Column map of a file from another rig: "
+                        "name=source[:unit] for t, u, y (r), source a header name, a MAT "
+                        "variable or a 1-based column number, unit e.g. us, mV, um, nm, rad "
+                        "(converted to SI), e.g. 'u=1,y=5:um'.")
+_TS = typer.Option(None, "--sample-time-s", help="Sample time, s, of a file without a time "
+                   "column.")
+_LAG = typer.Option(0, "--lag-samples", help="Samples by which y lags u in the file (u[k] is "
+                    "paired with y[k + lag]).")
 _JSON = JSON_OPTION
 _FMIN = typer.Option(None, "--f-min-hz", help="Lowest frequency used, Hz (default: where the "
                      "input's excitation starts).")
@@ -48,17 +55,24 @@ def _flags(**names: str):
 
 
 _FRF_FLAGS = dict(f_min="--f-min-hz", f_max="--f-max-hz", method="--method",
-                  detrend="--detrend", resolution="--resolution-hz")
+                  detrend="--detrend", resolution="--resolution-hz", periods="--periods",
+                  drop_periods="--drop-periods")
 
 
-def _frf(data: Path, method: str, f_min, f_max, detrend: str, resolution):
+def _read(data: Path, columns: str | None, sample_time: float | None, lag: int):
+    return read_record(data, columns=None if columns is None else parse_columns(columns),
+                       sample_time=sample_time, lag_samples=lag)
+
+
+def _frf(rec, method: str, f_min, f_max, detrend: str, resolution, periods=None,
+         drop_periods=0):
     from ..identification import estimate_frf
 
-    rec = read_record(data)
     with _flags(**_FRF_FLAGS):
         return rec, estimate_frf(rec, method=method, f_min=f_min, f_max=f_max,
                                  detrend=None if detrend == "none" else detrend,
-                                 resolution=resolution)
+                                 resolution=resolution, periods=periods,
+                                 drop_periods=drop_periods)
 
 
 @identify_app.command("frf")
@@ -71,21 +85,27 @@ def frf_command(
                                 "constant (the mean), linear or none."),
     resolution: float | None = typer.Option(None, "--resolution-hz", help="H1 segment "
                                             "resolution, Hz (default f-min / 4)."),
-    out: Path | None = typer.Option(None, "--out", help="CSV of frequency_hz, re, im, "
-                                    "magnitude [m/V], phase_rad, coherence (atomic)."),
+    periods: int | None = typer.Option(None, "--periods", help="The record is this many "
+                                       "periods of a periodic excitation (multisine): H1 over "
+                                       "the periods (replaces --method)."),
+    drop_periods: int = typer.Option(0, "--drop-periods", help="Periods dropped at the start "
+                                     "(the transient), with --periods."),
+    columns: str | None = _COLUMNS,
+    sample_time: float | None = _TS,
+    lag: int = _LAG,
+    out: Path | None = typer.Option(None, "--out", help="CSV of frequency_hz [Hz], re, im "
+                                    "[m/V], magnitude [m/V], phase_rad [rad], coherence, with "
+                                    "the sample time (atomic); 'identify tf --frf' reads it."),
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
 ) -> None:
     """Frequency response u -> y (m/V) from a chirp or multisine record (Fig. 3.4)."""
-    _, frf = _frf(data, method, f_min, f_max, detrend, resolution)
+    from ..identification import write_frf
+
+    _, frf = _frf(_read(data, columns, sample_time, lag), method, f_min, f_max, detrend,
+                  resolution, periods, drop_periods)
     if out is not None:
-        buf = io.StringIO()
-        buf.write(f"# piezostage FRF ({frf.method}) of {data}: u [V] -> y [m]\n")
-        buf.write("frequency_hz,re,im,magnitude,phase_rad,coherence\n")
-        np.savetxt(buf, np.column_stack([frf.frequency, frf.response.real, frf.response.imag,
-                                         frf.magnitude, frf.phase, frf.coherence]),
-                   fmt="%.10g", delimiter=",")
-        atomic_write_text(out, buf.getvalue())
+        write_frf(out, frf, title=str(data))
     if plot is not None:
         from ..plotting import plot_bode, save_figure
 
@@ -129,17 +149,43 @@ def _orders(text: str) -> list[int]:
     return orders
 
 
+def _delay_option(text: str | None):
+    if text is None or text == "auto":
+        return text
+    try:
+        v = float(text)
+    except ValueError:
+        raise ParameterError("--delay", text, "a delay in s >= 0 or 'auto'") from None
+    if not (np.isfinite(v) and v >= 0):
+        raise ParameterError("--delay", text, "a delay in s >= 0 or 'auto'")
+    return v
+
+
 @identify_app.command("tf")
 def tf_command(
-    data: Path = _DATA,
+    data: Path | None = typer.Option(None, "--data", help="Record file (t [s], u [V], y [m]; "
+                                     "see 'identify frf'); or --frf."),
+    frf_file: Path | None = typer.Option(None, "--frf", help="Measured FRF, CSV with "
+                                         "frequency_hz [Hz] and re, im [m/V] (or magnitude_db "
+                                         "[dB re 1 m/V], phase_deg [deg]), optional coherence: "
+                                         "what 'identify frf --out' writes, or a stepped sine / "
+                                         "network analyser's."),
     orders: str = typer.Option("2,3,4", "--orders", help="Model orders (number of poles) to "
                                "fit, comma-separated, 1 to 8."),
     relative_degree: int = typer.Option(1, "--relative-degree", help="Poles minus zeros of "
                                         "every model (Eq. 3.1: 1)."),
-    f_min: float | None = typer.Option(1.0, "--f-min-hz", help="Lowest frequency fitted, Hz."),
-    f_max: float | None = typer.Option(150.0, "--f-max-hz", help="Highest frequency fitted, "
-                                       "Hz (below Nyquist)."),
+    f_min: float | None = typer.Option(None, "--f-min-hz", help="Lowest frequency fitted, Hz "
+                                       "(default 1 for a record, the whole file for --frf)."),
+    f_max: float | None = typer.Option(None, "--f-max-hz", help="Highest frequency fitted, "
+                                       "Hz, below Nyquist (default 150 for a record, the whole "
+                                       "file for --frf)."),
     method: str = _METHOD,
+    periods: int | None = typer.Option(None, "--periods", help="Periodic record: periods "
+                                       "(see 'identify frf')."),
+    drop_periods: int = typer.Option(0, "--drop-periods", help="Periods dropped at the start."),
+    columns: str | None = _COLUMNS,
+    sample_time: float | None = _TS,
+    lag: int = _LAG,
     weighting: str = typer.Option("resonance", "--weighting", help="Frequency weighting: "
                                   "resonance (stresses the resonance, like Fig. 3.5), relative "
                                   "(Bode fit, equal weight per decade) or uniform."),
@@ -148,10 +194,15 @@ def tf_command(
     stable: bool = typer.Option(True, "--stable/--no-stable", help="Force poles into Re s < 0."),
     min_phase: bool = typer.Option(False, "--min-phase", help="Force zeros into Re s < 0."),
     dc_gain: float | None = typer.Option(None, "--dc-gain", help="Fix the DC gain, m/V."),
-    phase_offset: bool = typer.Option(True, "--phase-offset/--no-phase-offset", help="Fit a "
-                                      "constant phase lag (hysteresis) beside the model."),
-    delay: float | None = typer.Option(None, "--delay", help="Known delay removed before "
-                                       "fitting, s (default: half a sample, the DAQ's ZOH)."),
+    phase_offset: bool = typer.Option(False, "--phase-offset/--no-phase-offset", help="Also fit "
+                                      "a constant phase lag (hysteresis) beside the model; "
+                                      "reported and stored in the model file as phase_lag."),
+    delay: str | None = typer.Option(None, "--delay", help="Plant delay, s, or 'auto' to "
+                                     "estimate it with the model (default: half a sample, the "
+                                     "DAQ's ZOH; 0 for an FRF file without a sample time). The "
+                                     "model file stores what exceeds the ZOH's half sample."),
+    max_delay: float | None = typer.Option(None, "--max-delay-s", help="Largest delay "
+                                           "searched by --delay auto, s (default 10 samples)."),
     select: int | None = typer.Option(None, "--select", help="Order written to --out "
                                       "(default: the smallest within 1 point of the best fit)."),
     out: Path | None = typer.Option(None, "--out", help="Model file (JSON) of the selected "
@@ -160,22 +211,46 @@ def tf_command(
     as_json: bool = _JSON,
 ) -> None:
     """Fit continuous-time transfer functions u [V] -> y [m] to the FRF (Fig. 3.6, Eq. 3.1)."""
-    from ..identification import fit_orders, save_model, select_order
+    from ..identification import fit_orders, read_frf, save_model, select_order
 
     order_list = _orders(orders)
     if relative_degree < 0 or any(relative_degree > n for n in order_list):
         raise ParameterError("--relative-degree", relative_degree,
                              f"0 to the smallest order ({min(order_list)})")
-    _, frf = _frf(data, method, f_min, f_max, "constant", None)
+    delay_v = _delay_option(delay)
+    if (data is None) == (frf_file is None):
+        raise ParameterError("--data/--frf", "both" if data is not None else "neither",
+                             "exactly one of --data (a record) or --frf (an FRF file)")
+    if frf_file is not None:
+        from ..identification import FrequencyResponse
+
+        full = read_frf(frf_file)
+        lo = -np.inf if f_min is None else f_min
+        hi = np.inf if f_max is None else f_max
+        sel = (full.frequency >= lo) & (full.frequency <= hi)
+        if not sel.any():
+            raise ParameterError("--f-min-hz", f_min, f"a band holding the file's frequencies "
+                                 f"({full.frequency[0]:g}-{full.frequency[-1]:g} Hz)", unit="Hz")
+        frf = FrequencyResponse(frequency=full.frequency[sel], response=full.response[sel],
+                                coherence=full.coherence[sel], method=full.method,
+                                sample_time=full.sample_time)
+        where = f"--frf {frf_file}"
+    else:
+        _, frf = _frf(_read(data, columns, sample_time, lag), method,
+                      1.0 if f_min is None else f_min, 150.0 if f_max is None else f_max,
+                      "constant", None, periods, drop_periods)
+        where = f"--data {data}"
     fits = []
     with progress_bar("fitting", total=len(order_list)) as update, _flags(
             weighting="--weighting", resonance="--resonance-hz", dc_gain="--dc-gain",
-            delay="--delay", order="--orders", orders="--orders"):
+            delay="--delay", max_delay="--max-delay-s", order="--orders", orders="--orders"):
         for i, n in enumerate(order_list):
             fits += fit_orders(frf, [n], n_zeros=n - relative_degree, weighting=weighting,
                                stable=stable, min_phase=min_phase, dc_gain=dc_gain,
-                               fit_phase_offset=phase_offset, delay=delay, resonance=resonance,
-                               source=f"identify tf --data {data} ({frf.method}, order {n})")
+                               fit_phase_offset=phase_offset, delay=delay_v,
+                               max_delay=max_delay, resonance=resonance,
+                               source=f"identify tf {where} ({frf.method}, order {n}"
+                               f"{', delay auto' if delay_v == 'auto' else ''})")
             update(i + 1, len(order_list))
     chosen = select_order(fits) if select is None else select
     if chosen not in order_list:
@@ -192,13 +267,16 @@ def tf_command(
 
     def lines():
         out_lines = [f"transfer functions u [V] -> y [m] fitted to the {frf.method} FRF of "
-                     f"{data} ({len(frf)} points, {frf.frequency[0]:.3g}-"
-                     f"{frf.frequency[-1]:.4g} Hz, {weighting} weighting)"]
+                     f"{data if data is not None else frf_file} ({len(frf)} points, "
+                     f"{frf.frequency[0]:.3g}-{frf.frequency[-1]:.4g} Hz, {weighting} weighting)"]
         for f in fits:
             mark = "  <- selected" if f.order == chosen else ""
+            lag_txt = (f", constant phase lag {-np.degrees(f.phase_offset):.2f} deg (stored)"
+                       if phase_offset else "")
             out_lines.append(f"order {f.order} ({f.n_zeros} zeros): fit {f.fit_percent:.2f} %, "
-                             f"DC gain {f.dc_gain * 1e6:.4g} um/V, phase offset "
-                             f"{np.degrees(f.phase_offset):.2f} deg{mark}")
+                             f"DC gain {f.dc_gain * 1e6:.4g} um/V, delay "
+                             f"{f.plant_delay * 1e3:.4g} ms beyond the ZOH"
+                             f"{' (estimated)' if f.delay_estimated else ''}{lag_txt}{mark}")
             for label, roots, wn, zeta in (("pole", f.poles, f.natural_frequencies,
                                             f.damping_ratios),
                                            ("zero", f.zeros, f.zero_frequencies,
@@ -215,9 +293,26 @@ def tf_command(
     emit(result, as_json=as_json, lines=lines)
 
 
+_STATE_HELP = ("State of the actuator at the first sample: fit (estimated with the parameters), "
+               "virgin (relaxed at the first voltage) or exercised (cycled over the record's "
+               "range, back to its lowest voltage, then to the first). Stored in the model file.")
+
+
 @identify_app.command("hysteresis")
 def hysteresis_command(
     data: Path = _DATA,
+    model_kind: str = typer.Option("bouc-wen", "--model", help="Hysteresis model: bouc-wen "
+                                   "(GA, thesis 3.4) or prandtl-ishlinskii (constrained least "
+                                   "squares, convex)."),
+    initial_state: str = typer.Option("fit", "--initial-state", help=_STATE_HELP),
+    operators: int = typer.Option(16, "--operators", help="Prandtl-Ishlinskii: play operators "
+                                  "(2 to 32)."),
+    dead_zones: int = typer.Option(0, "--dead-zones", help="Prandtl-Ishlinskii: dead-zone "
+                                   "operators of the saturation, 0 (classical) or 2 to 32 "
+                                   "(modified, asymmetric; Kuhnen 2003)."),
+    columns: str | None = _COLUMNS,
+    sample_time: float | None = _TS,
+    lag: int = _LAG,
     seed: int = seed_option(),
     population: int = typer.Option(200, "--population", help="GA population (thesis: 200)."),
     generations: int = typer.Option(20, "--generations", help="GA generations (thesis: 20)."),
@@ -241,20 +336,37 @@ def hysteresis_command(
     n: float = typer.Option(1.0, "--n", help="Bouc-Wen exponent n (thesis: 1)."),
     refine: bool = typer.Option(True, "--refine/--no-refine", help="Polish the GA's best with "
                                 "Nelder-Mead."),
-    out: Path | None = typer.Option(None, "--out", help="Bouc-Wen model file (JSON)."),
+    out: Path | None = typer.Option(None, "--out", help="Hysteresis model file (JSON), read by "
+                                    "'identify validate/feedforward' and --hysteresis-model."),
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
 ) -> None:
-    """Fit the Bouc-Wen model (Eq. 3.2, 3.3) to a triangle test with the GA (thesis 3.4)."""
+    """Fit a hysteresis model to a triangle or sine test: Bouc-Wen (Eq. 3.2, 3.3) with the GA
+    (thesis 3.4), or Prandtl-Ishlinskii (classical or modified) by least squares."""
     from ..identification import (
+        INITIAL_STATES,
         TABLE_3_1,
         identify_bouc_wen,
+        identify_prandtl_ishlinskii,
         load_model,
         save_model,
         structure_from_transfer_function,
     )
 
-    rec = read_record(data)
+    if model_kind not in ("bouc-wen", "prandtl-ishlinskii"):
+        raise ParameterError("--model", model_kind, "bouc-wen or prandtl-ishlinskii")
+    if initial_state not in INITIAL_STATES:
+        raise ParameterError("--initial-state", initial_state, ", ".join(INITIAL_STATES))
+    rec = _read(data, columns, sample_time, lag)
+    if model_kind == "prandtl-ishlinskii":
+        with _flags(n_play="--operators", n_deadzone="--dead-zones",
+                    initial_state="--initial-state"):
+            res = identify_prandtl_ishlinskii(
+                rec, n_play=operators, n_deadzone=dead_zones, initial_state=initial_state,
+                source=f"identify hysteresis --model prandtl-ishlinskii --data {data} "
+                f"--operators {operators} --dead-zones {dead_zones}")
+        _pi_report(res, data, out, plot, rec, as_json)
+        return
     structure = dict(TABLE_3_1)
     if linear_model is not None:
         lin = load_model(linear_model)
@@ -276,12 +388,13 @@ def hysteresis_command(
     with progress_bar("GA", total=generations) as update, _flags(
             population="--population", generations="--generations", crossover="--crossover",
             n="--n", d="--d", offset="--offset", mass="--mass", stiffness="--stiffness",
-            damping="--damping", seed="--seed"):
+            damping="--damping", seed="--seed", initial_state="--initial-state"):
         res = identify_bouc_wen(rec, **structure, n=n, d=d, offset=offset,
                                 bounds=(-bound, bound), population=population,
                                 generations=generations, crossover=crossover, seed=seed,
-                                refine=refine, source=f"identify hysteresis --data {data} "
-                                f"--seed {seed}", progress=update)
+                                refine=refine, initial_state=initial_state,
+                                source=f"identify hysteresis --data {data} --seed {seed} "
+                                f"--initial-state {initial_state}", progress=update)
     model = res.model
     if out is not None:
         save_model(out, model)
@@ -290,7 +403,8 @@ def hysteresis_command(
 
         save_figure(plot_bouc_wen_identification(res, rec), plot)
     result = {k: v for k, v in model.to_dict().items() if k not in ("kind", "source")}
-    result.update({"vaf_percent": res.vaf_percent, "objective": res.objective,
+    result.update({"model": "bouc-wen", "vaf_percent": res.vaf_percent,
+                   "objective": res.objective,
                    "history": res.history.tolist(), "ga_best": res.ga_best.tolist(),
                    "evaluations": res.evaluations, "physical_problems": res.physical_problems,
                    "seed": seed, "population": population, "generations": generations,
@@ -304,6 +418,8 @@ def hysteresis_command(
             f"(objective 100 - VAF = {res.objective:.4f})",
             f"  alpha {m.alpha:.5g}, beta {m.beta:.5g} 1/V, gamma {m.gamma:.5g} 1/V, n {m.n:g}",
             f"  d {m.d * 1e6:.5g} um/V, offset {m.offset * 1e6:.4g} um",
+            f"  initial state ({m.initial_state}): h = {m.rest_state * 1e6:.4g} um at "
+            + ("the first voltage" if m.rest_voltage is None else f"{m.rest_voltage:.4g} V"),
             f"  structure: m {m.mass:g} kg, k {m.stiffness / 1e3:.4g} N/mm, "
             f"b {m.damping:.4g} N s/m (zeta {m.damping_ratio:.3g})",
             "  best objective per generation: "
@@ -319,11 +435,55 @@ def hysteresis_command(
     emit(result, as_json=as_json, lines=lines)
 
 
+def _pi_report(res, data, out, plot, rec, as_json) -> None:
+    from ..identification import save_model
+
+    model = res.model
+    op = model.operator
+    if out is not None:
+        save_model(out, model)
+    if plot is not None:
+        from ..plotting import plot_hysteresis_fit, save_figure
+
+        save_figure(plot_hysteresis_fit(rec, res.y_model, title="Prandtl-Ishlinskii"), plot)
+    result = {k: v for k, v in model.to_dict().items() if k not in ("kind", "source")}
+    result.update({"model": "prandtl-ishlinskii", "modified": op.modified,
+                   "turning_voltage": res.turning_voltage, "wall_time": res.wall_time,
+                   "out": None if out is None else str(out)})
+
+    def lines():
+        kind = (f"modified ({op.deadzone_thresholds.size} dead zones)" if op.modified
+                else "classical")
+        out_lines = [
+            f"Prandtl-Ishlinskii model ({kind}, {op.thresholds.size} play operators) of "
+            f"{data}: VAF {res.vaf_percent:.3f} %",
+            f"  play thresholds 0 to {op.thresholds[-1]:.4g} V, weights >= 0: "
+            f"{int(np.sum(op.weights > 0))} non-zero, sum {np.sum(op.weights) * 1e6:.4g} um/V",
+            f"  initial state ({model.initial_state})"
+            + (f": came from {res.turning_voltage:.4g} V" if res.turning_voltage is not None
+               else "") + f", at rest at {model.rest_voltage:.4g} V",
+            f"  least squares in {res.wall_time * 1e3:.0f} ms",
+        ]
+        if out is not None:
+            out_lines.append(f"  written to {out}")
+        return out_lines
+
+    emit(result, as_json=as_json, lines=lines)
+
+
 @identify_app.command("validate")
 def validate_command(
-    model: Path = typer.Option(..., "--model", help="Model file (transfer_function or "
-                               "bouc_wen JSON)."),
+    model: Path = typer.Option(..., "--model", help="Model file (transfer_function, "
+                               "bouc_wen or prandtl_ishlinskii JSON)."),
     data: Path = _DATA,
+    initial_state: str | None = typer.Option(None, "--initial-state", help="Hysteresis "
+                                             "models: the state at the record's first sample, "
+                                             "fit, virgin, exercised or stored (default: the "
+                                             "model file's initial_state; fit estimates it on "
+                                             "this record with the parameters fixed)."),
+    columns: str | None = _COLUMNS,
+    sample_time: float | None = _TS,
+    lag: int = _LAG,
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
 ) -> None:
@@ -331,8 +491,9 @@ def validate_command(
     from ..identification import load_model, validate_model
 
     mdl = load_model(model)
-    rec = read_record(data)
-    res = validate_model(mdl, rec)
+    rec = _read(data, columns, sample_time, lag)
+    with _flags(initial_state="--initial-state"):
+        res = validate_model(mdl, rec, initial_state=initial_state)
     if plot is not None:
         from ..plotting import plot_validation, save_figure
 
@@ -342,6 +503,10 @@ def validate_command(
     def lines():
         out_lines = [f"{model} on {data}: VAF {res.vaf_percent:.3f} %, RMS error "
                      f"{res.rms_error * 1e6:.4g} um, max error {res.max_error * 1e6:.4g} um"]
+        if res.initial_state:
+            out_lines.append("  initial state: " + ", ".join(
+                f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
+                for k, v in res.initial_state.items()))
         if res.measured_step is not None:
             for name, s in (("measured", res.measured_step), ("model", res.model_step)):
                 out_lines.append(
@@ -355,7 +520,8 @@ def validate_command(
 
 @identify_app.command("feedforward")
 def feedforward_command(
-    model: Path = typer.Option(..., "--model", help="Bouc-Wen model file (JSON)."),
+    model: Path = typer.Option(..., "--model", help="Hysteresis model file (bouc_wen or "
+                               "prandtl_ishlinskii JSON)."),
     x_min_um: float = typer.Option(15.0, "--x-min-um", help="Lowest desired displacement, um."),
     x_max_um: float = typer.Option(140.0, "--x-max-um", help="Highest desired displacement, um."),
     frequency: float = typer.Option(1.0, "--frequency-hz", help="Desired sine frequency, Hz."),
@@ -368,14 +534,19 @@ def feedforward_command(
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
 ) -> None:
-    """Open-loop hysteresis on the virtual stage without and with inverse Bouc-Wen
-    feedforward (thesis 3.3)."""
-    from ..identification import BoucWenModel, compare_feedforward, load_model
+    """Open-loop hysteresis on the virtual stage without and with the inverse hysteresis
+    feedforward (thesis 3.3), from the model's stored initial state."""
+    from ..identification import (
+        BoucWenModel,
+        PrandtlIshlinskiiModel,
+        compare_feedforward,
+        load_model,
+    )
     from ..stage import VirtualStage, load_stage_parameters
 
     mdl = load_model(model)
-    if not isinstance(mdl, BoucWenModel):
-        raise ParameterError("--model", str(model), "a bouc_wen model file")
+    if not isinstance(mdl, BoucWenModel | PrandtlIshlinskiiModel):
+        raise ParameterError("--model", str(model), "a bouc_wen or prandtl_ishlinskii model file")
     stage = VirtualStage(load_stage_parameters(config))
     with _flags(x_min="--x-min-um", x_max="--x-max-um", frequency="--frequency-hz",
                 cycles="--cycles"):
@@ -386,8 +557,12 @@ def feedforward_command(
         from ..plotting import plot_feedforward, save_figure
 
         save_figure(plot_feedforward(res), plot)
-    result = {"model": str(model), "x_min": x_min_um * 1e-6, "x_max": x_max_um * 1e-6,
-              "frequency": frequency, "seed": seed, **res.to_dict()}
+    pi = isinstance(mdl, PrandtlIshlinskiiModel)
+    kind = "Prandtl-Ishlinskii" if pi else "Bouc-Wen"
+    result = {"model": str(model), "kind": kind, "x_min": x_min_um * 1e-6,
+              "x_max": x_max_um * 1e-6, "frequency": frequency, "seed": seed,
+              "dynamics_inverted": (not static) and not pi,
+              "initial_state": mdl.initial_state, **res.to_dict()}
 
     def lines():
         return [
@@ -395,7 +570,7 @@ def feedforward_command(
             f"on the virtual stage (seed {seed}):",
             f"  linear voltage map:     loop width {100 * res.width_linear:.2f} % of range, "
             f"RMS error {res.rms_linear * 1e6:.3g} um",
-            f"  Bouc-Wen feedforward:   loop width {100 * res.width_feedforward:.2f} % of "
+            f"  {kind + ' feedforward:':23s} loop width {100 * res.width_feedforward:.2f} % of "
             f"range, RMS error {res.rms_feedforward * 1e6:.3g} um "
             f"({res.reduction:.1f}x narrower)",
         ] + ([f"  {res.saturated} feedforward samples at the amplifier's limits"]

@@ -1,5 +1,6 @@
-"""System identification (thesis 3.2, 3.4): FRF estimation, transfer-function fitting,
-time-domain validation, Bouc-Wen parameter identification and its inverse feedforward."""
+"""System identification (thesis 3.2, 3.4): FRF estimation (records and FRF files),
+transfer-function fitting with delay, time-domain validation, Bouc-Wen and Prandtl-Ishlinskii
+hysteresis identification and their inverse feedforward."""
 
 from ._bouc_wen_id import (
     TABLE_3_1,
@@ -8,9 +9,19 @@ from ._bouc_wen_id import (
     simulate_bouc_wen_model,
     structure_from_transfer_function,
 )
+from ._delay import discrete_plant_delayed
 from ._feedforward import FeedforwardComparison, compare_feedforward, hysteresis_feedforward
 from ._frf import FrequencyResponse, estimate_frf, excitation_coverage, excited_band
-from ._model_file import BoucWenModel, load_model, save_model
+from ._frf_file import read_frf, write_frf
+from ._initial_state import VALIDATION_STATES, record_initial_state
+from ._model_file import (
+    INITIAL_STATES,
+    BoucWenModel,
+    PrandtlIshlinskiiModel,
+    load_model,
+    save_model,
+)
+from ._prandtl_ishlinskii_id import PrandtlIshlinskiiIdentification, identify_prandtl_ishlinskii
 from ._tf_fit import (
     TransferFunctionFit,
     fit_orders,
@@ -21,15 +32,20 @@ from ._tf_fit import (
 from ._validation import ValidationResult, detect_step, simulate_model, validate_model
 
 __all__ = [
+    "INITIAL_STATES",
     "TABLE_3_1",
+    "VALIDATION_STATES",
     "BoucWenIdentification",
     "BoucWenModel",
     "FeedforwardComparison",
     "FrequencyResponse",
+    "PrandtlIshlinskiiIdentification",
+    "PrandtlIshlinskiiModel",
     "TransferFunctionFit",
     "ValidationResult",
     "compare_feedforward",
     "detect_step",
+    "discrete_plant_delayed",
     "estimate_frf",
     "excitation_coverage",
     "excited_band",
@@ -38,11 +54,15 @@ __all__ = [
     "frequency_weighting",
     "hysteresis_feedforward",
     "identify_bouc_wen",
+    "identify_prandtl_ishlinskii",
     "load_model",
+    "read_frf",
+    "record_initial_state",
     "save_model",
     "select_order",
     "simulate_bouc_wen_model",
     "simulate_model",
     "structure_from_transfer_function",
     "validate_model",
+    "write_frf",
 ]

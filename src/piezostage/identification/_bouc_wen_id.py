@@ -36,7 +36,7 @@ from ..hysteresis._bouc_wen import _DU_MAX, bw_increment
 from ..hysteresis._dynamics import structure_matrices
 from ..metrics import vaf
 from ._data import record_arrays
-from ._model_file import BoucWenModel
+from ._model_file import INITIAL_STATES, BoucWenModel
 
 __all__ = [
     "TABLE_3_1",
@@ -52,21 +52,29 @@ _PENALTY = 1e3  # objective of an individual whose response diverges or anti-cor
 MIN_SAMPLES = 100
 
 
-@numba.njit(cache=True, error_model="numpy", parallel=True)
-def _projection_sums(u, yc, P, n_exp, ab, u0, lo, hi, exercised, du_max, out):
-    """For each row (alpha, beta, gamma) of P: sums of s, s^2 and s * yc with d = 1.
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _initial_h(mode, row, alpha, beta, gamma, n_exp, u0, lo, hi, du_max):
+    # mode 0: virgin (h = 0) at u0; 1: cycled over [lo, hi], back to lo, then to u0;
+    # 2: h = c h_sat with c = row[3] in [-1, 1] (fitted), h_sat of d = 1
+    if mode == 1:
+        h = bw_increment(0.0, hi - lo, 1.0, alpha, beta, gamma, n_exp, du_max)
+        h = bw_increment(h, lo - hi, 1.0, alpha, beta, gamma, n_exp, du_max)
+        return bw_increment(h, u0 - lo, 1.0, alpha, beta, gamma, n_exp, du_max)
+    if mode == 2:
+        bg = beta + gamma
+        if bg > 0.0 and alpha > 0.0:
+            return row[3] * (alpha / bg) ** (1.0 / n_exp)
+    return 0.0
 
-    With ``exercised`` the structure starts from the state of an actuator cycled over
-    [lo, hi] and back to lo, then brought to u0; otherwise virgin (h = 0) at u0.
-    """
+
+@numba.njit(cache=True, error_model="numpy", parallel=True)
+def _projection_sums(u, yc, P, n_exp, ab, u0, lo, hi, mode, du_max, out):
+    """For each row (alpha, beta, gamma[, c]) of P: sums of s, s^2 and s * yc with d = 1,
+    from the initial state of ``mode`` (:func:`_initial_h`)."""
     N = u.shape[0]
     for j in numba.prange(P.shape[0]):
         alpha, beta, gamma = P[j, 0], P[j, 1], P[j, 2]
-        h = 0.0
-        if exercised:
-            h = bw_increment(h, hi - lo, 1.0, alpha, beta, gamma, n_exp, du_max)
-            h = bw_increment(h, lo - hi, 1.0, alpha, beta, gamma, n_exp, du_max)
-            h = bw_increment(h, u0 - lo, 1.0, alpha, beta, gamma, n_exp, du_max)
+        h = _initial_h(mode, P[j], alpha, beta, gamma, n_exp, u0, lo, hi, du_max)
         prev = u0
         x0, x1 = u0 - h, 0.0
         s1 = 0.0
@@ -90,8 +98,8 @@ def _projection_sums(u, yc, P, n_exp, ab, u0, lo, hi, exercised, du_max, out):
 class _Objective:
     """100 - VAF for rows of (alpha, beta, gamma), with d (and the offset) projected out."""
 
-    def __init__(self, u, y, n, ab, fixed_d, exercised):
-        self.exercised = bool(exercised)
+    def __init__(self, u, y, n, ab, fixed_d, mode):
+        self.mode = int(mode)
         self.u = u
         self.y = y
         self.N = u.size
@@ -107,7 +115,7 @@ class _Objective:
         X = np.ascontiguousarray(np.atleast_2d(X), dtype=np.float64)
         out = np.empty((X.shape[0], 3))
         _projection_sums(self.u, self.yc, X, self.n, self.ab, float(self.u[0]),
-                         float(self.u.min()), float(self.u.max()), self.exercised, _DU_MAX, out)
+                         float(self.u.min()), float(self.u.max()), self.mode, _DU_MAX, out)
         self.evaluations += X.shape[0]
         with np.errstate(all="ignore"):
             mean_s = out[:, 0] / self.N
@@ -142,7 +150,8 @@ class BoucWenIdentification:
     history : ndarray
         Best objective after each GA generation (Fig. 3.14).
     ga_best : ndarray
-        (alpha, beta, gamma) of the GA's best individual, before refinement.
+        (alpha, beta, gamma[, c]) of the GA's best individual, before refinement (c: the
+        fitted initial state's fraction of saturation).
     evaluations : int
         Model simulations run (GA and refinement).
     wall_time : float
@@ -211,17 +220,18 @@ def structure_from_transfer_function(model, *, mass: float = TABLE_3_1["mass"]) 
 
 
 def simulate_bouc_wen_model(model: BoucWenModel, u: np.ndarray, *, sample_time: float,
-                            u0: float | None = None) -> np.ndarray:
+                            u0: float | None = None, h0: float | None = None) -> np.ndarray:
     """Output y = x + offset (m) of a Bouc-Wen structure model for the voltage ``u`` (V).
 
-    The structure rests at ``u0`` (default ``u[0]``) in ``model.rest_state`` before the first
-    sample.
+    The structure rests at ``u0`` (default ``u[0]``) in the state ``h0`` (default
+    ``model.rest_state``, m) before the first sample.
     """
     from ..hysteresis import bouc_wen_structure_response
 
     x, _ = bouc_wen_structure_response(u, model.hysteresis, mass=model.mass,
                                        stiffness=model.stiffness, damping=model.damping,
-                                       sample_time=sample_time, u0=u0, h0=model.rest_state)
+                                       sample_time=sample_time, u0=u0,
+                                       h0=model.rest_state if h0 is None else float(h0))
     return x + model.offset
 
 
@@ -243,7 +253,7 @@ def identify_bouc_wen(
     crossover: float = 0.8,
     seed: int = 0,
     refine: bool = True,
-    initial_state: str = "exercised",
+    initial_state: str = "fit",
     source: str = "",
     progress: Callable[[int, int], None] | None = None,
 ) -> BoucWenIdentification:
@@ -273,10 +283,12 @@ def identify_bouc_wen(
         Seeds the GA: same seed, same parameters.
     refine : bool
         Polish the GA's best with Nelder-Mead inside the bounds.
-    initial_state : {"exercised", "virgin"}
-        State of the actuator before the record: ``"exercised"`` (default) is cycled over the
-        record's voltage range and back to its lowest voltage, where a user zeroes the sensor
-        (the virtual stage starts so); ``"virgin"`` is h = 0.
+    initial_state : {"fit", "exercised", "virgin"}
+        State of the actuator at the first sample: ``"fit"`` (default) estimates it with the
+        parameters, as a fourth GA variable ``c`` in [-1, 1] with ``h0 = c h_sat`` (any state a
+        history can leave: at rest, mid-range, after cycling); ``"exercised"`` is cycled over
+        the record's voltage range and back to its lowest voltage, where a user zeroes the
+        sensor, then brought to the first voltage; ``"virgin"`` is h = 0.
     progress : callable, optional
         ``progress(generation, generations)``.
 
@@ -320,13 +332,16 @@ def identify_bouc_wen(
             raise ParameterError(f"bounds[{k}]", (a, b), "finite (low, high) with high > low")
     ab = structure_matrices(mass, stiffness, damping, sample_time)
     # with n != 1 and d fixed, the GA's beta, gamma refer to w = h / d; convert at the end
-    check_choice("initial_state", initial_state, ("exercised", "virgin"))
+    check_choice("initial_state", initial_state, INITIAL_STATES)
     exercised = initial_state == "exercised"
-    obj = _Objective(u, y, n, ab, None if d is None else float(d), exercised)
+    mode = {"virgin": 0, "exercised": 1, "fit": 2}[initial_state]
+    if mode == 2:  # the initial state's fraction of saturation, c in [-1, 1]
+        lo, hi = np.append(lo, -1.0), np.append(hi, 1.0)
+    obj = _Objective(u, y, n, ab, None if d is None else float(d), mode)
 
     class _Problem(Problem):
         def __init__(self):
-            super().__init__(n_var=3, n_obj=1, xl=lo, xu=hi)
+            super().__init__(n_var=lo.size, n_obj=1, xl=lo, xu=hi)
 
         def _evaluate(self, X, out, *args, **kwargs):
             out["F"] = obj(X)[:, None]
@@ -359,11 +374,16 @@ def identify_bouc_wen(
                              "a triangle test of a hysteretic stage (check u [V] and y [m])")
     d_fit = float(d_best[0])
     off = offset if offset is not None else float(obj.ymean - d_fit * mean_s[0])
-    alpha, beta_w, gamma_w = (float(v) for v in best)
+    alpha, beta_w, gamma_w = (float(v) for v in best[:3])
     scale = d_fit ** (1.0 - n)  # beta of h = d w from beta of w (1 for n = 1)
     model = BoucWenModel(mass=float(mass), stiffness=float(stiffness), damping=float(damping),
                          d=d_fit, alpha=alpha, beta=beta_w * scale, gamma=gamma_w * scale,
-                         n=float(n), offset=float(off), vaf_percent=float("nan"), source=source)
+                         n=float(n), offset=float(off), vaf_percent=float("nan"), source=source,
+                         initial_state=initial_state, rest_voltage=float(u[0]))
+    if mode == 2:
+        bg = beta_w + gamma_w
+        w_sat = (alpha / bg) ** (1.0 / n) if bg > 0 and alpha > 0 else 0.0
+        model = model.replace(rest_state=d_fit * float(best[3]) * w_sat)
     if exercised:
         bw = model.hysteresis
         lo_u, hi_u, u0 = float(u.min()), float(u.max()), float(u[0])
@@ -377,8 +397,8 @@ def identify_bouc_wen(
         model=model, vaf_percent=v, objective=100.0 - v, history=np.asarray(history),
         ga_best=ga_best, evaluations=obj.evaluations, wall_time=wall, y_model=y_model,
         physical_problems=model.hysteresis.physical_problems(),
-        settings={"bounds": {k: [float(a), float(b)] for k, a, b in zip(names, lo, hi,
-                                                                         strict=True)},
+        settings={"bounds": {k: [float(a), float(b)] for k, a, b in zip(
+                      names, lo[:3], hi[:3], strict=True)},
                   "population": population, "generations": generations,
                   "crossover": crossover, "seed": seed, "refine": refine,
-                  "fixed_d": d, "fixed_offset": offset})
+                  "fixed_d": d, "fixed_offset": offset, "initial_state": initial_state})

@@ -4,8 +4,10 @@ Given a desired displacement ``x_d(t)``, the feedforward inverts the identified 
 Eq. (3.2)-(3.3): first the structure, ``x_h = x_d + (b/k) x_d' + (m/k) x_d''`` (exact for the
 2nd-order structure; derivatives by central differences of the smooth trajectory), then the
 hysteresis, ``d u - h(u) = x_h - offset``, solved sample by sample
-(:func:`~piezostage.hysteresis.invert_bouc_wen`). The command is advanced by one sample because
-the sensor reads sample k before command k acts.
+(:func:`~piezostage.hysteresis.invert_bouc_wen`). A Prandtl-Ishlinskii model is inverted by its
+exact analytic inverse (quasi-static: it has no structure). Both start from the model's stored
+initial state. The command is advanced by one sample because the sensor reads sample k before
+command k acts.
 
 :func:`compare_feedforward` drives the virtual stage open loop twice along the same desired
 sine, once with a linear voltage map (the best straight line u = a x + c through the model's
@@ -15,6 +17,7 @@ gap between the rising and the falling branch of y against x_d, in % of the rang
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,14 +25,13 @@ import numpy as np
 from .._errors import ParameterError
 from .._validate import check_integer, check_positive, check_range
 from ..hysteresis import invert_bouc_wen, loop_width
-from ._bouc_wen_id import simulate_bouc_wen_model
-from ._model_file import BoucWenModel
+from ._model_file import BoucWenModel, PrandtlIshlinskiiModel
 
 __all__ = ["FeedforwardComparison", "compare_feedforward", "hysteresis_feedforward"]
 
 
 def hysteresis_feedforward(
-    model: BoucWenModel,
+    model: BoucWenModel | PrandtlIshlinskiiModel,
     x_desired: np.ndarray,
     *,
     sample_time: float,
@@ -42,8 +44,11 @@ def hysteresis_feedforward(
 
     Parameters
     ----------
-    model : BoucWenModel
-        Must be physical (invertible, see ``BoucWenParameters.physical_problems``).
+    model : BoucWenModel or PrandtlIshlinskiiModel
+        A Bouc-Wen model must be physical (invertible, see
+        ``BoucWenParameters.physical_problems``). A Prandtl-Ishlinskii model is inverted
+        exactly and analytically (:meth:`~piezostage.hysteresis.PrandtlIshlinskii.inverse`); it
+        has no structure, so its inverse is quasi-static whatever ``dynamics`` says.
     x_desired : array_like
         Desired displacement, m, sampled at ``sample_time``.
     u_min, u_max : float
@@ -52,22 +57,34 @@ def hysteresis_feedforward(
     dynamics : bool
         Also invert the structure (default); False gives the quasi-static inverse.
     u0 : float, optional
-        Voltage at which the stage rests (in ``model.rest_state``) before the first sample;
-        default ``u_min`` (the amplifier at its lowest voltage, as the virtual stage starts).
+        Voltage at which the stage rests before the first sample; default the model's
+        ``rest_voltage`` (where its stored initial state holds) if it is inside the range, else
+        ``u_min``. The state there is the model's stored one moved to ``u0``
+        (``BoucWenModel.state_at``).
     """
     check_positive("sample_time", sample_time, unit="s")
     x = np.asarray(x_desired, dtype=float)
     if x.ndim != 1 or x.size < 3 or not np.all(np.isfinite(x)):
         raise ParameterError("x_desired", f"array of shape {x.shape}",
                              "a finite 1-D trajectory, >= 3 samples")
+    if u0 is None:
+        rv = model.rest_voltage
+        start = rv if rv is not None and u_min <= rv <= u_max else u_min
+    else:
+        start = check_range("u0", u0, u_min, u_max, unit="V")
+    if isinstance(model, PrandtlIshlinskiiModel):
+        from ._prandtl_ishlinskii_id import pi_state_at
+
+        op = dataclasses.replace(model.operator, initial=pi_state_at(model, float(start)))
+        u = np.clip(op.inverse().apply(x), u_min, u_max)
+        return np.concatenate([u[1:], u[-1:]])
     xh = x - model.offset
     if dynamics:
         v = np.gradient(x, sample_time)
         a = np.gradient(v, sample_time)
         xh = xh + (model.damping / model.stiffness) * v + (model.mass / model.stiffness) * a
-    start = u_min if u0 is None else check_range("u0", u0, u_min, u_max, unit="V")
-    u = invert_bouc_wen(xh, model.hysteresis, h0=model.rest_state, u0=float(start), u_min=u_min,
-                        u_max=u_max)
+    u = invert_bouc_wen(xh, model.hysteresis, h0=model.state_at(float(start)), u0=float(start),
+                        u_min=u_min, u_max=u_max)
     return np.concatenate([u[1:], u[-1:]])
 
 
@@ -120,7 +137,7 @@ class FeedforwardComparison:
 
 
 def compare_feedforward(
-    model: BoucWenModel,
+    model: BoucWenModel | PrandtlIshlinskiiModel,
     stage=None,
     *,
     x_min: float = 15e-6,
@@ -134,7 +151,7 @@ def compare_feedforward(
 
     Parameters
     ----------
-    model : BoucWenModel
+    model : BoucWenModel or PrandtlIshlinskiiModel
         Identified model.
     stage : VirtualStage, optional
         Default ``VirtualStage()``.
@@ -164,7 +181,9 @@ def compare_feedforward(
     tri = signals.triangle(amplitude=0.5 * (p.voltage_max - p.voltage_min),
                            offset=0.5 * (p.voltage_max + p.voltage_min), duration=2.0, cycles=2,
                            sample_time=ts)
-    xm = simulate_bouc_wen_model(model, tri.values, sample_time=ts)
+    from ._validation import simulate_model
+
+    xm = simulate_model(model, tri.values, sample_time=ts)
     a, c = np.polyfit(xm, tri.values, 1)
     u_lin = a * xd + c
     u_ff = hysteresis_feedforward(model, xd, sample_time=ts, u_min=p.voltage_min,

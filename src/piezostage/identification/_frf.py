@@ -22,7 +22,7 @@ import numpy as np
 import scipy.signal
 
 from .._errors import ParameterError
-from .._validate import check_choice, check_positive, check_range
+from .._validate import check_choice, check_integer, check_positive, check_range
 from ..data import Record
 from ._data import record_arrays
 
@@ -47,7 +47,7 @@ class FrequencyResponse:
     coherence : ndarray
         Magnitude-squared coherence in [0, 1]; NaN for the ``"fft"`` method.
     method : str
-        ``"fft"`` or ``"h1"``.
+        ``"fft"``, ``"h1"``, ``"periodic"`` or ``"file <name>"`` (read from an FRF file).
     sample_time : float
         Of the record, s.
     """
@@ -163,6 +163,8 @@ def estimate_frf(
     resolution: float | None = None,
     input_floor_db: float | None = 40.0,
     check_excitation: bool = True,
+    periods: int | None = None,
+    drop_periods: int = 0,
 ) -> FrequencyResponse:
     """Estimate the frequency response from ``u`` to ``y``.
 
@@ -190,6 +192,15 @@ def estimate_frf(
         Lines the input does not excite carry only noise divided by noise. None keeps all.
     check_excitation : bool
         Refuse a record whose input does not excite the band (see :func:`excitation_coverage`).
+    periods : int, optional
+        The record holds this many periods of a periodic excitation (a multisine): the first
+        ``drop_periods`` (the transient) are dropped, and the FRF is the H1 estimate over the
+        remaining periods, ``sum_p conj(U_p) Y_p / sum_p |U_p|^2`` on each line of one period
+        (no leakage for a periodic input), with the coherence across periods (``method =
+        "periodic"``; ``method`` is then not used). The record's length must be a whole
+        number of periods.
+    drop_periods : int
+        Periods dropped at the start (with ``periods``).
 
     Returns
     -------
@@ -202,6 +213,18 @@ def estimate_frf(
     """
     u, y, sample_time = record_arrays(record, u, y, sample_time, min_samples=MIN_SAMPLES)
     method = check_choice("method", method, ("h1", "fft"))
+    if periods is not None:
+        periods = check_integer("periods", periods, low=1, high=u.size // MIN_SAMPLES)
+        drop_periods = check_integer("drop_periods", drop_periods, low=0, high=periods - 1)
+        if u.size % periods:
+            raise ParameterError("periods", periods, f"a divisor of the record's {u.size} "
+                                 "samples (a whole number of periods)")
+        L = u.size // periods
+        u = u[drop_periods * L:]
+        y = y[drop_periods * L:]
+        method = "periodic"
+    elif drop_periods:
+        raise ParameterError("drop_periods", drop_periods, "0 without periods")
     if detrend not in (None, "none", "constant", "linear"):
         raise ParameterError("detrend", detrend, "one of: constant, linear, none")
     n = u.size
@@ -235,6 +258,24 @@ def estimate_frf(
                 f"an input with >= {100 * _BAND_POWER_MIN:g} % of its power in the band and "
                 f">= {100 * _COVERAGE_MIN:g} % of its sixth-decade sub-bands within "
                 f"{_COVERAGE_DB:g} dB of the strongest (a chirp or multisine covering the band)")
+    if method == "periodic":
+        kept = periods - drop_periods
+        Up = np.fft.rfft(uu.reshape(kept, -1), axis=1)
+        Yp = np.fft.rfft(yy.reshape(kept, -1), axis=1)
+        f = np.fft.rfftfreq(L, sample_time)
+        suu = np.sum(np.abs(Up) ** 2, axis=0)
+        suy = np.sum(np.conj(Up) * Yp, axis=0)
+        syy = np.sum(np.abs(Yp) ** 2, axis=0)
+        sel = _excited(f, suu, lo, hi, input_floor_db)
+        if not sel.any():
+            raise ParameterError("f_min", lo, f"a band holding lines of the period "
+                                 f"({1 / (L * sample_time):g} Hz apart)", unit="Hz")
+        with np.errstate(invalid="ignore", divide="ignore"):
+            coh = np.abs(suy[sel]) ** 2 / (suu[sel] * syy[sel])
+        coh = np.where(np.isfinite(coh), np.clip(coh, 0.0, 1.0), 0.0) if kept > 1 \
+            else np.full(int(sel.sum()), np.nan)
+        return FrequencyResponse(frequency=f[sel], response=suy[sel] / suu[sel], coherence=coh,
+                                 method="periodic", sample_time=float(sample_time))
     if method == "fft":
         U = np.fft.rfft(uu)
         Y = np.fft.rfft(yy)

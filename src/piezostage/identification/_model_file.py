@@ -1,20 +1,31 @@
 """Model files: the identified models every later command reads (``--out model.json``).
 
-Two kinds, both JSON in SI units with the input ``u`` in V and the output ``y`` in m::
+Three kinds, all JSON in SI units with the input ``u`` in V and the output ``y`` in m::
 
     {"kind": "transfer_function", "num": [...], "den": [...], "order": n,
-     "fit_percent": x, "source": "..."}
+     "fit_percent": x, "delay": s, "phase_lag": rad, "source": "..."}
 
 ``num`` and ``den`` are in descending powers of s (a continuous-time model u [V] -> y [m],
-thesis Eq. 3.1's form), and::
+thesis Eq. 3.1's form); ``delay`` is the plant's pure delay in s beyond the half sample of a
+zero-order hold (the plant is ``G(s) exp(-s delay)``), ``phase_lag`` a constant phase lag in rad
+fitted beside the model (reported, not part of the plant); both optional (0). Then::
 
     {"kind": "bouc_wen", "mass": .., "stiffness": .., "damping": .., "d": .., "alpha": ..,
-     "beta": .., "gamma": .., "n": 1.0, "offset": .., "vaf_percent": .., "source": "..."}
+     "beta": .., "gamma": .., "n": 1.0, "offset": .., "vaf_percent": .., "rest_state": ..,
+     "initial_state": "fit", "rest_voltage": .., "source": "..."}
 
 the Bouc-Wen structure model of thesis Eq. (3.2)-(3.3) in piezostage's sign convention
 (:mod:`piezostage.hysteresis`): mass kg, stiffness N/m, damping N s/m, ``d`` m/V, ``beta`` and
-``gamma`` 1/V for ``n = 1``, ``offset`` m (added to the model output). Files are written
-atomically; :func:`load_model` checks every field and names the one that is wrong.
+``gamma`` 1/V for ``n = 1``, ``offset`` m (added to the model output), ``rest_state`` m at
+``rest_voltage`` V. And::
+
+    {"kind": "prandtl_ishlinskii", "thresholds": [V], "weights": [m/V], "initial": [V],
+     "deadzone_thresholds": [], "deadzone_weights": [], "u_offset": V, "y_offset": m,
+     "initial_state": "fit", "rest_voltage": V, "vaf_percent": .., "source": "..."}
+
+a (modified, with dead zones) Prandtl-Ishlinskii operator
+(:class:`~piezostage.hysteresis.PrandtlIshlinskii`). Files are written atomically;
+:func:`load_model` checks every field and names the one that is wrong.
 """
 
 from __future__ import annotations
@@ -31,11 +42,21 @@ import numpy as np
 
 from .._atomic import atomic_write_text
 from .._errors import DataFileError, ParameterError
-from ..hysteresis import BoucWenParameters
+from ..hysteresis import BoucWenParameters, PrandtlIshlinskii, PrandtlIshlinskiiInverse
 
-__all__ = ["BoucWenModel", "load_model", "save_model"]
+__all__ = ["INITIAL_STATES", "BoucWenModel", "PrandtlIshlinskiiModel", "load_model", "save_model"]
+
+INITIAL_STATES = ("fit", "virgin", "exercised")
+
+
+def _check_rest_voltage(v) -> None:
+    if v is not None and (isinstance(v, bool) or not isinstance(v, int | float)
+                          or not math.isfinite(v)):
+        raise ParameterError("rest_voltage", v, "a finite voltage or None", unit="V")
 
 _TF_KEYS = ("kind", "num", "den", "order", "fit_percent", "source")
+_PI_KEYS = ("kind", "thresholds", "weights", "initial", "deadzone_thresholds",
+            "deadzone_weights", "u_offset", "y_offset", "vaf_percent", "source")
 _BW_KEYS = ("kind", "mass", "stiffness", "damping", "d", "alpha", "beta", "gamma", "n", "offset",
             "vaf_percent", "source")
 
@@ -66,9 +87,17 @@ class BoucWenModel:
     offset : float
         Output offset, m.
     rest_state : float
-        Bouc-Wen state h at rest before a record, m: 0 for a virgin actuator; for an exercised
-        one (cycled over its range and back, where the sensor is zeroed) see
-        :func:`~piezostage.hysteresis.exercised_state`. Optional in files (default 0).
+        Bouc-Wen state h at rest at ``rest_voltage`` before a record, m: 0 for a virgin
+        actuator; for an exercised one (cycled over its range and back, where the sensor is
+        zeroed) see :func:`~piezostage.hysteresis.exercised_state`; fitted with the parameters
+        for ``initial_state = "fit"``. Optional in files (default 0).
+    initial_state : str
+        How ``rest_state`` was obtained: "fit" (estimated with the parameters), "virgin" or
+        "exercised". Optional in files (default "exercised", the former behaviour).
+    rest_voltage : float or None
+        Voltage at which the actuator rests in ``rest_state``, V (the first voltage of the
+        identification record); None if unknown (old files): then the first voltage of
+        whatever is simulated.
     vaf_percent : float
         VAF of the model on the record it was identified on (Eq. 3.4), percent; NaN if unknown.
     source : str
@@ -87,8 +116,13 @@ class BoucWenModel:
     vaf_percent: float = float("nan")
     source: str = ""
     rest_state: float = 0.0
+    initial_state: str = "exercised"
+    rest_voltage: float | None = None
 
     def __post_init__(self) -> None:
+        if self.initial_state not in INITIAL_STATES:
+            raise ParameterError("initial_state", self.initial_state, ", ".join(INITIAL_STATES))
+        _check_rest_voltage(self.rest_voltage)
         if not math.isfinite(self.rest_state):
             raise ParameterError("rest_state", self.rest_state, "a finite real number", unit="m")
         for name, unit in (("mass", "kg"), ("stiffness", "N/m")):
@@ -126,13 +160,96 @@ class BoucWenModel:
         """Return a copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
 
+    def state_at(self, u0: float) -> float:
+        """Bouc-Wen state h (m) after the actuator moves monotonically from its rest voltage
+        (in ``rest_state``) to ``u0`` (V); ``rest_state`` itself when the rest voltage is
+        unknown or equal to ``u0``."""
+        from ..hysteresis import bouc_wen_response
+
+        if not math.isfinite(u0):
+            raise ParameterError("u0", u0, "a finite voltage", unit="V")
+        if self.rest_voltage is None or u0 == self.rest_voltage:
+            return float(self.rest_state)
+        _, h = bouc_wen_response(np.array([float(u0)]), self.hysteresis, h0=self.rest_state,
+                                 u0=self.rest_voltage)
+        return float(h[-1])
+
     def to_dict(self) -> dict:
         """The model-file dictionary (SI units)."""
         return {"kind": "bouc_wen", **{k: getattr(self, k) for k in _BW_KEYS[1:]},
-                "rest_state": self.rest_state}
+                "rest_state": self.rest_state, "initial_state": self.initial_state,
+                "rest_voltage": self.rest_voltage}
+
+
+@dataclass(frozen=True)
+class PrandtlIshlinskiiModel:
+    """A Prandtl-Ishlinskii hysteresis model u [V] -> y [m] as stored in a model file.
+
+    Attributes
+    ----------
+    operator : PrandtlIshlinskii
+        The operator (its ``initial`` holds the play outputs at rest before the first sample
+        of the identification record).
+    vaf_percent : float
+        VAF on the identification record, percent (NaN if unknown).
+    source : str
+        Provenance.
+    initial_state : str
+        How the initial play outputs were obtained: "fit", "virgin" or "exercised".
+    rest_voltage : float or None
+        Voltage at which the actuator rests in ``operator.initial``, V (the identification
+        record's first voltage); None if unknown.
+    """
+
+    operator: PrandtlIshlinskii
+    vaf_percent: float = float("nan")
+    source: str = ""
+    initial_state: str = "fit"
+    rest_voltage: float | None = None
+
+    def __post_init__(self) -> None:
+        _check_rest_voltage(self.rest_voltage)
+        if self.initial_state not in INITIAL_STATES:
+            raise ParameterError("initial_state", self.initial_state, ", ".join(INITIAL_STATES))
+        if not isinstance(self.operator, PrandtlIshlinskii):
+            raise ParameterError("operator", type(self.operator).__name__, "a PrandtlIshlinskii")
+
+    @property
+    def hysteresis(self) -> PrandtlIshlinskii:
+        """The operator (alias, like ``BoucWenModel.hysteresis``)."""
+        return self.operator
+
+    @property
+    def modified(self) -> bool:
+        return self.operator.modified
+
+    def simulate(self, u, *, initial: np.ndarray | None = None) -> np.ndarray:
+        """Output y (m) for the voltage ``u`` (V) from the stored (or the given) play outputs."""
+        op = self.operator if initial is None else dataclasses.replace(self.operator,
+                                                                       initial=initial)
+        return op.response(u)
+
+    def inverse(self, *, margin: float | None = None) -> PrandtlIshlinskiiInverse:
+        """The exact inverse (position m -> voltage V) from the stored initial state."""
+        return self.operator.inverse(margin=margin)
+
+    def replace(self, **changes) -> PrandtlIshlinskiiModel:
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        return {"kind": "prandtl_ishlinskii", **self.operator.to_dict(),
+                "initial_state": self.initial_state, "rest_voltage": self.rest_voltage,
+                "vaf_percent": self.vaf_percent, "source": self.source}
+
 
 
 def _tf_dict(model: ct.TransferFunction, fit_percent: float, source: str) -> dict:
+    delay = float(getattr(model, "delay", 0.0))
+    lag = float(getattr(model, "phase_lag", 0.0))
+    if not (math.isfinite(delay) and delay >= 0):
+        raise ParameterError("delay", delay, ">= 0", unit="s")
+    if not math.isfinite(lag):
+        raise ParameterError("phase_lag", lag, "a finite angle", unit="rad")
     if model.ninputs != 1 or model.noutputs != 1:
         raise ParameterError("model", f"{model.noutputs}x{model.ninputs} system", "a SISO model")
     if not model.isctime(strict=True):
@@ -144,7 +261,8 @@ def _tf_dict(model: ct.TransferFunction, fit_percent: float, source: str) -> dic
     if den.size == 0 or num.size == 0:
         raise ParameterError("model", model, "a non-zero transfer function")
     return {"kind": "transfer_function", "num": num.tolist(), "den": den.tolist(),
-            "order": int(den.size - 1), "fit_percent": float(fit_percent), "source": str(source)}
+            "order": int(den.size - 1), "fit_percent": float(fit_percent), "delay": delay,
+            "phase_lag": lag, "source": str(source)}
 
 
 def save_model(
@@ -160,8 +278,9 @@ def save_model(
     ----------
     path : path-like
         Target ``.json`` file.
-    model : control.TransferFunction or BoucWenModel
-        A continuous-time SISO transfer function u [V] -> y [m], or a Bouc-Wen model.
+    model : control.TransferFunction, BoucWenModel or PrandtlIshlinskiiModel
+        A continuous-time SISO transfer function u [V] -> y [m] (its ``delay`` and
+        ``phase_lag`` attributes, if set, are stored), or a hysteresis model.
     fit_percent : float, optional
         Weighted fit of a transfer function, percent (stored as ``fit_percent``). Default: the
         model's ``fit_percent`` attribute if it has one (set by
@@ -169,7 +288,7 @@ def save_model(
     source : str, optional
         Provenance text. Default: the model's ``source`` (Bouc-Wen) or ``""``.
     """
-    if isinstance(model, BoucWenModel):
+    if isinstance(model, BoucWenModel | PrandtlIshlinskiiModel):
         doc = model.to_dict()
         if source is not None:
             doc["source"] = str(source)
@@ -178,7 +297,8 @@ def save_model(
         doc = _tf_dict(model, fit, source if source is not None else getattr(model, "source", ""))
     else:
         raise ParameterError("model", type(model).__name__,
-                             "a control.TransferFunction or a BoucWenModel")
+                             "a control.TransferFunction, a BoucWenModel or a "
+                             "PrandtlIshlinskiiModel")
     text = json.dumps(_finite_or_null(doc), indent=2) + "\n"
     p = Path(path)
     atomic_write_text(p, text)
@@ -187,7 +307,8 @@ def save_model(
 
 def _finite_or_null(doc: dict) -> dict:
     # JSON has no NaN: an unknown figure of merit is written as null
-    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in doc.items()}
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+            for k, v in doc.items()}
 
 
 def _number(doc: dict, key: str, where: str) -> float:
@@ -207,13 +328,15 @@ def _coefficients(doc: dict, key: str, where: str) -> list[float]:
     return [_number({key: c}, key, where) for c in v]
 
 
-def load_model(path: str | os.PathLike[str]) -> ct.TransferFunction | BoucWenModel:
+def load_model(path: str | os.PathLike[str]
+               ) -> ct.TransferFunction | BoucWenModel | PrandtlIshlinskiiModel:
     """Read a model file written by :func:`save_model` (or by hand, in the same format).
 
     Returns
     -------
-    control.TransferFunction or BoucWenModel
-        A transfer function gets the attributes ``fit_percent`` and ``source``.
+    control.TransferFunction, BoucWenModel or PrandtlIshlinskiiModel
+        A transfer function gets the attributes ``fit_percent``, ``source``, ``delay`` (s)
+        and ``phase_lag`` (rad).
 
     Raises
     ------
@@ -231,10 +354,11 @@ def load_model(path: str | os.PathLike[str]) -> ct.TransferFunction | BoucWenMod
     if not isinstance(doc, dict):
         raise DataFileError(f"{where}: expected a JSON object")
     kind = doc.get("kind")
-    keys = {"transfer_function": _TF_KEYS, "bouc_wen": _BW_KEYS}.get(kind)
+    keys = {"transfer_function": _TF_KEYS, "bouc_wen": _BW_KEYS,
+            "prandtl_ishlinskii": _PI_KEYS}.get(kind)
     if keys is None:
-        raise DataFileError(f"{where}: kind = {kind!r}; valid range is 'transfer_function' or "
-                            "'bouc_wen'")
+        raise DataFileError(f"{where}: kind = {kind!r}; valid range is 'transfer_function', "
+                            "'bouc_wen' or 'prandtl_ishlinskii'")
     missing = [k for k in keys if k not in doc and k != "source"]
     if missing:
         raise DataFileError(f"{where}: missing field(s) {', '.join(missing)} for kind {kind!r}")
@@ -251,11 +375,39 @@ def load_model(path: str | os.PathLike[str]) -> ct.TransferFunction | BoucWenMod
         tf = ct.tf(num, den)
         tf.fit_percent = _number(doc, "fit_percent", where)
         tf.source = source
+        tf.delay = _number(doc, "delay", where) if "delay" in doc else 0.0
+        tf.phase_lag = _number(doc, "phase_lag", where) if "phase_lag" in doc else 0.0
+        if tf.delay < 0:
+            raise DataFileError(f"{where}: field 'delay' = {tf.delay!r}; valid range is >= 0 s")
         return tf
+    state = doc.get("initial_state", "exercised" if kind == "bouc_wen" else "fit")
+    if state not in INITIAL_STATES:
+        raise DataFileError(f"{where}: field 'initial_state' = {state!r}; valid range is "
+                            + ", ".join(INITIAL_STATES))
+    rest_voltage = _number(doc, "rest_voltage", where) \
+        if doc.get("rest_voltage") is not None else None
+    if kind == "prandtl_ishlinskii":
+        arrays = {}
+        for k in ("thresholds", "weights", "initial", "deadzone_thresholds", "deadzone_weights"):
+            v = doc[k]
+            if not isinstance(v, list):
+                raise DataFileError(f"{where}: field {k!r} = {v!r}; valid range is a list of "
+                                    "numbers")
+            arrays[k] = np.array([_number({k: c}, k, where) for c in v], dtype=float)
+        try:
+            op = PrandtlIshlinskii(**arrays, u_offset=_number(doc, "u_offset", where),
+                                   y_offset=_number(doc, "y_offset", where))
+            return PrandtlIshlinskiiModel(operator=op, vaf_percent=_number(doc, "vaf_percent",
+                                                                           where),
+                                          source=source, initial_state=state,
+                                          rest_voltage=rest_voltage)
+        except ParameterError as exc:
+            raise DataFileError(f"{where}: {exc}") from None
     values = {k: _number(doc, k, where) for k in _BW_KEYS[1:-1]}
     if "rest_state" in doc:
         values["rest_state"] = _number(doc, "rest_state", where)
     try:
-        return BoucWenModel(**values, source=source)
+        return BoucWenModel(**values, source=source, initial_state=state,
+                            rest_voltage=rest_voltage)
     except ParameterError as exc:
         raise DataFileError(f"{where}: {exc}") from None

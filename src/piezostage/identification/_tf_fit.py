@@ -14,14 +14,19 @@ with ``n`` poles and ``m`` zeros::
    poles and minimum-phase zeros are bounds (a section s^2 + c1 s + c0 or s + c0 has its roots
    in Re s < 0 exactly when its coefficients are positive), and a fixed DC gain removes K.
 
-The weighted fit percentage is ``100 (1 - ||W (H - G)|| / ||W H||)``. Optionally a constant
-phase ``theta`` (the first harmonic of a rate-independent hysteresis is a frequency-independent
-complex gain) and a known delay ``tau`` multiply the model during the fit only:
-``H ~ exp(j theta - j w tau) G(j w)``; ``G`` is what is returned.
+The weighted fit percentage is ``100 (1 - ||W (H - G)|| / ||W H||)``. A delay ``tau`` and,
+optionally, a constant phase ``theta`` (the first harmonic of a rate-independent hysteresis is
+a frequency-independent complex gain) multiply the model: ``H ~ exp(j theta - j w tau) G(j w)``.
+The delay is known (default: the half sample of a zero-order-hold DAQ) or estimated
+(``delay="auto"``: an outer 1-D search over tau, a grid of whole samples then a bounded
+scalar refinement, around the inner fit of the rational part). Neither is dropped: the returned
+model carries ``delay`` (the plant's pure delay beyond the ZOH's half sample, s) and
+``phase_lag`` (``-theta``, rad) as attributes, which the model file stores.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -70,7 +75,11 @@ class TransferFunctionFit:
     phase_offset : float
         Fitted constant phase, rad (0 unless requested).
     delay : float
-        Delay assumed during the fit, s.
+        Total delay of the fit, s (known or estimated; includes the ZOH's half sample).
+    plant_delay : float
+        The plant's pure delay beyond the ZOH's half sample, s (``model.delay``).
+    delay_estimated : bool
+        True when ``delay="auto"`` estimated it.
     """
 
     model: ct.TransferFunction
@@ -86,6 +95,8 @@ class TransferFunctionFit:
     dc_gain: float
     phase_offset: float
     delay: float
+    plant_delay: float = 0.0
+    delay_estimated: bool = False
 
     @property
     def num(self) -> np.ndarray:
@@ -106,6 +117,8 @@ class TransferFunctionFit:
             "natural_frequencies": self.natural_frequencies.tolist(),
             "damping_ratios": self.damping_ratios.tolist(),
             "dc_gain": self.dc_gain, "phase_offset": self.phase_offset, "delay": self.delay,
+            "plant_delay": self.plant_delay, "delay_estimated": self.delay_estimated,
+            "phase_lag": -self.phase_offset,
         }
 
 
@@ -340,8 +353,9 @@ def fit_transfer_function(
     stable: bool = True,
     min_phase: bool = False,
     dc_gain: float | None = None,
-    fit_phase_offset: bool = True,
-    delay: float | None = None,
+    fit_phase_offset: bool = False,
+    delay: float | str | None = None,
+    max_delay: float | None = None,
     resonance: float | None = None,
     max_points: int = 1500,
     source: str = "",
@@ -367,15 +381,21 @@ def fit_transfer_function(
     dc_gain : float, optional
         Fix G(0) (output unit per input unit).
     fit_phase_offset : bool
-        Also fit a constant phase, not part of the returned model (default). A rate-independent
-        hysteresis (Bouc-Wen) in series with the dynamics adds a frequency-independent phase lag
-        to a chirp FRF (about 9 degrees on the virtual stage) that no rational model can
-        represent; without this term the fit bends the poles to imitate it (the real pole of
-        Eq. 3.1 comes out 23 % low on the virtual stage). On a linear plant it fits ~0.
-    delay : float, optional
-        Known delay, s, applied to the model during the fit only. Default: half the FRF's
-        sample time, the delay of a zero-order-hold DAQ (the FRF of sampled data is that of
-        the ZOH-discretised plant, ~ G(j w) exp(-j w Ts / 2)); 0 for an analytic FRF.
+        Also fit a constant phase (off by default; when on, it is reported as
+        ``phase_offset`` and stored on the model as ``phase_lag``, never silently dropped). A
+        rate-independent hysteresis (Bouc-Wen) in series with the dynamics adds a
+        frequency-independent phase lag to a chirp FRF (about 9 degrees on the virtual stage)
+        that no rational model can represent; without this term the fit bends the poles to
+        imitate it. On a linear plant it fits ~0.
+    delay : float, "auto" or None
+        Delay of the plant during the fit, s. Default: half the FRF's sample time, the delay
+        of a zero-order-hold DAQ (the FRF of sampled data is that of the ZOH-discretised
+        plant, ~ G(j w) exp(-j w Ts / 2)); 0 for an FRF without a sample time (a file).
+        ``"auto"`` estimates it (>= that default). The model's ``delay`` attribute is what
+        exceeds the ZOH's half sample.
+    max_delay : float, optional
+        Largest delay ``"auto"`` searches, s (default 10 samples, or half a period of the
+        highest frequency for an FRF without a sample time).
     resonance : float, optional
         Centre of the resonance weighting, Hz.
     max_points : int
@@ -388,10 +408,47 @@ def fit_transfer_function(
     -------
     TransferFunctionFit
     """
+    zoh = 0.5 * frf.sample_time if np.isfinite(frf.sample_time) else 0.0
+    kw = dict(n_zeros=n_zeros, weighting=weighting, stable=stable, min_phase=min_phase,
+              dc_gain=dc_gain, fit_phase_offset=fit_phase_offset, resonance=resonance,
+              max_points=max_points, source=source)
+    if isinstance(delay, str):
+        if delay != "auto":
+            raise ParameterError("delay", delay, "a delay in s >= 0 or 'auto'")
+        f_top = float(np.max(frf.frequency)) if len(frf) else 1.0
+        unit = frf.sample_time if np.isfinite(frf.sample_time) else 0.05 / f_top
+        top = (10.0 * frf.sample_time if np.isfinite(frf.sample_time) else 0.5 / f_top) \
+            if max_delay is None else check_positive("max_delay", max_delay, unit="s")
+        cache: dict[float, TransferFunctionFit] = {}
+
+        def cost(extra: float) -> float:
+            key = round(float(extra) / unit, 9)
+            if key not in cache:
+                cache[key] = _fit_fixed(frf, order, delay=zoh + float(extra), zoh=zoh, **kw)
+            return -cache[key].fit_percent
+
+        grid = np.arange(0.0, top + 1e-12 * unit, unit)
+        vals = [cost(x) for x in grid]
+        k = int(np.argmin(vals))
+        lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+        if hi > lo:
+            sol = scipy.optimize.minimize_scalar(cost, bounds=(lo, hi), method="bounded",
+                                                 options={"xatol": 1e-3 * unit})
+            best = float(sol.x) if sol.fun <= vals[k] else float(grid[k])
+        else:
+            best = float(grid[k])
+        cost(best)
+        fit = cache[round(best / unit, 9)]
+        return dataclasses.replace(fit, delay_estimated=True)
+    return _fit_fixed(frf, order, delay=delay, zoh=zoh, **kw)
+
+
+def _fit_fixed(frf, order, *, n_zeros, weighting, stable, min_phase, dc_gain,
+               fit_phase_offset, delay, zoh, resonance, max_points, source):
     order = check_integer("order", order, low=1, high=MAX_ORDER)
     m = order - 1 if n_zeros is None else check_integer("n_zeros", n_zeros, low=0, high=order)
     if delay is None:
-        delay = 0.5 * frf.sample_time if np.isfinite(frf.sample_time) else 0.0
+        delay = zoh
     delay = check_positive("delay", delay, unit="s", allow_zero=True)
     f = np.asarray(frf.frequency, dtype=float)
     H = np.asarray(frf.response, dtype=complex)
@@ -547,6 +604,9 @@ def fit_transfer_function(
                                  / np.linalg.norm(W_all * H_all)))
     tf.fit_percent = fit_percent
     tf.source = source
+    plant_delay = max(float(delay) - zoh, 0.0)
+    tf.delay = plant_delay
+    tf.phase_lag = -float(theta)
     poles = np.sort_complex(np.roots(den))
     zeros = np.sort_complex(np.roots(num)) if m > 0 else np.array([], dtype=complex)
 
@@ -560,7 +620,8 @@ def fit_transfer_function(
     return TransferFunctionFit(
         model=tf, order=order, n_zeros=m, fit_percent=fit_percent, poles=poles, zeros=zeros,
         natural_frequencies=pw, damping_ratios=pz, zero_frequencies=zw, zero_damping_ratios=zz,
-        dc_gain=float(num[-1] / den[-1]), phase_offset=float(theta), delay=delay)
+        dc_gain=float(num[-1] / den[-1]), phase_offset=float(theta), delay=float(delay),
+        plant_delay=plant_delay)
 
 
 def fit_orders(

@@ -11,6 +11,7 @@ and of the model are compared too.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import control as ct
@@ -21,7 +22,7 @@ from .._errors import ParameterError
 from ..data import Record
 from ..metrics import StepInfo, max_abs_error, rms_error, step_info, vaf
 from ._bouc_wen_id import simulate_bouc_wen_model
-from ._model_file import BoucWenModel
+from ._model_file import BoucWenModel, PrandtlIshlinskiiModel
 
 __all__ = ["ValidationResult", "detect_step", "simulate_model", "validate_model"]
 
@@ -42,6 +43,9 @@ class ValidationResult:
         Time of the input step, s, when the input is a single step.
     measured_step, model_step : StepInfo or None
         Step figures (peak, overshoot, settling into +/-2 %) of record and model.
+    initial_state : dict
+        For a hysteresis model: how its state at the first sample was set (see
+        :func:`~piezostage.identification.record_initial_state`); empty for a linear model.
     """
 
     vaf_percent: float
@@ -53,10 +57,13 @@ class ValidationResult:
     step_time: float | None = None
     measured_step: StepInfo | None = None
     model_step: StepInfo | None = None
+    initial_state: dict = dataclasses.field(default_factory=dict)
 
     def to_dict(self) -> dict:
         out = {"vaf_percent": self.vaf_percent, "rms_error": self.rms_error,
                "max_error": self.max_error}
+        if self.initial_state:
+            out["initial_state"] = self.initial_state
         if self.measured_step is not None:
             out["step_time"] = self.step_time
             for name, info in (("measured_step", self.measured_step),
@@ -67,16 +74,26 @@ class ValidationResult:
         return out
 
 
-def simulate_model(model, u: np.ndarray, *, sample_time: float) -> np.ndarray:
-    """Output (m) of a transfer function or a :class:`BoucWenModel` for the voltage ``u`` (V)."""
+def simulate_model(model, u: np.ndarray, *, sample_time: float, state=None) -> np.ndarray:
+    """Output (m) of a transfer function, a :class:`BoucWenModel` or a
+    :class:`PrandtlIshlinskiiModel` for the voltage ``u`` (V).
+
+    ``state`` is the hysteresis state at the first sample (h0 in m for Bouc-Wen, the play
+    outputs for Prandtl-Ishlinskii; default the model's stored one). A transfer function's
+    ``delay`` attribute (s, beyond the ZOH's half sample) delays its output, rounded to whole
+    samples plus a linear interpolation of the fraction.
+    """
     u = np.ascontiguousarray(u, dtype=float)
     if u.ndim != 1 or u.size < 2 or not np.all(np.isfinite(u)):
         raise ParameterError("u", f"array of shape {u.shape}", "a finite 1-D signal, >= 2 samples")
     if isinstance(model, BoucWenModel):
-        return simulate_bouc_wen_model(model, u, sample_time=sample_time)
+        return simulate_bouc_wen_model(model, u, sample_time=sample_time, h0=state)
+    if isinstance(model, PrandtlIshlinskiiModel):
+        return model.simulate(u, initial=state)
     if not isinstance(model, ct.TransferFunction):
         raise ParameterError("model", type(model).__name__,
-                             "a control.TransferFunction or a BoucWenModel")
+                             "a control.TransferFunction, a BoucWenModel or a "
+                             "PrandtlIshlinskiiModel")
     num = np.asarray(model.num[0][0], dtype=float)
     den = np.asarray(model.den[0][0], dtype=float)
     if num.size > den.size:
@@ -95,6 +112,10 @@ def simulate_model(model, u: np.ndarray, *, sample_time: float) -> np.ndarray:
     r = p.size - z.size
     if r > 0:
         y = np.concatenate([np.full(min(r, y.size), y[0]), y[:-r]])
+    delay = float(getattr(model, "delay", 0.0)) / sample_time
+    if delay > 0:
+        k = np.arange(y.size) - delay
+        y = np.interp(k, np.arange(y.size), y, left=y[0])
     return y
 
 
@@ -121,15 +142,32 @@ def detect_step(t: np.ndarray, u: np.ndarray) -> float | None:
     return float(t[k0])
 
 
-def validate_model(model, record: Record) -> ValidationResult:
-    """Simulate ``model`` on ``record.u`` and compare with ``record.y``."""
+def validate_model(model, record: Record, *, initial_state: str | None = None
+                   ) -> ValidationResult:
+    """Simulate ``model`` on ``record.u`` and compare with ``record.y``.
+
+    Parameters
+    ----------
+    initial_state : {"fit", "virgin", "exercised", "stored"}, optional
+        Hysteresis models only: the state at the record's first sample (see
+        :func:`~piezostage.identification.record_initial_state`); default the model's own
+        ``initial_state`` (so a model identified with "fit" has the one scalar of its state
+        estimated on the validation record, parameters fixed, and says so).
+    """
+    from ._initial_state import record_initial_state
+
     ts = record.sample_time
-    ym = simulate_model(model, record.u, sample_time=ts)
     y = np.asarray(record.y, dtype=float)
     if np.ptp(y) == 0:
         raise ParameterError("data", "a constant output y", "a record with a response")
+    info: dict = {}
+    state = None
+    if isinstance(model, BoucWenModel | PrandtlIshlinskiiModel):
+        state, info = record_initial_state(model, record.u, y, sample_time=ts,
+                                           mode=initial_state)
+    ym = simulate_model(model, record.u, sample_time=ts, state=state)
     res = dict(vaf_percent=vaf(y, ym), rms_error=rms_error(y, ym), max_error=max_abs_error(y, ym),
-               t=record.t, y=y, y_model=ym)
+               t=record.t, y=y, y_model=ym, initial_state=info)
     ts_step = detect_step(record.t, record.u)
     if ts_step is not None:
         # the step is seen one sample later (the sensor reads before the command acts)

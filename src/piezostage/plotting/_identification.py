@@ -8,7 +8,8 @@ import numpy as np
 
 from ._common import new_figure
 
-__all__ = ["plot_bode", "plot_bouc_wen_identification", "plot_feedforward", "plot_validation"]
+__all__ = ["plot_bode", "plot_bouc_wen_identification", "plot_feedforward",
+           "plot_hysteresis_fit", "plot_validation"]
 
 
 def plot_bode(frf, *, fits=()):
@@ -92,4 +93,22 @@ def plot_feedforward(result):
     ax.set_ylabel("measured displacement [um]")
     ax.legend()
     ax.grid(alpha=0.3)
+    return fig
+
+
+def plot_hysteresis_fit(record, y_model, *, title: str = "model"):
+    """Hysteresis loop (y against u) measured and modelled, and the error against time."""
+    fig = new_figure(figsize=(11, 4), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    u, y, ym = record.u, record.y, np.asarray(y_model)
+    ax1.plot(u, y * 1e6, lw=0.6, color="0.4", label="measured")
+    ax1.plot(u, ym * 1e6, lw=0.8, ls="--", label=title)
+    ax1.set_xlabel("u [V]")
+    ax1.set_ylabel("y [um]")
+    ax1.legend()
+    ax2.plot(record.t, (y - ym) * 1e6, lw=0.6)
+    ax2.set_xlabel("t [s]")
+    ax2.set_ylabel("measured - model [um]")
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
     return fig
