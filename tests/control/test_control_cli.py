@@ -68,7 +68,10 @@ def test_track_json_and_record(capsys, tmp_path):
         assert key in d
     assert d["vaf_percent"] > 99.5
     assert d["rms_error"] < 5e-6  # SI: m
-    assert d["hysteresis_source"].startswith("virtual stage")
+    # no oracle by default: both models identified on the stage, and the output says so
+    assert d["design_from"] == "identified"
+    assert d["plant_source"].startswith("identified on the virtual stage: log chirp")
+    assert d["hysteresis_source"].startswith("identified on the virtual stage: triangle")
     rec = read_record(out)
     assert len(rec) == 20000 and rec.r is not None
     assert rec.r.max() == pytest.approx(150e-6, rel=1e-6)
@@ -146,7 +149,31 @@ def test_model_files(capsys, tmp_path, stage):
     d = _json(capsys, ["track", "--controller", "pi+ff", "--reference", "sine", "--duration",
                        "1", "--model", str(tf_path), "--hysteresis-model", str(bw_path), "--json"])
     assert d["hysteresis_source"] == f"model file {bw_path}"
+    assert d["design_from"] == "user model"
+    assert d["plant_source"] == f"model file {tf_path}"
     assert d["vaf_percent"] > 99
     # a Bouc-Wen file where a transfer function is expected, and the reverse
     assert "transfer_function" in _error(capsys, ["control", "pi", "--model", str(bw_path)])
     assert "bouc_wen" in _error(capsys, ["track", "--hysteresis-model", str(tf_path)])
+
+
+def test_truth_design_only_when_asked_and_stated(capsys):
+    d = _json(capsys, ["track", "--controller", "pi+ff", "--reference", "sine", "--duration",
+                       "1", "--design-from", "truth", "--json"])
+    assert d["design_from"] == "truth"
+    assert "true parameters" in d["plant_source"] and "true parameters" in d["hysteresis_source"]
+    assert "--design-from" in _error(capsys, ["track", "--design-from", "oracle"])
+    text = main(["compare", "--reference", "sine", "--duration", "0.5", "--design-from",
+                 "truth"])
+    assert text == 0
+    out = capsys.readouterr().out
+    assert "design from truth" in out and "true parameters" in out
+
+
+def test_pi_and_zpetc_default_plant_is_identified(capsys):
+    d = _json(capsys, ["control", "pi", "--json"])
+    assert d["design_from"] == "identified"
+    assert d["plant_source"].startswith("identified on the virtual stage")
+    z = _json(capsys, ["control", "zpetc", "--json"])
+    assert z["design_from"] == "identified" and "identified on the virtual stage" in z[
+        "loop_source"]

@@ -46,15 +46,16 @@ def test_in_loop_inverse_is_the_offline_inverse(stage, design):
 
 def test_series_removes_the_reversal_dip(stage, design):
     # parallel: the integrator still holds the rising branch's correction at the reversal
-    # (120 -> 90 um) and the stage dips about 5 um below 90 um (seed 1: 18 % of the step),
-    # recovering over 90 ms; series: the inverse's state follows the command (3.7-4.3 %)
+    # (120 -> 90 um) and the stage dips below 90 um (seed 1, identified design: 11.3 % of
+    # the step); series: the inverse's state follows the command (5.1-5.5 %, seeds 0-4)
     parallel = dataclasses.replace(design, feedforward_structure="parallel")
     ref = thesis_reference("staircase")
     ms = track(ref, "pi+ff", design=design, stage=stage, seed=1).metrics
     mp = track(ref, "pi+ff", design=parallel, stage=stage, seed=1).metrics
-    assert mp.overshoot_percent > 12
-    assert ms.overshoot_percent < 0.5 * mp.overshoot_percent
-    assert ms.settling_time < 0.5 * mp.settling_time
+    assert mp.overshoot_percent > 8
+    assert ms.overshoot_percent < 0.7 * mp.overshoot_percent
+    # (settling is not compared: with the identified plain operator both settle at the PI
+    # loop's pace after the reversals, 99-106 ms)
 
 
 def test_bad_structure_is_refused(stage):
@@ -74,7 +75,7 @@ def test_cli_reports_structure_and_ringing(capsys):
                  "pi+ff", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["feedforward_structure"] == "series"
-    assert out["hysteresis_play"] == 1.0  # the twin's own play, with its own parameters
+    assert out["hysteresis_play"] == 0.0  # the identified plain operator has no play
     assert out["shaper"]["kind"] == "zvd"  # "auto" on the 132 Hz pair
     assert 0.0 < out["ringing_percent"] < 10.0  # measured 2.9 %
     assert main(["compare", "--ff-structure", "cascade"]) == 2

@@ -1,6 +1,7 @@
 """ZPETC: zero phase and unit DC gain over frequency, non-minimum-phase zeros, preview, and
 the time-domain inverse (Tomizuka 1987)."""
 
+import control as ct
 import numpy as np
 import pytest
 import scipy.signal
@@ -66,18 +67,25 @@ def test_zero_on_the_unit_circle_and_radius_rule():
 
 def test_lightly_damped_stage_zeros_by_radius(design):
     num, den = design.zpetc_pi.loop_num, design.zpetc_pi.loop_den
-    f = zpetc(num, den, zero_radius=0.985)
-    # the plant's zeros at |z| = exp(-139.2 Ts) = 0.98618 (177 Hz) and the PI's zero at
-    # 1 - Ts ki / kp (about 0.989) are then kept out of the filter's poles
+    # the design plant's zero pair (identified, near Eq. 3.1's at 177 Hz) maps by ZOH to
+    # |z| = exp(Re(s0) Ts) to O((|s0| Ts)^2) (rtol 5e-5), the PI's zero sits at 1 - Ts ki / kp
+    # (Tustin: (1 - a)/(1 + a), a = Ts ki / (2 kp)); a radius just below all three (R < 1)
+    # makes them unacceptable and keeps them out of the filter's poles
+    z_plant = np.exp(np.real(ct.zeros(design.plant)) * TS)
+    a = TS * design.pi.ki / (2 * design.pi.kp)
+    z_pi = (1 - a) / (1 + a)
+    f = zpetc(num, den, zero_radius=min(z_plant.min(), z_pi) - 1e-3)
     assert f.unacceptable_zeros.size == 3
-    np.testing.assert_allclose(np.sort(np.abs(f.unacceptable_zeros))[:2],
-                               np.exp(-139.23076923 * TS), rtol=1e-5)
+    mags = np.sort(np.abs(f.unacceptable_zeros))
+    np.testing.assert_allclose(np.sort(np.r_[z_plant, z_pi]), mags, rtol=5e-5)
     assert f.preview_steps == 1 + 3
     g = _product(f)
-    # still zero phase, but |B^u(1)| is ~1e-6 so the product's gain reaches ~3e9 at Nyquist:
-    # the conditioning costs digits (1e-5 rad) and shows why R < 1 is a poor choice here
-    assert np.max(np.abs(np.angle(g))) < 1e-5
-    assert np.max(np.abs(g)) > 1e9
+    # still zero phase, but |B^u(1)| is ~1e-6 so the product's gain reaches ~1e9 at Nyquist:
+    # the conditioning costs digits (1e-5 rad measured, 1e-4 allowed: the round-off grows
+    # with 1/|B^u(1)|, which depends on the identified zeros) and shows why R < 1 is a poor
+    # choice here
+    assert np.max(np.abs(np.angle(g))) < 1e-4
+    assert np.max(np.abs(g)) > 1e8
 
 
 def test_time_domain_inverse_with_preview():

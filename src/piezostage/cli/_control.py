@@ -3,6 +3,7 @@ ZPETC design and closed-loop tracking on the virtual stage (thesis 3.5-3.7). SI 
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import control as ct
@@ -12,11 +13,13 @@ import typer
 from .._errors import ParameterError
 from ..control import (
     CONTROLLERS,
+    DESIGN_SOURCES,
     FEEDFORWARD_STRUCTURES,
     SHAPER_CHOICES,
+    TRUTH_PLANT_SOURCE,
     PIDesign,
+    design_models,
     design_tracking,
-    identified_hysteresis,
     notch,
     read_reference,
     resonance_notches,
@@ -53,6 +56,17 @@ _DEN = typer.Option(None, "--den", help="Plant denominator, comma-separated, des
                     "of s.")
 _CONFIG = STAGE_CONFIG_OPTION
 _DISC = typer.Option("tustin", "--discretisation", help="PI discretisation: tustin or zoh.")
+_DESIGN_FROM = typer.Option("identified", "--design-from", help="Where the design models "
+                            "not given as files come from: identified (default: the chirp and "
+                            "triangle experiments on the virtual stage, as on hardware, cached "
+                            "on disk) or truth (the twin's own true parameters: an oracle no "
+                            "user has).")
+_DESIGN_SEED = typer.Option(0, "--design-seed", min=0, help="Seed of the identification "
+                            "experiments (noise and GA) behind --design-from identified.")
+
+
+def _source_kind(given, design_from: str) -> str:
+    return "user model" if given else design_from
 
 
 def _floats(text: str, flag: str) -> list[float]:
@@ -65,8 +79,16 @@ def _floats(text: str, flag: str) -> list[float]:
     return vals
 
 
-def _plant(model: Path | None, num: str | None, den: str | None, stage: VirtualStage):
-    """(plant, source) from --model, --num/--den, or the stage's nominal model."""
+def _design_from(value: str) -> str:
+    if value not in DESIGN_SOURCES:
+        raise ParameterError("--design-from", value, "one of: " + ", ".join(DESIGN_SOURCES))
+    return value
+
+
+def _plant(model: Path | None, num: str | None, den: str | None, stage: VirtualStage, *,
+           design_from: str = "identified", design_seed: int = 0):
+    """(plant, source) from --model, --num/--den, else identified on the stage (chirp
+    experiment, cached) or, with --design-from truth, the twin's nominal model."""
     if model is not None and (num is not None or den is not None):
         raise ParameterError("--model", str(model), "either --model or --num/--den, not both")
     if model is not None:
@@ -76,7 +98,10 @@ def _plant(model: Path | None, num: str | None, den: str | None, stage: VirtualS
         if not isinstance(m, ct.TransferFunction):
             raise ParameterError("--model", str(model), "a model file of kind transfer_function "
                                  "(a bouc_wen model goes to --hysteresis-model)")
-        return _checked(m, "--model"), f"model file {model}"
+        plant = _checked(m, "--model")
+        # the file's pure delay (s) goes with the plant into the PI, loop and ZPETC design
+        plant.delay = float(getattr(m, "delay", 0.0) or 0.0)
+        return plant, f"model file {model}"
     if (num is None) != (den is None):
         raise ParameterError("--num" if num is None else "--den", None,
                              "both --num and --den (descending powers of s)")
@@ -88,7 +113,10 @@ def _plant(model: Path | None, num: str | None, den: str | None, stage: VirtualS
         if d[0] == 0:
             raise ParameterError("--den", den, "a non-zero leading coefficient")
         return _checked(ct.tf(n, d), "--num/--den"), "--num/--den"
-    return stage.nominal_model, "virtual stage nominal model (Eq. 3.1 shape, 153 um / 150 V)"
+    if _design_from(design_from) == "truth":
+        return stage.nominal_model, TRUTH_PLANT_SOURCE
+    m = design_models(stage, seed=design_seed, hysteresis=False)
+    return m.plant, m.plant_source
 
 
 def _checked(plant, flag):
@@ -122,24 +150,32 @@ def pi_command(
     sample_time: float = typer.Option(1e-4, "--ts", help="Sample time of the discrete loop whose "
                                       "step figures are reported, s."),
     discretisation: str = _DISC,
+    design_from: str = _DESIGN_FROM,
+    design_seed: int = _DESIGN_SEED,
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
 ) -> None:
-    """Tune a PI controller kp + ki/s (V/m, V/(m s)) for a plant model (default: the stage's)."""
+    """Tune a PI controller kp + ki/s (V/m, V/(m s)) for a plant model (default: identified
+    on the virtual stage)."""
     if method not in ("ziegler-nichols", "spec"):
         raise ParameterError("--method", method, "one of: ziegler-nichols, spec")
     if discretisation not in ("tustin", "zoh"):
         raise ParameterError("--discretisation", discretisation, "one of: tustin, zoh")
     stage = VirtualStage(load_stage_parameters(config))
-    plant, source = _plant(model, num, den, stage)
+    plant, source = _plant(model, num, den, stage, design_from=design_from,
+                           design_seed=design_seed)
+    delay = float(getattr(plant, "delay", 0.0) or 0.0)
     if method == "ziegler-nichols":
-        d = ziegler_nichols_pi(plant, sample_time=sample_time, method=discretisation)
+        d = ziegler_nichols_pi(plant, sample_time=sample_time, method=discretisation,
+                               delay=delay)
     else:
         d = spec_pi(plant, rise_time=rise_time, settling_time=settling_time,
-                    overshoot_percent=overshoot, sample_time=sample_time, method=discretisation)
+                    overshoot_percent=overshoot, sample_time=sample_time, method=discretisation,
+                    delay=delay)
     th = thesis_pi()
     result = {"method": method, "kp": d.kp, "ki": d.ki, "integral_time": d.integral_time,
-              "plant_source": source, "sample_time": sample_time,
+              "plant_source": source, "design_from": _source_kind(model or num, design_from),
+              "sample_time": sample_time, "plant_delay": delay,
               "discretisation": discretisation, **_step_dict(d.step),
               "thesis_kp": th.kp, "thesis_ki": th.ki}
     if d.process is not None:
@@ -182,18 +218,23 @@ def zpetc_command(
                                            "this to z = -1 are unacceptable too (0: off)."),
     plot: Path | None = typer.Option(None, "--plot", help="Write the Bode plots of ZPETC, closed "
                                      "loop and product (Fig. 3.20) to this .png/.svg/.pdf."),
+    design_from: str = _DESIGN_FROM,
+    design_seed: int = _DESIGN_SEED,
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
 ) -> None:
-    """ZPETC filter G_zpetc(z) = z^p num(z^-1)/den(z^-1) for a discrete closed loop."""
+    """ZPETC filter G_zpetc(z) = z^p num(z^-1)/den(z^-1) for a discrete closed loop (default:
+    the spec PI loop of the plant identified on the virtual stage)."""
     if (num is None) != (den is None):
         raise ParameterError("--num" if num is None else "--den", None, "both --num and --den")
     if num is None:
         stage = VirtualStage(load_stage_parameters(config))
-        design = spec_pi(stage.nominal_model, sample_time=ts)
-        b, a = closed_loop(stage.nominal_model, discretize_pi(design.kp, design.ki,
-                                                              sample_time=ts))
-        source = f"virtual stage PI loop (spec PI kp = {design.kp:.4g} V/m, ki = {design.ki:.4g})"
+        plant, psource = _plant(None, None, None, stage, design_from=design_from,
+                                design_seed=design_seed)
+        design = spec_pi(plant, sample_time=ts)
+        b, a = closed_loop(plant, discretize_pi(design.kp, design.ki, sample_time=ts))
+        source = (f"spec PI loop (kp = {design.kp:.4g} V/m, ki = {design.ki:.4g} V/(m s)) of "
+                  f"{psource}")
     else:
         b, a = np.array(_floats(num, "--num")), np.array(_floats(den, "--den"))
         source = "--num/--den"
@@ -213,6 +254,7 @@ def zpetc_command(
         "unacceptable_zeros": [[z.real, z.imag] for z in f.unacceptable_zeros],
         "cancelled_zeros": [[z.real, z.imag] for z in f.cancelled_zeros],
         "sample_time": ts, "loop_source": source,
+        "design_from": "user model" if num is not None else design_from,
         "max_phase_error": float(np.max(np.abs(np.angle(prod)))),
         "dc_gain": float(np.real(np.sum(f.num) / np.sum(f.den)
                                  * np.sum(f.loop_num) / np.sum(f.loop_den))),
@@ -241,8 +283,10 @@ def zpetc_command(
 
 def _tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discretisation,
                      anti_windup, notch_hz, notch_damping, notch_depth, zero_radius,
-                     hysteresis="twin", seed=0, notch_auto=False, shaper="auto",
+                     design_from="identified", design_seed=0, notch_auto=False, shaper="auto",
                      ff_structure="series"):
+    """The TrackingDesign of the tracking commands: models from --model / --hysteresis-model,
+    the rest identified on the stage (or, with --design-from truth, the twin's own)."""
     if shaper not in SHAPER_CHOICES:
         raise ParameterError("--shaper", shaper, "one of: " + ", ".join(SHAPER_CHOICES))
     if ff_structure not in FEEDFORWARD_STRUCTURES:
@@ -253,7 +297,9 @@ def _tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discr
     if anti_windup not in ("back-calculation", "clamping", "none"):
         raise ParameterError("--anti-windup", anti_windup,
                              "one of: back-calculation, clamping, none")
-    plant, source = _plant(model, None, None, stage)
+    _design_from(design_from)
+    plant, source = _plant(model, None, None, stage, design_from=design_from,
+                           design_seed=design_seed)
     if (kp is None) != (ki is None):
         raise ParameterError("--kp" if kp is None else "--ki", None, "both --kp and --ki")
     if kp is not None:
@@ -261,7 +307,8 @@ def _tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discr
     elif pi_method == "spec":
         pi = None
     elif pi_method == "ziegler-nichols":
-        pi = ziegler_nichols_pi(plant, sample_time=stage.params.sample_time)
+        pi = ziegler_nichols_pi(plant, sample_time=stage.params.sample_time,
+                                delay=float(getattr(plant, "delay", 0.0) or 0.0))
     elif pi_method == "thesis":
         pi = thesis_pi()
     else:
@@ -277,12 +324,6 @@ def _tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discr
     if len(notches) > 2:
         raise ParameterError("--notch-hz", notch_hz, "at most two notch filters")
     hyst, hsource = None, None
-    if hysteresis not in ("twin", "identified"):
-        raise ParameterError("--hysteresis", hysteresis, "one of: twin, identified")
-    if hysteresis == "identified" and hysteresis_model is not None:
-        raise ParameterError("--hysteresis", hysteresis, "twin when --hysteresis-model is given")
-    if hysteresis == "identified":
-        hyst, hsource = identified_hysteresis(stage, seed=seed)
     if hysteresis_model is not None:
         from ..identification import BoucWenModel, load_model
 
@@ -290,17 +331,24 @@ def _tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discr
         if not isinstance(m, BoucWenModel):
             raise ParameterError("--hysteresis-model", str(hysteresis_model),
                                  "a model file of kind bouc_wen")
-        hyst, hsource = m.hysteresis, f"model file {hysteresis_model}"
+        hyst, hsource = m, f"model file {hysteresis_model}"
     try:
-        return design_tracking(stage, plant=plant, plant_source=source, pi=pi,
-                               method=discretisation, anti_windup=anti_windup, notches=notches,
-                               zero_radius=zero_radius, hysteresis=hyst,
-                               hysteresis_source=hsource, shaper=shaper,
-                               feedforward_structure=ff_structure)
+        design = design_tracking(stage, plant=plant, plant_source=source, pi=pi,
+                                 method=discretisation, anti_windup=anti_windup,
+                                 notches=notches, zero_radius=zero_radius, hysteresis=hyst,
+                                 hysteresis_source=hsource, shaper=shaper,
+                                 feedforward_structure=ff_structure, design_from=design_from,
+                                 design_seed=design_seed)
     except ParameterError as exc:
         if exc.name == "kp, ki":
             raise ParameterError("--kp/--ki", exc.value, exc.valid) from None
         raise
+    # the plant was resolved here (file or identified/truth): name its origin, not "user model"
+    label = {"plant": "user model" if model is not None else design_from,
+             "hysteresis": "user model" if hysteresis_model is not None else design_from}
+    kind = (label["plant"] if label["plant"] == label["hysteresis"]
+            else f"plant: {label['plant']}, hysteresis: {label['hysteresis']}")
+    return dataclasses.replace(design, design_from=kind)
 
 
 def _reference(reference: str, duration: float | None, stage: VirtualStage):
@@ -366,10 +414,12 @@ def _shaper_line(sh) -> str:
 def _design_options():
     return dict(
         model=typer.Option(None, "--model", help="Plant model (JSON, kind transfer_function) "
-                           "for the PI and ZPETC design; default the stage's nominal model."),
-        hysteresis_model=typer.Option(None, "--hysteresis-model", help="Bouc-Wen model (JSON, "
-                                      "kind bouc_wen) for the feedforward; default the virtual "
-                                      "stage's own parameters."),
+                           "for the PI and ZPETC design; default identified on the virtual "
+                           "stage (see --design-from)."),
+        hysteresis_model=typer.Option(None, "--hysteresis-model", help="Hysteresis model (JSON, "
+                                      "kind bouc_wen) for the feedforward, with its rest state; "
+                                      "default identified on the virtual stage (see "
+                                      "--design-from)."),
         pi_method=typer.Option("spec", "--pi", help="PI tuning: spec (0.04 s / 0.08 s / 20 %), "
                                "ziegler-nichols, or thesis (Eq. 3.7 in SI)."),
         kp=typer.Option(None, "--kp", help="Proportional gain, V/m (with --ki, overrides --pi)."),
@@ -396,9 +446,8 @@ def _design_options():
                                   "(between PI and amplifier, its state following the command) "
                                   "or parallel (its voltage for the reference added to the PI "
                                   "output)."),
-        hysteresis=typer.Option("twin", "--hysteresis", help="Feedforward parameters: twin (the "
-                                "virtual stage's own) or identified (triangle test + GA on the "
-                                "stage, seeded by --seed, about 6 s)."),
+        design_from=_DESIGN_FROM,
+        design_seed=_DESIGN_SEED,
     )
 
 
@@ -434,7 +483,8 @@ def track_command(
     zero_radius: float = _D["zero_radius"],
     shaper: str = _D["shaper"],
     ff_structure: str = _D["ff_structure"],
-    hysteresis: str = _D["hysteresis"],
+    design_from: str = _D["design_from"],
+    design_seed: int = _D["design_seed"],
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
 ) -> None:
@@ -448,7 +498,8 @@ def track_command(
                               pi_method=pi_method, kp=kp, ki=ki, discretisation=discretisation,
                               anti_windup=anti_windup, notch_hz=notch_hz,
                               notch_damping=notch_damping, notch_depth=notch_depth,
-                              zero_radius=zero_radius, hysteresis=hysteresis, seed=seed,
+                              zero_radius=zero_radius, design_from=design_from,
+                              design_seed=design_seed,
                               notch_auto=notch_auto, shaper=shaper,
                               ff_structure=ff_structure)
     with progress_bar(f"tracking {sig.name} ({controller})", total=len(sig)) as update:
@@ -479,6 +530,7 @@ def track_command(
             f"  steady-state error {m.steady_state_error * 1e6:.3f} um   settling time "
             f"{m.settling_time * 1e3:.1f} ms   overshoot {m.overshoot_percent:.1f} %   ringing "
             f"{m.ringing_percent:.1f} %",
+            f"  design from {design.design_from}: plant {design.plant_source}",
             f"  feedforward: {design.hysteresis_source} ({design.feedforward_structure})",
         ]
         if design.shaper is not None:
@@ -516,7 +568,8 @@ def compare_command(
     zero_radius: float = _D["zero_radius"],
     shaper: str = _D["shaper"],
     ff_structure: str = _D["ff_structure"],
-    hysteresis: str = _D["hysteresis"],
+    design_from: str = _D["design_from"],
+    design_seed: int = _D["design_seed"],
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
 ) -> None:
@@ -528,7 +581,8 @@ def compare_command(
                               pi_method=pi_method, kp=kp, ki=ki, discretisation=discretisation,
                               anti_windup=anti_windup, notch_hz=notch_hz,
                               notch_damping=notch_damping, notch_depth=notch_depth,
-                              zero_radius=zero_radius, hysteresis=hysteresis, seed=seed,
+                              zero_radius=zero_radius, design_from=design_from,
+                              design_seed=design_seed,
                               notch_auto=notch_auto, shaper=shaper,
                               ff_structure=ff_structure)
     runs = []
@@ -558,6 +612,7 @@ def compare_command(
                        f"{m.max_error * 1e6:>9.2f}{m.steady_state_error * 1e6:>9.3f}"
                        f"{m.settling_time * 1e3:>11.1f}{m.overshoot_percent:>13.1f}"
                        f"{m.ringing_percent:>11.1f}")
+        out.append(f"design from {design.design_from}: plant {design.plant_source}")
         out.append(f"feedforward: {design.hysteresis_source} ({design.feedforward_structure})")
         if design.shaper is not None:
             out.append(_shaper_line(design.shaper))

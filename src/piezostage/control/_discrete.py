@@ -194,14 +194,24 @@ def poly_add(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     return out
 
 
-def discrete_plant(plant: ct.TransferFunction, sample_time: float) -> tuple[np.ndarray, np.ndarray]:
+def discrete_plant(plant: ct.TransferFunction, sample_time: float, *,
+                   delay: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Zero-order-hold discretisation of a continuous plant, ascending powers of z^-1.
 
     Returns ``(num, den)`` with ``den[0] = 1``; a strictly proper plant has ``num[0] = 0``
     (one sample of delay: the output read at k does not depend on the command written at k).
+    ``delay`` (s): a pure delay ``e^{-s tau}`` of the plant (an identified model's ``delay``),
+    discretised exactly (:func:`~piezostage.identification.discrete_plant_delayed`: whole
+    samples as z^-d, the fraction by the modified z-transform).
     """
     check_positive("sample_time", sample_time, unit="s")
-    pd = ct.c2d(plant, sample_time, method="zoh")
+    check_positive("delay", delay, unit="s", allow_zero=True)
+    if delay > 0:
+        from ..identification import discrete_plant_delayed
+
+        pd = discrete_plant_delayed(plant, sample_time, delay=delay)
+    else:
+        pd = ct.c2d(plant, sample_time, method="zoh")
     num = np.trim_zeros(np.atleast_1d(np.squeeze(pd.num[0][0])).astype(float), "f")
     den = np.trim_zeros(np.atleast_1d(np.squeeze(pd.den[0][0])).astype(float), "f")
     n = den.size - 1
@@ -230,6 +240,7 @@ def closed_loop(
     *,
     notches: tuple[Notch, ...] = (),
     feedforward_gain: float | None = None,
+    delay: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Discrete closed loop from the loop's reference to the position, ascending z^-1.
 
@@ -244,13 +255,15 @@ def closed_loop(
         ``K0`` in m/V: add the path ``r / K0`` into the plant input, the linearisation of the
         Bouc-Wen inverse feedforward (it gives the voltage whose quasi-static displacement is
         r). The loop is then ``P (1/K0 + C) / (1 + C P)``.
+    delay : float
+        Pure delay of the plant, s (:func:`discrete_plant`).
 
     Returns
     -------
     num, den : ndarray
         ``den[0] = 1``. Raises :class:`ParameterError` if the closed loop is unstable.
     """
-    pn, pd = discrete_plant(plant, pi.sample_time)
+    pn, pd = discrete_plant(plant, pi.sample_time, delay=delay)
     nn, nd = _notch_product(notches)
     cn, cd = np.convolve(pi.num, nn), np.convolve(pi.den, nd)  # PI and notches in series
     ln, ld = np.convolve(pn, cn), np.convolve(pd, cd)

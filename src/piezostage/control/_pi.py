@@ -18,6 +18,7 @@ V/(m s), acting on the position error in m and giving a stack voltage in V.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -233,10 +234,10 @@ def fopdt_tangent(plant: ct.TransferFunction) -> FOPDT:
                  inflection_value=float(yi), max_slope=float(s))
 
 
-def _discrete_step(plant, kp, ki, sample_time, method, horizon):
+def _discrete_step(plant, kp, ki, sample_time, method, horizon, delay=0.0):
     try:
         num, den = closed_loop(plant, discretize_pi(kp, ki, sample_time=sample_time,
-                                                    method=method))
+                                                    method=method), delay=delay)
     except ParameterError:  # unstable loop
         return None
     n = int(round(horizon / sample_time)) + 1
@@ -244,8 +245,9 @@ def _discrete_step(plant, kp, ki, sample_time, method, horizon):
     return np.arange(n) * sample_time, y
 
 
-def _closed_loop_step(plant, kp, ki, *, sample_time, method, horizon) -> StepInfo | None:
-    res = _discrete_step(plant, kp, ki, sample_time, method, horizon)
+def _closed_loop_step(plant, kp, ki, *, sample_time, method, horizon,
+                     delay=0.0) -> StepInfo | None:
+    res = _discrete_step(plant, kp, ki, sample_time, method, horizon, delay)
     if res is None:
         return None
     t, y = res
@@ -258,7 +260,8 @@ def _horizon(plant) -> float:
 
 
 def ziegler_nichols_pi(
-    plant: ct.TransferFunction, *, sample_time: float = 1e-4, method: str = "tustin"
+    plant: ct.TransferFunction, *, sample_time: float = 1e-4, method: str = "tustin",
+    delay: float = 0.0,
 ) -> PIDesign:
     """Ziegler-Nichols process-reaction PI: ``kp = 0.9 T / (K L)``, ``ki = 0.3 kp / L``.
 
@@ -270,6 +273,9 @@ def ziegler_nichols_pi(
         Ts of the discrete closed loop whose step figures are reported, s.
     method : {"tustin", "zoh"}
         PI discretisation for the reported figures.
+    delay : float
+        Pure delay of the plant, s: added to the tangent's apparent dead time L, and in the
+        discrete loop of the reported figures.
 
     Returns
     -------
@@ -281,12 +287,16 @@ def ziegler_nichols_pi(
     J. G. Ziegler, N. B. Nichols, "Optimum settings for automatic controllers", Trans. ASME 64
     (1942) 759-768.
     """
+    check_positive("delay", delay, unit="s", allow_zero=True)
     proc = fopdt_tangent(plant)
+    if delay > 0:  # e^{-s tau} shifts the step response: the tangent's L grows by tau
+        proc = dataclasses.replace(proc, dead_time=proc.dead_time + delay,
+                                   inflection_time=proc.inflection_time + delay)
     kp = 0.9 * proc.time_constant / (proc.gain * proc.dead_time)
     ki = kp / (proc.dead_time / 0.3)
     g = check_plant(plant)
     info = _closed_loop_step(g, kp, ki, sample_time=sample_time, method=method,
-                             horizon=_horizon(g))
+                             horizon=_horizon(g), delay=delay)
     return PIDesign(kp=kp, ki=ki, method="ziegler-nichols", process=proc, step=info)
 
 
@@ -298,6 +308,7 @@ def spec_pi(
     overshoot_percent: float = 20.0,
     sample_time: float = 1e-4,
     method: str = "tustin",
+    delay: float = 0.0,
 ) -> PIDesign:
     """PI gains whose closed-loop unit-step response comes closest to the requested figures.
 
@@ -315,17 +326,20 @@ def spec_pi(
         Requested 10-90 % rise time and 2 % settling time, s.
     overshoot_percent : float
         Requested overshoot, percent of the step.
+    delay : float
+        Pure delay of the plant, s (in the discrete loop, :func:`discrete_plant`).
     """
+    check_positive("delay", delay, unit="s", allow_zero=True)
     g = check_plant(plant)
     num = tuple(float(c) for c in np.atleast_1d(np.squeeze(g.num[0][0])))
     den = tuple(float(c) for c in np.atleast_1d(np.squeeze(g.den[0][0])))
     return _spec_pi_cached(num, den, float(rise_time), float(settling_time),
-                           float(overshoot_percent), float(sample_time), method)
+                           float(overshoot_percent), float(sample_time), method, float(delay))
 
 
 @functools.lru_cache(maxsize=32)
 def _spec_pi_cached(num, den, rise_time, settling_time, overshoot_percent, sample_time,
-                    method) -> PIDesign:
+                    method, delay=0.0) -> PIDesign:
     # the search is deterministic and PIDesign is frozen: the same request returns the same
     # design without searching again
     g = ct.tf(list(num), list(den))
@@ -340,7 +354,8 @@ def _spec_pi_cached(num, den, rise_time, settling_time, overshoot_percent, sampl
 
     def figures(z):
         return _closed_loop_step(g, float(np.exp(z[0])), float(np.exp(z[1])),
-                                 sample_time=sample_time, method=method, horizon=horizon)
+                                 sample_time=sample_time, method=method, horizon=horizon,
+                                 delay=delay)
 
     def cost(z):
         info = figures(z)

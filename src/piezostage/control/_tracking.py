@@ -23,10 +23,12 @@ import numpy as np
 from .._errors import DataFileError, ParameterError
 from .._validate import check_choice, check_positive, check_range
 from ..hysteresis import BoucWenParameters, bouc_wen_response, exercised_state, invert_bouc_wen
+from ..identification import BoucWenModel
 from ..metrics import max_abs_error, rms_error, steady_state_error, vaf
 from ..signals import Signal, sine, staircase
 from ..stage import VirtualStage
 from ._discrete import Notch, closed_loop, discretize_pi
+from ._identified import design_models
 from ._loop import LoopSettings, SeriesInverse, run_closed_loop
 from ._pi import PIDesign, check_plant, spec_pi
 from ._shaper import SHAPERS, InputShaper, input_shaper, lightly_damped_pair
@@ -34,8 +36,11 @@ from ._zpetc import ZPETC, zpetc
 
 __all__ = [
     "CONTROLLERS",
+    "DESIGN_SOURCES",
     "FEEDFORWARD_STRUCTURES",
     "SHAPER_CHOICES",
+    "TRUTH_HYSTERESIS_SOURCE",
+    "TRUTH_PLANT_SOURCE",
     "TrackingDesign",
     "TrackingMetrics",
     "TrackingResult",
@@ -49,6 +54,11 @@ __all__ = [
 ]
 
 CONTROLLERS = ("pi", "pi+ff", "pi+zpetc", "pi+ff+zpetc")
+DESIGN_SOURCES = ("identified", "truth")
+TRUTH_PLANT_SOURCE = ("the twin's true parameters (design_from='truth'): virtual stage nominal "
+                      "model, Eq. 3.1 shape, 153 um/150 V")
+TRUTH_HYSTERESIS_SOURCE = ("the twin's true parameters (design_from='truth'): the virtual "
+                           "stage's own Bouc-Wen operator and play")
 FEEDFORWARD_STRUCTURES = ("series", "parallel")
 SHAPER_CHOICES = ("auto", *SHAPERS)
 _AUTO_SHAPER_DAMPING = 0.3  # "auto" shapes for a pole pair less damped than this
@@ -302,6 +312,12 @@ class TrackingDesign:
     resonance_frequency : float or None
         The design plant's least damped resonance, Hz (None: no complex pole pair); where
         the tracking metrics measure ringing.
+    design_from : str
+        Where the models came from, in short: ``"identified"`` (on the virtual stage),
+        ``"truth"`` (the twin's own parameters), ``"user models"`` (both given), or a mix
+        (``"plant: user model, hysteresis: identified"``).
+    plant_delay : float
+        Pure delay of the design plant, s (in the PI design, closed loops and ZPETC).
     """
 
     plant: ct.TransferFunction
@@ -319,10 +335,14 @@ class TrackingDesign:
     shaper: InputShaper | None = None
     feedforward_structure: str = "series"
     resonance_frequency: float | None = None
+    design_from: str = "user models"
+    plant_delay: float = 0.0
 
     def info(self) -> dict:
         """JSON-able summary (SI)."""
         return {
+            "design_from": self.design_from,
+            "plant_delay": self.plant_delay,
             "kp": self.pi.kp, "ki": self.pi.ki, "pi_method": self.pi.method,
             "discretisation": self.settings.pi.method, "anti_windup": self.settings.anti_windup,
             "notch_frequencies": [n.frequency for n in self.settings.notches],
@@ -354,15 +374,23 @@ def design_tracking(
     hysteresis_play: float | None = None,
     feedforward_structure: str = "series",
     shaper: str = "auto",
+    design_from: str = "identified",
+    design_seed: int = 0,
+    cache: bool | str | Path | None = None,
+    hysteresis_rest_state: float | None = None,
+    plant_delay: float | None = None,
 ) -> TrackingDesign:
     """Design the controllers for tracking on ``stage``.
 
     Parameters
     ----------
     stage : VirtualStage, optional
-        Default ``VirtualStage()``; gives Ts and the amplifier range.
+        Default ``VirtualStage()``; gives Ts and the amplifier range, and is what the
+        identification experiments run on.
     plant : control.TransferFunction, optional
-        Design model; default ``stage.nominal_model`` (Eq. 3.1's shape, 153 um / 150 V).
+        Design model u [V] -> x [m]. Default (``design_from="identified"``): the 3rd-order fit of
+        the chirp experiment on ``stage`` (:func:`design_models`); with ``design_from="truth"``
+        the twin's own ``stage.nominal_model`` (Eq. 3.1's shape, 153 um / 150 V).
     pi : PIDesign, optional
         Default :func:`spec_pi` of the plant with the thesis's 0.04 s, 0.08 s, 20 %.
     method : {"tustin", "zoh"}
@@ -371,13 +399,16 @@ def design_tracking(
     notches : tuple of Notch
     zero_radius, minus_one_margin : float
         ZPETC's rule for unacceptable zeros (:func:`zpetc`).
-    hysteresis : BoucWenParameters, optional
-        Feedforward model; default the twin's own parameters ``stage.hysteresis``.
+    hysteresis : BoucWenParameters or BoucWenModel, optional
+        Feedforward model (a :class:`~piezostage.identification.BoucWenModel` with its rest
+        state, ``rest_state`` / ``state_at``). Default (``design_from="identified"``): the Bouc-Wen model the GA
+        identifies on the triangle test on ``stage`` (:func:`design_models`), with its rest
+        state; with ``design_from="truth"`` the twin's own parameters ``stage.hysteresis``.
     hysteresis_source : str, optional
         Where ``hysteresis`` came from (reported).
     hysteresis_play : float, optional
         Play half-width of the feedforward model, V; default the twin's ``bw_play`` with the
-        twin's own parameters, 0 (the plain operator of Eq. 3.3) with given ``hysteresis``.
+        twin's own parameters, 0 (the plain operator of Eq. 3.3) otherwise.
     feedforward_structure : {"series", "parallel"}
         Where the Bouc-Wen inverse sits (see :class:`TrackingDesign`).
     shaper : {"auto", "none", "zv", "zvd"}
@@ -386,36 +417,80 @@ def design_tracking(
         PI+FF, PI+ZPETC and PI+FF+ZPETC (not PI alone); ``"auto"``: ZVD if that pair's
         damping is below 0.3, else none. A sharp corner asks an inverse (ZPETC, the
         feedforward) for an unbounded voltage; see ``docs/control.md``.
+    design_from : {"identified", "truth"}
+        Where the models that are not given come from: ``"identified"`` (default), identified
+        on ``stage`` as a user would on hardware; ``"truth"``, the twin's own parameters (an
+        oracle no user has: only to study the twin itself). Reported in
+        :meth:`TrackingDesign.info`.
+    design_seed : int
+        Seed of the identification experiments (noise and GA).
+    cache : bool or path, optional
+        Cache of the identified models (:func:`design_models`): None/True the default
+        directory, False none, a path that directory.
+    hysteresis_rest_state : float, optional
+        Bouc-Wen state h of the feedforward model with the stage at rest at ``voltage_min``, m.
+        Default: the identified model's own, or (given ``hysteresis``, or the truth) the state
+        of the exercised stage (:func:`~piezostage.hysteresis.exercised_state`).
+    plant_delay : float, optional
+        Pure delay of the plant beyond the ZOH, s, used by the discrete plant of the PI
+        design, the closed loops and the ZPETC filters (whose preview grows by the whole
+        samples of delay). Default: the plant's ``delay`` attribute (an identified model
+        file's, :func:`~piezostage.identification.load_model`), else 0.
     """
     check_choice("shaper", shaper, SHAPER_CHOICES)
+    check_choice("design_from", design_from, DESIGN_SOURCES)
+    plant_given, hysteresis_given = plant is not None, hysteresis is not None
     check_choice("feedforward_structure", feedforward_structure, FEEDFORWARD_STRUCTURES)
     stage = stage if stage is not None else VirtualStage()
     p = stage.params
-    if plant is None:
+    identified = None
+    if design_from == "identified" and (plant is None or hysteresis is None):
+        identified = design_models(stage, seed=design_seed, plant=plant is None,
+                                   hysteresis=hysteresis is None, cache=cache)
+    if plant is None and identified is not None:
+        plant, plant_source = identified.plant, identified.plant_source
+    elif plant is None:
         plant = stage.nominal_model
-        plant_source = plant_source or "virtual stage nominal model (Eq. 3.1 shape, 153 um/150 V)"
+        plant_source = plant_source or TRUTH_PLANT_SOURCE
+    if plant_delay is None:
+        plant_delay = float(getattr(plant, "delay", 0.0) or 0.0)
+    delay = check_positive("plant_delay", plant_delay, unit="s", allow_zero=True)
     plant = check_plant(plant)
     if pi is None:
-        pi = spec_pi(plant, sample_time=p.sample_time, method=method)
+        pi = spec_pi(plant, sample_time=p.sample_time, method=method, delay=delay)
     dpi = discretize_pi(pi.kp, pi.ki, sample_time=p.sample_time, method=method)
     settings = LoopSettings(pi=dpi, anti_windup=anti_windup, notches=tuple(notches),
                             u_min=p.voltage_min, u_max=p.voltage_max)
     k0 = float(np.real(ct.dcgain(plant)))
-    num, den = closed_loop(plant, dpi, notches=settings.notches)
+    num, den = closed_loop(plant, dpi, notches=settings.notches, delay=delay)
     z_pi = zpetc(num, den, sample_time=p.sample_time, zero_radius=zero_radius,
                  minus_one_margin=minus_one_margin)
-    num, den = closed_loop(plant, dpi, notches=settings.notches, feedforward_gain=k0)
+    num, den = closed_loop(plant, dpi, notches=settings.notches, feedforward_gain=k0,
+                           delay=delay)
     z_ff = zpetc(num, den, sample_time=p.sample_time, zero_radius=zero_radius,
                  minus_one_margin=minus_one_margin)
-    if hysteresis is None:
+    if hysteresis is None and identified is not None:
+        hysteresis, hysteresis_source = identified.hysteresis, identified.hysteresis_source
+    if isinstance(hysteresis, BoucWenModel):  # a model (file) carries its rest state
+        if hysteresis_rest_state is None:
+            hysteresis_rest_state = _model_rest_state(hysteresis, p.voltage_min)
+        hysteresis_source = hysteresis_source or hysteresis.source or "user model"
+        hysteresis = hysteresis.hysteresis
+    elif hysteresis is None:
         hysteresis = stage.hysteresis
-        hysteresis_source = "virtual stage's own Bouc-Wen parameters (VirtualStage.hysteresis)"
+        hysteresis_source = TRUTH_HYSTERESIS_SOURCE
         if hysteresis_play is None:
             hysteresis_play = p.bw_play
     play = 0.0 if hysteresis_play is None else check_range(
         "hysteresis_play", hysteresis_play, 0.0, 0.1 * (p.voltage_max - p.voltage_min), unit="V")
-    # the stage is at rest after being exercised (its sensor zeroed there): so is the model
-    h0 = exercised_state(hysteresis, u_min=p.voltage_min, u_max=p.voltage_max, play=play)
+    if hysteresis_rest_state is None:
+        # the stage is at rest after being exercised (its sensor zeroed there): so is the model
+        h0 = exercised_state(hysteresis, u_min=p.voltage_min, u_max=p.voltage_max, play=play)
+    else:
+        h0 = float(hysteresis_rest_state)
+        if not np.isfinite(h0):
+            raise ParameterError("hysteresis_rest_state", hysteresis_rest_state,
+                                 "a finite state h", unit="m")
     ramp = np.linspace(p.voltage_min, p.voltage_max, 2001)
     xh, _ = bouc_wen_response(ramp, hysteresis, h0=h0, u0=p.voltage_min, play=play)
     ff_scale = float((xh[-1] - xh[0]) / (k0 * (p.voltage_max - p.voltage_min)))
@@ -436,35 +511,42 @@ def design_tracking(
                           feedforward_scale=ff_scale, hysteresis_rest_state=h0,
                           hysteresis_play=play, shaper=shp,
                           feedforward_structure=feedforward_structure,
-                          resonance_frequency=None if pair is None else pair[0] / (2 * np.pi))
+                          resonance_frequency=None if pair is None else pair[0] / (2 * np.pi),
+                          design_from=_design_label(design_from, plant_given, hysteresis_given),
+                          plant_delay=delay)
 
 
-def identified_hysteresis(stage: VirtualStage, *, seed: int = 0) -> tuple[BoucWenParameters, str]:
+def _model_rest_state(model, u0: float) -> float:
+    """State h of an identified Bouc-Wen model with the actuator at rest at ``u0``, m."""
+    state_at = getattr(model, "state_at", None)
+    return float(state_at(u0)) if callable(state_at) else float(model.rest_state)
+
+
+def _design_label(design_from: str, plant_given: bool, hysteresis_given: bool) -> str:
+    if plant_given and hysteresis_given:
+        return "user models"
+    if not plant_given and not hysteresis_given:
+        return design_from
+    return (f"plant: {'user model' if plant_given else design_from}, "
+            f"hysteresis: {'user model' if hysteresis_given else design_from}")
+
+
+def identified_hysteresis(stage: VirtualStage, *, seed: int = 0,
+                          cache: bool | str | Path | None = None,
+                          ) -> tuple[BoucWenParameters, str]:
     """Bouc-Wen parameters identified on the stage itself, as a user would on hardware.
 
-    Runs the triangle test of Fig. 3.10 (0-150 V, 2 cycles in 4 s) open loop on ``stage``
-    with noise ``seed`` and identifies Eq. (3.2)-(3.3) with
+    The triangle test of Fig. 3.10 (0-150 V, 2 cycles in 4 s) open loop on ``stage`` and
     :func:`piezostage.identification.identify_bouc_wen` (GA seeded with ``seed``, Table 3.1's
-    structure). Takes about 6 s.
+    structure): :func:`design_models` (cached on disk).
 
     Returns
     -------
     (BoucWenParameters, str)
         The operator's parameters and a description for ``hysteresis_source``.
     """
-    from ..data import Record
-    from ..identification import identify_bouc_wen
-    from ..signals import triangle
-
-    p = stage.params
-    half = 0.5 * (p.voltage_max - p.voltage_min)
-    sig = triangle(amplitude=half, offset=p.voltage_min + half, duration=4.0, cycles=2,
-                   sample_time=p.sample_time)
-    resp = stage.simulate(sig.values, seed=seed)
-    ident = identify_bouc_wen(Record(t=resp.t, u=resp.u, y=resp.y), seed=seed)
-    source = (f"identified on the virtual stage (triangle test 0-150 V, 2 cycles in 4 s, "
-              f"identify_bouc_wen GA seed {seed}, VAF {ident.vaf_percent:.2f} %)")
-    return ident.model.hysteresis, source
+    m = design_models(stage, seed=seed, plant=False, cache=cache)
+    return m.hysteresis.hysteresis, m.hysteresis_source
 
 
 @dataclass(frozen=True)

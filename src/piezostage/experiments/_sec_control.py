@@ -4,6 +4,8 @@ on the identified model, and tracking with the four architectures on the stairca
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from ._reproduce import Context, Section, comparison
@@ -23,10 +25,12 @@ def _design(ctx: Context, *, literal: bool = False):
         fit = ctx.store["plant_fit"]
         bw = ctx.store["bouc_wen"]
         extra = {"shaper": "none", "feedforward_structure": "parallel"} if literal else {}
-        ctx.store[key] = design_tracking(
-            ctx.stage, plant=fit.model, plant_source=f"identified {fit.order}rd-order fit",
-            hysteresis=bw.hysteresis, hysteresis_source="identified (GA on the triangle test)",
-            **extra)
+        design = design_tracking(
+            ctx.stage, plant=fit.model, plant_source=ctx.store["plant_source"],
+            hysteresis=bw, hysteresis_source=ctx.store["bouc_wen_source"], **extra)
+        # the models are this report's own identification experiments on the twin (the ones
+        # design_models runs for the commands' default), not user files
+        ctx.store[key] = dataclasses.replace(design, design_from="identified")
     return ctx.store[key]
 
 

@@ -27,17 +27,19 @@ def _modes(model) -> tuple[np.ndarray, np.ndarray]:
 
 
 def identification_section(ctx: Context) -> Section:
-    from ..identification import estimate_frf, fit_orders, select_order, validate_model
+    from ..control import identify_plant_on_stage
+    from ..identification import select_order, validate_model
     from ..plotting import plot_bode, plot_validation
 
-    duration = 30.0 if ctx.quick else 300.0
-    chirp = _record(ctx.stage, signals.log_chirp(duration=duration), ctx.seed)
-    frf = estimate_frf(chirp, method="fft", f_min=1.0, f_max=150.0)
-    fits = fit_orders(frf, (2, 3, 4))
+    # the experiment the default controller design runs (piezostage.control.design_models)
+    ident = identify_plant_on_stage(ctx.stage, seed=ctx.seed, quick=ctx.quick)
+    duration = ident.record.t[-1] + ident.record.sample_time
+    frf, fits = ident.frf, list(ident.fits)
     order = select_order(fits)
     chosen = next(f for f in fits if f.order == order)
-    third = next(f for f in fits if f.order == 3)
+    third = ident.fit
     ctx.store["plant_fit"] = third
+    ctx.store["plant_source"] = ident.source
     step = _record(ctx.stage, signals.step(amplitude=120.0, step_time=0.1, duration=1.0),
                    ctx.seed + 10)
     val = validate_model(third.model, step)
@@ -88,14 +90,17 @@ def identification_section(ctx: Context) -> Section:
 
 
 def hysteresis_section(ctx: Context) -> Section:
-    from ..identification import compare_feedforward, identify_bouc_wen, simulate_bouc_wen_model
+    from ..control import identify_hysteresis_on_stage
+    from ..identification import compare_feedforward, simulate_bouc_wen_model
     from ..plotting import plot_bouc_wen_identification, plot_feedforward
 
     pop, gens = (60, 10) if ctx.quick else (200, 20)
-    tri = _record(ctx.stage, signals.triangle(duration=4.0, cycles=2), ctx.seed + 20)
-    ident = identify_bouc_wen(tri, population=pop, generations=gens, seed=ctx.seed)
+    # the experiment the default controller design runs (piezostage.control.design_models)
+    hid = identify_hysteresis_on_stage(ctx.stage, seed=ctx.seed, quick=ctx.quick)
+    tri, ident = hid.record, hid.identification
     model = ident.model
     ctx.store["bouc_wen"] = model
+    ctx.store["bouc_wen_source"] = hid.source
     held = _record(ctx.stage, signals.triangle(amplitude=50.0, offset=60.0, duration=4.0,
                                                cycles=2), ctx.seed + 21)
     y_held = simulate_bouc_wen_model(model, held.u, sample_time=held.sample_time)

@@ -1,0 +1,298 @@
+"""Design models identified on the virtual stage, as a user would identify them on hardware.
+
+The controllers of :func:`~piezostage.control.design_tracking` are, by default, designed from
+models identified on the stage, never from the twin's own parameters (the twin is a test bench:
+no user has its true parameters). The two experiments are the thesis's:
+
+- :func:`identify_plant_on_stage`: a log chirp 1 to 150 Hz (thesis 3.2, 300 s), its full-point
+  FFT FRF and weighted transfer-function fits of order 2, 3 and 4; the 3rd-order fit (Eq. 3.1's
+  structure) is the design plant.
+- :func:`identify_hysteresis_on_stage`: the 0-150-0 V triangle test of Fig. 3.10 (2 cycles in
+  4 s) and the Bouc-Wen GA of thesis 3.4 (Table 3.1's structure, population 200 x 20
+  generations).
+
+``piezostage reproduce`` runs the same two functions (one implementation). The models are
+cached on disk (:func:`design_models`), keyed by the seed, a hash of the stage parameters, the
+experiment's settings and the package version, so repeated commands stay fast: the cache
+directory is ``$PIEZOSTAGE_CACHE_DIR``, else ``$XDG_CACHE_HOME/piezostage``, else
+``~/.cache/piezostage``; ``PIEZOSTAGE_CACHE_DIR=off`` (or ``cache=False``) disables it. Each
+entry is a model file (:func:`~piezostage.identification.save_model`), written atomically.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import control as ct
+
+from .. import __version__
+from .._errors import DataFileError, ParameterError
+from ..stage import VirtualStage
+
+__all__ = [
+    "CACHE_ENV",
+    "DesignModels",
+    "HysteresisIdentification",
+    "PlantIdentification",
+    "cache_directory",
+    "design_models",
+    "identify_hysteresis_on_stage",
+    "identify_plant_on_stage",
+]
+
+CACHE_ENV = "PIEZOSTAGE_CACHE_DIR"
+_OFF = ("", "0", "off", "none", "false", "no")
+_PLANT_ORDER = 3  # Eq. (3.1)'s structure: three poles, two zeros
+# bump when an experiment changes in a way its settings below do not capture
+_EXPERIMENT_REVISION = 1
+
+
+def _plant_settings(quick: bool) -> dict[str, Any]:
+    return {"experiment": "log chirp -> FFT FRF -> transfer-function fits",
+            "duration": 30.0 if quick else 300.0, "f_min": 1.0, "f_max": 150.0,
+            "orders": [2, 3, 4], "design_order": _PLANT_ORDER, "seed_offset": 0}
+
+
+def _hysteresis_settings(quick: bool) -> dict[str, Any]:
+    pop, gens = (60, 10) if quick else (200, 20)
+    return {"experiment": "triangle 0-150-0 V -> Bouc-Wen GA", "duration": 4.0, "cycles": 2,
+            "population": pop, "generations": gens, "seed_offset": 20}
+
+
+@dataclass(frozen=True)
+class PlantIdentification:
+    """The chirp experiment and its fits.
+
+    Attributes
+    ----------
+    record : Record
+        The chirp (u [V], y [m]).
+    frf : FrequencyResponse
+    fits : tuple of TransferFunctionFit
+        Orders 2, 3, 4.
+    fit : TransferFunctionFit
+        The design fit (3rd order).
+    source : str
+        Description for ``plant_source``.
+    """
+
+    record: Any
+    frf: Any
+    fits: tuple
+    fit: Any
+    source: str
+
+
+@dataclass(frozen=True)
+class HysteresisIdentification:
+    """The triangle experiment and its Bouc-Wen identification.
+
+    Attributes
+    ----------
+    record : Record
+        The triangle test (u [V], y [m]).
+    identification : BoucWenIdentification
+    source : str
+        Description for ``hysteresis_source``.
+    """
+
+    record: Any
+    identification: Any
+    source: str
+
+
+def _record(stage: VirtualStage, values, seed: int, name: str):
+    from ..data import Record
+
+    r = stage.simulate(values, seed=seed)
+    return Record(t=r.t, u=r.u, y=r.y, meta={"signal": name, "seed": seed})
+
+
+def _plant_source(s: dict, seed: int, fit_percent: float) -> str:
+    return (f"identified on the virtual stage: log chirp {s['f_min']:g}-{s['f_max']:g} Hz over "
+            f"{s['duration']:g} s (noise seed {seed}), FFT FRF, {s['design_order']}rd-order "
+            f"fit ({fit_percent:.1f} %)")
+
+
+def _hysteresis_source(s: dict, seed: int, vaf_percent: float) -> str:
+    return (f"identified on the virtual stage: triangle 0-150-0 V, {s['cycles']} cycles in "
+            f"{s['duration']:g} s (noise seed {seed + s['seed_offset']}), Bouc-Wen GA "
+            f"{s['population']} x {s['generations']} seed {seed} (VAF {vaf_percent:.2f} %)")
+
+
+def identify_plant_on_stage(stage: VirtualStage, *, seed: int = 0,
+                            quick: bool = False) -> PlantIdentification:
+    """Run the chirp experiment of thesis 3.2 on ``stage`` and fit orders 2, 3 and 4.
+
+    Parameters
+    ----------
+    stage : VirtualStage
+    seed : int
+        Noise seed of the chirp record.
+    quick : bool
+        A 30 s chirp instead of 300 s.
+    """
+    from .. import signals
+    from ..identification import estimate_frf, fit_orders
+
+    s = _plant_settings(quick)
+    rec = _record(stage, signals.log_chirp(f0=s["f_min"], f1=s["f_max"],
+                                           duration=s["duration"]).values, seed, "log_chirp")
+    frf = estimate_frf(rec, method="fft", f_min=s["f_min"], f_max=s["f_max"])
+    fits = tuple(fit_orders(frf, tuple(s["orders"])))
+    fit = next(f for f in fits if f.order == s["design_order"])
+    return PlantIdentification(record=rec, frf=frf, fits=fits, fit=fit,
+                               source=_plant_source(s, seed, fit.fit_percent))
+
+
+def identify_hysteresis_on_stage(stage: VirtualStage, *, seed: int = 0,
+                                 quick: bool = False) -> HysteresisIdentification:
+    """Run the triangle test of Fig. 3.10 on ``stage`` and identify Eq. (3.2)-(3.3) by GA.
+
+    Parameters
+    ----------
+    stage : VirtualStage
+    seed : int
+        Seed of the GA; the record's noise seed is ``seed + 20``.
+    quick : bool
+        A 60 x 10 GA instead of 200 x 20.
+    """
+    from .. import signals
+    from ..identification import identify_bouc_wen
+
+    s = _hysteresis_settings(quick)
+    p = stage.params
+    half = 0.5 * (p.voltage_max - p.voltage_min)
+    sig = signals.triangle(amplitude=half, offset=p.voltage_min + half, duration=s["duration"],
+                           cycles=s["cycles"], sample_time=p.sample_time)
+    rec = _record(stage, sig.values, seed + s["seed_offset"], "triangle")
+    ident = identify_bouc_wen(rec, population=s["population"], generations=s["generations"],
+                              seed=seed)
+    return HysteresisIdentification(record=rec, identification=ident,
+                                    source=_hysteresis_source(s, seed, ident.vaf_percent))
+
+
+@dataclass(frozen=True)
+class DesignModels:
+    """Identified design models and where they came from.
+
+    Attributes
+    ----------
+    plant : control.TransferFunction or None
+        u [V] -> y [m].
+    plant_source : str
+    hysteresis : BoucWenModel or None
+    hysteresis_source : str
+    cache_files : tuple of str
+        The cache entries read or written (empty when the cache is off).
+    """
+
+    plant: ct.TransferFunction | None
+    plant_source: str
+    hysteresis: Any
+    hysteresis_source: str
+    cache_files: tuple[str, ...] = ()
+
+
+def cache_directory(cache: bool | str | os.PathLike[str] | None = None) -> Path | None:
+    """The cache directory: ``cache`` if a path, None if ``cache`` is False or
+    ``$PIEZOSTAGE_CACHE_DIR`` says off, else ``$PIEZOSTAGE_CACHE_DIR``,
+    ``$XDG_CACHE_HOME/piezostage`` or ``~/.cache/piezostage``."""
+    if cache is False:
+        return None
+    if cache not in (None, True):
+        return Path(cache)
+    env = os.environ.get(CACHE_ENV)
+    if env is not None:
+        return None if env.strip().lower() in _OFF else Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    base = Path(xdg) if xdg else Path.home() / ".cache"
+    return base / "piezostage"
+
+
+def _key(kind: str, stage: VirtualStage, seed: int, settings: dict) -> str:
+    doc = {"kind": kind, "seed": int(seed), "version": __version__,
+           "revision": _EXPERIMENT_REVISION, "settings": settings,
+           "stage": dataclasses.asdict(stage.params)}
+    digest = hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:20]
+    return f"{kind}-seed{int(seed)}-{digest}"
+
+
+def _cached(path: Path | None, kind: type):
+    """The model in ``path`` if it is a readable model file of ``kind``, else None (a corrupt
+    or foreign entry is recomputed and overwritten)."""
+    from ..identification import load_model
+
+    if path is None or not path.is_file():
+        return None
+    try:
+        m = load_model(path)
+    except DataFileError:
+        return None
+    return m if isinstance(m, kind) else None
+
+
+def design_models(stage: VirtualStage | None = None, *, seed: int = 0, plant: bool = True,
+                  hysteresis: bool = True, quick: bool = False,
+                  cache: bool | str | os.PathLike[str] | None = None) -> DesignModels:
+    """Identified design models of ``stage``: the 3rd-order plant of the chirp experiment and
+    the Bouc-Wen model of the triangle test, from the cache or identified now.
+
+    Parameters
+    ----------
+    stage : VirtualStage, optional
+        Default ``VirtualStage()``.
+    seed : int
+        Seed of the experiments (noise and GA); part of the cache key.
+    plant, hysteresis : bool
+        Which models to give (the other field is None).
+    quick : bool
+        Shorter experiments (a separate cache entry).
+    cache : bool or path, optional
+        None/True: :func:`cache_directory`; False: no cache; a path: that directory.
+
+    Returns
+    -------
+    DesignModels
+    """
+    from ..identification import BoucWenModel, save_model
+
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError("seed", seed, "an integer >= 0")
+    stage = stage if stage is not None else VirtualStage()
+    folder = cache_directory(cache)
+    files: list[str] = []
+    tf = bw = None
+    tf_source = bw_source = ""
+    if plant:
+        s = _plant_settings(quick)
+        path = None if folder is None else folder / f"{_key('plant', stage, seed, s)}.json"
+        tf = _cached(path, ct.TransferFunction)
+        if tf is None:
+            ident = identify_plant_on_stage(stage, seed=seed, quick=quick)
+            tf = ident.fit.model
+            if path is not None:
+                save_model(path, tf, fit_percent=ident.fit.fit_percent, source=ident.source)
+        tf_source = _plant_source(s, seed, tf.fit_percent)
+        if path is not None:
+            files.append(str(path))
+    if hysteresis:
+        s = _hysteresis_settings(quick)
+        path = None if folder is None else folder / f"{_key('hysteresis', stage, seed, s)}.json"
+        bw = _cached(path, BoucWenModel)
+        if bw is None:
+            ident = identify_hysteresis_on_stage(stage, seed=seed, quick=quick)
+            bw = ident.identification.model.replace(source=ident.source)
+            if path is not None:
+                save_model(path, bw)
+        bw_source = _hysteresis_source(s, seed, bw.vaf_percent)
+        if path is not None:
+            files.append(str(path))
+    return DesignModels(plant=tf, plant_source=tf_source, hysteresis=bw,
+                        hysteresis_source=bw_source, cache_files=tuple(files))
