@@ -12,7 +12,8 @@ that is not the thesis's:
   sums that give the VAF-optimal d = cov(y, s) / var(s) in closed form; the GA then searches
   only the thesis's three shape parameters, and no individual is stored sample by sample.
   (For n != 1 the GA's beta, gamma are those of w = h / d, converted back at the end.)
-- a Nelder-Mead refinement from the GA's best (optional, default on).
+- a refinement from the GA's best (optional, default on): bounded quasi-Newton with a
+  batched central-difference gradient, then a short Nelder-Mead.
 
 The whole population is simulated at once (``numba.prange`` over individuals).
 """
@@ -95,10 +96,118 @@ def _projection_sums(u, yc, P, n_exp, ab, u0, lo, hi, mode, du_max, out):
         out[j, 2] = sy
 
 
+_LANES = 16  # individuals advanced together per thread (independent chains: SIMD, no latency)
+
+
+@numba.njit(cache=True, error_model="numpy", parallel=True, fastmath=True)
+def _projection_sums_lanes(u, yc, P, ab, u0, lo, hi, mode, du_max, out):
+    """:func:`_projection_sums` for n = 1, ``_LANES`` individuals at a time.
+
+    The input, and so each sample's increment, its sign and its number of Heun sub-steps, is
+    the same for every individual; only the states differ. Advancing a block of individuals
+    sample by sample turns the inner loop into independent, branch-free arithmetic the compiler
+    vectorises, instead of one latency-bound chain per individual.
+    """
+    M = P.shape[0]
+    N = u.shape[0]
+    L = _LANES
+    nb = (M + L - 1) // L
+    a0, a1, a2, a3, a4, a5 = ab[0], ab[1], ab[2], ab[3], ab[4], ab[5]
+    for b in numba.prange(nb):
+        al = np.empty(L)
+        be = np.empty(L)
+        ga = np.empty(L)
+        h = np.empty(L)
+        x0 = np.empty(L)
+        x1 = np.zeros(L)
+        s1 = np.zeros(L)
+        s2 = np.zeros(L)
+        sy = np.zeros(L)
+        for i in range(L):
+            j = min(b * L + i, M - 1)  # the last block is padded with the last row
+            al[i], be[i], ga[i] = P[j, 0], P[j, 1], P[j, 2]
+            h[i] = _initial_h(mode, P[j], al[i], be[i], ga[i], 1.0, u0, lo, hi, du_max)
+            x0[i] = u0 - h[i]
+        prev = u0
+        for k in range(N):
+            uk = u[k]
+            yk = yc[k]
+            du = uk - prev
+            prev = uk
+            sg = 1.0 if du > 0.0 else -1.0
+            m = 1 if abs(du) <= du_max else int(math.ceil(abs(du) / du_max))
+            st = du / m
+            if m == 1:
+                for i in range(L):
+                    xi = x0[i]
+                    s1[i] += xi
+                    s2[i] += xi * xi
+                    sy[i] += xi * yk
+                    hh = h[i]
+                    k1 = al[i] - be[i] * sg * hh - ga[i] * abs(hh)
+                    hp = hh + st * k1
+                    k2 = al[i] - be[i] * sg * hp - ga[i] * abs(hp)
+                    hh = hh + 0.5 * st * (k1 + k2)
+                    h[i] = hh
+                    v = uk - hh
+                    x0[i] = a0 * xi + a1 * x1[i] + a4 * v
+                    x1[i] = a2 * xi + a3 * x1[i] + a5 * v
+            else:
+                for i in range(L):
+                    xi = x0[i]
+                    s1[i] += xi
+                    s2[i] += xi * xi
+                    sy[i] += xi * yk
+                    hh = h[i]
+                    for _ in range(m):
+                        k1 = al[i] - be[i] * sg * hh - ga[i] * abs(hh)
+                        hp = hh + st * k1
+                        k2 = al[i] - be[i] * sg * hp - ga[i] * abs(hp)
+                        hh = hh + 0.5 * st * (k1 + k2)
+                    h[i] = hh
+                    v = uk - hh
+                    x0[i] = a0 * xi + a1 * x1[i] + a4 * v
+                    x1[i] = a2 * xi + a3 * x1[i] + a5 * v
+        for i in range(L):
+            j = b * L + i
+            if j < M:
+                out[j, 0] = s1[i]
+                out[j, 1] = s2[i]
+                out[j, 2] = sy[i]
+
+
+def _refine(obj, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Polish the GA's best inside the bounds: bounded quasi-Newton (L-BFGS-B) with a central
+    difference gradient whose 2 n + 1 points are simulated as one batch (in parallel), then
+    Nelder-Mead from there for a few steps in case the gradient stalled on a kink; the GA's
+    best is kept if neither improves on it."""
+    step = 1e-6 * (hi - lo)
+    eye = np.eye(x0.size)
+
+    def fun(x):
+        X = np.vstack([x, x + step * eye, x - step * eye])
+        f = obj(X)
+        g = (f[1:1 + x.size] - f[1 + x.size:]) / (2.0 * step)
+        if not np.all(np.isfinite(g)) or np.any(f >= _PENALTY):
+            g = np.where(np.isfinite(g), g, 0.0)
+        return float(f[0]), g
+
+    f0 = float(obj(x0)[0])
+    sol = scipy.optimize.minimize(fun, x0, jac=True, method="L-BFGS-B",
+                                  bounds=list(zip(lo, hi, strict=True)),
+                                  options={"maxiter": 40, "ftol": 1e-12, "gtol": 1e-9})
+    best, fb = (np.asarray(sol.x, dtype=float), float(sol.fun)) if sol.fun <= f0 else (x0, f0)
+    nm = scipy.optimize.minimize(lambda x: float(obj(x)[0]), best, method="Nelder-Mead",
+                                 bounds=list(zip(lo, hi, strict=True)),
+                                 options={"xatol": 1e-7, "fatol": 1e-9, "maxiter": 25})
+    return np.asarray(nm.x, dtype=float) if nm.fun < fb else best
+
+
 class _Objective:
     """100 - VAF for rows of (alpha, beta, gamma), with d (and the offset) projected out."""
 
-    def __init__(self, u, y, n, ab, fixed_d, mode):
+    def __init__(self, u, y, n, ab, fixed_d, mode, lanes=True):
+        self.lanes = bool(lanes)
         self.mode = int(mode)
         self.u = u
         self.y = y
@@ -114,8 +223,12 @@ class _Objective:
     def stats(self, X):
         X = np.ascontiguousarray(np.atleast_2d(X), dtype=np.float64)
         out = np.empty((X.shape[0], 3))
-        _projection_sums(self.u, self.yc, X, self.n, self.ab, float(self.u[0]),
-                         float(self.u.min()), float(self.u.max()), self.mode, _DU_MAX, out)
+        args = (float(self.u[0]), float(self.u.min()), float(self.u.max()), self.mode, _DU_MAX,
+                out)
+        if self.n == 1.0 and self.lanes and X.shape[0] > 1:
+            _projection_sums_lanes(self.u, self.yc, X, self.ab, *args)
+        else:
+            _projection_sums(self.u, self.yc, X, self.n, self.ab, *args)
         self.evaluations += X.shape[0]
         with np.errstate(all="ignore"):
             mean_s = out[:, 0] / self.N
@@ -282,7 +395,8 @@ def identify_bouc_wen(
     seed : int
         Seeds the GA: same seed, same parameters.
     refine : bool
-        Polish the GA's best with Nelder-Mead inside the bounds.
+        Polish the GA's best inside the bounds (L-BFGS-B with a batched gradient, then a
+        short Nelder-Mead).
     initial_state : {"fit", "exercised", "virgin"}
         State of the actuator at the first sample: ``"fit"`` (default) estimates it with the
         parameters, as a fourth GA variable ``c`` in [-1, 1] with ``h0 = c h_sat`` (any state a
@@ -362,11 +476,7 @@ def identify_bouc_wen(
     ga_best = np.asarray(res.X, dtype=float).ravel()
     best = ga_best
     if refine:
-        sol = scipy.optimize.minimize(lambda x: float(obj(x)[0]), ga_best, method="Nelder-Mead",
-                                      bounds=list(zip(lo, hi, strict=True)),
-                                      options={"xatol": 1e-7, "fatol": 1e-9, "maxiter": 2000})
-        if sol.fun <= float(obj(ga_best)[0]):
-            best = np.asarray(sol.x, dtype=float)
+        best = _refine(obj, ga_best, lo, hi)
     f_best, d_best, mean_s = obj.stats(best)
     wall = time.perf_counter() - t0
     if f_best[0] >= _PENALTY:
