@@ -122,7 +122,7 @@ def _summary(runs: list[dict], variation: str, ref: str, seeds: Sequence[int]) -
 def ranking_spread(*, seeds: Sequence[int] = (0, 1, 2, 3, 4),
                    variations: Sequence[str] = tuple(TWIN_VARIATIONS),
                    references: Sequence[str] = _REFERENCES,
-                   params: StageParameters | None = None, cache=None,
+                   params: StageParameters | None = None, cache=None, quick: bool = False,
                    progress: Callable[[int, int, str], None] | None = None) -> RankingSpread:
     """Track the thesis's references with the four architectures over seeds and twin
     variations, each design identified on its twin with its seed.
@@ -138,10 +138,12 @@ def ranking_spread(*, seeds: Sequence[int] = (0, 1, 2, 3, 4),
         The nominal twin (default ``StageParameters()``).
     cache : optional
         Cache of the identified models (:func:`~piezostage.control.design_models`).
+    quick : bool
+        The quick identification experiments (30 s chirp, 60 x 10 GA).
     progress : callable, optional
         ``progress(done, total, label)`` after each design.
     """
-    from ..control import CONTROLLERS, design_tracking, thesis_reference, track
+    from ..control import CONTROLLERS, design_models, design_tracking, thesis_reference, track
 
     seeds = tuple(int(s) for s in seeds)
     variations = tuple(variations)
@@ -152,7 +154,10 @@ def ranking_spread(*, seeds: Sequence[int] = (0, 1, 2, 3, 4),
     for name in variations:
         stage = VirtualStage(twin_variation(name, params))
         for seed in seeds:
-            design = design_tracking(stage, design_seed=seed, cache=cache)
+            m = design_models(stage, seed=seed, quick=quick, cache=cache)
+            design = design_tracking(stage, plant=m.plant, plant_source=m.plant_source,
+                                     hysteresis=m.hysteresis,
+                                     hysteresis_source=m.hysteresis_source)
             for ref_name, ref in refs.items():
                 for c in CONTROLLERS:
                     m = track(ref, c, design=design, stage=stage, seed=seed).metrics

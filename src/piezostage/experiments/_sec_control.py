@@ -179,8 +179,11 @@ def tracking_section(ctx: Context) -> Section:
                 "resonance_frequency": design.resonance_frequency},
         comparisons=tuple(comps),
         tables=tuple(tables),
-        notes=(f"Best VAF: {best['staircase'].upper()} on the staircase, {best['sine'].upper()} "
-               "on the sine (thesis: PI+FF+ZPETC on both).",
+        notes=(f"Design models ({design.design_from}, never the twin's own parameters): plant "
+               f"{design.plant_source}; feedforward {design.hysteresis_source}.",
+               f"Best VAF: {best['staircase'].upper()} on the staircase, {best['sine'].upper()} "
+               "on the sine (thesis: PI+FF+ZPETC on both); for this seed only: the next "
+               "section gives the margins and their spread over seeds and twin variations.",
                "Staircase corners (Fig. 3.27): PI alone rings while it converges (ringing "
                f"{stair['pi']['ringing_percent']:.1f} % of the step peak to peak, settling "
                f"{stair['pi']['settling_time'] * 1e3:.0f} ms); "
@@ -194,4 +197,69 @@ def tracking_section(ctx: Context) -> Section:
                + "); a sharp corner asks any inverse for an unbounded voltage. See "
                "docs/control.md."),
         figures=tuple(figures),
+    )
+
+
+def ranking_section(ctx: Context) -> Section:
+    """The ranking of Tables 3.3/3.4 over seeds and twin variations, with its margins."""
+    from ._ranking import TWIN_VARIATIONS, ranking_spread
+
+    if ctx.quick:
+        seeds, variations = (ctx.seed, ctx.seed + 1), ("nominal", "no play")
+    else:
+        seeds, variations = tuple(ctx.seed + i for i in range(5)), tuple(TWIN_VARIATIONS)
+    res = ranking_spread(seeds=seeds, variations=variations, params=ctx.stage.params,
+                         quick=ctx.quick)
+    rows = []
+    for s in res.summary:
+        row = [s["variation"], s["reference"], f"{s['thesis_order_seeds']}/{s['seeds']}",
+               s["thesis_order_margin"], s["ff_vs_ffzpetc_gap_min"], s["ff_vs_ffzpetc_gap_max"],
+               ", ".join(sorted(set(s["best"]))).upper(),
+               s["rms_ratio_min"]["pi+ff"], s["rms_ratio_min"]["pi+zpetc"],
+               s["rms_ratio_min"]["pi+ff+zpetc"]]
+        rows.append(row)
+    sine = [s for s in res.summary if s["reference"] == "sine"]
+    stair = [s for s in res.summary if s["reference"] == "staircase"]
+    n_runs = len(seeds) * len(variations)
+    order_sine = sum(s["thesis_order_seeds"] for s in sine)
+    order_stair = sum(s["thesis_order_seeds"] for s in stair)
+    min_ratio = min(min(s["rms_ratio_min"].values()) for s in sine)
+    margin_sine = max(abs(s["ff_vs_ffzpetc_gap_max"]) for s in sine)
+    ring_rows = [[s["variation"], s["ringing_percent_min"]["pi"], s["ringing_percent_max"]["pi"],
+                  s["ringing_percent_max"]["pi+ff"], s["ringing_percent_max"]["pi+zpetc"],
+                  s["ringing_percent_max"]["pi+ff+zpetc"], s["settling_time_max"]["pi"],
+                  s["settling_time_max"]["pi+ff"], s["settling_time_max"]["pi+zpetc"],
+                  s["settling_time_max"]["pi+ff+zpetc"]] for s in stair]
+    return Section(
+        key="tracking_ranking",
+        title="Tracking ranking over seeds and twin variations",
+        thesis_ref="3.7, Tables 3.3, 3.4",
+        summary=(f"The four architectures on the sine and the staircase for seeds "
+                 f"{', '.join(map(str, seeds))} on {len(variations)} variant(s) of the twin "
+                 f"({', '.join(variations)}); each design identified on its own twin with its "
+                 "seed (chirp -> 3rd-order fit, triangle -> Bouc-Wen GA), as a user would. "
+                 "The ranking is reported as measured, with its margin."),
+        values=res.to_dict(),
+        tables=(
+            {"caption": "Ranking per twin variation: seeds giving Table 3.4's order PI < "
+             "PI+ZPETC < PI+FF < PI+FF+ZPETC, its smallest VAF gap (percentage points; "
+             "negative: inverted), VAF(PI+FF+ZPETC) - VAF(PI+FF) (min, max), the best "
+             "controller(s), and the smallest RMS error ratio PI / X over the seeds",
+             "columns": ["twin", "reference", "thesis order", "margin [%]",
+                         "FF+ZPETC - FF min [%]", "FF+ZPETC - FF max [%]", "best",
+                         "RMS PI/FF", "RMS PI/ZPETC", "RMS PI/FF+ZPETC"],
+             "rows": rows},
+            {"caption": "Staircase: ringing (percent of the step, peak to peak) and settling "
+             "time (s), largest over the seeds (PI: smallest and largest ringing)",
+             "columns": ["twin", "PI ringing min", "PI ringing max", "FF ringing max",
+                         "ZPETC ringing max", "FF+ZPETC ringing max", "PI settling",
+                         "FF settling", "ZPETC settling", "FF+ZPETC settling"],
+             "rows": ring_rows},
+        ),
+        notes=(f"Sine: Table 3.4's order holds in {order_sine} of {n_runs} runs, but PI+FF+ZPETC "
+               f"and PI+FF differ by at most {margin_sine:.4f} percentage points of VAF: a tie "
+               "at the sensor-noise floor, not a ranking. What is robust: each of PI+FF, "
+               f"PI+ZPETC and PI+FF+ZPETC cuts PI's RMS error at least {min_ratio:.1f} times.",
+               f"Staircase: Table 3.3's order holds in {order_stair} of {n_runs} runs; PI+FF "
+               "has the best VAF."),
     )

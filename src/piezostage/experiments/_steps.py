@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ._reproduce import STEPS, Step
-from ._sec_control import pi_zpetc_section, tracking_section
+from ._sec_control import pi_zpetc_section, ranking_section, tracking_section
 from ._sec_design import bridge_section, mechanism_section, optimisation_section
 from ._sec_fem import fem_section, verification_section
 from ._sec_identification import hysteresis_section, identification_section
@@ -26,6 +26,8 @@ def register_steps() -> None:
         Step("hysteresis", "Bouc-Wen hysteresis (3.3, 3.4)", hysteresis_section),
         Step("pi_zpetc", "PI design and ZPETC (3.5, 3.6)", pi_zpetc_section),
         Step("tracking", "Tracking with the four architectures (3.7)", tracking_section),
+        Step("tracking_ranking", "Tracking ranking over seeds and twin variations (3.7)",
+             ranking_section),
         Step("design_verification", "Design verification (3.8)", verification_section),
     ])
 

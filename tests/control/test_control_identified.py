@@ -1,0 +1,118 @@
+"""Design models identified on the twin (no oracle by default): the disk cache (keyed by
+seed, stage parameters and version, atomic, relocatable, disabled on request), the sources
+every design states, and the twin variations of the ranking report."""
+
+import json
+import os
+
+import control as ct
+import numpy as np
+import pytest
+
+from piezostage import ParameterError
+from piezostage.control import (
+    CACHE_ENV,
+    cache_directory,
+    design_models,
+    design_tracking,
+)
+from piezostage.experiments import ranking_spread, twin_variation
+from piezostage.stage import StageParameters, VirtualStage
+
+
+def test_default_design_is_identified_and_says_so(stage, design):
+    info = design.info()
+    assert info["design_from"] == "identified"
+    assert info["plant_source"].startswith("identified on the virtual stage: log chirp")
+    assert info["hysteresis_source"].startswith("identified on the virtual stage: triangle")
+    # the design plant is the fit, not the twin's nominal model (which no user has)
+    assert not np.allclose(ct.poles(design.plant), ct.poles(stage.nominal_model), rtol=1e-6)
+    # but it is a good one: its DC gain within 20 % of the large-signal 153 um / 150 V
+    assert float(ct.dcgain(design.plant)) == pytest.approx(153e-6 / 150, rel=0.2)
+    truth = design_tracking(stage, design_from="truth", shaper="none")
+    assert truth.info()["design_from"] == "truth"
+    assert "true parameters" in truth.plant_source and "true parameters" in truth.hysteresis_source
+    with pytest.raises(ParameterError, match="design_from"):
+        design_tracking(stage, design_from="oracle")
+
+
+def test_cache_entries_are_model_files_keyed_by_seed_and_stage(design_model_cache, stage):
+    m = design_models(stage, seed=0)  # the session's default design made these
+    assert len(m.cache_files) == 2
+    for f in m.cache_files:
+        assert os.path.dirname(f) == str(design_model_cache)
+        doc = json.loads(open(f, encoding="utf-8").read())
+        assert doc["kind"] in ("transfer_function", "bouc_wen")
+        assert doc["source"].startswith("identified on the virtual stage")
+    # no temporary files left behind (atomic writes)
+    assert not [p for p in design_model_cache.iterdir() if p.name.startswith(".")]
+    again = design_models(stage, seed=0)
+    assert again.cache_files == m.cache_files
+    np.testing.assert_array_equal(again.plant.num[0][0], m.plant.num[0][0])
+    assert again.hysteresis == m.hysteresis
+    # another stage (or seed) is another entry: nothing stale is reused
+    other = VirtualStage(StageParameters(noise_rms=0.4e-6))
+    from piezostage.control._identified import _hysteresis_settings, _key, _plant_settings
+
+    assert _key("plant", other, 0, _plant_settings(False)) != _key("plant", stage, 0,
+                                                                   _plant_settings(False))
+    assert _key("plant", stage, 1, _plant_settings(False)) != _key("plant", stage, 0,
+                                                                   _plant_settings(False))
+    assert _key("hysteresis", stage, 0, _hysteresis_settings(True)) != _key(
+        "hysteresis", stage, 0, _hysteresis_settings(False))
+
+
+def test_cache_location_and_off_switch(monkeypatch, tmp_path):
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "c"))
+    assert cache_directory() == tmp_path / "c"
+    monkeypatch.setenv(CACHE_ENV, "off")
+    assert cache_directory() is None
+    monkeypatch.delenv(CACHE_ENV)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert cache_directory() == tmp_path / "xdg" / "piezostage"
+    assert cache_directory(False) is None
+    assert cache_directory(tmp_path / "d") == tmp_path / "d"
+
+
+def test_corrupt_cache_entry_is_recomputed(tmp_path, stage):
+    m = design_models(stage, seed=0, hysteresis=False, quick=True, cache=tmp_path)
+    (path,) = m.cache_files
+    open(path, "w", encoding="utf-8").write("{not json")
+    m2 = design_models(stage, seed=0, hysteresis=False, quick=True, cache=tmp_path)
+    # same seed, same experiment: the same numbers again, and a valid file
+    np.testing.assert_allclose(m2.plant.den[0][0], m.plant.den[0][0], rtol=1e-12)
+    assert json.loads(open(path, encoding="utf-8").read())["kind"] == "transfer_function"
+    with pytest.raises(ParameterError, match="seed"):
+        design_models(stage, seed=-1)
+
+
+def test_twin_variations_change_what_they_say():
+    p = StageParameters()
+    for name, f in (("resonance -10 %", 0.9), ("resonance +10 %", 1.1)):
+        q = twin_variation(name)
+        old, new = np.roots(p.plant_den), np.roots(q.plant_den)
+        pair_old = old[np.abs(old.imag) > 0][0]
+        pair_new = new[np.abs(new.imag) > 0]
+        pair_new = pair_new[np.argmin(np.abs(pair_new - pair_old * f))]
+        # the pole pair scaled by f (natural frequency x f, damping kept), the real pole kept
+        assert pair_new == pytest.approx(pair_old * f, rel=1e-9)
+        assert np.sort(old[old.imag == 0].real) == pytest.approx(np.sort(new[new.imag == 0].real),
+                                                                  rel=1e-9)
+        assert q.plant_num == p.plant_num
+    q = twin_variation("hysteresis +20 %")
+    assert (q.bw_alpha, q.bw_beta, q.bw_gamma) == pytest.approx((0.72, 0.024, 0.06))
+    # the twin recalibrates d so that the stroke stays 153 um at 150 V after 1 s
+    u = np.full(12000, 150.0)
+    assert VirtualStage(q).simulate(u, seed=0).y_true[10000] == pytest.approx(153e-6, rel=2e-3)
+    assert twin_variation("no play").bw_play == 0.0
+    with pytest.raises(ParameterError, match="variation"):
+        twin_variation("stiffer")
+
+
+def test_ranking_spread_reports_margins():
+    r = ranking_spread(seeds=(0,), variations=("nominal",), references=("sine",))
+    (s,) = r.summary
+    assert s["seeds"] == 1 and len(r.runs) == 4
+    # the margin is the smallest gap of Table 3.4's order; the order holds iff it is > 0
+    assert (s["thesis_order_seeds"] == 1) == (s["thesis_order_margin"] > 0)
+    assert s["rms_ratio_min"]["pi+ff"] > 3  # the robust fact the tests assert
