@@ -27,6 +27,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 import scipy.linalg
 import scipy.optimize
@@ -78,6 +79,29 @@ def _segments(y: np.ndarray, d: np.ndarray) -> np.ndarray:
     return np.clip(y[:, None] - d[None, :], 0.0, upper - d)
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _normal_equations(A, b, cols):
+    """A[:, cols]^T A[:, cols] and A[:, cols]^T b in one pass over the rows (a threaded BLAS
+    gains nothing on these thin matrices and loses much on a loaded machine)."""
+    n = cols.shape[0]
+    G = np.zeros((n, n))
+    g = np.zeros(n)
+    row = np.empty(n)
+    for k in range(A.shape[0]):
+        for i in range(n):
+            row[i] = A[k, cols[i]]
+        bk = b[k]
+        for i in range(n):
+            ri = row[i]
+            g[i] += ri * bk
+            for j in range(i, n):
+                G[i, j] += ri * row[j]
+    for i in range(n):
+        for j in range(i):
+            G[i, j] = G[j, i]
+    return G, g
+
+
 def _nnls_centered(A, b, lower):
     """min ||A x + c - b|| over x >= lower and a free offset c: the offset is projected out by
     centring, the rest is an NNLS on the (small) triangular factor of the centred A."""
@@ -87,8 +111,10 @@ def _nnls_centered(A, b, lower):
     # a column that never moves (a play wider than the record's swing, after its first
     # transient) is a constant: the offset holds it, its weight stays at its lower bound
     live = scale > 1e-12 * max(float(scale.max()), 1e-300)
-    As = Ac[:, live] / scale[live]
-    gram = As.T @ As
+    sl = scale[live]
+    gram, atb = _normal_equations(np.ascontiguousarray(Ac), bc, np.flatnonzero(live))
+    gram = gram / np.outer(sl, sl)
+    atb = atb / sl
     # ||A x - b||^2 = ||R x - R^-T A^T b||^2 + const with R^T R = A^T A (Cholesky of the
     # small Gram matrix: a few ms against tens for a QR of the tall matrix)
     try:
@@ -96,10 +122,10 @@ def _nnls_centered(A, b, lower):
     except np.linalg.LinAlgError:
         rr = scipy.linalg.cholesky(gram + 1e-12 * np.trace(gram) * np.eye(gram.shape[0]),
                                    lower=False)
-    rhs = scipy.linalg.solve_triangular(rr, As.T @ bc, trans="T")
+    rhs = scipy.linalg.solve_triangular(rr, atb, trans="T")
     xs, _ = scipy.optimize.nnls(rr, rhs, maxiter=50 * rr.shape[0])
     x = lower.copy()
-    x[live] += xs / scale[live]
+    x[live] += xs / sl
     return x, bm - float(am @ x)
 
 
