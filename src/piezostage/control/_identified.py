@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 import control as ct
+import numpy as np
 
 from .. import __version__
 from .._errors import DataFileError, ParameterError
@@ -50,13 +51,14 @@ CACHE_ENV = "PIEZOSTAGE_CACHE_DIR"
 _OFF = ("", "0", "off", "none", "false", "no")
 _PLANT_ORDER = 3  # Eq. (3.1)'s structure: three poles, two zeros
 # bump when an experiment changes in a way its settings below do not capture
-_EXPERIMENT_REVISION = 1
+_EXPERIMENT_REVISION = 2
 
 
 def _plant_settings(quick: bool) -> dict[str, Any]:
     return {"experiment": "log chirp -> FFT FRF -> transfer-function fits",
             "duration": 30.0 if quick else 300.0, "f_min": 1.0, "f_max": 150.0,
-            "orders": [2, 3, 4], "design_order": _PLANT_ORDER, "seed_offset": 0}
+            "orders": [2, 3, 4], "design_order": _PLANT_ORDER, "seed_offset": 0,
+            "fit_phase_offset": True}
 
 
 def _hysteresis_settings(quick: bool) -> dict[str, Any]:
@@ -114,10 +116,12 @@ def _record(stage: VirtualStage, values, seed: int, name: str):
     return Record(t=r.t, u=r.u, y=r.y, meta={"signal": name, "seed": seed})
 
 
-def _plant_source(s: dict, seed: int, fit_percent: float) -> str:
+def _plant_source(s: dict, seed: int, fit_percent: float, phase_lag: float) -> str:
     return (f"identified on the virtual stage: log chirp {s['f_min']:g}-{s['f_max']:g} Hz over "
             f"{s['duration']:g} s (noise seed {seed}), FFT FRF, {s['design_order']}rd-order "
-            f"fit ({fit_percent:.1f} %)")
+            f"fit ({fit_percent:.1f} %) with a constant phase lag of "
+            f"{np.degrees(phase_lag):.1f} deg fitted beside it (the hysteresis' describing "
+            "function, which the feedforward linearises; stored, not in the design plant)")
 
 
 def _hysteresis_source(s: dict, seed: int, vaf_percent: float) -> str:
@@ -145,10 +149,18 @@ def identify_plant_on_stage(stage: VirtualStage, *, seed: int = 0,
     rec = _record(stage, signals.log_chirp(f0=s["f_min"], f1=s["f_max"],
                                            duration=s["duration"]).values, seed, "log_chirp")
     frf = estimate_frf(rec, method="fft", f_min=s["f_min"], f_max=s["f_max"])
-    fits = tuple(fit_orders(frf, tuple(s["orders"])))
+    # the twin's chirp FRF is the linear dynamics times the hysteresis' describing function
+    # (a frequency-independent lag of about 9 deg): without a constant-phase term the fit
+    # bends the poles to imitate it (Eq. 3.1's real pole comes out 23 % low)
+    fits = tuple(fit_orders(frf, tuple(s["orders"]), fit_phase_offset=s["fit_phase_offset"]))
     fit = next(f for f in fits if f.order == s["design_order"])
     return PlantIdentification(record=rec, frf=frf, fits=fits, fit=fit,
-                               source=_plant_source(s, seed, fit.fit_percent))
+                               source=_plant_source(s, seed, fit.fit_percent,
+                                                    _phase_lag(fit.model)))
+
+
+def _phase_lag(model) -> float:
+    return float(getattr(model, "phase_lag", 0.0) or 0.0)
 
 
 def identify_hysteresis_on_stage(stage: VirtualStage, *, seed: int = 0,
@@ -279,7 +291,7 @@ def design_models(stage: VirtualStage | None = None, *, seed: int = 0, plant: bo
             tf = ident.fit.model
             if path is not None:
                 save_model(path, tf, fit_percent=ident.fit.fit_percent, source=ident.source)
-        tf_source = _plant_source(s, seed, tf.fit_percent)
+        tf_source = _plant_source(s, seed, tf.fit_percent, _phase_lag(tf))
         if path is not None:
             files.append(str(path))
     if hysteresis:
