@@ -161,6 +161,7 @@ def test_state_at_and_feedforward_use_the_stored_state(truth):
     x = 60e-6 + 30e-6 * np.sin(np.linspace(0, 4 * np.pi, 2000))  # inside the 0-150 V reach
     u = hysteresis_feedforward(m, x, sample_time=TS, dynamics=False)
     # the hysteresis operator from the stored state follows the target (the command is
-    # advanced by one sample), to the inverse's Newton tolerance
+    # advanced by one sample), to the inverse's Newton tolerance: 2e-11 m, set by the first
+    # step from rest at 0 V to ~50 V (200 Heun sub-steps)
     xh, _ = bouc_wen_response(u, truth.hysteresis, h0=h_ex, u0=LO)
-    np.testing.assert_allclose(xh[:-2] + m.offset, x[1:-1], atol=1e-12)
+    np.testing.assert_allclose(xh[:-2] + m.offset, x[1:-1], rtol=0, atol=2e-11)
