@@ -61,6 +61,14 @@ def discrete_plant_delayed(model: ct.TransferFunction, sample_time: float, *,
     tau = float(getattr(model, "delay", 0.0)) if delay is None else float(delay)
     if not (math.isfinite(tau) and tau >= 0):
         raise ParameterError("delay", tau, ">= 0", unit="s")
+    # work on a unit-DC-gain copy: the state-space -> transfer-function conversion of the
+    # discrete model loses digits otherwise (a plant in m/V: 1e-4 relative error in its step
+    # response, against 1e-12 with unit gain)
+    num0 = np.asarray(model.num[0][0], dtype=float).ravel()
+    den0 = np.asarray(model.den[0][0], dtype=float).ravel()
+    k = float(num0[-1] / den0[-1]) if den0[-1] != 0 and num0[-1] != 0 else \
+        (float(np.max(np.abs(num0))) if np.any(num0) else 1.0)
+    model = ct.tf(num0 / k, den0)
     d = int(math.floor(tau / ts + 1e-9))
     eps = max(tau - d * ts, 0.0)
     if eps < 1e-9 * ts:
@@ -85,4 +93,4 @@ def discrete_plant_delayed(model: ct.TransferFunction, sample_time: float, *,
     tf = ct.tf(ct.minreal(ct.ss2tf(sysd), verbose=False)) if eps else ct.ss2tf(sysd)
     if d:
         tf = tf * ct.tf([1.0], [1.0] + [0.0] * d, ts)
-    return tf
+    return tf * k
