@@ -129,16 +129,19 @@ def _nnls_centered(A, b, lower):
     return x, bm - float(am @ x)
 
 
-def _solve_classical(P, y):
-    return _nnls_centered(P, y, np.zeros(P.shape[1]))
+def _solve_classical(P, y, w0_min):
+    lower = np.zeros(P.shape[1])
+    lower[0] = w0_min
+    return _nnls_centered(P, y, lower)
 
 
-def _solve_modified(P, yp, d, slope_min):
+def _solve_modified(P, yp, d, slope_min, w0_min):
     # P w + c - sum_{j>=1} sig_j seg_j(y') = seg_0(y'), w >= 0, sig_j >= slope_min
     n, m = P.shape[1], d.size
     seg = _segments(yp, d)
     A = np.hstack([P, -seg[:, 1:]])
     lower = np.concatenate([np.zeros(n), np.full(m - 1, slope_min)])
+    lower[0] = w0_min
     x, c = _nnls_centered(A, seg[:, 0], lower)
     return x[:n], c, np.concatenate([[1.0], x[n:]])
 
@@ -203,14 +206,18 @@ def identify_prandtl_ishlinskii(
         path = [0.0, span, 0.0, v0] if low_first else [span, 0.0, span, v0]
         return play_operators(np.array(path), r, np.full(n_play, path[0]))[-1]
 
+    # the linear play's weight w_0 > 0 keeps the operator invertible: at least 1e-4 of the
+    # record's mean slope (the inverse's initial slope is then at most 1e4 times the mean)
+    w0_min = 1e-4 * float(np.ptp(y)) / span
+
     def build(p0):
         P = play_operators(v, r, p0)
         if n_deadzone == 0:
-            w, c = _solve_classical(P, y)
+            w, c = _solve_classical(P, y, w0_min)
             op = PrandtlIshlinskii(thresholds=r, weights=w, initial=p0, u_offset=u_off,
                                    y_offset=c)
         else:
-            w, c, sig = _solve_modified(P, y - y_min, d, slope_min)
+            w, c, sig = _solve_modified(P, y - y_min, d, slope_min, w0_min)
             # H[v] + c = H[v + a] with the plays' state shifted by a = c / sum(w)
             a = c / float(np.sum(w))
             s_inv = np.concatenate([[sig[0]], np.diff(sig)])  # dead-zone weights of S^-1
