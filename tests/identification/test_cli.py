@@ -124,3 +124,50 @@ def test_hysteresis_from_linear_model(files, capsys):
     assert res["mass"] == 0.2
     # the stage's low-frequency lag is ~2 ms: b/k from the fitted Eq. 3.1 shape within 10 %
     assert res["damping"] / res["stiffness"] == pytest.approx(2.0e-3, rel=0.1)
+
+
+def test_prandtl_ishlinskii_cli(files, capsys):
+    d = files
+    res = _json(capsys, ["identify", "hysteresis", "--model", "prandtl-ishlinskii", "--data",
+                         str(d / "tri.csv"), "--dead-zones", "4", "--initial-state", "fit",
+                         "--out", str(d / "pi.json"), "--json"])
+    assert res["model"] == "prandtl-ishlinskii" and res["modified"]
+    assert res["vaf_percent"] > 99.8 and res["initial_state"] == "fit"
+    assert all(w >= 0 for w in res["weights"])
+    val = _json(capsys, ["identify", "validate", "--model", str(d / "pi.json"), "--data",
+                         str(d / "tri.csv"), "--initial-state", "stored", "--json"])
+    # the stored state is the identification record's own: the same VAF
+    assert val["vaf_percent"] == pytest.approx(res["vaf_percent"], abs=1e-9)
+    ff = _json(capsys, ["identify", "feedforward", "--model", str(d / "pi.json"), "--json"])
+    # the exact PI inverse, quasi-static, on the twin (Bouc-Wen with play): the loop narrows
+    assert ff["kind"] == "Prandtl-Ishlinskii" and not ff["dynamics_inverted"]
+    assert ff["reduction"] >= 3
+
+
+def test_initial_state_option(files, capsys):
+    d = files
+    for state in ("virgin",):
+        res = _json(capsys, ["identify", "hysteresis", "--data", str(d / "tri.csv"),
+                             "--population", "30", "--generations", "4", "--initial-state",
+                             state, "--out", str(d / f"bw_{state}.json"), "--json"])
+        assert res["initial_state"] == state
+        assert load_model(d / f"bw_{state}.json").initial_state == state
+    rc = main(["identify", "hysteresis", "--data", str(d / "tri.csv"), "--initial-state", "rest"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--initial-state" in err
+    rc = main(["identify", "hysteresis", "--data", str(d / "tri.csv"), "--model", "preisach"])
+    assert rc == 2 and "--model" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_tf_delay_auto_cli(files, capsys):
+    d = files
+    res = _json(capsys, ["identify", "tf", "--data", str(d / "chirp.csv"), "--orders", "3",
+                         "--delay", "auto", "--max-delay-s", "3e-4", "--phase-offset", "--out",
+                         str(d / "tfd.json"), "--json"])
+    m = res["models"][0]
+    assert m["delay_estimated"] and 0 <= m["plant_delay"] <= 3e-4
+    model = load_model(d / "tfd.json")
+    assert model.delay == pytest.approx(m["plant_delay"]) and model.phase_lag == m["phase_lag"]
+    assert main(["identify", "tf", "--data", str(d / "chirp.csv"), "--delay", "soon"]) == 2
+    assert "--delay" in capsys.readouterr().err

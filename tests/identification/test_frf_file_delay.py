@@ -90,7 +90,7 @@ def test_delay_auto_recovers_a_known_delay():
     fit = fit_transfer_function(frf, 3, delay="auto")
     assert fit.delay_estimated
     # 0.05 sample = 5 us: the noise moves the phase by ~0.3 deg at the top frequency (300 Hz),
-    # i.e. ~3 us of delay; the search's own tolerance is 1e-3 sample
+    # i.e. ~3 us of delay; the search's own tolerance is 1e-2 sample
     assert fit.plant_delay == pytest.approx(tau, abs=0.05 * TS)
     assert fit.model.delay == fit.plant_delay
     # a fit that ignores the delay is visibly worse on the same data

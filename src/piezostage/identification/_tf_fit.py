@@ -433,7 +433,7 @@ def fit_transfer_function(
         lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
         if hi > lo:
             sol = scipy.optimize.minimize_scalar(cost, bounds=(lo, hi), method="bounded",
-                                                 options={"xatol": 1e-3 * unit})
+                                                 options={"xatol": 1e-2 * unit})
             best = float(sol.x) if sol.fun <= vals[k] else float(grid[k])
         else:
             best = float(grid[k])
