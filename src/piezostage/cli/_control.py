@@ -289,9 +289,9 @@ def _tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discr
     the rest identified on the stage (or, with --design-from truth, the twin's own)."""
     if shaper not in SHAPER_CHOICES:
         raise ParameterError("--shaper", shaper, "one of: " + ", ".join(SHAPER_CHOICES))
-    if ff_structure not in FEEDFORWARD_STRUCTURES:
+    if ff_structure not in ("auto", *FEEDFORWARD_STRUCTURES):
         raise ParameterError("--ff-structure", ff_structure,
-                             "one of: " + ", ".join(FEEDFORWARD_STRUCTURES))
+                             "one of: auto, " + ", ".join(FEEDFORWARD_STRUCTURES))
     if discretisation not in ("tustin", "zoh"):
         raise ParameterError("--discretisation", discretisation, "one of: tustin, zoh")
     if anti_windup not in ("back-calculation", "clamping", "none"):
@@ -325,13 +325,21 @@ def _tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discr
         raise ParameterError("--notch-hz", notch_hz, "at most two notch filters")
     hyst, hsource = None, None
     if hysteresis_model is not None:
-        from ..identification import BoucWenModel, load_model
+        from ..identification import BoucWenModel, PrandtlIshlinskiiModel, load_model
 
         m = load_model(hysteresis_model)
-        if not isinstance(m, BoucWenModel):
+        if not isinstance(m, BoucWenModel | PrandtlIshlinskiiModel):
             raise ParameterError("--hysteresis-model", str(hysteresis_model),
-                                 "a model file of kind bouc_wen")
+                                 "a model file of kind bouc_wen or prandtl_ishlinskii")
+        if isinstance(m, PrandtlIshlinskiiModel) and ff_structure == "series":
+            raise ParameterError("--ff-structure", ff_structure, "parallel or auto with a "
+                                 "Prandtl-Ishlinskii model (its analytic inverse acts on the "
+                                 "reference; the in-loop series inverse is Bouc-Wen's)")
+        if ff_structure == "auto":
+            ff_structure = "parallel" if isinstance(m, PrandtlIshlinskiiModel) else "series"
         hyst, hsource = m, f"model file {hysteresis_model}"
+    if ff_structure == "auto":
+        ff_structure = "series"
     try:
         design = design_tracking(stage, plant=plant, plant_source=source, pi=pi,
                                  method=discretisation, anti_windup=anti_windup,
@@ -417,7 +425,9 @@ def _design_options():
                            "for the PI and ZPETC design; default identified on the virtual "
                            "stage (see --design-from)."),
         hysteresis_model=typer.Option(None, "--hysteresis-model", help="Hysteresis model (JSON, "
-                                      "kind bouc_wen) for the feedforward, with its rest state; "
+                                      "kind bouc_wen or prandtl_ishlinskii) for the feedforward, "
+                                      "with its rest state (Prandtl-Ishlinskii: its exact "
+                                      "analytic inverse); "
                                       "default identified on the virtual stage (see "
                                       "--design-from)."),
         pi_method=typer.Option("spec", "--pi", help="PI tuning: spec (0.04 s / 0.08 s / 20 %), "
@@ -442,10 +452,11 @@ def _design_options():
                             "PI+FF, PI+ZPETC, PI+FF+ZPETC (not PI alone): auto (zvd if the "
                             "design model has a pole pair damped below 0.3), none, zv or zvd, "
                             "for its least damped pole pair, with preview."),
-        ff_structure=typer.Option("series", "--ff-structure", help="Bouc-Wen inverse: series "
-                                  "(between PI and amplifier, its state following the command) "
-                                  "or parallel (its voltage for the reference added to the PI "
-                                  "output)."),
+        ff_structure=typer.Option("auto", "--ff-structure", help="Hysteresis inverse: series "
+                                  "(between PI and amplifier, its state following the command; "
+                                  "Bouc-Wen only), parallel (its voltage for the reference "
+                                  "added to the PI output), or auto (series for Bouc-Wen, "
+                                  "parallel for Prandtl-Ishlinskii)."),
         design_from=_DESIGN_FROM,
         design_seed=_DESIGN_SEED,
     )

@@ -13,6 +13,7 @@ controllers (Fig. 3.22-3.25) on the staircase (Fig. 3.21) and the 1 Hz sine (Fig
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,8 +23,14 @@ import numpy as np
 
 from .._errors import DataFileError, ParameterError
 from .._validate import check_choice, check_positive, check_range
-from ..hysteresis import BoucWenParameters, bouc_wen_response, exercised_state, invert_bouc_wen
-from ..identification import BoucWenModel
+from ..hysteresis import (
+    BoucWenParameters,
+    PrandtlIshlinskiiInverse,
+    bouc_wen_response,
+    exercised_state,
+    invert_bouc_wen,
+)
+from ..identification import BoucWenModel, PrandtlIshlinskiiModel
 from ..metrics import max_abs_error, rms_error, steady_state_error, vaf
 from ..signals import Signal, sine, staircase
 from ..stage import VirtualStage
@@ -318,6 +325,16 @@ class TrackingDesign:
         (``"plant: user model, hysteresis: identified"``).
     plant_delay : float
         Pure delay of the design plant, s (in the PI design, closed loops and ZPETC).
+    hysteresis_kind : {"bouc-wen", "prandtl-ishlinskii"}
+        The feedforward's model. For ``"prandtl-ishlinskii"`` ``hysteresis`` is None and the
+        feedforward is ``hysteresis_inverse`` (the model's exact analytic inverse, from its
+        state at rest at ``voltage_min``), parallel structure only.
+    hysteresis_inverse : PrandtlIshlinskiiInverse or None
+    hysteresis_rest_output : float
+        The Prandtl-Ishlinskii model's output at rest (m): positions are measured from it.
+    hysteresis_output_range : (float, float) or None
+        Its outputs at ``voltage_min`` and ``voltage_max`` (m): the inverse's target is held
+        inside, so that the inverse never asks for a voltage the amplifier clips.
     """
 
     plant: ct.TransferFunction
@@ -327,7 +344,7 @@ class TrackingDesign:
     zpetc_pi: ZPETC
     zpetc_ff: ZPETC
     feedforward_gain: float
-    hysteresis: BoucWenParameters
+    hysteresis: BoucWenParameters | None
     hysteresis_source: str
     feedforward_scale: float
     hysteresis_rest_state: float = 0.0
@@ -337,6 +354,10 @@ class TrackingDesign:
     resonance_frequency: float | None = None
     design_from: str = "user models"
     plant_delay: float = 0.0
+    hysteresis_kind: str = "bouc-wen"
+    hysteresis_inverse: PrandtlIshlinskiiInverse | None = None
+    hysteresis_rest_output: float = 0.0
+    hysteresis_output_range: tuple[float, float] | None = None
 
     def info(self) -> dict:
         """JSON-able summary (SI)."""
@@ -348,6 +369,7 @@ class TrackingDesign:
             "notch_frequencies": [n.frequency for n in self.settings.notches],
             "plant_source": self.plant_source,
             "hysteresis_source": self.hysteresis_source,
+            "hysteresis_kind": self.hysteresis_kind,
             "hysteresis_play": self.hysteresis_play,
             "feedforward_structure": self.feedforward_structure,
             "resonance_frequency": self.resonance_frequency,
@@ -399,9 +421,12 @@ def design_tracking(
     notches : tuple of Notch
     zero_radius, minus_one_margin : float
         ZPETC's rule for unacceptable zeros (:func:`zpetc`).
-    hysteresis : BoucWenParameters or BoucWenModel, optional
+    hysteresis : BoucWenParameters, BoucWenModel or PrandtlIshlinskiiModel, optional
         Feedforward model (a :class:`~piezostage.identification.BoucWenModel` with its rest
-        state, ``rest_state`` / ``state_at``). Default (``design_from="identified"``): the Bouc-Wen model the GA
+        state, ``rest_state`` / ``state_at``; a
+        :class:`~piezostage.identification.PrandtlIshlinskiiModel`, whose exact analytic
+        inverse then replaces the Bouc-Wen inverse, with ``feedforward_structure="parallel"``
+        only). Default (``design_from="identified"``): the Bouc-Wen model the GA
         identifies on the triangle test on ``stage`` (:func:`design_models`), with its rest
         state; with ``design_from="truth"`` the twin's own parameters ``stage.hysteresis``.
     hysteresis_source : str, optional
@@ -471,6 +496,18 @@ def design_tracking(
                  minus_one_margin=minus_one_margin)
     if hysteresis is None and identified is not None:
         hysteresis, hysteresis_source = identified.hysteresis, identified.hysteresis_source
+    if isinstance(hysteresis, PrandtlIshlinskiiModel):
+        if feedforward_structure != "parallel":
+            raise ParameterError("feedforward_structure", feedforward_structure,
+                                 "'parallel' with a Prandtl-Ishlinskii model (its analytic "
+                                 "inverse runs on the reference; the in-loop series inverse "
+                                 "is Bouc-Wen's)")
+        return _design_with_pi_model(
+            hysteresis, hysteresis_source or hysteresis.source or "user model", plant=plant,
+            plant_source=plant_source, pi=pi, settings=settings, k0=k0, z_pi=z_pi, z_ff=z_ff,
+            shaper=shaper, stage=stage,
+            design_from=_design_label(design_from, plant_given, hysteresis_given),
+            delay=delay)
     if isinstance(hysteresis, BoucWenModel):  # a model (file) carries its rest state
         if hysteresis_rest_state is None:
             hysteresis_rest_state = _model_rest_state(hysteresis, p.voltage_min)
@@ -494,16 +531,7 @@ def design_tracking(
     ramp = np.linspace(p.voltage_min, p.voltage_max, 2001)
     xh, _ = bouc_wen_response(ramp, hysteresis, h0=h0, u0=p.voltage_min, play=play)
     ff_scale = float((xh[-1] - xh[0]) / (k0 * (p.voltage_max - p.voltage_min)))
-    poles = np.asarray(ct.poles(plant), dtype=complex)
-    pair = lightly_damped_pair(plant) if np.any(poles.imag > 0) else None
-    if shaper == "auto":
-        shaper = "zvd" if pair is not None and pair[1] < _AUTO_SHAPER_DAMPING else "none"
-    shp = None
-    if shaper != "none":
-        if pair is None:
-            raise ParameterError("shaper", shaper, "'none' for a plant without a complex pole "
-                                 "pair (nothing to shape for)")
-        shp = input_shaper(shaper, *pair, sample_time=p.sample_time)
+    shp, pair = _shaper(plant, shaper, p.sample_time)
     return TrackingDesign(plant=plant, plant_source=plant_source or "user model", pi=pi,
                           settings=settings, zpetc_pi=z_pi, zpetc_ff=z_ff,
                           feedforward_gain=k0, hysteresis=hysteresis,
@@ -514,6 +542,57 @@ def design_tracking(
                           resonance_frequency=None if pair is None else pair[0] / (2 * np.pi),
                           design_from=_design_label(design_from, plant_given, hysteresis_given),
                           plant_delay=delay)
+
+
+def _shaper(plant, shaper: str, sample_time: float):
+    """(InputShaper or None, (omega_n, zeta) or None) for the design plant."""
+    poles = np.asarray(ct.poles(plant), dtype=complex)
+    pair = lightly_damped_pair(plant) if np.any(poles.imag > 0) else None
+    if shaper == "auto":
+        shaper = "zvd" if pair is not None and pair[1] < _AUTO_SHAPER_DAMPING else "none"
+    if shaper == "none":
+        return None, pair
+    if pair is None:
+        raise ParameterError("shaper", shaper, "'none' for a plant without a complex pole "
+                             "pair (nothing to shape for)")
+    return input_shaper(shaper, *pair, sample_time=sample_time), pair
+
+
+def _pi_model_at_rest(model: PrandtlIshlinskiiModel, u0: float) -> PrandtlIshlinskiiModel:
+    """The model with its plays moved monotonically from its rest voltage to ``u0``: a play of
+    threshold r driven from output p to input v ends at min(max(p, v - r), v + r)."""
+    op = model.operator
+    if not np.isfinite(model.rest_voltage) or model.rest_voltage == u0:
+        return model
+    v = u0 - op.u_offset
+    moved = np.minimum(np.maximum(op.initial, v - op.thresholds), v + op.thresholds)
+    return model.replace(operator=dataclasses.replace(op, initial=moved),
+                         rest_voltage=float(u0))
+
+
+def _design_with_pi_model(model, source, *, plant, plant_source, pi, settings, k0, z_pi, z_ff,
+                          shaper, stage, design_from, delay) -> TrackingDesign:
+    p = stage.params
+    model = _pi_model_at_rest(model, p.voltage_min)
+    ramp = np.linspace(p.voltage_min, p.voltage_max, 2001)
+    y = model.simulate(np.concatenate([ramp, ramp[::-1]]))
+    ff_scale = float((y[ramp.size - 1] - y[0]) / (k0 * (p.voltage_max - p.voltage_min)))
+    # the outputs at the amplifier's limits, reached from anywhere in range (every play that
+    # can move sits at v -/+ r there): the range the inverse's target is held to, so that
+    # the inverse's state stays the state of a voltage the amplifier can give
+    out_range = (float(y[-1]), float(y[ramp.size - 1]))
+    shp, pair = _shaper(plant, shaper, p.sample_time)
+    return TrackingDesign(plant=plant, plant_source=plant_source or "user model", pi=pi,
+                          settings=settings, zpetc_pi=z_pi, zpetc_ff=z_ff,
+                          feedforward_gain=k0, hysteresis=None, hysteresis_source=source,
+                          feedforward_scale=ff_scale, shaper=shp,
+                          feedforward_structure="parallel",
+                          resonance_frequency=None if pair is None else pair[0] / (2 * np.pi),
+                          design_from=design_from, plant_delay=delay,
+                          hysteresis_kind="prandtl-ishlinskii",
+                          hysteresis_inverse=model.inverse(),
+                          hysteresis_rest_output=float(y[0]),
+                          hysteresis_output_range=out_range)
 
 
 def _model_rest_state(model, u0: float) -> float:
@@ -650,7 +729,13 @@ def track(
     else:
         r_loop = r_in.copy()
     series = None
-    if use_ff:
+    if use_ff and design.hysteresis_kind == "prandtl-ishlinskii":
+        # the exact analytic inverse from the model's state at rest; positions from rest
+        x_ff = np.clip(r_loop * design.feedforward_scale + design.hysteresis_rest_output,
+                       *design.hysteresis_output_range)
+        # the clip only removes round-off at the limits (the target is in range)
+        u_ff = np.clip(design.hysteresis_inverse.apply(x_ff), p.voltage_min, p.voltage_max)
+    elif use_ff:
         bw, h0 = design.hysteresis, design.hysteresis_rest_state
         # positions are measured from the rest state: x_h(rest) = d u_min - h0
         x_ff = r_loop * design.feedforward_scale + bw.d * p.voltage_min - h0
