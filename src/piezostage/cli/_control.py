@@ -38,7 +38,7 @@ from ..stage import VirtualStage, load_stage_parameters
 from ._common import JSON_OPTION, STAGE_CONFIG_OPTION, emit, progress_bar, seed_option
 from ._main import app
 
-__all__ = ["control_app"]
+__all__ = ["DESIGN_OPTIONS", "control_app", "design_options", "tracking_design"]
 
 control_app = typer.Typer(
     help="Controller design (thesis 3.5-3.6): PI tuning and ZPETC filters. SI units: gains in "
@@ -281,12 +281,14 @@ def zpetc_command(
     emit(result, as_json=as_json, lines=lines)
 
 
-def _tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discretisation,
+def tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discretisation,
                      anti_windup, notch_hz, notch_damping, notch_depth, zero_radius,
                      design_from="identified", design_seed=0, notch_auto=False, shaper="auto",
                      ff_structure="series"):
-    """The TrackingDesign of the tracking commands: models from --model / --hysteresis-model,
-    the rest identified on the stage (or, with --design-from truth, the twin's own)."""
+    """The TrackingDesign of the tracking commands (``track``, ``compare``; reusable by any
+    command that takes the same options, :data:`DESIGN_OPTIONS`): models from --model /
+    --hysteresis-model, the rest identified on the stage (cached, seeded by --design-seed)
+    or, with --design-from truth, the twin's own."""
     if shaper not in SHAPER_CHOICES:
         raise ParameterError("--shaper", shaper, "one of: " + ", ".join(SHAPER_CHOICES))
     if ff_structure not in ("auto", *FEEDFORWARD_STRUCTURES):
@@ -419,7 +421,7 @@ def _shaper_line(sh) -> str:
             f"preview {sh.advance_steps} samples (PI+FF, PI+ZPETC, PI+FF+ZPETC)")
 
 
-def _design_options():
+def design_options():
     return dict(
         model=typer.Option(None, "--model", help="Plant model (JSON, kind transfer_function) "
                            "for the PI and ZPETC design; default identified on the virtual "
@@ -462,7 +464,8 @@ def _design_options():
     )
 
 
-_D = _design_options()
+DESIGN_OPTIONS = design_options()
+_D = DESIGN_OPTIONS
 
 
 @app.command("track")
@@ -505,7 +508,7 @@ def track_command(
     window = _zoom(zoom)
     stage = VirtualStage(load_stage_parameters(config))
     sig = _reference(reference, duration, stage)
-    design = _tracking_design(stage, model=model, hysteresis_model=hysteresis_model,
+    design = tracking_design(stage, model=model, hysteresis_model=hysteresis_model,
                               pi_method=pi_method, kp=kp, ki=ki, discretisation=discretisation,
                               anti_windup=anti_windup, notch_hz=notch_hz,
                               notch_damping=notch_damping, notch_depth=notch_depth,
@@ -588,7 +591,7 @@ def compare_command(
     window = _zoom(zoom)
     stage = VirtualStage(load_stage_parameters(config))
     sig = _reference(reference, duration, stage)
-    design = _tracking_design(stage, model=model, hysteresis_model=hysteresis_model,
+    design = tracking_design(stage, model=model, hysteresis_model=hysteresis_model,
                               pi_method=pi_method, kp=kp, ki=ki, discretisation=discretisation,
                               anti_windup=anti_windup, notch_hz=notch_hz,
                               notch_damping=notch_damping, notch_depth=notch_depth,
