@@ -90,8 +90,10 @@ def test_two_mass_multisine_antiresonance_and_resonance():
     assert frf.method == "periodic" and len(frf) == 239
     assert np.mean(frf.coherence) > 0.99
     # the motor side: rigid body (2 poles) and one antiresonance/resonance pair: 4 poles,
-    # 2 zeros, relative weighting (Bode fit), delay estimated
-    fit = fit_transfer_function(frf, 4, n_zeros=2, weighting="relative", delay="auto")
+    # 2 zeros, relative weighting (Bode fit), delay estimated; the input is the drive's
+    # measured current, not a ZOH command (no half-sample delay assumed)
+    fit = fit_transfer_function(frf, 4, n_zeros=2, weighting="relative", delay="auto",
+                                zoh=False)
     zf = fit.zero_frequencies / (2 * np.pi)
     pf = fit.natural_frequencies / (2 * np.pi)
     anti = zf[np.argmin(fit.zero_damping_ratios)]

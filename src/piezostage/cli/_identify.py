@@ -203,6 +203,9 @@ def tf_command(
                                      "model file stores what exceeds the ZOH's half sample."),
     max_delay: float | None = typer.Option(None, "--max-delay-s", help="Largest delay "
                                            "searched by --delay auto, s (default 10 samples)."),
+    zoh: bool = typer.Option(True, "--zoh/--no-zoh", help="The input is a zero-order-hold "
+                             "command (its half sample is then not part of the plant's delay); "
+                             "--no-zoh for a measured input."),
     select: int | None = typer.Option(None, "--select", help="Order written to --out "
                                       "(default: the smallest within 1 point of the best fit)."),
     out: Path | None = typer.Option(None, "--out", help="Model file (JSON) of the selected "
@@ -248,7 +251,7 @@ def tf_command(
             fits += fit_orders(frf, [n], n_zeros=n - relative_degree, weighting=weighting,
                                stable=stable, min_phase=min_phase, dc_gain=dc_gain,
                                fit_phase_offset=phase_offset, delay=delay_v,
-                               max_delay=max_delay, resonance=resonance,
+                               max_delay=max_delay, zoh=zoh, resonance=resonance,
                                source=f"identify tf {where} ({frf.method}, order {n}"
                                f"{', delay auto' if delay_v == 'auto' else ''})")
             update(i + 1, len(order_list))

@@ -356,6 +356,7 @@ def fit_transfer_function(
     fit_phase_offset: bool = False,
     delay: float | str | None = None,
     max_delay: float | None = None,
+    zoh: bool | None = None,
     resonance: float | None = None,
     max_points: int = 1500,
     source: str = "",
@@ -396,6 +397,10 @@ def fit_transfer_function(
     max_delay : float, optional
         Largest delay ``"auto"`` searches, s (default 10 samples, or half a period of the
         highest frequency for an FRF without a sample time).
+    zoh : bool, optional
+        Whether the record's input is a zero-order-hold command (its half sample is then part
+        of the default delay and not of the model's ``delay``). Default: True when the FRF has
+        a sample time. False for a measured input (e.g. a drive's measured current).
     resonance : float, optional
         Centre of the resonance weighting, Hz.
     max_points : int
@@ -408,7 +413,8 @@ def fit_transfer_function(
     -------
     TransferFunctionFit
     """
-    zoh = 0.5 * frf.sample_time if np.isfinite(frf.sample_time) else 0.0
+    has_ts = bool(np.isfinite(frf.sample_time))
+    zoh = 0.5 * frf.sample_time if (has_ts if zoh is None else bool(zoh) and has_ts) else 0.0
     kw = dict(n_zeros=n_zeros, weighting=weighting, stable=stable, min_phase=min_phase,
               dc_gain=dc_gain, fit_phase_offset=fit_phase_offset, resonance=resonance,
               max_points=max_points, source=source)
