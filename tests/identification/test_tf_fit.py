@@ -151,7 +151,8 @@ def test_full_300s_chirp_thesis_procedure(stage):
     r = stage.simulate(signals.log_chirp(duration=300.0).values, seed=11)
     frf = estimate_frf(u=r.u, y=r.y, sample_time=1e-4, method="fft", f_min=1.0, f_max=150.0)
     assert len(frf) > 44_000
-    fits = fit_orders(frf, (2, 3, 4))
+    # the hysteresis's constant phase lag fitted beside the model (off by default)
+    fits = fit_orders(frf, (2, 3, 4), fit_phase_offset=True)
     # 7.5x the test record: the 3rd-order roots within 0.5 % (measured: 0.1 %)
     _match(fits[1].poles, stage.shape_model.poles(), 0.005)
     _match(fits[1].zeros, stage.shape_model.zeros(), 0.005)
