@@ -75,13 +75,16 @@ def test_cache_location_and_off_switch(monkeypatch, tmp_path):
 
 
 def test_corrupt_cache_entry_is_recomputed(tmp_path, stage):
+    from piezostage.control._identified import _key, _plant_settings
+
+    path = tmp_path / f"{_key('plant', stage, 0, _plant_settings(True))}.json"
+    path.write_text("{not json", encoding="utf-8")
     m = design_models(stage, seed=0, hysteresis=False, quick=True, cache=tmp_path)
-    (path,) = m.cache_files
-    open(path, "w", encoding="utf-8").write("{not json")
+    assert m.cache_files == (str(path),)
+    # recomputed and overwritten with a valid model file, which the next call reads back
+    assert json.loads(path.read_text(encoding="utf-8"))["kind"] == "transfer_function"
     m2 = design_models(stage, seed=0, hysteresis=False, quick=True, cache=tmp_path)
-    # same seed, same experiment: the same numbers again, and a valid file
-    np.testing.assert_allclose(m2.plant.den[0][0], m.plant.den[0][0], rtol=1e-12)
-    assert json.loads(open(path, encoding="utf-8").read())["kind"] == "transfer_function"
+    np.testing.assert_array_equal(m2.plant.den[0][0], m.plant.den[0][0])
     with pytest.raises(ParameterError, match="seed"):
         design_models(stage, seed=-1)
 
