@@ -30,7 +30,8 @@ PARAMETER_DOCS: dict[str, tuple[str, str]] = {
     "amplifier_gain": ("V/V", "PI E-413.D2 voltage gain 50 (thesis 3.2)"),
     "voltage_min": ("V", "lowest stack voltage the amplifier delivers (stack range, thesis 3.8)"),
     "voltage_max": ("V", "highest stack voltage, 150 V (PSt 150, thesis 3.8)"),
-    "slew_rate": ("V/s", "amplifier slew-rate limit; assumed (thesis silent): 1e5 V/s"),
+    "slew_rate": ("V/s", "amplifier slew-rate limit, current-limited (I_peak / C); assumed "
+                  "(thesis and found datasheets silent): 1e5 V/s"),
     "stroke_at_max_voltage": ("m", "153 um at 150 V (thesis 3.8), 1 s after a step from rest"),
     "stroke_reference_time": ("s", "time after the step at which the stroke is defined; assumed 1 s"),
     "plant_num": ("-", "numerator of Eq. (3.1), descending powers of s (only its shape is used)"),
@@ -39,15 +40,18 @@ PARAMETER_DOCS: dict[str, tuple[str, str]] = {
     "bw_beta": ("1/V", "Bouc-Wen beta = 0.02 (Table 3.2)"),
     "bw_gamma": ("1/V", "Bouc-Wen gamma = 0.05 (Table 3.2)"),
     "bw_n": ("-", "Bouc-Wen exponent n = 1 (Eq. 3.3)"),
-    "bw_play": ("V", "half-width of the play ahead of the Bouc-Wen state: dither below it (noise "
-                "fed back by a controller) keeps the loop's memory; assumed 1 V"),
-    "creep_per_decade": ("-", "creep as a fraction of the step per decade of time; assumed 1 %"),
+    "bw_play": ("V", "half-width of the play ahead of the Bouc-Wen state: small excursions (the "
+                "noise a controller feeds back) keep the major loop, as the return-point memory "
+                "of piezoceramics does; value assumed 1 V"),
+    "creep_per_decade": ("-", "creep as a fraction of the step per decade of time, 1 %: the low "
+                         "end of PI's creep factor 0.01-0.02 (piezo tutorial)"),
     "creep_time_constants": ("s", "time constants of the Kelvin-Voigt creep chain, one per decade"),
     "sensor_gain": ("-", "Keyence EX-V64 gain on aluminium, 1.5 (Fig. 3.3): reading = x / 1.5"),
     "sensor_sensitivity": ("V/m", "EX-V64 analog output per metre of raw reading; assumed 5 V/mm"),
     "adc_bits": ("-", "PCI-6259 analog input resolution, 16 bit"),
     "adc_range": ("V", "PCI-6259 analog input range +/-10 V"),
-    "noise_rms": ("m", "white measurement noise, 0.5 um RMS (issue default)"),
+    "noise_rms": ("m", "white measurement noise, 0.5 um RMS; assumed (thesis 3.7: the sensor's "
+                  "resolution sets the steady-state error)"),
 }
 
 
