@@ -50,7 +50,7 @@ def _synthetic(truth, case, seed):
 
 def _check_unbiased(truth, case):
     rec = _synthetic(truth, case, seed=1)
-    res = identify_bouc_wen(rec, seed=0, population=60, generations=10)
+    res = identify_bouc_wen(rec, seed=0, population=40, generations=8)
     assert res.model.initial_state == "fit"
     # the initial state is one more unknown, not a bias: d within 0.2 % (10 nm noise on a
     # 170 um stroke: the estimate's spread is ~1e-4), the output offset within 0.1 um
@@ -64,7 +64,7 @@ def test_mid_range_virgin_record_identifies_without_bias(truth):
     # assuming an exercised start instead biases the fit (the complaint), more than
     # the tolerance above: the test can tell the two apart
     rec = _synthetic(truth, "mid-range", seed=1)
-    wrong = identify_bouc_wen(rec, seed=0, population=60, generations=10,
+    wrong = identify_bouc_wen(rec, seed=0, population=40, generations=8,
                               initial_state="exercised")
     assert abs(wrong.model.d / truth.d - 1) > 2.5e-3
     assert res.vaf_percent > wrong.vaf_percent
