@@ -165,6 +165,9 @@ def validate_model(model, record: Record, *, initial_state: str | None = None
     if isinstance(model, BoucWenModel | PrandtlIshlinskiiModel):
         state, info = record_initial_state(model, record.u, y, sample_time=ts,
                                            mode=initial_state)
+    elif initial_state is not None:
+        raise ParameterError("initial_state", initial_state,
+                             "None for a transfer function (it applies to hysteresis models)")
     ym = simulate_model(model, record.u, sample_time=ts, state=state)
     res = dict(vaf_percent=vaf(y, ym), rms_error=rms_error(y, ym), max_error=max_abs_error(y, ym),
                t=record.t, y=y, y_model=ym, initial_state=info)
