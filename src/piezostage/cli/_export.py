@@ -9,7 +9,7 @@ import typer
 
 from .._errors import ParameterError
 from ._common import FOLDER, JSON_OPTION, STAGE_CONFIG_OPTION, emit, output_option, seed_option
-from ._control import _CONTROLLER_HELP, _tracking_design, with_design_options
+from ._control import _CONTROLLER_HELP, tracking_design, with_design_options
 from ._main import app
 
 __all__ = ["export_command"]
@@ -47,7 +47,7 @@ def export_command(
         from ..control import read_learned
 
         learned = read_learned(learned_in, sample_time=stage.params.sample_time).learned
-    design = _tracking_design(stage, seed=seed, **design_options)
+    design = tracking_design(stage, **design_options)
     res = export_controller(design, controller, out, stage=stage, seed=seed, learned=learned)
     result = {"controller": controller, "out": str(out), "files": [p.name for p in res.files],
               "preview_steps": res.preview_steps, "vector_samples": res.samples,

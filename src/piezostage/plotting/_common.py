@@ -70,11 +70,13 @@ def _best_legends(fig):
 
 
 def _place_best_legends(fig) -> bool:
-    """Lay ``fig`` out with every long line decimated, so that matplotlib's search for the
-    place of ``loc="best"`` legends (a test of each candidate box against every vertex of every
+    """Lay ``fig`` out with every long line decimated.
+
+    This way matplotlib's search for the place of ``loc="best"`` legends (a test of each candidate box against every vertex of every
     line: seconds for a 1e5-sample record, at every save) runs on a few thousand points. The
     axis limits are first fixed at the full data's, so ticks, labels and layout are those of the
-    full figure. Returns False (nothing done) when no such legend sits over a long line."""
+    full figure. Returns False (nothing done) when no such legend sits over a long line.
+    """
     saved = []
     for ax, _ in _best_legends(fig):
         lines = [ln for ln in ax.get_lines() if len(ln.get_xdata(orig=True)) > 2 * _BEST_SEARCH_POINTS]
@@ -99,8 +101,11 @@ def _place_best_legends(fig) -> bool:
 
 
 def _freeze_layout(fig) -> None:
-    """Keep the layout of the last draw: the layout engine's axes positions and the place every
-    ``loc="best"`` legend was given, so that a further format does not redo them."""
+    """Keep the layout of the last draw.
+
+    The layout engine's axes positions and the place every ``loc="best"`` legend was given are
+    kept, so that a further format does not redo them.
+    """
     for ax, leg in _best_legends(fig):
         box = leg.get_window_extent().transformed(ax.transAxes.inverted())
         leg.set_loc((box.x0, box.y0))
@@ -108,10 +113,25 @@ def _freeze_layout(fig) -> None:
 
 
 def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
-    """Render ``fig`` to each format (``"png"``, ``"svg"``, ``"pdf"``), laying it out once:
-    the first format lays it out (with ``loc="best"`` legends placed on decimated lines, see
-    :func:`_place_best_legends`), the others reuse that layout. Returns the bytes per format;
-    SVG carries no date."""
+    """Render ``fig`` to each format, laying it out once.
+
+    The first format lays it out (with ``loc="best"`` legends placed on decimated lines, see
+    :func:`_place_best_legends`), the others reuse that layout. SVG carries no date.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure to render.
+    formats : sequence of {"png", "svg", "pdf"}
+        The formats, in the order rendered.
+    **kwargs
+        Passed to ``Figure.savefig`` (e.g. ``dpi``).
+
+    Returns
+    -------
+    dict of str to bytes
+        The file contents per format.
+    """
     import io
 
     kwargs.setdefault("dpi", 120)

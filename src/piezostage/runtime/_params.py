@@ -142,22 +142,31 @@ def controller_params(design, controller: str = "pi+ff+zpetc", *,
         s.n_zpetc_num = _set_array(s, "zpetc_num", z.num, "PIEZOCTL_MAX_ZPETC")
         s.n_zpetc_den = _set_array(s, "zpetc_den", z.den, "PIEZOCTL_MAX_ZPETC")
         s.zpetc_preview = z.preview_steps
+    if inverse is None and getattr(design, "hysteresis_kind", "bouc-wen") == \
+            "prandtl-ishlinskii":
+        inverse = design.hysteresis_inverse
     if use_ff:
-        bw = design.hysteresis
         s.feedforward = _const(_FF[design.feedforward_structure])
-        s.inverse_kind = _const("PIEZOCTL_INV_BOUC_WEN")
-        s.ff_scale = design.feedforward_scale
-        s.ff_offset = bw.d * st.u_min - design.hysteresis_rest_state
         s.series_gain = design.feedforward_scale * design.feedforward_gain
+        s.ff_scale = design.feedforward_scale
+    if use_ff and inverse is None:
+        bw = design.hysteresis
+        s.inverse_kind = _const("PIEZOCTL_INV_BOUC_WEN")
+        s.ff_offset = bw.d * st.u_min - design.hysteresis_rest_state
         s.bw_d, s.bw_alpha, s.bw_beta, s.bw_gamma, s.bw_n = bw.d, bw.alpha, bw.beta, bw.gamma, bw.n
         s.bw_du_max = _BOUC_WEN_DU_MAX
         s.bw_play = design.hysteresis_play
         s.bw_h0 = design.hysteresis_rest_state
         s.bw_q0 = st.u_min
-    if use_ff and inverse is not None:
+    elif use_ff:
+        # positions are measured from the model's output at rest (the design's
+        # hysteresis_rest_output; 0 for an inverse given here)
         _set_prandtl_ishlinskii(s, inverse)
-        s.ff_scale, s.ff_offset = 1.0, 0.0
-        s.series_gain = design.feedforward_gain
+        s.ff_offset = float(getattr(design, "hysteresis_rest_output", 0.0)) \
+            if design.hysteresis_inverse is inverse else 0.0
+        if design.hysteresis_inverse is not inverse:
+            s.ff_scale = 1.0
+            s.series_gain = design.feedforward_gain
     table = None
     if learned is not None:
         table = np.ascontiguousarray(learned, dtype=float)

@@ -68,8 +68,11 @@ class Signal:
 
 def _grid(duration: float, sample_time: float, *, name: str = "duration",
           value: float | None = None) -> np.ndarray:
-    """Sample times of a signal of ``duration`` s; ``name``/``value`` are what the user set
-    (the duration, or a dwell it is made of), blamed when it is too short or too long."""
+    """Sample times of a signal of ``duration`` s.
+
+    ``name``/``value`` are what the user set (the duration, or a dwell it is made of), blamed
+    when it is too short or too long.
+    """
     value = duration if value is None else value
     check_positive(name, value, unit="s")
     check_positive("sample_time", sample_time, unit="s")
