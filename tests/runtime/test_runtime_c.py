@@ -200,8 +200,9 @@ def test_c_reference_path_equals_the_offline_filters(rt_design):
         ctl.step(r[min(k + P, n - 1)], r[k])
         r_loop[k] = ctl.signals()["r_loop"]
     # round-off of two filter forms: the ZPETC's poles sit near z = 1 (its denominator sums to
-    # 5e-5), which amplifies round-off about 1e5 times; 1e-14 m is 2.5e-10 of the 40 um signal
-    np.testing.assert_allclose(r_loop, offline, rtol=0, atol=1e-14)
+    # 5e-5), which amplifies round-off about 1e5 times; 5e-14 m is 1.2e-9 of the 40 um signal
+    # (measured 1.1e-14 m with the identified design, at the start)
+    np.testing.assert_allclose(r_loop, offline, rtol=0, atol=5e-14)
 
 
 def test_c_parallel_feedforward_equals_the_offline_inverse(rt_design, stage):
@@ -298,6 +299,32 @@ def test_c_prandtl_ishlinskii_inverse_equals_a_numpy_evaluation(rt_design):
     np.testing.assert_allclose(u_ff, _pi_inverse_numpy(x, inv), rtol=0, atol=1e-10)
     assert np.ptp(u_ff) > 10.0  # the inverse did something
 
+
+
+def test_c_prandtl_ishlinskii_target_is_held_to_its_range(rt_design):
+    # the target is held to what the model reaches between the voltage limits: the C inverse
+    # of x equals the numpy evaluation of np.clip(x, lo, hi), and lo > hi is refused
+    import dataclasses
+    from types import SimpleNamespace
+
+    inv = SimpleNamespace(play_thresholds=np.array([0.0, 20e-6]), play_weights=np.array([8e5, 3e5]),
+                          play_initial=np.zeros(2), deadzone_thresholds=np.array([0.0]),
+                          deadzone_weights=np.array([1.0]), u_offset=0.0, x_offset=0.0)
+    d = dataclasses.replace(rt_design, feedforward_structure="parallel", shaper=None)
+    p = controller_params(d, "pi+ff", inverse=inv)
+    lo, hi = 10e-6, 90e-6
+    p.struct.pi_x_min, p.struct.pi_x_max = lo, hi
+    x = 50e-6 + 60e-6 * np.sin(2 * np.pi * np.arange(4000) / 2000)  # beyond both ends
+    ctl = Controller(p)
+    u_ff = np.empty(x.size)
+    for k in range(x.size):
+        ctl.step(x[k], x[k])
+        u_ff[k] = ctl.signals()["u_ff"]
+    np.testing.assert_allclose(u_ff, _pi_inverse_numpy(np.clip(x, lo, hi), inv), rtol=0,
+                               atol=1e-10)  # round-off of sums of ~100 V terms
+    p.struct.pi_x_min, p.struct.pi_x_max = hi, lo
+    c = ffi.new("piezoctl_t *")
+    assert lib().piezoctl_init(c, p.struct) == _code("PIEZOCTL_E_LIMITS")
 
 def test_compile_errors_are_reported(tmp_path):
     bad = tmp_path / "bad.c"

@@ -54,16 +54,17 @@ class ExportResult:
 def vectors_reference(*, sample_time: float = 1e-4, stroke: float = 153e-6) -> Signal:
     """The reference of ``vectors.csv``, m: 2.5 s (25,000 samples at 10 kHz) through sharp
     corners (steps of 30, 60 and -30 um), beyond the stroke (``1.05 stroke`` for 0.4 s: the
-    command saturates at u_max), a drop to 0 (saturation at u_min) and a 5 Hz sine of 20 to
-    120 um."""
+    command saturates at u_max), a drop below it (``-0.05 stroke`` for 0.3 s: saturation at
+    u_min) and a 5 Hz sine of 20 to 120 um."""
     t = np.arange(int(round(2.5 / sample_time))) * sample_time
     levels = [(0.2, 0.0), (0.5, 30e-6), (0.8, 90e-6), (1.1, 60e-6), (1.5, 1.05 * stroke),
-              (1.8, 0.0)]
+              (1.8, -0.05 * stroke)]
     r = 70e-6 - 50e-6 * np.cos(2 * np.pi * 5.0 * (t - 1.8))
     for end, level in reversed(levels):
         r[t < end - 1e-12] = level
     return Signal(t, r, "export vectors", unit="m",
-                  info={"segments": "0, 30, 90, 60 um, 1.05 x stroke, 0, 5 Hz sine 20-120 um"})
+                  info={"segments": "0, 30, 90, 60 um, 1.05 x stroke, -0.05 x stroke, 5 Hz sine "
+                              "20-120 um"})
 
 
 def field_meanings() -> dict[str, tuple[str, str]]:

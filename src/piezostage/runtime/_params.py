@@ -162,10 +162,12 @@ def controller_params(design, controller: str = "pi+ff+zpetc", *,
         # positions are measured from the model's output at rest (the design's
         # hysteresis_rest_output; 0 for an inverse given here)
         _set_prandtl_ishlinskii(s, inverse)
-        s.ff_offset = float(getattr(design, "hysteresis_rest_output", 0.0)) \
-            if design.hysteresis_inverse is inverse else 0.0
-        if design.hysteresis_inverse is not inverse:
-            s.ff_scale = 1.0
+        if design.hysteresis_inverse is inverse:
+            s.ff_offset = float(design.hysteresis_rest_output)
+            if design.hysteresis_output_range is not None:
+                s.pi_x_min, s.pi_x_max = (float(v) for v in design.hysteresis_output_range)
+        else:
+            s.ff_offset, s.ff_scale = 0.0, 1.0
             s.series_gain = design.feedforward_gain
     table = None
     if learned is not None:

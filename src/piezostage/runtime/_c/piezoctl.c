@@ -156,8 +156,12 @@ static bw_t bw_of(const piezoctl_params_t *p)
 /* u = u_offset + sum wp_j F_{rp_j}[z], z = sum ws_i dz(x - x_offset; rs_i); updates plays */
 static double pi_inverse(const piezoctl_params_t *p, double *plays, double x)
 {
-    double z = 0.0, u = p->pi_u_offset, xo = x - p->pi_x_offset, t;
+    double z = 0.0, u = p->pi_u_offset, xo, t;
     int i;
+    if (p->pi_x_max > p->pi_x_min) {
+        x = x < p->pi_x_min ? p->pi_x_min : (x > p->pi_x_max ? p->pi_x_max : x);
+    }
+    xo = x - p->pi_x_offset;
     for (i = 0; i < p->pi_n_deadzone; ++i) {
         double r = p->pi_deadzone_thresholds[i];
         if (r >= 0.0) {
@@ -233,7 +237,8 @@ int piezoctl_check(const piezoctl_params_t *p)
         p ? p->ff_scale : 0.0, p ? p->ff_offset : 0.0, p ? p->series_gain : 0.0,
         p ? p->bw_d : 0.0, p ? p->bw_alpha : 0.0, p ? p->bw_beta : 0.0, p ? p->bw_gamma : 0.0,
         p ? p->bw_n : 0.0, p ? p->bw_du_max : 0.0, p ? p->bw_play : 0.0, p ? p->bw_h0 : 0.0,
-        p ? p->bw_q0 : 0.0, p ? p->pi_u_offset : 0.0, p ? p->pi_x_offset : 0.0};
+        p ? p->bw_q0 : 0.0, p ? p->pi_u_offset : 0.0, p ? p->pi_x_offset : 0.0,
+        p ? p->pi_x_min : 0.0, p ? p->pi_x_max : 0.0};
     int i, preview;
     double sum;
     if (p == 0) {
@@ -365,6 +370,9 @@ int piezoctl_check(const piezoctl_params_t *p)
                 return PIEZOCTL_E_PRANDTL_ISHLINSKII;
             }
         }
+        if (p->pi_x_min > p->pi_x_max) {
+            return PIEZOCTL_E_LIMITS;
+        }
     }
     if (p->n_learned < 0 || (p->n_learned > 0 && p->learned == 0)) {
         return PIEZOCTL_E_LEARNED;
@@ -378,7 +386,7 @@ const char *piezoctl_strerror(int code)
         "success",
         "null pointer (controller or parameters)",
         "a coefficient is NaN or infinite",
-        "command limits in the wrong order (need u_min < u_max)",
+        "limits in the wrong order (need u_min < u_max, and pi_x_min <= pi_x_max)",
         "sample time must be > 0",
         "PI gains must be >= 0 (kp, ki1, ki0)",
         "anti_windup must be 0 (none), 1 (back-calculation) or 2 (clamping), and aw_gain in [0, 1]",

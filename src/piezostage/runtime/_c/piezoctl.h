@@ -137,6 +137,9 @@ typedef struct piezoctl_params {
     double pi_deadzone_weights[PIEZOCTL_MAX_PI_TERMS];     /* ws_i, dimensionless */
     double pi_u_offset;      /* voltage offset added to the sum, V */
     double pi_x_offset;      /* position offset subtracted from x, m */
+    double pi_x_min;         /* the target x is held to [pi_x_min, pi_x_max], m: what the
+                                model reaches between the voltage limits; equal: no limit */
+    double pi_x_max;         /* upper end of that range, m */
 } piezoctl_params_t;
 
 /* Signals of the last step (for logs and simulations), SI units. */
