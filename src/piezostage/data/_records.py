@@ -267,7 +267,24 @@ def _write_csv(fh, record: Record) -> None:
 
 
 def parse_columns(text: str) -> dict[str, str]:
-    """``"u=1,y=5:um"`` -> ``{"u": "1", "y": "5:um"}`` (the CLI's ``--columns``)."""
+    """Parse a column map, ``"u=1,y=5:um"`` -> ``{"u": "1", "y": "5:um"}`` (``--columns``).
+
+    Parameters
+    ----------
+    text : str
+        Comma-separated ``name=source[:unit]`` items, name one of t, u, y, r; source a column
+        number (1-based) or name; unit one of the units :func:`read_record` converts.
+
+    Returns
+    -------
+    dict of str to str
+        ``{name: "source[:unit]"}``, as ``read_record``'s ``columns``.
+
+    Raises
+    ------
+    DataFileError
+        An item without ``=``, an unknown name or an empty source.
+    """
     out: dict[str, str] = {}
     for part in (p.strip() for p in text.split(",") if p.strip()):
         name, sep, src = part.partition("=")
@@ -295,7 +312,11 @@ def read_record(path: str | os.PathLike[str], *, columns: dict[str, str] | None 
 
     Parameters
     ----------
-    path : path-like
+    path : str or os.PathLike
+        A CSV file with a ``t,u,y[,r]`` header (any column order, ``#`` comments; ``# key =
+        value`` comments become ``meta``), a MAT file with the variables ``t``, ``u``, ``y``
+        and optionally ``r`` (t in s, u in V, y and r in m), or, with ``columns``, a
+        whitespace- or comma-separated numeric table (``.dat``, ``.txt``, ``.csv``).
     columns : dict, optional
         ``{"u": source, "y": source, "t": source, "r": source}`` (see the module docstring);
         default: the columns named t, u, y, r.
@@ -303,13 +324,6 @@ def read_record(path: str | os.PathLike[str], *, columns: dict[str, str] | None 
         s, when the file has no time column (then t = k * sample_time).
     lag_samples : int
         Samples by which the output lags the input in the file (dropped at the ends).
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        A CSV file with a ``t,u,y[,r]`` header (any column order, ``#`` comments; ``# key =
-        value`` comments become ``meta``) or a MAT file with the variables ``t``, ``u``, ``y``
-        and optionally ``r``; t in s, u in V, y and r in m.
 
     Returns
     -------

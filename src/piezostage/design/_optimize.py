@@ -207,6 +207,18 @@ def max_output_stroke(stack: StackActuator | str = "pst150-10x10-20", *,
     The PRBM ratio ``s c (k_a - k_r) / (k_r c^2 + k_a s^2)`` is at most ``cot(alpha)`` (the
     ideal, lossless bridge) and the stack's elongation under load at most its free stroke, so
     the output stroke is at most ``free_stroke * cot(alpha_min)``.
+
+    Parameters
+    ----------
+    stack : StackActuator or str
+        The actuator, or the name of a stack in the materials file.
+    bounds : DesignBounds, optional
+        The GA's search bounds (default the thesis's, Eq. 2.26).
+
+    Returns
+    -------
+    float
+        The bound on the output stroke, m.
     """
     stk = get_stack(stack) if isinstance(stack, str) else stack
     b = THESIS_BOUNDS if bounds is None else bounds

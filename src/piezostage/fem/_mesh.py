@@ -193,6 +193,20 @@ def check_mesh_memory(factor: float, *, model: str = "quarter",
     Nodes scale as 1/factor^2 (every element size scales with it); the thesis bridge has 5 057
     (quarter) and 20 181 (full) nodes at factor 1, other designs about as many. Per node: gmsh,
     the P2 stiffness and mass matrices and the sparse factorisation, about 8 kB.
+
+    Parameters
+    ----------
+    factor : float
+        The mesh size factor (element sizes scale with it; 1 = the default mesh).
+    model : {"quarter", "full"}
+        The quarter model (symmetry) or the full bridge.
+    name : str
+        The parameter blamed in the error (the CLI passes its flag).
+
+    Raises
+    ------
+    ParameterError
+        The mesh would need more memory than the budget (the figure is in the message).
     """
     nodes = (6e3 if model == "quarter" else 2.4e4) / factor ** 2
     check_memory(name, factor, items=nodes, bytes_per_item=8e3, what="nodes",

@@ -149,7 +149,21 @@ def plot_feedforward(result):
 
 
 def plot_hysteresis_fit(record, y_model, *, title: str = "model"):
-    """Hysteresis loop (y against u) measured and modelled, and the error against time."""
+    """Hysteresis loop (y against u) measured and modelled, and the error against time.
+
+    Parameters
+    ----------
+    record : Record
+        The measured record (t in s, u in V, y in m).
+    y_model : array_like
+        The model's output for ``record.u``, m.
+    title : str
+        The model's label in the legend.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig = new_figure(figsize=(11, 4), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     u, y, ym = record.u, record.y, np.asarray(y_model)
