@@ -27,7 +27,7 @@ import numpy as np
 
 from .._errors import ParameterError
 from .._validate import check_choice
-from ..runtime import Controller, ControllerParams, ffi, lib
+from ..runtime import CONSTANTS, Controller, ControllerParams, ffi, lib
 from ..stage._kernel import output, sensor_reading, stage_step
 from ._discrete import DiscretePI, Notch
 
@@ -91,7 +91,8 @@ class LoopRun:
     r_loop : ndarray
         The controller's loop reference (after shaper, ZPETC and learned table), m.
     u_ff : ndarray
-        Its feedforward voltage for the reference alone, V (0 without feedforward).
+        Its feedforward voltage for the reference alone, V (0 without feedforward; in series,
+        the inverse of the target alone along the run, see :func:`_series_feedforward`).
     """
 
     u: np.ndarray
@@ -102,12 +103,30 @@ class LoopRun:
     u_ff: np.ndarray
 
 
+def _series_feedforward(s, x_ff: np.ndarray) -> np.ndarray:
+    """The feedforward voltage of a series design, for ``LoopRun.u_ff``: the inverse of the
+    feedforward target alone along the run, from the design's rest state (the parallel
+    structure's voltage for the same target).
+
+    The runtime's own per-sample figure (``piezoctl_series_feedforward``: the target alone
+    from the model state the command left) costs a second inverse per sample, many Heun
+    sub-steps each, because the command carries the PI's noise; this one is the same
+    operator's inverse along the smooth target, computed once after the run.
+    """
+    from ..hysteresis import BoucWenParameters, invert_bouc_wen
+
+    if s.inverse_kind != CONSTANTS["PIEZOCTL_INV_BOUC_WEN"]:
+        return np.full(x_ff.size, np.nan)  # series is Bouc-Wen only (design_tracking)
+    bw = BoucWenParameters(d=s.bw_d, alpha=s.bw_alpha, beta=s.bw_beta, gamma=s.bw_gamma,
+                           n=s.bw_n)
+    return invert_bouc_wen(x_ff, bw, h0=s.bw_h0, u0=s.bw_q0, u_min=s.u_min, u_max=s.u_max,
+                           du_max=s.bw_du_max, play=s.bw_play)
+
+
 @numba.njit(cache=True, error_model="numpy")
-def _loop(step_ff, cbuf, i_rloop, r, k0, preview, noise, A, B, C, band, pv, x, st, u_out,
-          y_true, y_meas, u_cmd, r_loop, u_ff):
+def _loop(step, cbuf, i_rloop, i_xff, i_uff, r, k0, preview, noise, A, B, C, band, pv, x, st,
+          u_out, y_true, y_meas, u_cmd, r_loop, x_ff, u_ff):
     c = ffi.from_buffer(cbuf)
-    ff = np.zeros(1)
-    pff = ffi.from_buffer(ff)
     last = r.shape[0] - 1
     h, u_prev, q = st[0], st[1], st[2]
     work = np.empty_like(x)
@@ -117,14 +136,15 @@ def _loop(step_ff, cbuf, i_rloop, r, k0, preview, noise, A, B, C, band, pv, x, s
         ka = k0 + j + preview
         if ka > last:
             ka = last
-        uc = step_ff(c, r[ka], ym, pff)
+        uc = step(c, r[ka], ym)
         u_prev, h, q = stage_step(x, h, q, u_prev, uc, A, B, band, pv, work)
         u_out[j] = u_prev
         y_true[j] = yt
         y_meas[j] = ym
         u_cmd[j] = uc
         r_loop[j] = cbuf[i_rloop]
-        u_ff[j] = ff[0]
+        x_ff[j] = cbuf[i_xff]
+        u_ff[j] = cbuf[i_uff]
     st[0], st[1], st[2] = h, u_prev, q
 
 
@@ -158,17 +178,20 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
     A, B, C, band, pv = stage.kernel_arrays()
     x, st = stage.initial_state()
     rng = np.random.default_rng(seed)
-    out = [np.empty(n) for _ in range(6)]
+    out = [np.empty(n) for _ in range(7)]
     noise = np.empty(min(n, _BLOCK))
-    step_ff = lib().piezoctl_step_ff
+    step = lib().piezoctl_step
     for k0 in range(0, n, _BLOCK):
         k1 = min(n, k0 + _BLOCK)
         w = noise[: k1 - k0]
         rng.standard_normal(out=w)
         w *= stage.params.noise_rms
-        _loop(step_ff, ctl.buffer, _SIG["r_loop"], r, k0, ctl.preview, w, A, B, C, band, pv,
-              x, st, *(a[k0:k1] for a in out))
+        _loop(step, ctl.buffer, _SIG["r_loop"], _SIG["x_ff"], _SIG["u_ff"], r, k0, ctl.preview,
+              w, A, B, C, band, pv, x, st, *(a[k0:k1] for a in out))
         if progress is not None:
             progress(k1, n)
-    u, y_true, y_meas, u_cmd, r_loop, u_ff = out
+    u, y_true, y_meas, u_cmd, r_loop, x_ff, u_ff = out
+    s = params.struct
+    if s.feedforward == CONSTANTS["PIEZOCTL_FF_SERIES"]:
+        u_ff = _series_feedforward(s, x_ff)
     return LoopRun(u=u, y_true=y_true, y_meas=y_meas, u_command=u_cmd, r_loop=r_loop, u_ff=u_ff)
