@@ -250,8 +250,11 @@ def ranking_section(ctx: Context) -> Section:
         seeds, variations = (ctx.seed, ctx.seed + 1), ("nominal", "no play")
     else:
         seeds, variations = tuple(ctx.seed + i for i in range(5)), tuple(TWIN_VARIATIONS)
+    # 30 designs in the full report: each is identified with the quick experiments (30 s
+    # chirp, 60 x 10 GA; about 1 s instead of 10 s), which the spread over seeds and twins
+    # needs, not the thesis's full-length tests (the report's own design uses those)
     res = ranking_spread(seeds=seeds, variations=variations, params=ctx.stage.params,
-                         quick=ctx.quick)
+                         quick=True)
     rows = []
     for s in res.summary:
         row = [s["variation"], s["reference"], f"{s['thesis_order_seeds']}/{s['seeds']}",
@@ -279,7 +282,8 @@ def ranking_section(ctx: Context) -> Section:
         summary=(f"The four architectures on the sine and the staircase for seeds "
                  f"{', '.join(map(str, seeds))} on {len(variations)} variant(s) of the twin "
                  f"({', '.join(variations)}); each design identified on its own twin with its "
-                 "seed (chirp -> 3rd-order fit, triangle -> Bouc-Wen GA), as a user would. "
+                 "seed (chirp -> 3rd-order fit, triangle -> Bouc-Wen GA; the quick experiments: "
+                 "30 s chirp, 60 x 10 GA), as a user would. "
                  "The ranking is reported as measured, with its margin."),
         values=res.to_dict(),
         tables=(
