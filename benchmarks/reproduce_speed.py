@@ -21,8 +21,7 @@ import tempfile
 import time
 import warnings
 
-from piezostage.experiments import STEPS, reproduce
-from piezostage.experiments._reproduce import Context
+from piezostage.experiments import STEPS, Context, reproduce
 from piezostage.plotting import render_figure
 from piezostage.stage import VirtualStage
 
@@ -43,9 +42,10 @@ def main() -> None:
     compute = old = new = quick = 0.0
     print(f"{'step':<22}{'compute s':>10}{'2x savefig s':>14}{'render PNG+SVG':>17}"
           f"{'PNG only':>13}")
-    for step in STEPS:
+    run = STEPS.sections(ctx)
+    for _ in STEPS:
         t0 = time.perf_counter()
-        sec = step.run(ctx)
+        step, sec = next(run)
         c = time.perf_counter() - t0
         o = n = q = 0.0
         for _name, _cap, fig in sec.figures:

@@ -3,8 +3,17 @@ and the reproduction of the whole thesis as one report."""
 
 from ._demo import DemoResult, run_demo
 from ._ranking import TWIN_VARIATIONS, RankingSpread, ranking_spread, twin_variation
-from ._reproduce import STEPS, Context, Reproduction, Section, Step, comparison, reproduce
-from ._steps import register_steps
+from ._reproduce import (
+    Context,
+    Pipeline,
+    PipelineError,
+    Reproduction,
+    Section,
+    Step,
+    comparison,
+    reproduce,
+)
+from ._steps import STEPS
 from ._thesis import THESIS
 
 __all__ = [
@@ -13,13 +22,14 @@ __all__ = [
     "TWIN_VARIATIONS",
     "Context",
     "DemoResult",
+    "Pipeline",
+    "PipelineError",
     "RankingSpread",
     "Reproduction",
     "Section",
     "Step",
     "comparison",
     "ranking_spread",
-    "register_steps",
     "reproduce",
     "run_demo",
     "twin_variation",

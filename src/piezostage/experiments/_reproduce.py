@@ -1,22 +1,28 @@
 """The whole thesis pipeline, end to end, as the sections of one report (``piezostage reproduce``).
 
-Each step is a function ``step(ctx) -> Section`` that runs one part of the thesis on the virtual
-stage (and the design and FEM models), and returns its numbers, its comparisons with the thesis's
-values (from :data:`~piezostage.experiments._thesis.THESIS`), tables, notes and figures. Steps
-share results through ``ctx.store`` (the identified model feeds the controller design, the PRBM
-and FEM feed the design verification). :func:`reproduce` runs them, writes every figure as PNG and
-SVG, ``results.json`` (every number, SI) and ``report.html`` rendered from ``results.json`` alone.
+Each :class:`Step` wraps a function ``step(ctx, *, needed...) -> Section | (Section, outputs)``
+that runs one part of the thesis on the virtual stage (and the design and FEM models), and returns
+its numbers, its comparisons with the thesis's values (from
+:data:`~piezostage.experiments._thesis.THESIS`), tables, notes and figures. What a step passes on
+is a frozen dataclass (its ``outputs`` type, one typed field per result); what a step needs are its
+keyword parameters, named after those fields (the identified model feeds the controller design,
+the PRBM and FEM feed the design verification). :class:`Pipeline` checks, when it is built, that
+every input is produced by an earlier step, once, with the same type annotation.
+:func:`reproduce` runs the steps, writes every figure as PNG and SVG, ``results.json`` (every
+number, SI) and ``report.html`` rendered from ``results.json`` alone.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
 import contextlib
+import dataclasses
+import inspect
 import json
 import math
 import multiprocessing
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,7 +33,8 @@ from .._json import jsonable
 from ..stage import VirtualStage
 from ._thesis import THESIS
 
-__all__ = ["STEPS", "Context", "Reproduction", "Section", "Step", "comparison", "reproduce"]
+__all__ = ["Context", "Pipeline", "PipelineError", "Reproduction", "Section", "Step", "comparison",
+           "reproduce"]
 
 PROVENANCE = (
     "Every measured result in this report comes from piezostage's virtual stage: a simulation "
@@ -88,21 +95,143 @@ def comparison(
             "display_scale": display_scale, "difference_percent": diff, "note": note}
 
 
-@dataclass
+@dataclass(frozen=True)
 class Context:
-    """What the steps share: settings, the virtual stage, and a store of intermediate results."""
+    """The settings every step sees: seed, quick mode and the virtual stage (results between
+    steps pass as the steps' declared outputs, see :class:`Step`)."""
 
     seed: int
     quick: bool
     stage: VirtualStage
-    store: dict[str, Any] = field(default_factory=dict)
+
+
+class PipelineError(ValueError):
+    """The steps of a :class:`Pipeline` do not fit together (an input no earlier step produces,
+    an output produced twice, a type annotation that differs between producer and consumer)."""
 
 
 @dataclass(frozen=True)
 class Step:
+    """One section of the report and the results it passes on.
+
+    Parameters
+    ----------
+    key, title : str
+        The section's key in ``results.json`` and the progress title.
+    run : callable
+        ``run(ctx, **inputs)``: the first parameter is the :class:`Context`; every further
+        parameter (keyword-only) is an input, named after a field of an earlier step's outputs.
+        Returns the :class:`Section`, or ``(Section, outputs)`` when ``outputs`` is given.
+    outputs : type, optional
+        A frozen dataclass: the results this step passes on, one typed field each.
+    """
+
     key: str
     title: str
-    run: Callable[[Context], Section]
+    run: Callable[..., Any]
+    outputs: type | None = None
+
+    def __post_init__(self) -> None:
+        if self.outputs is not None and not dataclasses.is_dataclass(self.outputs):
+            raise PipelineError(f"step {self.key!r}: outputs must be a dataclass type, "
+                                f"got {self.outputs!r}")
+
+    @property
+    def inputs(self) -> dict[str, Any]:
+        """The inputs, ``name -> annotation`` (the run function's parameters after ``ctx``)."""
+        params = list(inspect.signature(self.run).parameters.values())[1:]
+        bad = [p.name for p in params if p.kind is not inspect.Parameter.KEYWORD_ONLY]
+        if bad:
+            raise PipelineError(f"step {self.key!r}: inputs must be keyword-only parameters "
+                                f"after ctx: {', '.join(bad)}")
+        return {p.name: p.annotation for p in params}
+
+    @property
+    def provides(self) -> dict[str, Any]:
+        """The outputs, ``name -> annotation`` (the fields of ``outputs``)."""
+        if self.outputs is None:
+            return {}
+        return {f.name: f.type for f in dataclasses.fields(self.outputs)}
+
+    def execute(self, ctx: Context, available: Mapping[str, Any]) -> tuple[Section, Any]:
+        """Run the step on the outputs of the earlier ones: ``(section, outputs or None)``."""
+        result = self.run(ctx, **{name: available[name] for name in self.inputs})
+        if self.outputs is None:
+            section, outputs = result, None
+        else:
+            section, outputs = result
+            if not isinstance(outputs, self.outputs):
+                raise PipelineError(f"step {self.key!r} returned {type(outputs).__name__}, "
+                                    f"not its declared outputs {self.outputs.__name__}")
+        if not isinstance(section, Section):
+            raise PipelineError(f"step {self.key!r} returned {type(section).__name__}, "
+                                "not a Section")
+        return section, outputs
+
+
+def _annotation(a: Any) -> str:
+    return a if isinstance(a, str) else getattr(a, "__name__", repr(a))
+
+
+@dataclass(frozen=True)
+class Pipeline:
+    """Steps in run order, checked when built.
+
+    Raises
+    ------
+    PipelineError
+        A step needs an input that no earlier step provides, two steps provide the same name,
+        an input's type annotation differs from the field that provides it, or two steps share
+        a key.
+    """
+
+    steps: tuple[Step, ...]
+
+    def __init__(self, steps: Sequence[Step]) -> None:
+        object.__setattr__(self, "steps", tuple(steps))
+        producer: dict[str, tuple[str, Any]] = {}
+        keys: set[str] = set()
+        for step in self.steps:
+            if step.key in keys:
+                raise PipelineError(f"two steps have the key {step.key!r}")
+            keys.add(step.key)
+            for name, ann in step.inputs.items():
+                if name not in producer:
+                    later = [s.key for s in self.steps if name in s.provides]
+                    where = (f"it is produced by the later step {later[0]!r}" if later
+                             else "no step produces it")
+                    raise PipelineError(f"step {step.key!r} needs {name!r}, which no earlier "
+                                        f"step produces ({where})")
+                src, src_ann = producer[name]
+                if _annotation(ann) != _annotation(src_ann):
+                    raise PipelineError(f"step {step.key!r} takes {name!r} as "
+                                        f"{_annotation(ann)}, but step {src!r} produces "
+                                        f"{_annotation(src_ann)}")
+            for name, ann in step.provides.items():
+                if name in producer:
+                    raise PipelineError(f"steps {producer[name][0]!r} and {step.key!r} both "
+                                        f"produce {name!r}")
+                producer[name] = (step.key, ann)
+
+    def __iter__(self) -> Iterator[Step]:
+        return iter(self.steps)
+
+    def __len__(self) -> int:
+        return len(self.steps)
+
+    @property
+    def keys(self) -> tuple[str, ...]:
+        return tuple(s.key for s in self.steps)
+
+    def sections(self, ctx: Context) -> Iterator[tuple[Step, Section]]:
+        """Run the steps in order, yielding ``(step, section)`` after each."""
+        available: dict[str, Any] = {}
+        for step in self.steps:
+            section, outputs = step.execute(ctx, available)
+            if outputs is not None:
+                available.update({f.name: getattr(outputs, f.name)
+                                  for f in dataclasses.fields(outputs)})
+            yield step, section
 
 
 @dataclass(frozen=True)
@@ -115,9 +244,6 @@ class Reproduction:
     results_file: Path
     figure_dir: Path
     elapsed: float
-
-
-STEPS: list[Step] = []
 
 
 @contextlib.contextmanager
@@ -146,7 +272,7 @@ def reproduce(
     quick: bool = False,
     stage: VirtualStage | None = None,
     progress: Callable[[int, int, str], None] | None = None,
-    steps: list[Step] | None = None,
+    steps: Sequence[Step] | None = None,
     workers: int = 0,
 ) -> Reproduction:
     """Run the thesis pipeline and write the report.
@@ -158,6 +284,9 @@ def reproduce(
         run).
     seed : int
         Seed of every stochastic step: same seed, same ``results.json``.
+    steps : sequence of Step, optional
+        The steps to run, in order (default: :data:`~piezostage.experiments.STEPS`, the whole
+        thesis); checked as a :class:`Pipeline` before anything runs.
     quick : bool
         Shorter records, coarser meshes, smaller GAs (under a minute).
     progress : callable, optional
@@ -169,12 +298,13 @@ def reproduce(
         script that passes ``workers > 0`` needs the ``if __name__ == "__main__":`` guard.
     """
     from ..report import render_html
+    from ._steps import STEPS
 
     t0 = time.perf_counter()
     out = Path(out_dir)
     fig_dir = out / "figures"
     ctx = Context(seed=int(seed), quick=bool(quick), stage=stage or VirtualStage())
-    todo = steps if steps is not None else STEPS
+    todo = steps if isinstance(steps, Pipeline) else Pipeline(STEPS if steps is None else steps)
     sections = []
     pngs: dict[str, bytes] = {}
     # figures are laid out once and rendered to PNG and SVG from the same figure, in worker
@@ -183,10 +313,11 @@ def reproduce(
     formats = ("png",) if ctx.quick else ("png", "svg")
     with _figure_pool(workers, formats) as pool:
         pending = []
+        run = todo.sections(ctx)
         for i, step in enumerate(todo):
             if progress is not None:
                 progress(i, len(todo), step.title)
-            sec = step.run(ctx)
+            _, sec = next(run)
             sections.append(sec)
             for name, _caption, fig in sec.figures:
                 pending.append((name, pool(fig)))

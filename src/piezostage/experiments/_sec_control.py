@@ -6,47 +6,56 @@ over repeated trials (ILC rows, iteration curves)."""
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ._reproduce import Context, Section, comparison
 from ._thesis import THESIS
 
-__all__ = ["pi_zpetc_section", "tracking_section"]
+if TYPE_CHECKING:
+    from ..control import TrackingDesign
+    from ..identification import BoucWenModel, TransferFunctionFit
+
+__all__ = ["DesignOutputs", "pi_zpetc_section", "ranking_section", "tracking_section"]
 
 
-def _design(ctx: Context, *, literal: bool = False):
-    """The tracking design from the identified plant and Bouc-Wen model, built once: the
-    default one (ZVD shaper on the feedforward architectures' reference, the inverse in series
-    with the PI), or the thesis's literal structure (no shaper, the inverse in parallel)."""
+@dataclass(frozen=True)
+class DesignOutputs:
+    tracking_design: TrackingDesign  # the default design from the identified models
+
+
+def _design(ctx: Context, plant_fit, plant_source: str, bouc_wen, bouc_wen_source: str, *,
+            literal: bool = False):
+    """The tracking design from the identified plant and Bouc-Wen model: the default one (ZVD
+    shaper on the feedforward architectures' reference, the inverse in series with the PI), or
+    the thesis's literal structure (no shaper, the inverse in parallel)."""
     from ..control import design_tracking
 
-    key = "tracking_design_literal" if literal else "tracking_design"
-    if key not in ctx.store:
-        fit = ctx.store["plant_fit"]
-        bw = ctx.store["bouc_wen"]
-        extra = {"shaper": "none", "feedforward_structure": "parallel"} if literal else {}
-        design = design_tracking(
-            ctx.stage, plant=fit.model, plant_source=ctx.store["plant_source"],
-            hysteresis=bw, hysteresis_source=ctx.store["bouc_wen_source"], **extra)
-        # the models are this report's own identification experiments on the twin (the ones
-        # design_models runs for the commands' default), not user files
-        ctx.store[key] = dataclasses.replace(design, design_from="identified")
-    return ctx.store[key]
+    extra = {"shaper": "none", "feedforward_structure": "parallel"} if literal else {}
+    design = design_tracking(
+        ctx.stage, plant=plant_fit.model, plant_source=plant_source,
+        hysteresis=bouc_wen, hysteresis_source=bouc_wen_source, **extra)
+    # the models are this report's own identification experiments on the twin (the ones
+    # design_models runs for the commands' default), not user files
+    return dataclasses.replace(design, design_from="identified")
 
 
-def pi_zpetc_section(ctx: Context) -> Section:
+def pi_zpetc_section(ctx: Context, *, plant_fit: TransferFunctionFit, plant_source: str,
+                     bouc_wen: BoucWenModel,
+                     bouc_wen_source: str) -> tuple[Section, DesignOutputs]:
     from ..control import spec_pi, thesis_pi, ziegler_nichols_pi
     from ..plotting import plot_zpetc_bode
 
-    plant = ctx.store["plant_fit"].model
+    plant = plant_fit.model
     zn = ziegler_nichols_pi(plant)
     spec = spec_pi(plant,
                    rise_time=float(THESIS["pi_rise_time_spec"]["value"]),
                    settling_time=float(THESIS["pi_settling_time_spec"]["value"]),
                    overshoot_percent=float(THESIS["pi_overshoot_spec"]["value"]))
     th = thesis_pi()
-    design = _design(ctx)
+    design = _design(ctx, plant_fit, plant_source, bouc_wen, bouc_wen_source)
     z = design.zpetc_pi
     f = np.geomspace(0.1, 0.5 / z.sample_time, 400)
     product = z.frequency_response(f) * z.loop_response(f)
@@ -90,7 +99,7 @@ def pi_zpetc_section(ctx: Context) -> Section:
                f"{z.preview_steps} sample(s); |G_zpetc G_cl - 1| <= {max_gain_error:.1e}.",),
         figures=(("zpetc_bode", "ZPETC, closed loop and their product (Fig. 3.20)",
                   plot_zpetc_bode(z)),),
-    )
+    ), DesignOutputs(tracking_design=design)
 
 
 def _runs(ctx: Context, design, ref_name: str):
@@ -112,11 +121,13 @@ def _ilc_runs(ctx: Context, design, ref_name: str):
                       seed=ctx.seed + 100 + i) for i, c in enumerate(CONTROLLERS)]
 
 
-def tracking_section(ctx: Context) -> Section:
+def tracking_section(ctx: Context, *, tracking_design: TrackingDesign,
+                     plant_fit: TransferFunctionFit, plant_source: str, bouc_wen: BoucWenModel,
+                     bouc_wen_source: str) -> Section:
     from ..control import CONTROLLERS
     from ..plotting import plot_ilc, plot_tracking
 
-    design = _design(ctx)
+    design = tracking_design
     sh = design.shaper
     values, comps, figures, tables = {}, [], [], []
     ilc_notes = []
@@ -176,7 +187,8 @@ def tracking_section(ctx: Context) -> Section:
         if zoom is not None:
             figures.append((f"tracking_{ref_name}_zoom", f"{ref_name}, {zoom[0]:g} to "
                             f"{zoom[1]:g} s (Fig. 3.27)", plot_tracking(runs, zoom=zoom)))
-    literal_runs = _runs(ctx, _design(ctx, literal=True), "staircase")
+    literal_runs = _runs(ctx, _design(ctx, plant_fit, plant_source, bouc_wen,
+                                   bouc_wen_source, literal=True), "staircase")
     values["staircase_literal"] = {r.controller: r.metrics.__dict__ for r in literal_runs}
     rows = []
     for r in literal_runs:

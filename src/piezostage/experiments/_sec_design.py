@@ -6,10 +6,15 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from ._reproduce import Context, Section, comparison
 
-__all__ = ["bridge_section", "mechanism_section", "optimisation_section"]
+if TYPE_CHECKING:
+    from ..design import BridgeAnalysis
+
+__all__ = ["BridgeOutputs", "bridge_section", "mechanism_section", "optimisation_section"]
 
 _UM, _MPA, _NUM = 1e6, 1e-6, 1e-6  # display scales: m -> um, Pa -> MPa, N/m -> N/um
 
@@ -34,7 +39,12 @@ def mechanism_section(ctx: Context) -> Section:
     )
 
 
-def bridge_section(ctx: Context) -> Section:
+@dataclass(frozen=True)
+class BridgeOutputs:
+    bridge: BridgeAnalysis  # the thesis design with the default hinge model
+
+
+def bridge_section(ctx: Context) -> tuple[Section, BridgeOutputs]:
     from ..design import ROTATION_MODELS, THESIS_DESIGN, analyze_bridge
     from ..plotting import plot_load_line
 
@@ -44,7 +54,6 @@ def bridge_section(ctx: Context) -> Section:
         for model in ROTATION_MODELS:
             results[model] = analyze_bridge(THESIS_DESIGN, rotation_model=model)
     main = analyze_bridge(THESIS_DESIGN)
-    ctx.store["bridge"] = main
     mt = main.match
     rows = [[name, a.amplification_ratio, a.input_stiffness, a.bending_stress, a.axial_stress,
              a.total_stress] for name, a in results.items()]
@@ -105,7 +114,7 @@ def bridge_section(ctx: Context) -> Section:
         ),
         figures=(("load_line", "Load line of the stack against the mechanism's input stiffness "
                   "(Fig. 2.21)", plot_load_line(main)),),
-    )
+    ), BridgeOutputs(bridge=main)
 
 
 def optimisation_section(ctx: Context) -> Section:
@@ -117,7 +126,6 @@ def optimisation_section(ctx: Context) -> Section:
     res = optimize_bridge(seed=ctx.seed, population=pop, generations=gens)
     g = res.geometry
     a = res.analysis
-    ctx.store["optimum"] = res
     return Section(
         key="optimisation",
         title="GA optimisation of the bridge",

@@ -3,15 +3,27 @@ Eq. 2.31) and the design verification (3.8, Table 3.5, Fig. 3.32)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ._reproduce import Context, Section, comparison
 from ._thesis import THESIS
 
-__all__ = ["fem_section", "verification_section"]
+if TYPE_CHECKING:
+    from ..design import BridgeAnalysis
+    from ..fem import StaticResult
+
+__all__ = ["FemOutputs", "fem_section", "verification_section"]
 
 
-def fem_section(ctx: Context) -> Section:
+@dataclass(frozen=True)
+class FemOutputs:
+    fem_static: StaticResult  # the thesis design at the thesis's voltage
+
+
+def fem_section(ctx: Context) -> tuple[Section, FemOutputs]:
     from ..design import THESIS_DESIGN, get_material, get_stack
     from ..fem import (
         build_bridge_mesh,
@@ -34,8 +46,6 @@ def fem_section(ctx: Context) -> Section:
     f_id = float(np.abs(poles[np.abs(poles.imag) > 0][0]) / (2 * np.pi))
     m_id, mod_id = payload_for_frequency(geom, mat, stk, f_id, fmesh=fm, n_modes=6)
     matched = harmonic_analysis(geom, mat, stk, modal=mod_id)
-    ctx.store["fem_static"] = st
-    ctx.store["fem_matched"] = matched
     return Section(
         key="fem",
         title="Finite-element validation",
@@ -77,14 +87,14 @@ def fem_section(ctx: Context) -> Section:
                  ("fem_frf", "FEM harmonic response beside the identified model (Fig. 2.31, "
                   "3.32)", plot_fem_frf(bare, identified=identified,
                                         extra=[("FEM with matched payload", matched)]))),
-    )
+    ), FemOutputs(fem_static=st)
 
 
-def verification_section(ctx: Context) -> Section:
-    bridge = ctx.store["bridge"]
-    st = ctx.store["fem_static"]
+def verification_section(ctx: Context, *, bridge: BridgeAnalysis, fem_static: StaticResult,
+                         stage_stroke: float) -> Section:
+    st = fem_static
     stack_stroke = float(THESIS["stack_stroke_150v"]["value"])
-    stage_ratio = ctx.store["stage_stroke"] / stack_stroke
+    stage_ratio = stage_stroke / stack_stroke
     th = {k: float(THESIS[f"amplification_ratio_{k}"]["value"])
           for k in ("experiment", "fem", "analytic")}
     th_fem = 100 * (th["fem"] - th["experiment"]) / th["experiment"]

@@ -4,6 +4,9 @@ triangle test with its inverse feedforward (Table 3.2, Fig. 3.14-3.16)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
 import control as ct
 import numpy as np
 
@@ -13,7 +16,23 @@ from ..metrics import vaf
 from ..stage import StageParameters
 from ._reproduce import Context, Section, comparison
 
-__all__ = ["hysteresis_section", "identification_section"]
+if TYPE_CHECKING:
+    from ..identification import BoucWenModel, TransferFunctionFit
+
+__all__ = ["HysteresisOutputs", "IdentificationOutputs", "hysteresis_section",
+           "identification_section"]
+
+
+@dataclass(frozen=True)
+class IdentificationOutputs:
+    plant_fit: TransferFunctionFit  # the 3rd-order fit the controllers are designed from
+    plant_source: str  # how it was identified, in words
+
+
+@dataclass(frozen=True)
+class HysteresisOutputs:
+    bouc_wen: BoucWenModel  # the GA-identified model the feedforward inverts
+    bouc_wen_source: str
 
 
 def _record(stage, sig, seed: int) -> Record:
@@ -26,7 +45,7 @@ def _modes(model) -> tuple[np.ndarray, np.ndarray]:
     return np.abs(p) / (2 * np.pi), -np.real(p) / np.abs(p)
 
 
-def identification_section(ctx: Context) -> Section:
+def identification_section(ctx: Context) -> tuple[Section, IdentificationOutputs]:
     from ..control import identify_plant_on_stage
     from ..identification import select_order, validate_model
     from ..plotting import plot_bode, plot_validation
@@ -38,8 +57,6 @@ def identification_section(ctx: Context) -> Section:
     order = select_order(fits)
     chosen = next(f for f in fits if f.order == order)
     third = ident.fit
-    ctx.store["plant_fit"] = third
-    ctx.store["plant_source"] = ident.source
     step = _record(ctx.stage, signals.step(amplitude=120.0, step_time=0.1, duration=1.0),
                    ctx.seed + 10)
     val = validate_model(third.model, step)
@@ -86,10 +103,10 @@ def identification_section(ctx: Context) -> Section:
                   plot_bode(frf, fits=fits)),
                  ("step_validation", "120 V step: stage and 3rd-order model (Fig. 3.7)",
                   plot_validation(val))),
-    )
+    ), IdentificationOutputs(plant_fit=third, plant_source=ident.source)
 
 
-def hysteresis_section(ctx: Context) -> Section:
+def hysteresis_section(ctx: Context) -> tuple[Section, HysteresisOutputs]:
     from ..control import identify_hysteresis_on_stage
     from ..identification import compare_feedforward, simulate_bouc_wen_model
     from ..plotting import plot_bouc_wen_identification, plot_feedforward
@@ -99,8 +116,6 @@ def hysteresis_section(ctx: Context) -> Section:
     hid = identify_hysteresis_on_stage(ctx.stage, seed=ctx.seed, quick=ctx.quick)
     tri, ident = hid.record, hid.identification
     model = ident.model
-    ctx.store["bouc_wen"] = model
-    ctx.store["bouc_wen_source"] = hid.source
     held = _record(ctx.stage, signals.triangle(amplitude=50.0, offset=60.0, duration=4.0,
                                                cycles=2), ctx.seed + 21)
     y_held = simulate_bouc_wen_model(model, held.u, sample_time=held.sample_time)
@@ -138,4 +153,4 @@ def hysteresis_section(ctx: Context) -> Section:
                   "(Fig. 3.14-3.16)", plot_bouc_wen_identification(ident, tri)),
                  ("feedforward", "Open-loop tracking with and without the inverse Bouc-Wen "
                   "feedforward", plot_feedforward(ff))),
-    )
+    ), HysteresisOutputs(bouc_wen=model, bouc_wen_source=hid.source)

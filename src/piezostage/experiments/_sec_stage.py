@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .. import signals
@@ -9,10 +11,15 @@ from ..hysteresis import loop_width
 from ._reproduce import Context, Section, comparison
 from ._thesis import THESIS
 
-__all__ = ["stage_section"]
+__all__ = ["StageOutputs", "stage_section"]
 
 
-def stage_section(ctx: Context) -> Section:
+@dataclass(frozen=True)
+class StageOutputs:
+    stage_stroke: float  # m, the twin's stroke at 150 V
+
+
+def stage_section(ctx: Context) -> tuple[Section, StageOutputs]:
     from ..plotting import plot_demo
     from ._demo import DemoResult
 
@@ -27,7 +34,6 @@ def stage_section(ctx: Context) -> Section:
     width = loop_width(tri.u[last], tri.y[last])
     gain = float(np.real(stage.nominal_model(0)))
     eq31_stroke = float(THESIS["plant_dc_gain"]["value"]) * p.voltage_max
-    ctx.store["stage_stroke"] = stroke
     demo = DemoResult(step=step, triangle=tri, stroke=stroke, loop_width=width,
                       step_voltage=p.voltage_max - p.voltage_min)
     return Section(
@@ -58,4 +64,4 @@ def stage_section(ctx: Context) -> Section:
                "range (typical PZT stacks: 10 to 15 %).",),
         figures=(("virtual_stage", "150 V step and the triangle-test hysteresis loop",
                   plot_demo(demo)),),
-    )
+    ), StageOutputs(stage_stroke=stroke)
