@@ -1,11 +1,14 @@
 """Hysteresis of the piezo stack (thesis 3.3, 3.4): the Bouc-Wen operator, its inverse
 (feedforward), and the classical and modified Prandtl-Ishlinskii operators with their exact inverses."""
 
+from ._bouc_wen import _DU_MAX as BOUC_WEN_DU_MAX
 from ._bouc_wen import (
     BoucWenParameters,
     bouc_wen_batch,
     bouc_wen_response,
+    bw_increment,
     exercised_state,
+    hysteresis_step,
     invert_bouc_wen,
     loop_width,
     play,
@@ -22,8 +25,10 @@ from ._prandtl_ishlinskii import (
     dead_zone,
     play_operators,
 )
+from ._prandtl_ishlinskii import _inverse_dead_zone as inverse_dead_zone
 
 __all__ = [
+    "BOUC_WEN_DU_MAX",
     "BoucWenParameters",
     "PrandtlIshlinskii",
     "PrandtlIshlinskiiInverse",
@@ -32,8 +37,11 @@ __all__ = [
     "bouc_wen_response",
     "bouc_wen_structure_batch",
     "bouc_wen_structure_response",
+    "bw_increment",
     "dead_zone",
     "exercised_state",
+    "hysteresis_step",
+    "inverse_dead_zone",
     "invert_bouc_wen",
     "loop_width",
     "play",

@@ -30,11 +30,16 @@ import numpy as np
 import scipy.optimize
 
 from .._errors import ParameterError
+from .._ga import run_ga
 from .._validate import check_choice, check_finite, check_integer, check_positive, check_range
 from ..data import Record
-from ..hysteresis import bouc_wen_response, exercised_state
-from ..hysteresis._bouc_wen import _DU_MAX, bw_increment
-from ..hysteresis._dynamics import structure_matrices
+from ..hysteresis import (
+    BOUC_WEN_DU_MAX,
+    bouc_wen_response,
+    bw_increment,
+    exercised_state,
+    structure_matrices,
+)
 from ..metrics import vaf
 from ._data import record_arrays
 from ._model_file import INITIAL_STATES, BoucWenModel
@@ -223,7 +228,7 @@ class _Objective:
     def stats(self, X):
         X = np.ascontiguousarray(np.atleast_2d(X), dtype=np.float64)
         out = np.empty((X.shape[0], 3))
-        args = (float(self.u[0]), float(self.u.min()), float(self.u.max()), self.mode, _DU_MAX,
+        args = (float(self.u[0]), float(self.u.min()), float(self.u.max()), self.mode, BOUC_WEN_DU_MAX,
                 out)
         if self.n == 1.0 and self.lanes and X.shape[0] > 1:
             _projection_sums_lanes(self.u, self.yc, X, self.ab, *args)
@@ -410,13 +415,6 @@ def identify_bouc_wen(
     -------
     BoucWenIdentification
     """
-    from pymoo.algorithms.soo.nonconvex.ga import GA
-    from pymoo.core.callback import Callback
-    from pymoo.core.problem import Problem
-    from pymoo.operators.crossover.sbx import SBX
-    from pymoo.operators.mutation.pm import PM
-    from pymoo.optimize import minimize
-
     u, y, sample_time = record_arrays(record, u, y, sample_time, min_samples=MIN_SAMPLES)
     du = np.diff(u)
     if not (np.any(du > 0) and np.any(du < 0)):
@@ -453,26 +451,16 @@ def identify_bouc_wen(
         lo, hi = np.append(lo, -1.0), np.append(hi, 1.0)
     obj = _Objective(u, y, n, ab, None if d is None else float(d), mode)
 
-    class _Problem(Problem):
-        def __init__(self):
-            super().__init__(n_var=lo.size, n_obj=1, xl=lo, xu=hi)
-
-        def _evaluate(self, X, out, *args, **kwargs):
-            out["F"] = obj(X)[:, None]
-
     history: list[float] = []
 
-    class _Record(Callback):
-        def notify(self, algorithm):
-            history.append(float(algorithm.opt[0].F[0]))
-            if progress is not None:
-                progress(len(history), generations)
+    def record(algorithm) -> None:
+        history.append(float(algorithm.opt[0].F[0]))
+        if progress is not None:
+            progress(len(history), generations)
 
     t0 = time.perf_counter()
-    algorithm = GA(pop_size=population, crossover=SBX(prob=crossover, eta=15),
-                   mutation=PM(eta=20), eliminate_duplicates=True)
-    res = minimize(_Problem(), algorithm, ("n_gen", generations), seed=seed,
-                   callback=_Record(), verbose=False, copy_algorithm=False)
+    res = run_ga(obj, lower=lo, upper=hi, population=population, generations=generations,
+                 crossover=crossover, seed=seed, on_generation=record)
     ga_best = np.asarray(res.X, dtype=float).ravel()
     best = ga_best
     if refine:

@@ -35,8 +35,7 @@ import scipy.optimize
 from .._errors import ParameterError
 from .._validate import check_choice, check_integer, check_positive
 from ..data import Record
-from ..hysteresis import PrandtlIshlinskii, play_operators
-from ..hysteresis._prandtl_ishlinskii import _inverse_dead_zone
+from ..hysteresis import PrandtlIshlinskii, inverse_dead_zone, play_operators
 from ..metrics import vaf
 from ._data import record_arrays
 from ._model_file import INITIAL_STATES, PrandtlIshlinskiiModel
@@ -221,7 +220,7 @@ def identify_prandtl_ishlinskii(
             # H[v] + c = H[v + a] with the plays' state shifted by a = c / sum(w)
             a = c / float(np.sum(w))
             s_inv = np.concatenate([[sig[0]], np.diff(sig)])  # dead-zone weights of S^-1
-            ds, ss = _inverse_dead_zone(d, s_inv)
+            ds, ss = inverse_dead_zone(d, s_inv)
             op = PrandtlIshlinskii(thresholds=r, weights=w, initial=p0 + a, u_offset=u_off - a,
                                    y_offset=y_min, deadzone_thresholds=ds, deadzone_weights=ss)
         ym = op.response(u)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..hysteresis._bouc_wen import hysteresis_step
+from ..hysteresis import hysteresis_step
 
 __all__ = [
     "amplifier_output",

@@ -29,8 +29,7 @@ import numpy as np
 import scipy.linalg
 
 from .._errors import ParameterError
-from ..hysteresis import BoucWenParameters, bouc_wen_response, exercised_state
-from ..hysteresis._bouc_wen import _DU_MAX
+from ..hysteresis import BOUC_WEN_DU_MAX, BoucWenParameters, bouc_wen_response, exercised_state
 from ._kernel import N_PV, run_open_loop
 from ._parameters import StageParameters
 
@@ -177,7 +176,7 @@ class VirtualStage:
         pv[:] = (
             2.0 * p.dac_range / 2**p.dac_bits, p.dac_range, p.amplifier_gain,
             p.voltage_min, p.voltage_max, p.slew_rate * p.sample_time,
-            bw.d, bw.alpha, bw.beta, bw.gamma, bw.n, _DU_MAX,
+            bw.d, bw.alpha, bw.beta, bw.gamma, bw.n, BOUC_WEN_DU_MAX,
             p.sensor_gain, p.sensor_sensitivity, 2.0 * p.adc_range / 2**p.adc_bits, p.adc_range,
             p.bw_play, bw.d * p.voltage_min - self.rest_state,
         )
