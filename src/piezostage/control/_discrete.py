@@ -143,18 +143,10 @@ def notch(frequency: float, *, damping: float = 0.3, depth: float = 0.05,
     check_range("notch damping", damping, 0.0, 1.0, low_open=True)
     check_range("notch depth", depth, 0.0, 1.0, low_open=True, high_open=True)
     w = 2.0 * np.pi * frequency
-    c = w / np.tan(w * sample_time / 2.0)  # pre-warped bilinear constant
     zz, zp = depth * damping, damping
-    num_s = np.array([1.0, 2.0 * zz * w, w * w])
-    den_s = np.array([1.0, 2.0 * zp * w, w * w])
-
-    def bilinear(p):
-        # p0 s^2 + p1 s + p2 with s = c (1 - z^-1) / (1 + z^-1), times (1 + z^-1)^2
-        return np.array([p[0] * c * c + p[1] * c + p[2],
-                         -2.0 * p[0] * c * c + 2.0 * p[2],
-                         p[0] * c * c - p[1] * c + p[2]])
-
-    b, a = bilinear(num_s), bilinear(den_s)
+    cont = ct.tf([1.0, 2.0 * zz * w, w * w], [1.0, 2.0 * zp * w, w * w])
+    disc = ct.c2d(cont, sample_time, method="tustin", prewarp_frequency=w)
+    b, a = (np.ravel(c) for c in (disc.num[0][0], disc.den[0][0]))
     return Notch(frequency=float(frequency), damping=float(damping), depth=float(depth),
                  b=b / a[0], a=a / a[0])
 

@@ -73,14 +73,14 @@ class ZPETC:
 
     def frequency_response(self, frequency: np.ndarray) -> np.ndarray:
         """G_zpetc(e^{j 2 pi f Ts}) at ``frequency`` (Hz), preview included."""
-        zinv = np.exp(-2j * np.pi * np.asarray(frequency, dtype=float) * self.sample_time)
-        return (_polyval_zinv(self.num, zinv) / _polyval_zinv(self.den, zinv)
-                * zinv ** (-self.preview_steps))
+        f = np.asarray(frequency, dtype=float)
+        zinv = np.exp(-2j * np.pi * f * self.sample_time)
+        return _freqz(self.num, self.den, f, self.sample_time) * zinv ** (-self.preview_steps)
 
     def loop_response(self, frequency: np.ndarray) -> np.ndarray:
         """G_cl(e^{j 2 pi f Ts}) of the loop it was designed for."""
-        zinv = np.exp(-2j * np.pi * np.asarray(frequency, dtype=float) * self.sample_time)
-        return _polyval_zinv(self.loop_num, zinv) / _polyval_zinv(self.loop_den, zinv)
+        return _freqz(self.loop_num, self.loop_den, np.asarray(frequency, dtype=float),
+                      self.sample_time)
 
     def apply(self, reference: np.ndarray) -> np.ndarray:
         """Filter a whole reference with preview: ``out[k] = F(r)[k + p]``.
@@ -101,12 +101,12 @@ class ZPETC:
         return out[p:]
 
 
-def _polyval_zinv(c: np.ndarray, zinv: np.ndarray) -> np.ndarray:
-    # sum c_i z^-i by Horner in z^-1
-    out = np.zeros_like(zinv, dtype=complex)
-    for ci in c[::-1]:
-        out = out * zinv + ci
-    return out
+def _freqz(b: np.ndarray, a: np.ndarray, f: np.ndarray, ts: float) -> np.ndarray:
+    # B(z^-1) / A(z^-1) on the unit circle at f (Hz), any shape; worN as a float array (an int
+    # would be read as a number of points)
+    w = (2.0 * np.pi * ts) * np.ravel(f)
+    _, h = scipy.signal.freqz(b, a, worN=w)
+    return np.asarray(h, dtype=complex).reshape(np.shape(f))
 
 
 def zpetc(

@@ -273,6 +273,10 @@ def _real_modal_form(sys: ct.StateSpace) -> ct.StateSpace:
     """Similar system with A in real block-diagonal (modal) form, or ``sys`` balanced when A
     is defective. The modal form keeps Eq. (3.1)'s eight decades of coefficients out of the
     arithmetic and makes A banded, which the kernel exploits."""
+    # not control.modal_form / canonical_form(form="modal"): both need slycot (SLICOT's mb03rd,
+    # Fortran), which piezostage does not depend on; and this form orders the blocks by decay,
+    # zeroes round-off outside the 1x1 / 2x2 blocks (the banded A the kernel exploits) and falls
+    # back to balancing when A is defective
     A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
     w, v = scipy.linalg.eig(A)
     order = np.argsort(-np.abs(w.real))
