@@ -140,7 +140,51 @@ def test_report_in_headless_chromium(quick_run):
                     assert ok, fig["name"]
             shot = Path(res.report).with_name("screenshot.png")
             page.screenshot(path=str(shot), full_page=True)
+            # a 375 px phone screen: the page never scrolls sideways; wide tables scroll in
+            # their own container and figures shrink to the width
+            page.set_viewport_size({"width": 375, "height": 800})
+            widths = page.evaluate("""() => ({
+                page: document.documentElement.scrollWidth,
+                view: document.documentElement.clientWidth,
+                loose: [...document.querySelectorAll('table, figure img')]
+                    .filter(e => !e.closest('.scroll') && e.tagName === 'TABLE').length,
+                over: [...document.querySelectorAll('.scroll, figure, p, h2, ul')]
+                    .filter(e => e.getBoundingClientRect().right > 375 + 0.5).length,
+                wide: [...document.querySelectorAll('.scroll')]
+                    .filter(e => e.scrollWidth > e.clientWidth).length})""")
+            assert widths["view"] == 375
+            assert widths["page"] <= 375, widths
+            assert widths["loose"] == 0 and widths["over"] == 0, widths
+            # the check is not vacuous: some tables are wider than the phone and scroll
+            assert widths["wide"] > 0, widths
         finally:
             browser.close()
     assert errors == []
     assert shot.stat().st_size > 20_000
+
+
+def test_fits_table_in_hz_and_table_3_5_errors(quick_run):
+    _, doc = quick_run
+    ident = _section(doc, "identification")
+    fits = ident["tables"][0]
+    assert "Hz" in fits["caption"]
+    # the table's natural frequencies are the fits' |p| (rad/s in values) over 2 pi
+    for row, fit in zip(fits["rows"], ident["values"]["fits"], strict=True):
+        shown = [float(x) for x in row[2].split(", ")]
+        np.testing.assert_allclose(shown, np.asarray(fit["natural_frequencies"]) / (2 * np.pi),
+                                   atol=0.051)  # shown to 0.1 Hz
+    ver = _section(doc, "design_verification")
+    t35 = ver["tables"][0]
+    assert t35["columns"][:3] == ["source", "ratio", "error [%]"]
+    v = ver["values"]
+    errs = {r[0]: r[2] for r in t35["rows"]}
+    assert errs["FEM"] == pytest.approx(100 * (v["fem_ratio"] / v["stage_ratio"] - 1), rel=1e-12)
+    assert errs["analytic (PRBM)"] == pytest.approx(
+        100 * (v["analytic_ratio"] / v["stage_ratio"] - 1), rel=1e-12)
+
+
+def test_sine_table_has_no_settling_time(quick_run):
+    _, doc = quick_run
+    tables = {t["caption"].split(":")[0]: t for t in _section(doc, "tracking")["tables"]}
+    assert not any("settling" in c for c in tables["Table 3.4"]["columns"])
+    assert "settling time [s]" in tables["Table 3.3"]["columns"]

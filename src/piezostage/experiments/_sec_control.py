@@ -145,16 +145,17 @@ def tracking_section(ctx: Context, *, tracking_design: TrackingDesign,
             comps.append(comparison(f"VAF, {ref_name}, {r.controller.upper()}", m.vaf_percent,
                                     key, unit="%"))
             row = [r.controller.upper(), m.vaf_percent, float(THESIS[key]["value"]),
-                   m.rms_error, m.max_error, m.steady_state_error, m.settling_time]
+                   m.rms_error, m.max_error, m.steady_state_error]
+            # settling, overshoot and ringing are step figures: the staircase's corners only
             if ref_name == "staircase":
-                row += [m.overshoot_percent, m.ringing_percent]
+                row += [m.settling_time, m.overshoot_percent, m.ringing_percent]
             rows.append(row)
         for x in ilcs:
             m = x.final.metrics
             row = [f"{x.controller.upper()}+ILC", m.vaf_percent, None, m.rms_error,
-                   m.max_error, m.steady_state_error, m.settling_time]
+                   m.max_error, m.steady_state_error]
             if ref_name == "staircase":
-                row += [m.overshoot_percent, m.ringing_percent]
+                row += [m.settling_time, m.overshoot_percent, m.ringing_percent]
             rows.append(row)
         best_ilc = max(ilcs, key=lambda x: x.final.metrics.vaf_percent)
         bm = best_ilc.final.metrics
@@ -173,11 +174,11 @@ def tracking_section(ctx: Context, *, tracking_design: TrackingDesign,
         figures.append((f"ilc_{ref_name}", f"{ref_name}: iterative learning control, error "
                         "per trial beside the noise floor", plot_ilc(ilcs)))
         columns = ["controller", "VAF [%]", "thesis VAF [%]", "RMS error [um]",
-                   "max error [um]", "steady-state error [um]", "settling time [s]"]
-        scales = [1.0, 1.0, 1.0, 1e6, 1e6, 1e6, 1.0]
+                   "max error [um]", "steady-state error [um]"]
+        scales = [1.0, 1.0, 1.0, 1e6, 1e6, 1e6]
         if ref_name == "staircase":
-            columns += ["overshoot [%]", "ringing [%]"]
-            scales += [1.0, 1.0]
+            columns += ["settling time [s]", "overshoot [%]", "ringing [%]"]
+            scales += [1.0, 1.0, 1.0]
         tables.append({"caption": f"Table {table}: {ref_name}, reference as the experimental "
                        "signal in the VAF; errors from the measured (noisy) output; +ILC: "
                        "after iterative learning over repeated trials (its best trial)",

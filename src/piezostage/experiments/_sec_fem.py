@@ -99,8 +99,16 @@ def verification_section(ctx: Context, *, bridge: BridgeAnalysis, fem_static: St
           for k in ("experiment", "fem", "analytic")}
     th_fem = 100 * (th["fem"] - th["experiment"]) / th["experiment"]
     th_analytic = 100 * (th["analytic"] - th["experiment"]) / th["experiment"]
-    rows = [["virtual stage (calibrated to the experiment)", stage_ratio],
-            ["FEM", st.amplification_ratio], ["analytic (PRBM)", bridge.amplification_ratio]]
+    def err(r: float, ref: float) -> float:
+        return 100 * (r - ref) / ref
+
+    # Table 3.5's columns: ratio and error against the experiment, ours beside the thesis's
+    rows = [["virtual stage (calibrated to the experiment)", stage_ratio, 0.0, th["experiment"],
+             0.0],
+            ["FEM", st.amplification_ratio, err(st.amplification_ratio, stage_ratio),
+             th["fem"], th_fem],
+            ["analytic (PRBM)", bridge.amplification_ratio,
+             err(bridge.amplification_ratio, stage_ratio), th["analytic"], th_analytic]]
     return Section(
         key="design_verification",
         title="Design verification",
@@ -122,7 +130,8 @@ def verification_section(ctx: Context, *, bridge: BridgeAnalysis, fem_static: St
                        "amplification_ratio_analytic"),
         ),
         tables=({"caption": "Table 3.5: ratio and error against the experiment",
-                 "columns": ["source", "ratio"], "rows": rows},),
+                 "columns": ["source", "ratio", "error [%]", "thesis ratio",
+                             "thesis error [%]"], "rows": rows},),
         notes=(f"Against the stage's ratio, the FEM is "
                f"{100 * (st.amplification_ratio - stage_ratio) / stage_ratio:+.1f} % and the "
                f"PRBM {100 * (bridge.amplification_ratio - stage_ratio) / stage_ratio:+.1f} % "

@@ -67,7 +67,9 @@ def identification_section(ctx: Context) -> tuple[Section, IdentificationOutputs
     f_ours, z_ours = _modes(third.model)
     i_res_th, i_res = int(np.argmin(z_th)), int(np.argmin(z_ours))
     i_real_th, i_real = int(np.argmax(z_th)), int(np.argmax(z_ours))
-    rows = [[f.order, f.fit_percent, ", ".join(f"{x:.1f}" for x in f.natural_frequencies),
+    # the fits' natural frequencies are |p| in rad/s; the table shows Hz, as the thesis does
+    rows = [[f.order, f.fit_percent,
+             ", ".join(f"{x / (2 * np.pi):.1f}" for x in f.natural_frequencies),
              ", ".join(f"{x:.3f}" for x in f.damping_ratios)] for f in fits]
     return Section(
         key="identification",

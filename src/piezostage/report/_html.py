@@ -23,7 +23,9 @@ h1{font-size:1.7em;margin-bottom:.2em} h2{border-bottom:2px solid #d0d7de;paddin
 table{border-collapse:collapse;margin:.8em 0;font-size:.93em}
 th,td{border:1px solid #d0d7de;padding:.3em .6em;text-align:left;vertical-align:top}
 th{background:#f6f8fa} td.num{text-align:right;font-variant-numeric:tabular-nums}
-figure{margin:1em 0} figure img{max-width:100%;border:1px solid #eaeef2}
+figure{margin:1em 0} figure img{max-width:100%;height:auto;border:1px solid #eaeef2}
+.scroll{overflow-x:auto;max-width:100%;-webkit-overflow-scrolling:touch}
+@media (max-width:600px){body{margin:1em auto} nav ol{columns:1}}
 figcaption{font-size:.9em;color:#57606a} .ref{color:#57606a;font-size:.9em}
 nav ol{columns:2} .notes li{margin:.2em 0}
 """
@@ -52,7 +54,8 @@ def _esc(s: Any) -> str:
 
 
 def _comparisons(rows: list[Mapping[str, Any]]) -> str:
-    out = ["<table class='comparison'><thead><tr><th>quantity</th><th>piezostage</th>"
+    # each table in its own horizontal scroller: wide tables never widen a narrow page
+    out = ["<div class='scroll'><table class='comparison'><thead><tr><th>quantity</th><th>piezostage</th>"
            "<th>thesis</th><th>unit</th><th>difference</th><th>why</th></tr></thead><tbody>"]
     for r in rows:
         scale = float(r.get("display_scale", 1.0))
@@ -66,13 +69,13 @@ def _comparisons(rows: list[Mapping[str, Any]]) -> str:
             f"<td class='num'>{_esc(format_number(diff, 1.0, 3) + ' %' if diff is not None else '-')}</td>"
             f"<td>{_esc(r.get('note', ''))}</td>"
             "</tr>")
-    out.append("</tbody></table>")
+    out.append("</tbody></table></div>")
     return "".join(out)
 
 
 def _table(t: Mapping[str, Any]) -> str:
     scales = t.get("scales") or [1.0] * len(t["columns"])
-    out = [f"<table class='data'><caption>{_esc(t.get('caption', ''))}</caption><thead><tr>"]
+    out = [f"<div class='scroll'><table class='data'><caption>{_esc(t.get('caption', ''))}</caption><thead><tr>"]
     out += [f"<th>{_esc(c)}</th>" for c in t["columns"]]
     out.append("</tr></thead><tbody>")
     for row in t["rows"]:
@@ -81,7 +84,7 @@ def _table(t: Mapping[str, Any]) -> str:
             cls = " class='num'" if isinstance(v, int | float) and not isinstance(v, bool) else ""
             out.append(f"<td{cls}>{_esc(format_number(v, float(sc)))}</td>")
         out.append("</tr>")
-    out.append("</tbody></table>")
+    out.append("</tbody></table></div>")
     return "".join(out)
 
 
