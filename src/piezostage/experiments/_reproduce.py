@@ -154,7 +154,21 @@ class Step:
         return {f.name: f.type for f in dataclasses.fields(self.outputs)}
 
     def execute(self, ctx: Context, available: Mapping[str, Any]) -> tuple[Section, Any]:
-        """Run the step on the outputs of the earlier ones: ``(section, outputs or None)``."""
+        """Run the step on the outputs of the earlier ones.
+
+        Parameters
+        ----------
+        ctx : Context
+            Seed, quick mode and the virtual stage.
+        available : mapping
+            The earlier steps' outputs, field name -> value; the step takes those it names.
+
+        Returns
+        -------
+        section : Section
+        outputs : dataclass or None
+            An instance of :attr:`outputs` (None when the step declares none).
+        """
         result = self.run(ctx, **{name: available[name] for name in self.inputs})
         if self.outputs is None:
             section, outputs = result, None
@@ -176,6 +190,11 @@ def _annotation(a: Any) -> str:
 @dataclass(frozen=True)
 class Pipeline:
     """Steps in run order, checked when built.
+
+    Parameters
+    ----------
+    steps : sequence of Step
+        In run order.
 
     Raises
     ------
@@ -221,10 +240,23 @@ class Pipeline:
 
     @property
     def keys(self) -> tuple[str, ...]:
+        """The steps' keys, in run order."""
         return tuple(s.key for s in self.steps)
 
     def sections(self, ctx: Context) -> Iterator[tuple[Step, Section]]:
-        """Run the steps in order, yielding ``(step, section)`` after each."""
+        """Run the steps in order, each on the outputs of the earlier ones.
+
+        Parameters
+        ----------
+        ctx : Context
+            Seed, quick mode and the virtual stage.
+
+        Yields
+        ------
+        step : Step
+        section : Section
+            After each step has run.
+        """
         available: dict[str, Any] = {}
         for step in self.steps:
             section, outputs = step.execute(ctx, available)
