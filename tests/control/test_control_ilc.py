@@ -11,6 +11,7 @@ import scipy.signal
 from piezostage import DataFileError, ParameterError
 from piezostage.cli._main import main
 from piezostage.control import (
+    ilc_learning_design,
     ilc_noise_floor,
     ilc_trial_seed,
     learn_ilc,
@@ -193,3 +194,62 @@ def test_plot_ilc(short_ilc):
 
     fig = plot_ilc(short_ilc[1])
     assert len(fig.axes) == 2
+
+
+def test_learning_design_keeps_the_models_and_drops_kp(stage, design):
+    assert ilc_learning_design(design, stage, feedback="design") is design
+    d = ilc_learning_design(design, stage)
+    assert d.pi.kp == 0.0 and d.pi.ki == design.pi.ki
+    # nothing re-identified: the same models, shaper and structure
+    for a, b in ((d.plant.num, design.plant.num), (d.plant.den, design.plant.den)):
+        np.testing.assert_array_equal(np.ravel(a[0][0]), np.ravel(b[0][0]))
+    assert d.hysteresis == design.hysteresis
+    assert d.hysteresis_rest_state == design.hysteresis_rest_state
+    assert d.shaper.info() == design.shaper.info()
+    assert d.feedforward_structure == design.feedforward_structure
+    # its loop (L's): unit gain at DC, and far less of the sensor noise passed above the
+    # crossover: |T| at 1 kHz 4.5e-4 against the design PI's 0.027 (measured; T is the
+    # noise's path to the position, T/P to the stack voltage)
+    f = np.array([0.0, 1000.0])
+    t_int, t_des = np.abs(d.zpetc_pi.loop_response(f)), np.abs(design.zpetc_pi.loop_response(f))
+    assert t_int[0] == pytest.approx(1.0, abs=1e-9)
+    assert t_int[1] < 0.05 * t_des[1]
+    with pytest.raises(ParameterError, match="feedback"):
+        learn_ilc(thesis_reference("sine", duration=0.5), "pi", design=design, stage=stage,
+                  feedback="p-only")
+
+
+def test_saturated_error_is_not_learned(stage, design):
+    # 2 s of the 0-150 um sine, integral feedback: at the minimum (t = 1 s) the amplifier sits
+    # at 0 V. The second trial's learned signal, recomputed independently from the first
+    # trial's run with the error zeroed where the command is at 0 V and the stage above the
+    # reference: Q[0] + L[Q[e_masked]]
+    ref = thesis_reference("sine", duration=2.0)
+    res = learn_ilc(ref, "pi+ff+zpetc", design=design, stage=stage, iterations=2, seed=3,
+                    feedback="integral", stop_factor=1e-9 + 1.0)
+    d = res.design
+    first = track(ref, "pi+ff+zpetc", design=d, stage=stage, seed=ilc_trial_seed(3, 1))
+    e = d.shaper.apply(ref.values) - first.y
+    at_rail = (first.u_command <= stage.params.voltage_min) & (e < 0)
+    assert 0.005 < at_rail.mean() < 0.2  # measured 4 %
+    sos = scipy.signal.butter(2, 10.0 * 2 * stage.params.sample_time, output="sos")
+    expect = d.zpetc_ff.apply(scipy.signal.sosfiltfilt(sos, np.where(at_rail, 0.0, e)))
+    if res.best_trial == 2:
+        # to 1e-11 m (the runs are the same to rounding: the C loop with a zero learned
+        # table against none; the learned signal is ~0.5 um)
+        np.testing.assert_allclose(res.learned, expect, rtol=0, atol=1e-11)
+    # the unmasked update differs (it would push into the rail)
+    unmasked = d.zpetc_ff.apply(scipy.signal.sosfiltfilt(sos, e))
+    assert np.max(np.abs(unmasked - expect)) > 1e-7
+    assert res.info()["ilc_feedback"] == "integral" and res.info()["ilc_mask_saturation"]
+
+
+def test_zvd_shaper_caps_the_staircase_vaf(design, stage):
+    # the design's ZVD shaper (identified 132 Hz, damping 0.086) on the thesis staircase:
+    # a stage following the shaped reference exactly, seen through the 0.5 um sensor noise,
+    # scores VAF = 1 - (var(r - S r) + sigma^2) / var(r): 99.948 % (measured), below the
+    # issue's 99.95 % before any tracking error. The ZV shaper does worse (99.936 %).
+    r = thesis_reference("staircase").values
+    e = r - design.shaper.apply(r)
+    cap = 100.0 * (1.0 - (np.var(e) + stage.params.noise_rms**2) / np.var(r))
+    assert 99.94 < cap < 99.95

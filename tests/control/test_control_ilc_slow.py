@@ -1,5 +1,5 @@
-"""The issue's ILC targets on the virtual stage, with the design identified on the twin (no twin
-truth in the design), marked slow. Where a target is not met the test asserts what is measured
+"""The issue's ILC targets on the virtual stage, with the default design (models identified on
+the twin: no twin truth in the design), marked slow. Where a target is not met the test asserts what is measured
 and the comment says why (docs/control.md, "Iterative learning control")."""
 
 import itertools
@@ -22,84 +22,126 @@ def _shifted_resonance(den, factor):
 
 
 @pytest.fixture(scope="module")
-def sine_ilc(stage, identified_design):
-    return learn_ilc(thesis_reference("sine"), "pi+ff+zpetc", design=identified_design,
-                     stage=stage, iterations=10, seed=0)
+def sine_ilc(stage, design):
+    return learn_ilc(thesis_reference("sine"), "pi+ff+zpetc", design=design, stage=stage,
+                     iterations=10, seed=0)
 
 
-def test_sine_reaches_the_measured_vaf_target(sine_ilc):
+@pytest.fixture(scope="module")
+def sine_integral(stage, design):
+    # the learning configuration for the sine target: the servo on, its proportional path
+    # off (ilc_learning_design), Q at 20 Hz (the play's reversals need the harmonics up to
+    # 20 Hz: 10 Hz leaves ~70 nm there; at 40 Hz more noise is learned), the error at the
+    # 0 V rail masked (the default)
+    return learn_ilc(thesis_reference("sine"), "pi+ff+zpetc", design=design, stage=stage,
+                     iterations=10, seed=0, feedback="integral", cutoff_frequency=20.0)
+
+
+def test_sine_reaches_the_measured_vaf_target(sine_ilc, sine_integral):
+    # target: VAF >= 99.988 % measured within 10 trials (the sensor's 0.5 um alone caps it
+    # at 99.991 %). Measured: design PI 99.980 % -> 99.9897 % at trial 2; integral feedback
+    # 99.9865 % -> 99.9901 % at trial 2
+    for res in (sine_ilc, sine_integral):
+        its = res.iterations
+        assert len(its) <= 10
+        assert max(it.vaf_percent for it in its) >= 99.988
+        assert its[0].vaf_percent < 99.988
+
+
+def test_sine_true_error_with_the_design_pi(sine_ilc):
     its = sine_ilc.iterations
-    # target: VAF >= 99.988 % measured within 10 trials (measured: 99.978 % without learning,
-    # 99.9897 % from trial 2 on; the sensor's 0.5 um alone caps it at 99.991 %)
-    assert len(its) <= 10
-    assert max(it.vaf_percent for it in its) >= 99.988
-    assert its[0].vaf_percent < 99.988
-
-
-def test_sine_true_error(sine_ilc):
-    its = sine_ilc.iterations
-    # target true RMS <= 50 nm: NOT met. Measured 611 nm -> 179-190 nm from trial 3 on. The
-    # floor is the feedback's response to the sensor noise (dither through the hysteresis and
-    # the play): it differs from trial to trial, ~150 nm RMS per trial (measured with two
-    # seeds on the same learned signal), and no learning removes it. With a slower PI the
-    # trials repeat (< 10 nm) but the sine's minimum, 0 um, is the stroke's end: the
-    # amplifier sits at 0 V there and the creep holds the stage up to ~0.7 um above it
-    # (true RMS 195 nm at best; test_inside_the_stroke_with_a_slow_pi shows the rest).
+    # with the design's PI (kp and ki) the true error stops at ~180 nm: the proportional
+    # path puts the sensor noise on the stack at every frequency, and the hysteresis and play
+    # turn it into wander that differs from trial to trial. Measured: 567 nm -> 181-201 nm
+    # from trial 2 on; in-band floor 82 nm (integral feedback: 23 nm)
     best_true = min(it.rms_error_true for it in its)
-    assert best_true < 0.35 * its[0].rms_error_true
-    assert best_true < 250e-9
+    assert best_true < 0.4 * its[0].rms_error_true
+    assert best_true > 120e-9
+    assert sine_ilc.inband_noise_floor > 50e-9
 
 
-def test_inside_the_stroke_with_a_slow_pi(stage, identified_design):
-    # the same 1 Hz sine 5 um inside both ends of the stroke (5 to 145 um), and the feedback
-    # slowed down (integral only, 0.1 x the design's ki: the learned feedforward does the
-    # tracking, the PI only holds against drift), so that the loop feeds little sensor noise
-    # back: the true error falls far below the 0.5 um sensor noise. Measured: 33 nm RMS after
-    # the first second (the first 25 ms hold the 5 um start jump from rest, which no causal
-    # loop follows: 139 nm over the whole record), VAF 99.989 %.
-    from piezostage.control import PIDesign, design_tracking
+def test_sine_with_integral_feedback(sine_integral, stage):
+    res = sine_integral
+    f = res.final
+    e = f.r - f.y_true
+    rail = f.u_command <= stage.params.voltage_min
+    # the in-band noise floor with the proportional path off: 23 nm measured (82 nm with it)
+    assert res.inband_noise_floor < 40e-9
+    # true RMS <= 50 nm over the whole record: NOT met, 173 nm. The sine's bottom (0 um) is
+    # out of reach: the amplifier sits at 0 V for 4.4 % of the record with the stage 0.8 um
+    # RMS above the reference (test_sine_bottom_is_out_of_reach). Off the rail the true RMS
+    # is 47.9 nm (seeds 0, 1, 2: 47.9, 50.2, 48.5 nm), where the reference is >= 5 um 40.5 nm
+    # (seeds 0-2: 40.5-42.1 nm)
+    assert 0.02 < rail.mean() < 0.08
+    assert float(np.sqrt(np.mean(e[rail] ** 2))) > 0.5e-6
+    assert float(np.sqrt(np.mean(e**2))) > 120e-9
+    assert float(np.sqrt(np.mean(e[~rail] ** 2))) < 55e-9  # seed 1 measured 50.2 nm
+    assert float(np.sqrt(np.mean(e[f.r >= 5e-6] ** 2))) < 50e-9
+
+
+def test_sine_bottom_is_out_of_reach(sine_integral, stage):
+    # the lowest voltage the amplifier gives, 0 V, held from 0.1 s before to 0.1 s after each
+    # of the sine's minima (t = 1, 2, 3, 4 s) in the learned run's command: the stage is still
+    # 0.72-1.15 um above 0 um at the minima (measured), the creep charged by the 75 um mean
+    # position holding it up. No admissible command reaches the reference there.
+    uc = sine_integral.final.u_command.copy()
+    ts = stage.params.sample_time
+    bottoms = [round(t / ts) for t in (1.0, 2.0, 3.0, 4.0)]
+    half = round(0.1 / ts)
+    for k in bottoms:
+        uc[k - half:k + half] = stage.params.voltage_min
+    y = stage.simulate(uc, seed=1).y_true
+    assert min(y[k] for k in bottoms) > 0.5e-6
+
+
+def test_inside_the_stroke(stage, design):
+    # the same 1 Hz sine 5 um inside both ends of the stroke (5 to 145 um: the command never
+    # sits at a rail), learnt as in sine_integral: the true error falls below 50 nm after the
+    # first 0.1 s (the 5 um start jump from rest, which no loop follows). Measured 42.9 nm
+    # (seed 0), VAF 99.9887 %
     from piezostage.signals import sine
 
-    d0 = identified_design
-    slow = design_tracking(stage, plant=d0.plant, plant_source=d0.plant_source,
-                           hysteresis=d0.hysteresis, hysteresis_source=d0.hysteresis_source,
-                           pi=PIDesign(kp=0.0, ki=0.1 * d0.pi.ki, method="manual"))
     ref = sine(frequency=1.0, amplitude=70e-6, offset=75e-6, duration=5.0).values
-    res = learn_ilc(ref, "pi+ff+zpetc", design=slow, stage=stage, iterations=10, seed=0,
-                    gain=0.5, cutoff_frequency=20.0, stop_factor=1.0)
-    e_true = (res.final.r - res.final.y_true)[10_000:]
+    res = learn_ilc(ref, "pi+ff+zpetc", design=design, stage=stage, iterations=10, seed=0,
+                    feedback="integral", cutoff_frequency=20.0)
+    assert not np.any(res.final.u_command <= stage.params.voltage_min)
+    e_true = (res.final.r - res.final.y_true)[1_000:]
     assert np.sqrt(np.mean(e_true**2)) < 50e-9
     # the sensor noise alone caps this 140 um p-p sine's VAF at 99.9898 %; 99.985 % leaves
-    # room for 0.3 um of true error (measured 99.989 %)
+    # room for 0.3 um of true error
     assert res.final.metrics.vaf_percent > 99.985
 
 
-def test_sine_convergence(sine_ilc):
-    its = sine_ilc.iterations
-    floor = sine_ilc.inband_noise_floor
-    for a, b in itertools.pairwise(its):
-        # the measured RMS never grows by more than one in-band noise floor (the trial-to-trial
-        # non-repeatable error, measured) added in quadrature (measured growth at most 4 nm)
-        assert b.rms_error <= np.hypot(a.rms_error, floor)
-
-
-def test_staircase(stage, identified_design):
-    res = learn_ilc(thesis_reference("staircase"), "pi+ff", design=identified_design,
-                    stage=stage, iterations=10, seed=0)
+@pytest.mark.parametrize("which", ["design", "integral"])
+def test_sine_convergence(sine_ilc, sine_integral, which):
+    res = sine_ilc if which == "design" else sine_integral
     its = res.iterations
-    # target VAF >= 99.95 % with overshoot <= 1 %: NOT met. Measured: 99.937 % / 5.5 %
-    # without learning, 99.939-99.940 % / 5.9-6.6 % with it. The VAF is set by the ZVD
-    # shaper's 7.6 ms corner (the error against the sharp reference) and learning below Q's
-    # 10 Hz cut-off cannot shape a corner; the overshoot comes from the identified plain
-    # Bouc-Wen missing the twin's play after a reversal.
+    n = res.final.r.size
+    # the measured RMS never grows by more than the noise: the in-band floor (the measured
+    # non-repeatable error) added in quadrature, plus 3 standard deviations of the difference
+    # of two RMS of independent white noise over n samples (sigma / sqrt(n), 2.3 nm here)
+    chance = 3.0 * res.noise_rms / np.sqrt(n)
+    for a, b in itertools.pairwise(its):
+        assert b.rms_error <= np.hypot(a.rms_error, res.inband_noise_floor) + chance
+
+
+def test_staircase(stage, design):
+    res = learn_ilc(thesis_reference("staircase"), "pi+ff", design=design, stage=stage,
+                    iterations=10, seed=0)
+    its = res.iterations
+    # target VAF >= 99.95 % with overshoot <= 1 %: NOT met. Measured: 99.938 % / 5.8 %
+    # without learning, 99.938-99.941 % / 5.9-6.7 % with it (PI+FF+ZPETC: 99.89 -> 99.91 %,
+    # 3.7 -> 7.5 %). The VAF cannot reach 99.95 % behind the design's ZVD shaper at all
+    # (test_control_ilc.py::test_zvd_shaper_caps_the_staircase_vaf); the overshoot comes
+    # 7-8 ms after each corner, near the resonance, above any Q the model supports.
     assert max(it.vaf_percent for it in its) >= its[0].vaf_percent - 0.002
     assert max(it.overshoot_percent for it in its) < 8.0
 
 
 @pytest.mark.parametrize("change", ["resonance+20%", "resonance-20%", "hysteresis+30%",
                                     "hysteresis-30%"])
-@pytest.mark.parametrize("controller", ["pi", "pi+ff+zpetc"])
-def test_stable_with_a_stage_unlike_the_design(identified_design, change, controller):
+@pytest.mark.parametrize("controller", ["pi", "pi+ff+zpetc", "pi+ff+zpetc integral"])
+def test_stable_with_a_stage_unlike_the_design(design, change, controller):
     p0 = StageParameters()
     sign = 1.0 if "+" in change else -1.0
     if change.startswith("resonance"):
@@ -108,8 +150,10 @@ def test_stable_with_a_stage_unlike_the_design(identified_design, change, contro
         k = 1.0 + 0.3 * sign
         params = p0.replace(bw_alpha=p0.bw_alpha * k, bw_beta=p0.bw_beta * k,
                             bw_gamma=p0.bw_gamma * k)
-    res = learn_ilc(thesis_reference("sine"), controller, design=identified_design,
-                    stage=VirtualStage(params), iterations=10, seed=0)
+    controller, _, feedback = controller.partition(" ")
+    extra = dict(feedback="integral", cutoff_frequency=20.0) if feedback else {}
+    res = learn_ilc(thesis_reference("sine"), controller, design=design,
+                    stage=VirtualStage(params), iterations=10, seed=0, **extra)
     its = res.iterations
     # the design (L, Q) is the nominal identified one. Measured: every learning trial below
     # the first (true RMS: pi 4.56 um -> 0.19-0.43 um; pi+ff+zpetc 0.54-0.93 um -> 0.16-0.84

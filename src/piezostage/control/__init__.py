@@ -22,10 +22,12 @@ from ._identified import (
     identify_plant_on_stage,
 )
 from ._ilc import (
+    ILC_FEEDBACK,
     LEARNED_FORMAT,
     ILCIteration,
     ILCResult,
     LearnedFeedforward,
+    ilc_learning_design,
     ilc_noise_floor,
     ilc_trial_seed,
     learn_ilc,
@@ -63,6 +65,7 @@ __all__ = [
     "DESIGN_SOURCES",
     "FEEDFORWARD_STRUCTURES",
     "FOPDT",
+    "ILC_FEEDBACK",
     "LEARNED_FORMAT",
     "SHAPERS",
     "SHAPER_CHOICES",
@@ -95,6 +98,7 @@ __all__ = [
     "identified_hysteresis",
     "identify_hysteresis_on_stage",
     "identify_plant_on_stage",
+    "ilc_learning_design",
     "ilc_noise_floor",
     "ilc_trial_seed",
     "input_shaper",

@@ -21,6 +21,24 @@ the learned signal ``l`` (m), added to the loop reference after the shaper and Z
 - ``r_d`` is the shaped reference for the architectures that shape it (the input shaper
   defines the motion the stage can make without ringing), the reference itself otherwise.
 
+Saturation (``mask_saturation``, default on). Where the amplifier command sits at a limit and
+the error asks to go further (below ``u_min`` with ``y > r_d``, above ``u_max`` with
+``y < r_d``), no learned input can act: the amplifier clips it. Those samples' error is set to
+zero before ``Q`` and ``L`` (ILC anti-windup), so the learned signal does not wind up into the
+rail and lengthen the time spent there (measured on the 0-150 um sine: the rail would take
+5 % of the record and the error elsewhere stays twice as large without it).
+
+Feedback during learning (``feedback``). ``"design"``: the design's PI. ``"integral"``: the
+same loop with the proportional gain removed, the design's integral gain kept
+(:func:`ilc_learning_design`): the learned feedforward carries the repeating motion, the
+servo stays on to hold what does not repeat (creep, drift), as in commercial
+"dynamic digital linearisation". The reason is the sensor noise: the proportional path puts
+``kp * n`` on the stack at every frequency up to Nyquist (0.3 V RMS for the default design and
+0.5 um noise), and the hysteresis and the play, being rate independent, turn every such
+voltage reversal into a position change that differs from trial to trial; the integral path
+low-passes the noise (``ki / s``). The loop is slower, so it suits smooth periodic references;
+on steps its overshoot is larger (docs/control.md).
+
 Convergence (Norrlof & Gunnarsson 2002): for a linear loop the error contracts where
 ``|Q (1 - gain L G_cl)| < 1``; with ``L G_cl`` real and close to 1 below the cut-off, any
 ``0 < gain < 2`` converges there; model error up to ``|1 - L G_cl| < 1`` is tolerated.
@@ -60,11 +78,14 @@ from .._json import jsonable
 from .._validate import check_choice, check_integer, check_positive, check_range
 from ..signals import Signal
 from ..stage import VirtualStage
+from ._pi import PIDesign
 from ._tracking import CONTROLLERS, TrackingDesign, TrackingResult, design_tracking, track
 
-__all__ = ["LEARNED_FORMAT", "ILCIteration", "ILCResult", "LearnedFeedforward",
-           "ilc_noise_floor", "ilc_trial_seed", "learn_ilc", "noise_rms_estimate", "read_learned",
-           "write_learned"]
+__all__ = ["ILC_FEEDBACK", "LEARNED_FORMAT", "ILCIteration", "ILCResult", "LearnedFeedforward",
+           "ilc_learning_design", "ilc_noise_floor", "ilc_trial_seed", "learn_ilc",
+           "noise_rms_estimate", "read_learned", "write_learned"]
+
+ILC_FEEDBACK = ("design", "integral")
 
 LEARNED_FORMAT = "piezostage-learned-feedforward"
 _LEARNED_VERSION = 1
@@ -143,6 +164,12 @@ class ILCResult:
         Order of the Butterworth prototype of Q (the zero-phase Q has twice that order).
     sample_time : float
         s.
+    feedback : {"design", "integral"}
+        The feedback the trials ran with (:func:`ilc_learning_design`).
+    mask_saturation : bool
+        Whether the error at the amplifier's limits was left out of the learning.
+    design : TrackingDesign
+        The design the trials ran with (the learned signal belongs to its loop).
     """
 
     controller: str
@@ -160,6 +187,9 @@ class ILCResult:
     stop_factor: float
     filter_order: int
     sample_time: float
+    feedback: str = "design"
+    mask_saturation: bool = True
+    design: TrackingDesign | None = None
 
     def info(self) -> dict:
         """JSON-able summary of the learning (SI)."""
@@ -167,7 +197,9 @@ class ILCResult:
                 "ilc_cutoff_frequency": self.cutoff_frequency,
                 "ilc_filter_order": self.filter_order, "ilc_stop_factor": self.stop_factor,
                 "ilc_trials": len(self.iterations), "ilc_best_trial": self.best_trial,
-                "ilc_stop_reason": self.stop_reason, "noise_rms_estimate": self.noise_rms,
+                "ilc_stop_reason": self.stop_reason, "ilc_feedback": self.feedback,
+                "ilc_mask_saturation": self.mask_saturation,
+                "noise_rms_estimate": self.noise_rms,
                 "inband_noise_floor": self.inband_noise_floor,
                 "white_noise_floor": self.white_noise_floor, "ilc_repeat_seed": self.repeat_seed}
 
@@ -192,6 +224,43 @@ def _q_filter(cutoff: float, order: int, sample_time: float) -> np.ndarray:
     nyq = 0.5 / sample_time
     check_range("cutoff_frequency", cutoff, 0.0, nyq, unit="Hz", low_open=True, high_open=True)
     return scipy.signal.butter(order, cutoff / nyq, output="sos")
+
+
+def ilc_learning_design(design: TrackingDesign, stage: VirtualStage, *,
+                        feedback: str = "integral") -> TrackingDesign:
+    """The design whose loop the ILC trials run (see the module, "Feedback during learning").
+
+    ``"design"`` returns ``design``. ``"integral"`` redesigns it from the same models (the
+    design's plant, delay, Bouc-Wen model, its rest state and play, shaper kind, structure, PI
+    discretisation, anti-windup and notches: nothing new identified) with the PI's
+    proportional gain set to 0 and its integral gain kept; the ZPETC filters (and so ``L``)
+    are those of that loop.
+    """
+    check_choice("feedback", feedback, ILC_FEEDBACK)
+    if feedback == "design":
+        return design
+    if design.hysteresis_kind != "bouc-wen" or design.hysteresis is None:
+        raise ParameterError("feedback", feedback, "'design' with a Prandtl-Ishlinskii "
+                             "feedforward (the integral loop is redesigned from a Bouc-Wen "
+                             "model)")
+    st = design.settings
+    return design_tracking(
+        stage, plant=design.plant, plant_source=design.plant_source,
+        pi=PIDesign(kp=0.0, ki=design.pi.ki, method="manual"), method=st.pi.method,
+        anti_windup=st.anti_windup, notches=st.notches, hysteresis=design.hysteresis,
+        hysteresis_source=design.hysteresis_source, hysteresis_play=design.hysteresis_play,
+        hysteresis_rest_state=design.hysteresis_rest_state,
+        feedforward_structure=design.feedforward_structure,
+        shaper="none" if design.shaper is None else design.shaper.kind,
+        plant_delay=design.plant_delay)
+
+
+def _saturated(res: TrackingResult, design: TrackingDesign) -> np.ndarray:
+    """Samples where the command sits at an amplifier limit and the error asks to go further."""
+    u = res.u_command if res.u_command is not None else res.u
+    s = design.settings
+    e = res.r - res.y
+    return ((u <= s.u_min) & (e < 0)) | ((u >= s.u_max) & (e > 0))
 
 
 def ilc_noise_floor(design: TrackingDesign, *, noise_rms: float, cutoff_frequency: float,
@@ -223,6 +292,8 @@ def learn_ilc(
     initial: np.ndarray | None = None,
     check_stroke: bool = True,
     progress=None,
+    feedback: str = "design",
+    mask_saturation: bool = True,
 ) -> ILCResult:
     """Learn a feedforward for ``reference`` repeated trial after trial (see the module).
 
@@ -255,12 +326,19 @@ def learn_ilc(
         As :func:`track`.
     progress : callable, optional
         ``progress(done_runs, iterations + 1)`` after each run.
+    feedback : {"design", "integral"}
+        Feedback during the trials: the design's PI, or its integral part alone
+        (:func:`ilc_learning_design`; for smooth periodic references).
+    mask_saturation : bool
+        Leave the error out of the learning where the amplifier sits at a limit and the error
+        asks to go further (see the module).
 
     Returns
     -------
     ILCResult
     """
     check_choice("controller", controller, CONTROLLERS)
+    check_choice("feedback", feedback, ILC_FEEDBACK)
     iterations = check_integer("iterations", iterations, low=1, high=1000)
     check_range("gain", gain, 0.0, 2.0, low_open=True, high_open=True)
     filter_order = check_integer("filter_order", filter_order, low=1, high=8)
@@ -271,6 +349,7 @@ def learn_ilc(
     ts = stage.params.sample_time
     sos = _q_filter(cutoff_frequency, filter_order, ts)
     design = design if design is not None else design_tracking(stage)
+    design = ilc_learning_design(design, stage, feedback=feedback)
     r = np.ascontiguousarray(reference.values if isinstance(reference, Signal) else reference,
                              dtype=float)
     use_ff = "ff" in controller.split("+")
@@ -295,7 +374,10 @@ def learn_ilc(
         runs += 1
         if progress is not None:
             progress(runs, total)
-        return res, scipy.signal.sosfiltfilt(sos, r_d - res.y)
+        e = r_d - res.y
+        if mask_saturation:
+            e = np.where(_saturated(res, design), 0.0, e)
+        return res, scipy.signal.sosfiltfilt(sos, e)
 
     repeat_seed = ilc_trial_seed(seed, 0)
     _, eq_repeat = run(repeat_seed)
@@ -331,7 +413,8 @@ def learn_ilc(
                      inband_noise_floor=floor, white_noise_floor=white,
                      repeat_seed=repeat_seed, stop_reason=stop_reason, gain=float(gain),
                      cutoff_frequency=float(cutoff_frequency), stop_factor=float(stop_factor),
-                     filter_order=filter_order, sample_time=float(ts))
+                     filter_order=filter_order, sample_time=float(ts), feedback=feedback,
+                     mask_saturation=bool(mask_saturation), design=design)
 
 
 @dataclass(frozen=True)
