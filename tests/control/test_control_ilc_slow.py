@@ -31,8 +31,8 @@ def sine_ilc(stage, design):
 def sine_integral(stage, design):
     # the learning configuration for the sine target: the servo on, its proportional path
     # off (ilc_learning_design), Q at 20 Hz (the play's reversals need the harmonics up to
-    # 20 Hz: 10 Hz leaves ~70 nm there; at 40 Hz more noise is learned), the error at the
-    # 0 V rail masked (the default)
+    # 20 Hz: at 10 Hz 72 nm off the rail; at 40 Hz more noise is learned, 52 nm), the error
+    # at the 0 V rail masked (the default)
     return learn_ilc(thesis_reference("sine"), "pi+ff+zpetc", design=design, stage=stage,
                      iterations=10, seed=0, feedback="integral", cutoff_frequency=20.0)
 

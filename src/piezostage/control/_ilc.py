@@ -25,8 +25,9 @@ Saturation (``mask_saturation``, default on). Where the amplifier command sits a
 the error asks to go further (below ``u_min`` with ``y > r_d``, above ``u_max`` with
 ``y < r_d``), no learned input can act: the amplifier clips it. Those samples' error is set to
 zero before ``Q`` and ``L`` (ILC anti-windup), so the learned signal does not wind up into the
-rail and lengthen the time spent there (measured on the 0-150 um sine: the rail would take
-5 % of the record and the error elsewhere stays twice as large without it).
+rail and lengthen the time spent there (measured on the 0-150 um sine with the integral
+feedback: without it the command sits at 0 V for 5.5 % of the record instead of 4.4 %, and
+the true error off the rail is 55 nm RMS instead of 48 nm).
 
 Feedback during learning (``feedback``). ``"design"``: the design's PI. ``"integral"``: the
 same loop with the proportional gain removed, the design's integral gain kept

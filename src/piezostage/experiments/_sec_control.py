@@ -108,8 +108,15 @@ def _ilc_runs(ctx: Context, design, ref_name: str):
 
     ref = thesis_reference(ref_name)
     trials = 4 if ctx.quick else 10
-    return [learn_ilc(ref, c, design=design, stage=ctx.stage, iterations=trials,
+    runs = [learn_ilc(ref, c, design=design, stage=ctx.stage, iterations=trials,
                       seed=ctx.seed + 100 + i) for i, c in enumerate(CONTROLLERS)]
+    if ref_name == "sine":
+        # the smooth periodic reference: learnt with the servo's proportional path off and Q
+        # at 20 Hz (docs/control.md, "Iterative learning control")
+        runs.append(learn_ilc(ref, "pi+ff+zpetc", design=design, stage=ctx.stage,
+                              iterations=trials, seed=ctx.seed + 100 + len(CONTROLLERS),
+                              feedback="integral", cutoff_frequency=20.0))
+    return runs
 
 
 def tracking_section(ctx: Context) -> Section:
@@ -125,7 +132,7 @@ def tracking_section(ctx: Context) -> Section:
         values[ref_name] = {r.controller: r.metrics.__dict__ for r in runs}
         ilcs = _ilc_runs(ctx, design, ref_name)
         values[f"{ref_name}_ilc"] = {
-            x.controller: {**x.final.metrics.__dict__, **x.info(),
+            x.controller + ("" if x.feedback == "design" else f"/{x.feedback}"): {**x.final.metrics.__dict__, **x.info(),
                            "iterations": [it.as_dict() for it in x.iterations]} for x in ilcs}
         rows = []
         for r in runs:
@@ -140,7 +147,9 @@ def tracking_section(ctx: Context) -> Section:
             rows.append(row)
         for x in ilcs:
             m = x.final.metrics
-            row = [f"{x.controller.upper()}+ILC", m.vaf_percent, None, m.rms_error,
+            label = f"{x.controller.upper()}+ILC" + ("" if x.feedback == "design"
+                                                    else f" ({x.feedback} feedback)")
+            row = [label, m.vaf_percent, None, m.rms_error,
                    m.max_error, m.steady_state_error, m.settling_time]
             if ref_name == "staircase":
                 row += [m.overshoot_percent, m.ringing_percent]
@@ -151,7 +160,8 @@ def tracking_section(ctx: Context) -> Section:
             f"ILC on the {ref_name} ({len(best_ilc.iterations)} trials of at most "
             f"{4 if ctx.quick else 10}, gain "
             f"{best_ilc.gain:g}, zero-phase Butterworth Q at {best_ilc.cutoff_frequency:g} Hz, "
-            f"L = the ZPETC of the identified loop): best {best_ilc.controller.upper()}+ILC, "
+            f"L = the ZPETC of the identified loop, {best_ilc.feedback} feedback): best "
+            f"{best_ilc.controller.upper()}+ILC, "
             f"VAF {bm.vaf_percent:.4f} % (trial {best_ilc.best_trial}; without learning "
             f"{best_ilc.iterations[0].vaf_percent:.4f} %), true RMS error "
             f"{bm.rms_error_true * 1e9:.0f} nm (trial 1: "

@@ -87,7 +87,8 @@ def plot_ilc(results):
     for i, res in enumerate(results):
         color = f"C{i}"
         n = [it.trial for it in res.iterations]
-        tag = res.controller
+        tag = res.controller + ("" if getattr(res, "feedback", "design") == "design"
+                                else f", {res.feedback} feedback")
         ax1.semilogy(n, [it.rms_error * 1e9 for it in res.iterations], "o-", color=color,
                      label=f"{tag}: measured")
         ax1.semilogy(n, [it.rms_error_true * 1e9 for it in res.iterations], "s--",
