@@ -24,6 +24,8 @@ PACKAGES = [
     "piezostage.data",
     "piezostage.design",
     "piezostage.fem",
+    "piezostage.hysteresis",
+    "piezostage.identification",
     "piezostage.metrics",
     "piezostage.plotting",
     "piezostage.signals",

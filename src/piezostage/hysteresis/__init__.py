@@ -1,5 +1,9 @@
-"""Hysteresis of the piezo stack (thesis 3.3, 3.4): the Bouc-Wen operator, its inverse
-(feedforward), and the classical and modified Prandtl-Ishlinskii operators with their exact inverses."""
+"""Hysteresis of the piezo stack (thesis 3.3, 3.4).
+
+The Bouc-Wen operator, its inverse (feedforward), and the classical and modified
+Prandtl-Ishlinskii operators with their exact inverses.
+"""
+
 
 from ._bouc_wen import (
     BoucWenParameters,

@@ -73,7 +73,18 @@ class BoucWenParameters:
             raise ParameterError("n", self.n, ">= 1")
 
     def replace(self, **changes: float) -> BoucWenParameters:
-        """Return a copy with some fields changed."""
+        """Return a copy with some fields changed.
+
+        Parameters
+        ----------
+        **changes : float
+            New values of fields, by name, in the fields' units.
+
+        Returns
+        -------
+        BoucWenParameters
+            The copy (validated again).
+        """
         return dataclasses.replace(self, **changes)
 
     @property
@@ -86,6 +97,11 @@ class BoucWenParameters:
 
         A physical piezo loop is bounded (``alpha > 0``, ``beta + gamma > 0``) and its output
         never decreases while the voltage increases: ``dh/du < d`` on every reachable branch.
+
+        Returns
+        -------
+        list of str
+            One sentence per violated condition.
         """
         problems = []
         if self.alpha <= 0:
@@ -105,7 +121,13 @@ class BoucWenParameters:
         return problems
 
     def as_array(self) -> np.ndarray:
-        """(d, alpha, beta, gamma, n) as float64, the layout the compiled kernels take."""
+        """Pack the parameters in the layout the compiled kernels take.
+
+        Returns
+        -------
+        ndarray, shape (5,)
+            (d, alpha, beta, gamma, n) as float64, in the fields' units.
+        """
         return np.array([self.d, self.alpha, self.beta, self.gamma, self.n], dtype=np.float64)
 
 
@@ -121,7 +143,7 @@ def _rate(h, s, d, alpha, beta, gamma, n):
 
 @numba.njit(cache=True, error_model="numpy")
 def bw_increment(h, du, d, alpha, beta, gamma, n, du_max):
-    """New h after an input increment du (Heun sub-steps of at most du_max)."""
+    """Advance h by an input increment du (Heun sub-steps of at most du_max); returns h, m."""
     if du == 0.0:
         return h
     s = 1.0 if du > 0.0 else -1.0
@@ -154,8 +176,11 @@ def play(p, u, r):
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def hysteresis_step(h, q, u, d, alpha, beta, gamma, n, du_max, r):
-    """State after the voltage ``u``: the play output moves from q to q' and h follows it;
-    returns ``(h', q')`` (``r = 0``: the plain operator, q' = u)."""
+    """Advance the state to the voltage ``u``.
+
+    The play output moves from q to q' and h follows it; returns ``(h', q')`` (``r = 0``: the
+    plain operator, q' = u).
+    """
     qn = play(q, u, r)
     return bw_increment(h, qn - q, d, alpha, beta, gamma, n, du_max), qn
 
@@ -193,10 +218,9 @@ def _batch(u, P, u0, du_max):
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
-    """The voltage u with ``d u - h' = xd``, h' being the state after u (:func:`hysteresis_step`
-    from ``(h, q)``).
+    """Solve ``d u - h' = xd`` for the voltage u, h' being the state after u.
 
-    Inside the play band the state holds and x_h is linear in u. Outside it u = q + s r + dq
+    h' is :func:`hysteresis_step` from ``(h, q)``. Inside the play band the state holds and x_h is linear in u. Outside it u = q + s r + dq
     with the state moving by dq: Newton on the exact (sub-stepped) increment from a first-order
     guess on the local branch slope; x_h is monotonic in u, so the root is unique. The state
     is integrated no further than ``[u_lo, u_hi]`` (the amplifier's range): a target beyond
@@ -305,6 +329,19 @@ def bouc_wen_response(
     -------
     x_h, h : ndarray
         In m.
+
+    Examples
+    --------
+    A rising ramp gives ``x_h < d u`` (the rising branch lies below the line ``d u``), and the
+    state stays below its saturation:
+
+    >>> import numpy as np
+    >>> from piezostage.hysteresis import BoucWenParameters, bouc_wen_response
+    >>> p = BoucWenParameters(d=1.5e-7, alpha=0.2, beta=0.02, gamma=0.01)
+    >>> u = np.linspace(0.0, 100.0, 401)
+    >>> x_h, h = bouc_wen_response(u, p)
+    >>> bool(np.all(x_h[1:] < p.d * u[1:])), bool(h.max() < p.saturation)
+    (True, True)
     """
     a = _as_signal("u", u)
     r, q0 = _play_args(play, play_state, u0)
@@ -327,7 +364,11 @@ def bouc_wen_batch(
     u : array_like, shape (N,)
         Voltage, V.
     params : array_like, shape (M, 5)
-        Rows of (d, alpha, beta, gamma, n).
+        Rows of (d, alpha, beta, gamma, n), in m/V, 1, 1/V, 1/V, 1.
+    u0 : float, optional
+        Voltage before the first sample, V.
+    du_max : float, optional
+        Largest integration sub-step in voltage, V.
 
     Returns
     -------
@@ -365,11 +406,40 @@ def invert_bouc_wen(
         Desired quasi-static displacement, m.
     params : BoucWenParameters
         Must be physical (see :meth:`BoucWenParameters.physical_problems`).
+    h0 : float, optional
+        Initial h, m (0: virgin state).
+    u0 : float, optional
+        Voltage before the first sample, V.
     u_min, u_max : float, optional
         Voltage range of the amplifier, V; the result is limited to it (this is the amplifier's
         saturation, stated by the caller, not a silent clip of the user's request).
+    du_max : float, optional
+        Largest integration sub-step in voltage, V.
     play, play_state : float, optional
         As in :func:`bouc_wen_response`, V.
+
+    Returns
+    -------
+    ndarray
+        Voltage, V, one sample per sample of ``x_desired``.
+
+    Raises
+    ------
+    ParameterError
+        If the loop is not physical (not invertible).
+
+    Examples
+    --------
+    The operator driven by the inverse's voltage reproduces the target:
+
+    >>> import numpy as np
+    >>> from piezostage.hysteresis import BoucWenParameters, bouc_wen_response, invert_bouc_wen
+    >>> p = BoucWenParameters(d=1.5e-7, alpha=0.2, beta=0.02, gamma=0.01)
+    >>> x = 10e-6 * np.sin(np.linspace(0.0, 2.0 * np.pi, 500)) ** 2
+    >>> u = invert_bouc_wen(x, p)
+    >>> x_h, _ = bouc_wen_response(u, p)
+    >>> bool(np.max(np.abs(x_h - x)) < 1e-12)
+    True
     """
     problems = params.physical_problems()
     if problems:
@@ -383,12 +453,25 @@ def invert_bouc_wen(
 def exercised_state(
     params: BoucWenParameters, *, u_min: float, u_max: float, play: float = 0.0
 ) -> float:
-    """The state h of an exercised actuator back at ``u_min``, m.
+    """Compute the state h of an exercised actuator back at ``u_min``.
 
     After one full cycle ``u_min -> u_max -> u_min`` the state no longer depends on where it
     started (it saturates within a few ``1 / (beta + gamma)`` volts). This is the rest state at
-    which a user zeroes the sensor; measured loops then close at (u_min, 0). ``play`` is the
-    half-width of a play operator ahead of the state (the virtual stage's), in V.
+    which a user zeroes the sensor; measured loops then close at (u_min, 0).
+
+    Parameters
+    ----------
+    params : BoucWenParameters
+        The operator.
+    u_min, u_max : float
+        Voltage range of the cycle, V.
+    play : float, optional
+        Half-width of a play operator ahead of the state (the virtual stage's), V.
+
+    Returns
+    -------
+    float
+        h at the end of the cycle, m.
     """
     hi = u_max - play
     cycle = np.concatenate([np.linspace(u_min, hi, 2001), np.linspace(hi, u_min, 2001)])
@@ -401,6 +484,20 @@ def loop_width(u: np.ndarray, y: np.ndarray, *, n_bins: int = 200) -> float:
 
     The input range is divided into ``n_bins`` bins; in each bin the mean output while ``u``
     rises and while it falls are compared. Bins with samples of only one direction are skipped.
+
+    Parameters
+    ----------
+    u : array_like
+        Input (voltage, V, or any unit); must rise and fall.
+    y : array_like
+        Output, same length (m, or any unit).
+    n_bins : int, optional
+        Number of input bins.
+
+    Returns
+    -------
+    float
+        Gap / (max y - min y), dimensionless (0 for a constant output).
     """
     u = np.asarray(u, dtype=float)
     y = np.asarray(y, dtype=float)

@@ -36,7 +36,24 @@ __all__ = [
 
 def bouc_wen_from_generalised(A: float, beta: float, gamma: float, n: float, *,
                               d: float) -> BoucWenParameters:
-    """Parameters of the generalised form (amplitude ``A`` in m/V) in the thesis's form."""
+    """Convert parameters of the generalised form (amplitude ``A``) to the thesis's form.
+
+    Parameters
+    ----------
+    A : float
+        Hysteresis amplitude of the generalised form, m/V (``A = alpha d``).
+    beta, gamma : float
+        Shape parameters, 1/V for ``n = 1``.
+    n : float
+        Smoothness exponent, >= 1.
+    d : float
+        Voltage-to-displacement coefficient, m/V.
+
+    Returns
+    -------
+    BoucWenParameters
+        With ``alpha = A / d``.
+    """
     check_positive("d", d, unit="m/V")
     return BoucWenParameters(d=d, alpha=A / d, beta=beta, gamma=gamma, n=n)
 
@@ -44,6 +61,17 @@ def bouc_wen_from_generalised(A: float, beta: float, gamma: float, n: float, *,
 def structure_matrices(mass: float, stiffness: float, damping: float,
                        sample_time: float) -> np.ndarray:
     """ZOH discretisation of ``k / (m s^2 + b s + k)`` with state (x, dx/dt).
+
+    Parameters
+    ----------
+    mass : float
+        Moving mass, kg.
+    stiffness : float
+        Stiffness, N/m.
+    damping : float
+        Viscous damping, N s/m (>= 0).
+    sample_time : float
+        Sample time, s.
 
     Returns
     -------
@@ -122,6 +150,8 @@ def bouc_wen_structure_response(
         Voltage at which the structure rests before the record (default ``u[0]``).
     h0 : float, optional
         Bouc-Wen state at rest, m (0: virgin; see :func:`exercised_state`).
+    du_max : float, optional
+        Largest integration sub-step in voltage, V.
 
     Returns
     -------
@@ -158,10 +188,15 @@ def bouc_wen_structure_batch(
         (mass kg, stiffness N/m, damping N s/m), shared or one row per set.
     sample_time : float
         s.
+    u0 : float, optional
+        Voltage at which the structures rest before the record, V (default ``u[0]``).
+    du_max : float, optional
+        Largest integration sub-step in voltage, V.
 
     Returns
     -------
     ndarray, shape (M, N)
+
         Displacement in m.
     """
     a = _as_signal("u", u)

@@ -120,16 +120,27 @@ def _vector(name: str, x, *, n: int | None = None, unit: str = "") -> np.ndarray
 
 
 def play_operators(v, thresholds, initial=None) -> np.ndarray:
-    """Outputs of play operators ``F_r[v]`` for each threshold, shape (N, n).
+    """Evaluate play operators ``F_r[v]``, one per threshold.
 
     Parameters
     ----------
     v : array_like, shape (N,)
-        Input.
+        Input (V for the actuator's operator, any unit).
     thresholds : array_like, shape (n,)
         Half-widths r_i >= 0, same unit as ``v``.
     initial : array_like, shape (n,), optional
         Outputs before the first sample (default: ``v[0]``, the relaxed state at the start).
+
+    Returns
+    -------
+    ndarray, shape (N, n)
+        The outputs, in the unit of ``v``.
+
+    Examples
+    --------
+    >>> from piezostage.hysteresis import play_operators
+    >>> play_operators([0.0, 2.0, 1.0, 0.0], [0.0, 1.0], initial=[0.0, 0.0]).tolist()
+    [[0.0, 0.0], [2.0, 1.0], [1.0, 1.0], [0.0, 1.0]]
     """
     v = _signal("v", v)
     r = _vector("thresholds", thresholds)
@@ -140,16 +151,32 @@ def play_operators(v, thresholds, initial=None) -> np.ndarray:
 
 
 def dead_zone(x, thresholds) -> np.ndarray:
-    """One-sided dead-zone operators, shape (N, n): ``max(x - r, 0)`` for r >= 0, ``min(x - r,
-    0)`` for r < 0 (memoryless)."""
+    """Evaluate one-sided dead-zone operators (memoryless).
+
+    ``max(x - r, 0)`` for r >= 0, ``min(x - r, 0)`` for r < 0.
+
+    Parameters
+    ----------
+    x : array_like, shape (N,)
+        Input (m in the inverse's form, any unit).
+    thresholds : array_like, shape (n,)
+        r_i, same unit as ``x``.
+
+    Returns
+    -------
+    ndarray, shape (N, n)
+        The outputs, in the unit of ``x``.
+    """
     x = np.asarray(x, dtype=float)[:, None]
     r = _vector("thresholds", thresholds)[None, :]
     return np.where(r >= 0, np.maximum(x - r, 0.0), np.minimum(x - r, 0.0))
 
 
 def _inverse_play(r, w, p0):
-    """Thresholds, weights and initial outputs of the inverse of sum_i w_i F_{r_i}
-    (r_0 = 0, w_0 > 0, all partial sums of w > 0)."""
+    """Compute thresholds, weights and initial outputs of the inverse of sum_i w_i F_{r_i}.
+
+    Requires r_0 = 0, w_0 > 0, all partial sums of w > 0.
+    """
     cw = np.cumsum(w)
     rp = np.array([np.sum(w[: j + 1] * (r[j] - r[: j + 1])) for j in range(r.size)])
     wp = np.empty_like(w)
@@ -161,9 +188,11 @@ def _inverse_play(r, w, p0):
 
 
 def _inverse_dead_zone(d, s):
-    """Thresholds and weights of the inverse of ``sum_j s_j max(z - d_j, 0)`` on z >= 0
-    (0 = d_0 < d_1 < ..., cumulative slopes > 0): breakpoints at the images of d_j, slopes
-    inverted."""
+    """Compute thresholds and weights of the inverse of ``sum_j s_j max(z - d_j, 0)`` on z >= 0.
+
+    Requires 0 = d_0 < d_1 < ..., cumulative slopes > 0: breakpoints at the images of d_j,
+    slopes inverted.
+    """
     slopes = np.cumsum(s)
     # image of each breakpoint: S(d_j) = sum_{i<j} slope_i (d_{i+1} - d_i)
     img = np.concatenate([[0.0], np.cumsum(slopes[:-1] * np.diff(d))])
@@ -230,25 +259,61 @@ class PrandtlIshlinskiiInverse:
             object.__setattr__(self, name, float(v))
 
     def initial_state(self) -> np.ndarray:
-        """A fresh copy of the play outputs before the first sample (for :meth:`step`)."""
+        """Copy the play outputs before the first sample (the state :meth:`step` takes).
+
+        Returns
+        -------
+        ndarray
+            A fresh, writable copy of :attr:`play_initial`, m.
+        """
         return np.array(self.play_initial, dtype=np.float64)
 
     def apply(self, x) -> np.ndarray:
-        """Voltages (V) for the desired positions ``x`` (m), from :attr:`play_initial`."""
+        """Compute the voltages for the desired positions ``x``, from :attr:`play_initial`.
+
+        Parameters
+        ----------
+        x : array_like, shape (N,)
+            Desired positions, m.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            Voltages, V.
+        """
         a = _signal("x", x)
         return _inverse_apply(a, self.x_offset, self.deadzone_thresholds, self.deadzone_weights,
                               self.play_thresholds, self.play_weights, self.initial_state(),
                               self.u_offset)
 
     def step(self, x: float, state: np.ndarray) -> float:
-        """One sample: the voltage for position ``x`` (m); ``state`` (from
-        :meth:`initial_state`) is updated in place."""
+        """Compute one sample: the voltage for one position.
+
+        Parameters
+        ----------
+        x : float
+            Desired position, m.
+        state : ndarray
+            Play outputs (from :meth:`initial_state`), m; updated in place.
+
+        Returns
+        -------
+        float
+            Voltage, V.
+        """
         return float(_inverse_apply(np.array([float(x)]), self.x_offset,
                                     self.deadzone_thresholds, self.deadzone_weights,
                                     self.play_thresholds, self.play_weights, state,
                                     self.u_offset)[0])
 
     def to_dict(self) -> dict:
+        """Return the fields as a JSON-ready dictionary (SI units).
+
+        Returns
+        -------
+        dict
+            Field name -> value (arrays as lists).
+        """
         return {k: (getattr(self, k).tolist() if isinstance(getattr(self, k), np.ndarray)
                     else getattr(self, k)) for k in (
             "play_thresholds", "play_weights", "play_initial", "deadzone_thresholds",
@@ -276,6 +341,23 @@ class PrandtlIshlinskii:
         V.
     y_offset : float
         m.
+
+    Examples
+    --------
+    A classical operator on a rising ramp from the relaxed state: ``y = sum_i w_i max(u - r_i,
+    0)``, so at 50 V ``y = 1e-7 * 50 + 5e-8 * 40 + 2.5e-8 * 30 = 7.75e-6`` m; its inverse gives
+    the voltage back:
+
+    >>> import numpy as np
+    >>> from piezostage.hysteresis import PrandtlIshlinskii
+    >>> pi = PrandtlIshlinskii(thresholds=[0.0, 10.0, 20.0], weights=[1e-7, 5e-8, 2.5e-8],
+    ...                        initial=[0.0, 0.0, 0.0])
+    >>> u = np.linspace(0.0, 50.0, 101)
+    >>> y = pi.response(u)
+    >>> round(float(y[-1]) * 1e6, 9)
+    7.75
+    >>> bool(np.allclose(pi.inverse().apply(y), u, rtol=0, atol=1e-9))
+    True
     """
 
     thresholds: np.ndarray
@@ -324,7 +406,18 @@ class PrandtlIshlinskii:
         return self.deadzone_thresholds.size > 0
 
     def response(self, u) -> np.ndarray:
-        """Output y (m) for the voltage ``u`` (V), from :attr:`initial`."""
+        """Compute the output for the voltage ``u``, from :attr:`initial`.
+
+        Parameters
+        ----------
+        u : array_like, shape (N,)
+            Voltage, V.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            Output y, m.
+        """
         u = _signal("u", u)
         z = _plays(u - self.u_offset, self.thresholds, np.array(self.initial)) @ self.weights
         if self.modified:
@@ -337,7 +430,7 @@ class PrandtlIshlinskii:
         return s[0] * z + np.maximum(z[:, None] - d[None, 1:], 0.0) @ s[1:]
 
     def inverse(self, *, margin: float | None = None) -> PrandtlIshlinskiiInverse:
-        """The exact analytic inverse (voltage for a desired output), from :attr:`initial`.
+        """Build the exact analytic inverse (voltage for a desired output), from :attr:`initial`.
 
         Parameters
         ----------
@@ -347,6 +440,11 @@ class PrandtlIshlinskii:
             margin`` and the play states and ``u_offset`` are shifted to match (a play operator
             commutes with a constant shift of its input and state). Default: the output swing
             of the operator over twice its largest threshold.
+
+        Returns
+        -------
+        PrandtlIshlinskiiInverse
+            Position (m) -> voltage (V).
         """
         r, w = self.thresholds, self.weights
         s0 = float(self.deadzone_weights[0]) if self.modified else 1.0
@@ -370,7 +468,15 @@ class PrandtlIshlinskii:
                                         x_offset=self.y_offset - margin)
 
     def to_dict(self) -> dict:
-        return {"thresholds": self.thresholds.tolist(), "weights": self.weights.tolist(),
+        """Return the fields as a JSON-ready dictionary (SI units).
+
+        Returns
+        -------
+        dict
+            Field name -> value (arrays as lists).
+        """
+        return {"thresholds"
+: self.thresholds.tolist(), "weights": self.weights.tolist(),
                 "initial": self.initial.tolist(),
                 "deadzone_thresholds": self.deadzone_thresholds.tolist(),
                 "deadzone_weights": self.deadzone_weights.tolist(),

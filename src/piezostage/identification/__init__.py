@@ -1,6 +1,10 @@
-"""System identification (thesis 3.2, 3.4): FRF estimation (records and FRF files),
-transfer-function fitting with delay, time-domain validation, Bouc-Wen and Prandtl-Ishlinskii
-hysteresis identification and their inverse feedforward."""
+"""System identification (thesis 3.2, 3.4).
+
+FRF estimation (records and FRF files), transfer-function fitting with delay, time-domain
+validation, Bouc-Wen and Prandtl-Ishlinskii hysteresis identification and their inverse
+feedforward.
+"""
+
 
 from ._bouc_wen_id import (
     TABLE_3_1,

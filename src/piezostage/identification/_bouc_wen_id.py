@@ -70,8 +70,10 @@ def _initial_h(mode, row, alpha, beta, gamma, n_exp, u0, lo, hi, du_max):
 
 @numba.njit(cache=True, error_model="numpy", parallel=True)
 def _projection_sums(u, yc, P, n_exp, ab, u0, lo, hi, mode, du_max, out):
-    """For each row (alpha, beta, gamma[, c]) of P: sums of s, s^2 and s * yc with d = 1,
-    from the initial state of ``mode`` (:func:`_initial_h`)."""
+    """For each row (alpha, beta, gamma[, c]) of P: sums of s, s^2 and s * yc with d = 1.
+
+    From the initial state of ``mode`` (:func:`_initial_h`).
+    """
     N = u.shape[0]
     for j in numba.prange(P.shape[0]):
         alpha, beta, gamma = P[j, 0], P[j, 1], P[j, 2]
@@ -177,10 +179,12 @@ def _projection_sums_lanes(u, yc, P, ab, u0, lo, hi, mode, du_max, out):
 
 
 def _refine(obj, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Polish the GA's best inside the bounds: bounded quasi-Newton (L-BFGS-B) with a central
-    difference gradient whose 2 n + 1 points are simulated as one batch (in parallel), then
-    Nelder-Mead from there for a few steps in case the gradient stalled on a kink; the GA's
-    best is kept if neither improves on it."""
+    """Polish the GA's best inside the bounds.
+
+    Bounded quasi-Newton (L-BFGS-B) with a central difference gradient whose 2 n + 1 points
+    are simulated as one batch (in parallel), then Nelder-Mead from there for a few steps in
+    case the gradient stalled on a kink; the GA's best is kept if neither improves on it.
+    """
     step = 1e-6 * (hi - lo)
     eye = np.eye(x0.size)
 
@@ -307,6 +311,17 @@ def structure_from_transfer_function(model, *, mass: float = TABLE_3_1["mass"]) 
     -------
     dict
         ``{"mass": kg, "stiffness": N/m, "damping": N s/m}``.
+
+    Examples
+    --------
+    A second-order structure is matched exactly by itself:
+
+    >>> import control as ct
+    >>> from piezostage.identification import structure_from_transfer_function
+    >>> m, b, k = 0.05, 20.0, 2e6
+    >>> s = structure_from_transfer_function(ct.tf([k], [m, b, k]), mass=m)
+    >>> [round(s[name] / ref, 9) for name, ref in (("stiffness", k), ("damping", b))]
+    [1.0, 1.0]
     """
     check_positive("mass", mass, unit="kg")
     num = np.asarray(model.num[0][0], dtype=float)[::-1]  # ascending
@@ -334,10 +349,25 @@ def structure_from_transfer_function(model, *, mass: float = TABLE_3_1["mass"]) 
 
 def simulate_bouc_wen_model(model: BoucWenModel, u: np.ndarray, *, sample_time: float,
                             u0: float | None = None, h0: float | None = None) -> np.ndarray:
-    """Output y = x + offset (m) of a Bouc-Wen structure model for the voltage ``u`` (V).
+    """Simulate a Bouc-Wen structure model: the output y = x + offset for a voltage.
 
-    The structure rests at ``u0`` (default ``u[0]``) in the state ``h0`` (default
-    ``model.rest_state``, m) before the first sample.
+    Parameters
+    ----------
+    model : BoucWenModel
+        The model (SI units).
+    u : array_like
+        Voltage, V, held over each sample.
+    sample_time : float
+        s.
+    u0 : float, optional
+        Voltage at which the structure rests before the first sample, V (default ``u[0]``).
+    h0 : float, optional
+        Bouc-Wen state there, m (default ``model.rest_state``).
+
+    Returns
+    -------
+    ndarray
+        Output y, m, one sample per sample of ``u``.
     """
     from ..hysteresis import bouc_wen_structure_response
 
@@ -376,6 +406,10 @@ def identify_bouc_wen(
     ----------
     record : Record, optional
         ``t``, ``u`` (V), ``y`` (m); or give ``u``, ``y`` and ``sample_time``.
+    u, y : array_like, optional
+        Voltage (V) and displacement (m) samples, without ``record``.
+    sample_time : float, optional
+        s, without ``record``.
     mass, stiffness, damping : float
         Structure, kg, N/m, N s/m (default Table 3.1; see
         :func:`structure_from_transfer_function` to take them from a linear model).
@@ -403,6 +437,8 @@ def identify_bouc_wen(
         history can leave: at rest, mid-range, after cycling); ``"exercised"`` is cycled over
         the record's voltage range and back to its lowest voltage, where a user zeroes the
         sensor, then brought to the first voltage; ``"virgin"`` is h = 0.
+    source : str
+        Provenance text stored on the model.
     progress : callable, optional
         ``progress(generation, generations)``.
 

@@ -1,5 +1,8 @@
-"""The input-output record every identification step starts from: a Record, or u, y and the
-sample time, checked once (shape, length, finite values, positive sample time)."""
+"""The input-output record every identification step starts from.
+
+A Record, or u, y and the sample time, checked once (shape, length, finite values, positive
+sample time).
+"""
 
 from __future__ import annotations
 
@@ -12,9 +15,11 @@ __all__ = ["record_arrays"]
 
 
 def record_arrays(record, u, y, sample_time, *, min_samples: int):
-    """``(u, y, sample_time)`` from ``record`` if given, else from the arguments, as float64
-    C-contiguous 1-D arrays of equal length >= ``min_samples``, finite, with ``sample_time``
-    > 0 s."""
+    """Return ``(u, y, sample_time)`` from ``record`` if given, else from the arguments.
+
+    As float64 C-contiguous 1-D arrays of equal length >= ``min_samples``, finite, with
+    ``sample_time`` > 0 s.
+    """
     if record is not None:
         u, y, sample_time = record.u, record.y, record.sample_time
     if u is None or y is None or sample_time is None:

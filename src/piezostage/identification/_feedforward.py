@@ -40,7 +40,7 @@ def hysteresis_feedforward(
     dynamics: bool = True,
     u0: float | None = None,
 ) -> np.ndarray:
-    """Voltage (V) that makes ``model`` follow ``x_desired`` (m).
+    """Compute the voltage (V) that makes ``model`` follow ``x_desired`` (m).
 
     Parameters
     ----------
@@ -51,6 +51,8 @@ def hysteresis_feedforward(
         has no structure, so its inverse is quasi-static whatever ``dynamics`` says.
     x_desired : array_like
         Desired displacement, m, sampled at ``sample_time``.
+    sample_time : float
+        s.
     u_min, u_max : float
         Amplifier range, V: the command is limited to it (saturation, not a silent change of
         the request; :func:`compare_feedforward` reports how many samples saturate).
@@ -61,6 +63,12 @@ def hysteresis_feedforward(
         ``rest_voltage`` (where its stored initial state holds) if it is inside the range, else
         ``u_min``. The state there is the model's stored one moved to ``u0``
         (``BoucWenModel.state_at``).
+
+    Returns
+    -------
+    ndarray
+        Voltage, V, one sample per sample of ``x_desired``, advanced by one sample (the stage
+        reads sample k before ``u[k]`` acts).
     """
     check_positive("sample_time", sample_time, unit="s")
     x = np.asarray(x_desired, dtype=float)
@@ -125,11 +133,18 @@ class FeedforwardComparison:
 
     @property
     def reduction(self) -> float:
-        """width_linear / width_feedforward."""
+        """Loop-width reduction, width_linear / width_feedforward (inf for a zero width)."""
         return self.width_linear / self.width_feedforward if self.width_feedforward > 0 \
             else float("inf")
 
     def to_dict(self) -> dict:
+        """Return the figures as a JSON-ready dictionary (SI units).
+
+        Returns
+        -------
+        dict
+            Loop widths (percent), reduction, RMS errors (m) and saturated samples.
+        """
         return {"loop_width_linear_percent": 100 * self.width_linear,
                 "loop_width_feedforward_percent": 100 * self.width_feedforward,
                 "reduction": self.reduction, "rms_error_linear": self.rms_linear,
@@ -161,8 +176,15 @@ def compare_feedforward(
         Hz (thesis 3.7: 1 Hz).
     cycles : int
         Cycles; the last one is evaluated.
+    dynamics : bool
+        Also invert the structure (see :func:`hysteresis_feedforward`).
     seed : int
         Seed of the stage's measurement noise (both runs use it).
+
+    Returns
+    -------
+    FeedforwardComparison
+        Both runs and their figures over the last cycle.
     """
     from .. import signals
     from ..stage import VirtualStage

@@ -65,6 +65,7 @@ class FrequencyResponse:
 
     @property
     def magnitude(self) -> np.ndarray:
+        """|G(j 2 pi f)|, output unit per input unit (m/V for a stage record)."""
         return np.abs(self.response)
 
     @property
@@ -84,7 +85,16 @@ def _detrended(x: np.ndarray, detrend: str | None) -> np.ndarray:
 
 def excitation_coverage(u: np.ndarray, sample_time: float, f_min: float, f_max: float) -> tuple[
         float, float]:
-    """How well ``u`` excites ``[f_min, f_max]`` Hz.
+    """Measure how well ``u`` excites ``[f_min, f_max]`` Hz.
+
+    Parameters
+    ----------
+    u : array_like
+        Input samples, V.
+    sample_time : float
+        s.
+    f_min, f_max : float
+        Band, Hz.
 
     Returns
     -------
@@ -117,8 +127,23 @@ def excitation_coverage(u: np.ndarray, sample_time: float, f_min: float, f_max: 
 
 
 def excited_band(u: np.ndarray, sample_time: float) -> tuple[float, float]:
-    """The band the (mean-removed) input excites, Hz: from the lower edge of the first to the
-    upper edge of the last sixth-decade sub-band within 40 dB of the strongest one."""
+    """Find the band the (mean-removed) input excites.
+
+    From the lower edge of the first to the upper edge of the last sixth-decade sub-band
+    within 40 dB of the strongest one.
+
+    Parameters
+    ----------
+    u : array_like
+        Input samples, V.
+    sample_time : float
+        s.
+
+    Returns
+    -------
+    f_lo, f_hi : float
+        Hz.
+    """
     x = np.asarray(u, dtype=float) - np.mean(u)
     p = np.abs(np.fft.rfft(x)) ** 2
     f = np.fft.rfftfreq(x.size, sample_time)
@@ -135,8 +160,11 @@ def excited_band(u: np.ndarray, sample_time: float) -> tuple[float, float]:
 
 def _excited(f: np.ndarray, power: np.ndarray, lo: float, hi: float, floor_db: float | None
              ) -> np.ndarray:
-    """Lines in [lo, hi] whose input power is within ``floor_db`` of the strongest line of
-    their sixth-decade sub-band (all lines in the band if ``floor_db`` is None)."""
+    """Select the lines in [lo, hi] whose input power is near their sub-band's strongest.
+
+    Within ``floor_db`` of the strongest line of their sixth-decade sub-band (all lines in the
+    band if ``floor_db`` is None).
+    """
     sel = (f >= lo * (1 - 1e-9)) & (f <= hi) & (power > 0)
     if floor_db is None or not sel.any():
         return sel
@@ -205,11 +233,35 @@ def estimate_frf(
     Returns
     -------
     FrequencyResponse
+        On the kept lines of the band.
 
     Raises
     ------
     ParameterError
         Too few samples, a band outside (0, Nyquist), an input that does not excite the band.
+
+    Examples
+    --------
+    A chirp through a known second-order plant (ZOH-discretised at 10 kHz): the estimate
+    matches the closed form, the DC gain at low frequency and a peak of about ``1 / (2
+    zeta) = 10`` times it at the natural frequency:
+
+    >>> import control as ct
+    >>> import numpy as np
+    >>> from piezostage import signals
+    >>> from piezostage.identification import estimate_frf
+    >>> ts, fn, zeta, k = 1e-4, 300.0, 0.05, 1.2e-6
+    >>> wn = 2 * np.pi * fn
+    >>> plant = ct.c2d(ct.tf([k * wn**2], [1.0, 2 * zeta * wn, wn**2]), ts)
+    >>> u = signals.log_chirp(f0=10.0, f1=1000.0, duration=20.0, amplitude=1.0, offset=0.0,
+    ...                       sample_time=ts).values
+    >>> y = ct.forced_response(plant, U=u).y[0]
+    >>> frf = estimate_frf(u=u, y=y, sample_time=ts, f_min=20.0, f_max=800.0)
+    >>> round(float(abs(frf.response[0])) / k, 1)
+    1.0
+    >>> peak = float(abs(frf.response[np.argmin(abs(frf.frequency - fn))])) / k
+    >>> bool(9.0 < peak < 10.5)
+    True
     """
     u, y, sample_time = record_arrays(record, u, y, sample_time, min_samples=MIN_SAMPLES)
     method = check_choice("method", method, ("h1", "fft"))

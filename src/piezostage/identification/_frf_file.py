@@ -1,5 +1,6 @@
-"""FRF files: a measured frequency response as CSV (stepped sine, network analyser, or
-``identify frf --out``), read back for ``identify tf --frf``.
+"""FRF files: a measured frequency response as CSV, read back for ``identify tf --frf``.
+
+From a stepped sine, a network analyser, or ``identify frf --out``.
 
 Layout (what :func:`write_frf` writes; ``#`` lines are comments, one header row)::
 
@@ -35,7 +36,33 @@ _KNOWN = ("frequency_hz", "re", "im", "magnitude", "phase_rad", "magnitude_db", 
 
 
 def write_frf(path: str | os.PathLike[str], frf: FrequencyResponse, *, title: str = "") -> Path:
-    """Write ``frf`` as CSV atomically (the layout of the module docstring); returns the path."""
+    """Write ``frf`` as CSV atomically (the layout of the module docstring).
+
+    Parameters
+    ----------
+    path : str or path-like
+        File to write.
+    frf : FrequencyResponse
+        Frequencies in Hz, response in m/V.
+    title : str, optional
+        Text for the header line.
+
+    Returns
+    -------
+    Path
+        The path written.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from piezostage.identification import FrequencyResponse, read_frf, write_frf
+    >>> frf = FrequencyResponse(frequency=np.array([1.0, 10.0]),
+    ...                         response=np.array([1e-6 + 0j, -2e-7j]),
+    ...                         coherence=np.array([1.0, 0.9]), method="h1", sample_time=1e-4)
+    >>> back = read_frf(write_frf("frf.csv", frf))
+    >>> bool(np.array_equal(back.response, frf.response)), back.sample_time
+    (True, 0.0001)
+    """
     buf = io.StringIO()
     buf.write(f"# piezostage FRF ({frf.method}){' of ' + title if title else ''}: "
               "u [V] -> y [m]\n")
@@ -54,6 +81,16 @@ def write_frf(path: str | os.PathLike[str], frf: FrequencyResponse, *, title: st
 
 def read_frf(path: str | os.PathLike[str]) -> FrequencyResponse:
     """Read an FRF CSV (see the module docstring).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV file.
+
+    Returns
+    -------
+    FrequencyResponse
+        Frequencies in Hz, response in m/V; ``sample_time`` NaN when the file gives none.
 
     Raises
     ------

@@ -44,13 +44,17 @@ def _pi_candidates(model: PrandtlIshlinskiiModel, u: np.ndarray) -> dict:
 
 def record_initial_state(model, u: np.ndarray, y: np.ndarray | None = None, *,
                          sample_time: float, mode: str | None = None):
-    """The hysteresis state at the first sample of ``u`` (V) for ``model``.
+    """Estimate the hysteresis state at the first sample of ``u`` (V) for ``model``.
 
     Parameters
     ----------
     model : BoucWenModel or PrandtlIshlinskiiModel
+        The identified model.
     u, y : ndarray
         The record's voltage (V) and, for ``mode="fit"``, its output (m).
+    sample_time : float
+        Of the record, s.
+
     mode : {"fit", "virgin", "exercised", "stored"}, optional
         Default: the model's ``initial_state``.
 

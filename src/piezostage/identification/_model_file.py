@@ -63,7 +63,9 @@ _BW_KEYS = ("kind", "mass", "stiffness", "damping", "d", "alpha", "beta", "gamma
 
 @dataclass(frozen=True)
 class BoucWenModel:
-    """Bouc-Wen structure model, thesis Eq. (3.2)-(3.3)::
+    """Bouc-Wen structure model, thesis Eq. (3.2)-(3.3).
+
+    ::
 
         m x'' + b x' + k x = k (d u - h),   y = x + offset
         dh/dt = alpha d du/dt - beta |du/dt| |h|^(n-1) h - gamma du/dt |h|^n
@@ -153,17 +155,39 @@ class BoucWenModel:
 
     @property
     def damping_ratio(self) -> float:
-        """b / (2 sqrt(k m))."""
+        """Damping ratio b / (2 sqrt(k m)), dimensionless."""
         return self.damping / (2.0 * math.sqrt(self.stiffness * self.mass))
 
     def replace(self, **changes) -> BoucWenModel:
-        """Return a copy with some fields changed (validated again)."""
+        """Return a copy with some fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            New values of fields, by name, in SI units.
+
+        Returns
+        -------
+        BoucWenModel
+            The copy.
+        """
         return dataclasses.replace(self, **changes)
 
     def state_at(self, u0: float) -> float:
-        """Bouc-Wen state h (m) after the actuator moves monotonically from its rest voltage
-        (in ``rest_state``) to ``u0`` (V); ``rest_state`` itself when the rest voltage is
-        unknown or equal to ``u0``."""
+        """Compute the state after a monotonic move from the rest voltage to ``u0``.
+
+        Parameters
+        ----------
+        u0 : float
+            Voltage reached, V.
+
+        Returns
+        -------
+        float
+            Bouc-Wen state h, m, after the actuator moves monotonically from its rest voltage
+            (in ``rest_state``) to ``u0``; ``rest_state`` itself when the rest voltage is
+            unknown or equal to ``u0``.
+        """
         from ..hysteresis import bouc_wen_response
 
         if not math.isfinite(u0):
@@ -175,7 +199,13 @@ class BoucWenModel:
         return float(h[-1])
 
     def to_dict(self) -> dict:
-        """The model-file dictionary (SI units)."""
+        """Return the model-file dictionary.
+
+        Returns
+        -------
+        dict
+            Field name -> value, SI units, ``kind = "bouc_wen"``.
+        """
         return {"kind": "bouc_wen", **{k: getattr(self, k) for k in _BW_KEYS[1:]},
                 "rest_state": self.rest_state, "initial_state": self.initial_state,
                 "rest_voltage": self.rest_voltage}
@@ -221,22 +251,66 @@ class PrandtlIshlinskiiModel:
 
     @property
     def modified(self) -> bool:
+        """True for a modified operator (with a dead-zone operator)."""
         return self.operator.modified
 
     def simulate(self, u, *, initial: np.ndarray | None = None) -> np.ndarray:
-        """Output y (m) for the voltage ``u`` (V) from the stored (or the given) play outputs."""
+        """Simulate the model from the stored (or the given) play outputs.
+
+        Parameters
+        ----------
+        u : array_like
+            Voltage, V.
+        initial : ndarray, optional
+            Play outputs before the first sample, V (default: the stored ones).
+
+        Returns
+        -------
+        ndarray
+            Output y, m.
+        """
         op = self.operator if initial is None else dataclasses.replace(self.operator,
                                                                        initial=initial)
         return op.response(u)
 
     def inverse(self, *, margin: float | None = None) -> PrandtlIshlinskiiInverse:
-        """The exact inverse (position m -> voltage V) from the stored initial state."""
+        """Build the exact inverse (position m -> voltage V) from the stored initial state.
+
+        Parameters
+        ----------
+        margin : float, optional
+            As in :meth:`~piezostage.hysteresis.PrandtlIshlinskii.inverse`, m.
+
+        Returns
+        -------
+        PrandtlIshlinskiiInverse
+            Position (m) -> voltage (V).
+        """
         return self.operator.inverse(margin=margin)
 
     def replace(self, **changes) -> PrandtlIshlinskiiModel:
+        """Return a copy with some fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            New values of fields, by name, in SI units.
+
+        Returns
+        -------
+        PrandtlIshlinskiiModel
+            The copy.
+        """
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict:
+        """Return the model-file dictionary.
+
+        Returns
+        -------
+        dict
+            Field name -> value, SI units, ``kind = "prandtl_ishlinskii"``.
+        """
         return {"kind": "prandtl_ishlinskii", **self.operator.to_dict(),
                 "initial_state": self.initial_state, "rest_voltage": self.rest_voltage,
                 "vaf_percent": self.vaf_percent, "source": self.source}
@@ -287,6 +361,11 @@ def save_model(
         :func:`~piezostage.identification.fit_transfer_function`), else NaN.
     source : str, optional
         Provenance text. Default: the model's ``source`` (Bouc-Wen) or ``""``.
+
+    Returns
+    -------
+    Path
+        The path written.
     """
     if isinstance(model, BoucWenModel | PrandtlIshlinskiiModel):
         doc = model.to_dict()
@@ -331,6 +410,11 @@ def _coefficients(doc: dict, key: str, where: str) -> list[float]:
 def load_model(path: str | os.PathLike[str]
                ) -> ct.TransferFunction | BoucWenModel | PrandtlIshlinskiiModel:
     """Read a model file written by :func:`save_model` (or by hand, in the same format).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The ``.json`` model file.
 
     Returns
     -------

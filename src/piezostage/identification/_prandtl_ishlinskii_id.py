@@ -81,8 +81,10 @@ def _segments(y: np.ndarray, d: np.ndarray) -> np.ndarray:
 
 @numba.njit(cache=True, error_model="numpy")
 def _normal_equations(A, b, cols):
-    """A[:, cols]^T A[:, cols] and A[:, cols]^T b in one pass over the rows (a threaded BLAS
-    gains nothing on these thin matrices and loses much on a loaded machine)."""
+    """Compute A[:, cols]^T A[:, cols] and A[:, cols]^T b in one pass over the rows.
+
+    A threaded BLAS gains nothing on these thin matrices and loses much on a loaded machine.
+    """
     n = cols.shape[0]
     G = np.zeros((n, n))
     g = np.zeros(n)
@@ -103,8 +105,11 @@ def _normal_equations(A, b, cols):
 
 
 def _nnls_centered(A, b, lower):
-    """min ||A x + c - b|| over x >= lower and a free offset c: the offset is projected out by
-    centring, the rest is an NNLS on the (small) triangular factor of the centred A."""
+    """Solve min ||A x + c - b|| over x >= lower and a free offset c.
+
+    The offset is projected out by centring, the rest is an NNLS on the (small) triangular
+    factor of the centred A.
+    """
     am, bm = A.mean(axis=0), float(b.mean())
     Ac, bc = A - am, b - bm - (A - am) @ lower
     scale = np.linalg.norm(Ac, axis=0)
@@ -164,6 +169,10 @@ def identify_prandtl_ishlinskii(
     ----------
     record : Record, optional
         ``u`` (V), ``y`` (m); or give ``u``, ``y`` and ``sample_time`` (s).
+    u, y : array_like, optional
+        Voltage (V) and displacement (m) samples, without ``record``.
+    sample_time : float, optional
+        s, without ``record``.
     n_play : int
         Play operators, 2 to 32 (thresholds ``i / n_play`` of the voltage span).
     n_deadzone : int
@@ -180,6 +189,25 @@ def identify_prandtl_ishlinskii(
     Returns
     -------
     PrandtlIshlinskiiIdentification
+        The model and its VAF on the record.
+
+    Examples
+    --------
+    Data from a known classical operator whose thresholds lie on the identification's grid
+    (``i / n_play`` of the 100 V span) give its weights back:
+
+    >>> import numpy as np
+    >>> from piezostage import signals
+    >>> from piezostage.hysteresis import PrandtlIshlinskii
+    >>> from piezostage.identification import identify_prandtl_ishlinskii
+    >>> u = signals.triangle(amplitude=50.0, offset=50.0, duration=2.0, cycles=2,
+    ...                      sample_time=1e-3).values
+    >>> true = PrandtlIshlinskii(thresholds=[0.0, 25.0, 50.0, 75.0],
+    ...                          weights=[1e-6, 3e-7, 2e-7, 1e-7], initial=np.zeros(4))
+    >>> res = identify_prandtl_ishlinskii(u=u, y=true.response(u), sample_time=1e-3, n_play=4,
+    ...                                   initial_state="virgin")
+    >>> np.round(res.model.operator.weights * 1e6, 6).tolist()
+    [1.0, 0.3, 0.2, 0.1]
     """
     u, y, sample_time = record_arrays(record, u, y, sample_time, min_samples=MIN_SAMPLES)
     n_play = check_integer("n_play", n_play, low=2, high=32)
@@ -266,7 +294,7 @@ def identify_prandtl_ishlinskii(
 
 
 def pi_state_at(model: PrandtlIshlinskiiModel, u0: float) -> np.ndarray:
-    """Play outputs after the actuator moves from its rest voltage to ``u0`` (V)."""
+    """Compute the play outputs after the actuator moves from its rest voltage to ``u0`` (V)."""
     op = model.operator
     if model.rest_voltage is None:
         return np.array(op.initial)

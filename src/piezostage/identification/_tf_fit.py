@@ -100,14 +100,22 @@ class TransferFunctionFit:
 
     @property
     def num(self) -> np.ndarray:
+        """Numerator coefficients, descending powers of s (SI: m/V s^k)."""
         return np.asarray(self.model.num[0][0], dtype=float)
 
     @property
     def den(self) -> np.ndarray:
+        """Denominator coefficients, descending powers of s."""
         return np.asarray(self.model.den[0][0], dtype=float)
 
     def to_dict(self) -> dict:
-        """JSON-ready summary (SI: rad/s, s, rad)."""
+        """Return a JSON-ready summary.
+
+        Returns
+        -------
+        dict
+            The figures, SI units (rad/s, s, rad); complex roots as ``[re, im]`` pairs.
+        """
         return {
             "order": self.order, "n_zeros": self.n_zeros,
             "num": self.num.tolist(), "den": self.den.tolist(),
@@ -142,7 +150,7 @@ def _smooth_magnitude(f: np.ndarray, mag: np.ndarray) -> np.ndarray:
 
 
 def _density(f: np.ndarray) -> np.ndarray:
-    """sqrt of each point's share of log-frequency: equal weight per decade on any grid."""
+    """Return the sqrt of each point's share of log-frequency (equal weight per decade)."""
     lf = np.log(f)
     if f.size < 3:
         return np.ones_like(f)
@@ -158,11 +166,12 @@ def frequency_weighting(
     resonance: float | None = None,
     emphasis: float = 10.0,
 ) -> np.ndarray:
-    """Weights W(f) of the complex error.
+    """Compute the weights W(f) of the complex error.
 
     Parameters
     ----------
     frf : FrequencyResponse
+        The response to fit (frequency in Hz).
     kind : {"resonance", "relative", "uniform"}
         ``"uniform"``: W = 1 (absolute error, dominated by the largest |H|).
         ``"relative"``: W = 1 / |H|_smooth times a log-density factor, i.e. equal weight to
@@ -175,6 +184,12 @@ def frequency_weighting(
         f_r in Hz.
     emphasis : float
         Peak weight ratio of the bump.
+
+    Returns
+    -------
+    ndarray
+        One weight per frequency of ``frf``, in the inverse unit of the response (V/m), or 1
+        for ``"uniform"``.
     """
     f = frf.frequency
     if kind == "uniform":
@@ -301,7 +316,7 @@ def _reflect(roots: np.ndarray) -> np.ndarray:
 
 
 def _spread_start(n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """A second start: poles and zeros spread over the (scaled) band, damping 0.3."""
+    """Return a second start: poles and zeros spread over the (scaled) band, damping 0.3."""
     def roots(k, lo, hi):
         out = []
         for i, w in enumerate(np.geomspace(lo, hi, max(1, (k + 1) // 2))):
@@ -412,6 +427,30 @@ def fit_transfer_function(
     Returns
     -------
     TransferFunctionFit
+        The model and its figures.
+
+    Examples
+    --------
+    The FRF of a chirp through a known second-order plant (300 Hz, damping 0.05, 1.2 um/V,
+    ZOH at 10 kHz) gives its natural frequency and DC gain back; the damping comes out
+    slightly high (the H1 estimate's finite resolution widens the peak):
+
+    >>> import control as ct
+    >>> import numpy as np
+    >>> from piezostage import signals
+    >>> from piezostage.identification import estimate_frf, fit_transfer_function
+    >>> ts, fn, zeta, k = 1e-4, 300.0, 0.05, 1.2e-6
+    >>> wn = 2 * np.pi * fn
+    >>> plant = ct.c2d(ct.tf([k * wn**2], [1.0, 2 * zeta * wn, wn**2]), ts)
+    >>> u = signals.log_chirp(f0=10.0, f1=1000.0, duration=20.0, amplitude=1.0, offset=0.0,
+    ...                       sample_time=ts).values
+    >>> frf = estimate_frf(u=u, y=ct.forced_response(plant, U=u).y[0], sample_time=ts,
+    ...                    f_min=20.0, f_max=800.0)
+    >>> fit = fit_transfer_function(frf, 2, n_zeros=0)
+    >>> round(float(fit.natural_frequencies[0]) / (2 * np.pi)), round(fit.dc_gain / k, 3)
+    (300, 1.0)
+    >>> bool(0.05 <= fit.damping_ratios[0] < 0.055)
+    True
     """
     has_ts = bool(np.isfinite(frf.sample_time))
     zoh = 0.5 * frf.sample_time if (has_ts if zoh is None else bool(zoh) and has_ts) else 0.0
@@ -633,7 +672,22 @@ def _fit_fixed(frf, order, *, n_zeros, weighting, stable, min_phase, dc_gain,
 def fit_orders(
     frf: FrequencyResponse, orders: Sequence[int] = (2, 3, 4), **kwargs
 ) -> list[TransferFunctionFit]:
-    """:func:`fit_transfer_function` for each order (same options), in the given order."""
+    """Run :func:`fit_transfer_function` for each order (same options), in the given order.
+
+    Parameters
+    ----------
+    frf : FrequencyResponse
+        The response to fit.
+    orders : sequence of int
+        Numbers of poles, each 1 to 8.
+    **kwargs
+        Options of :func:`fit_transfer_function` (``n_zeros`` left out: ``order - 1``).
+
+    Returns
+    -------
+    list of TransferFunctionFit
+        One per order.
+    """
     if len(orders) == 0:
         raise ParameterError("orders", list(orders), "at least one order in [1, 8]")
     return [fit_transfer_function(frf, int(check_integer("orders", n, low=1, high=MAX_ORDER)),
@@ -641,6 +695,19 @@ def fit_orders(
 
 
 def select_order(fits: Sequence[TransferFunctionFit], *, tolerance: float = 1.0) -> int:
-    """Smallest order whose fit is within ``tolerance`` percentage points of the best fit."""
+    """Select the smallest order whose fit is within ``tolerance`` points of the best fit.
+
+    Parameters
+    ----------
+    fits : sequence of TransferFunctionFit
+        Fits of one FRF (e.g. from :func:`fit_orders`).
+    tolerance : float, optional
+        Percentage points of ``fit_percent``.
+
+    Returns
+    -------
+    int
+        The order.
+    """
     best = max(f.fit_percent for f in fits)
     return min(f.order for f in fits if f.fit_percent >= best - tolerance)

@@ -1,7 +1,7 @@
-"""Time-domain validation of an identified model on a record (thesis 3.2, Fig. 3.7; 3.4,
-Fig. 3.15).
+"""Time-domain validation of an identified model on a record.
 
-Either kind of model is simulated on the record's input ``u`` (V) and compared with its output
+Thesis 3.2, Fig. 3.7; 3.4, Fig. 3.15. Either
+ kind of model is simulated on the record's input ``u`` (V) and compared with its output
 ``y`` (m): VAF (Eq. 3.4), RMS and largest error. A transfer function is discretised with a zero
 -order hold at the record's sample time (the DAQ's), starts at rest at ``u[0]`` and reads sample
 k before ``u[k]`` acts, like the virtual stage; a Bouc-Wen model runs Eq. (3.2)-(3.3) the same
@@ -60,6 +60,13 @@ class ValidationResult:
     initial_state: dict = dataclasses.field(default_factory=dict)
 
     def to_dict(self) -> dict:
+        """Return the figures as a JSON-ready dictionary (SI units).
+
+        Returns
+        -------
+        dict
+            VAF (percent), RMS and maximum errors (m), and the step figures when there is a step.
+        """
         out = {"vaf_percent": self.vaf_percent, "rms_error": self.rms_error,
                "max_error": self.max_error}
         if self.initial_state:
@@ -75,13 +82,40 @@ class ValidationResult:
 
 
 def simulate_model(model, u: np.ndarray, *, sample_time: float, state=None) -> np.ndarray:
-    """Output (m) of a transfer function, a :class:`BoucWenModel` or a
-    :class:`PrandtlIshlinskiiModel` for the voltage ``u`` (V).
+    """Simulate a transfer function, a Bouc-Wen or a Prandtl-Ishlinskii model on a voltage.
 
-    ``state`` is the hysteresis state at the first sample (h0 in m for Bouc-Wen, the play
-    outputs for Prandtl-Ishlinskii; default the model's stored one). A transfer function's
-    ``delay`` attribute (s, beyond the ZOH's half sample) delays its output, rounded to whole
-    samples plus a linear interpolation of the fraction.
+    Parameters
+    ----------
+    model : control.TransferFunction, BoucWenModel or PrandtlIshlinskiiModel
+        A transfer function must be proper and stable (m/V). Its ``delay`` attribute (s,
+        beyond the ZOH's half sample) delays its output, rounded to whole samples plus a
+        linear interpolation of the fraction.
+    u : array_like
+        Voltage, V, held over each sample (ZOH); at rest at ``u[0]`` before.
+    sample_time : float
+        s.
+    state : float or ndarray, optional
+        Hysteresis state at the first sample: h0 in m for Bouc-Wen, the play outputs (V) for
+        Prandtl-Ishlinskii; default the model's stored one. Not used by a transfer function.
+
+    Returns
+    -------
+    ndarray
+        Output, m, one sample per sample of ``u``.
+
+    Examples
+    --------
+    A first-order lag at rest at 0 V after a 1 V step reaches ``1 - exp(-1)`` of its gain one
+    time constant later (the ZOH is exact for a step):
+
+    >>> import control as ct
+    >>> import numpy as np
+    >>> from piezostage.identification import simulate_model
+    >>> tau, ts = 1e-3, 1e-4
+    >>> u = np.r_[0.0, np.ones(20)]
+    >>> y = simulate_model(ct.tf([2e-6], [tau, 1.0]), u, sample_time=ts)
+    >>> round(float(y[11] / 2e-6), 6), round(1 - np.exp(-1.0), 6)
+    (0.632121, 0.632121)
     """
     u = np.ascontiguousarray(u, dtype=float)
     if u.ndim != 1 or u.size < 2 or not np.all(np.isfinite(u)):
@@ -120,10 +154,33 @@ def simulate_model(model, u: np.ndarray, *, sample_time: float, state=None) -> n
 
 
 def detect_step(t: np.ndarray, u: np.ndarray) -> float | None:
-    """Time of the single step in ``u``, or None if ``u`` is not one step between two levels.
+    """Find the time of the single step in ``u``.
 
     The input must sit at its first value (within 2 % of the jump), move monotonically to its
     last value within at most ``max(50, N / 100)`` samples (an amplifier's slew) and stay there.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s.
+    u : array_like
+        Input, V.
+
+    Returns
+    -------
+    float or None
+        Time of the first sample off the initial level, s; None if ``u`` is not one step
+        between two levels.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from piezostage.identification import detect_step
+    >>> t = np.arange(10) * 0.1
+    >>> detect_step(t, np.r_[np.zeros(4), np.full(6, 5.0)])
+    0.4
+    >>> detect_step(t, np.r_[np.zeros(3), 5.0, 0.0, np.full(5, 5.0)]) is None  # back and forth
+    True
     """
     u = np.asarray(u, dtype=float)
     jump = float(u[-1] - u[0])
@@ -148,11 +205,20 @@ def validate_model(model, record: Record, *, initial_state: str | None = None
 
     Parameters
     ----------
+    model : control.TransferFunction, BoucWenModel or PrandtlIshlinskiiModel
+        As in :func:`simulate_model`.
+    record : Record
+        Voltage (V) and measured output (m).
     initial_state : {"fit", "virgin", "exercised", "stored"}, optional
         Hysteresis models only: the state at the record's first sample (see
         :func:`~piezostage.identification.record_initial_state`); default the model's own
         ``initial_state`` (so a model identified with "fit" has the one scalar of its state
         estimated on the validation record, parameters fixed, and says so).
+
+    Returns
+    -------
+    ValidationResult
+        The simulated output and its VAF (percent) and errors (m) against the record.
     """
     from ._initial_state import record_initial_state
 
