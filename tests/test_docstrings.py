@@ -29,6 +29,7 @@ PACKAGES = [
     "piezostage.metrics",
     "piezostage.plotting",
     "piezostage.signals",
+    "piezostage.stage",
 ]
 
 # modules of the listed packages kept by another work stream; the integrator empties this set

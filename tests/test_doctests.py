@@ -35,6 +35,8 @@ MODULES = [
     "piezostage.metrics._metrics",
     "piezostage.plotting",
     "piezostage.signals._signals",
+    "piezostage.stage._parameters",
+    "piezostage.stage._twin",
 ]
 
 

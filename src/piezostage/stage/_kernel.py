@@ -50,7 +50,7 @@ def _quantise(v, lsb, full_scale):
 
 @_jit
 def output(x, C):
-    """True displacement C x of the linear state, m."""
+    """Return the true displacement C x of the linear state, m."""
     y = 0.0
     for i in range(x.shape[0]):
         y += C[i] * x[i]
@@ -86,7 +86,7 @@ def amplifier_output(u_cmd, u_prev, pv):
 
 @_jit
 def linear_step(x, v, A, B, band, work):
-    """x <- A x + B v (one zero-order-hold step); ``work`` is scratch of the size of x.
+    """Advance x <- A x + B v (one zero-order-hold step); ``work`` is scratch of x's size.
 
     ``band`` is the bandwidth of A (A[i, j] = 0 for |i - j| > band): 1 for the real modal form
     the twin uses (1x1 and 2x2 blocks), len(x) for a dense A.
@@ -103,9 +103,9 @@ def linear_step(x, v, A, B, band, work):
 
 @_jit
 def stage_step(x, h, p, u_prev, u_cmd, A, B, band, pv, work):
-    """Apply one sample's command; returns ``(u, h, p)``: the stack voltage, the Bouc-Wen state
-    and the play-operator state.
+    """Apply one sample's command.
 
+    Returns ``(u, h, p)``: the stack voltage, the Bouc-Wen state and the play-operator state.
     The linear state ``x`` advances in place. The scalars are returned rather than stored so
     that compiled loops keep them in registers.
     """

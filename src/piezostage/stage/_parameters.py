@@ -57,7 +57,64 @@ PARAMETER_DOCS: dict[str, tuple[str, str]] = {
 
 @dataclass(frozen=True)
 class StageParameters:
-    """All parameters of the virtual stage (SI units; see :data:`PARAMETER_DOCS`)."""
+    """All parameters of the virtual stage (SI units; see :data:`PARAMETER_DOCS`).
+
+    The unit and source of each field (the text of :data:`PARAMETER_DOCS`):
+
+    Attributes
+    ----------
+    sample_time : float
+        s: Ts = 1e-4 s, 10 kHz real-time loop (thesis 3.6, Eq. 3.12).
+    dac_bits : int
+        Bits: NI PCI-6259 analog output resolution, 16 bit (thesis 3.2).
+    dac_range : float
+        V: PCI-6259 analog output range +/-10 V (datasheet).
+    amplifier_gain : float
+        V/V: PI E-413.D2 voltage gain 50 (thesis 3.2).
+    voltage_min : float
+        V: lowest stack voltage the amplifier delivers (stack range, thesis 3.8).
+    voltage_max : float
+        V: highest stack voltage, 150 V (PSt 150, thesis 3.8).
+    slew_rate : float
+        V/s: amplifier slew-rate limit, current-limited (I_peak / C); assumed (thesis and found
+        datasheets silent): 1e5 V/s.
+    stroke_at_max_voltage : float
+        m: 153 um at 150 V (thesis 3.8), 1 s after a step from rest.
+    stroke_reference_time : float
+        s: time after the step at which the stroke is defined; assumed 1 s.
+    plant_num : tuple of float
+        Numerator of Eq. (3.1), descending powers of s (only its shape is used).
+    plant_den : tuple of float
+        Denominator of Eq. (3.1), descending powers of s.
+    bw_alpha : float
+        Dimensionless: Bouc-Wen alpha; Table 3.2's |alpha| = 1.2 is unphysical, see docs.
+    bw_beta : float
+        1/V: Bouc-Wen beta = 0.02 (Table 3.2).
+    bw_gamma : float
+        1/V: Bouc-Wen gamma = 0.05 (Table 3.2).
+    bw_n : float
+        Dimensionless: Bouc-Wen exponent n = 1 (Eq. 3.3).
+    bw_play : float
+        V: half-width of the play ahead of the Bouc-Wen state: small excursions (the noise a
+        controller feeds back) keep the major loop, as the return-point memory of piezoceramics
+        does; value assumed 1 V.
+    creep_per_decade : float
+        Dimensionless: creep as a fraction of the step per decade of time, 1 %: the low end of
+        PI's creep factor 0.01-0.02 (piezo tutorial).
+    creep_time_constants : tuple of float
+        s: time constants of the Kelvin-Voigt creep chain, one per decade.
+    sensor_gain : float
+        Dimensionless: Keyence EX-V64 gain on aluminium, 1.5 (Fig. 3.3): reading = x / 1.5.
+    sensor_sensitivity : float
+        V/m: EX-V64 analog output per metre of raw reading; assumed 5 V/mm.
+    adc_bits : int
+        Bits: PCI-6259 analog input resolution, 16 bit.
+    adc_range : float
+        V: PCI-6259 analog input range +/-10 V.
+    noise_rms : float
+        m: white measurement noise, 0.5 um RMS; assumed (thesis 3.7: the sensor's resolution
+        sets the steady-state error).
+    """
 
     sample_time: float = 1e-4
     dac_bits: int = 16
@@ -111,12 +168,41 @@ class StageParameters:
             raise ParameterError("plant_den", self.plant_den, "a non-zero leading coefficient")
 
     def replace(self, **changes: object) -> StageParameters:
-        """Return a copy with some fields changed (validated again)."""
+        """Return a copy with some fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            New values of fields, by name, in the fields' units (numbers are converted to
+            the field's type; an unknown name is refused with the closest valid one).
+
+        Returns
+        -------
+        StageParameters
+            The copy.
+
+        Examples
+        --------
+        >>> from piezostage.stage import StageParameters
+        >>> StageParameters().replace(noise_rms=0.2e-6, dac_bits=18).dac_bits
+        18
+        """
         return dataclasses.replace(self, **_coerce(changes))
 
     @classmethod
     def from_toml(cls, path: str | Path) -> StageParameters:
-        """Defaults overridden by the ``[stage]`` table of a TOML file."""
+        """Read the defaults overridden by the ``[stage]`` table of a TOML file.
+
+        Parameters
+        ----------
+        path : str or Path
+            The TOML file.
+
+        Returns
+        -------
+        StageParameters
+            As :func:`load_stage_parameters`.
+        """
         return load_stage_parameters(path)
 
 
@@ -141,7 +227,23 @@ def _coerce(changes: dict) -> dict:
 
 
 def load_stage_parameters(path: str | Path | None = None) -> StageParameters:
-    """Read stage parameters: defaults, overridden by ``[stage]`` in the TOML file ``path``."""
+    """Read stage parameters: defaults, overridden by ``[stage]`` in the TOML file ``path``.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        The TOML file; None gives the defaults.
+
+    Returns
+    -------
+    StageParameters
+        Validated.
+
+    Raises
+    ------
+    ParameterError
+        An unknown key (with the closest valid one) or an invalid value.
+    """
     if path is None:
         return StageParameters()
     doc = read_toml(path, name="config", tables=("stage",))

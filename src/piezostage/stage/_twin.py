@@ -56,6 +56,7 @@ class StageResponse:
     y_true : ndarray
         True output displacement, m.
     seed : int
+        Seed of the measurement noise.
     """
 
     t: np.ndarray
@@ -77,6 +78,7 @@ class VirtualStage:
     Examples
     --------
     >>> import numpy as np
+    >>> from piezostage.stage import VirtualStage
     >>> stage = VirtualStage()
     >>> u = np.full(20000, 150.0)
     >>> r = stage.simulate(u, seed=1)
@@ -107,7 +109,18 @@ class VirtualStage:
         return np.full(len(p.creep_time_constants), p.creep_per_decade)
 
     def creep_factor(self, t: float) -> float:
-        """Creep step response 1 + sum c_i (1 - exp(-t / tau_i)) at time ``t`` after a step."""
+        """Compute the creep step response ``1 + sum c_i (1 - exp(-t / tau_i))``.
+
+        Parameters
+        ----------
+        t : float
+            Time after the step, s.
+
+        Returns
+        -------
+        float
+            The factor, dimensionless (1 at ``t = 0``).
+        """
         tau = np.asarray(self.params.creep_time_constants)
         return float(1.0 + np.sum(self.creep_weights * (1.0 - np.exp(-t / tau))))
 
@@ -170,7 +183,13 @@ class VirtualStage:
         return (p.stroke_at_max_voltage / p.voltage_max) * self.shape_model
 
     def packed_parameters(self) -> np.ndarray:
-        """The parameter vector the compiled kernel takes (layout in ``_kernel``)."""
+        """Pack the parameter vector the compiled kernel takes (layout in ``_kernel``).
+
+        Returns
+        -------
+        ndarray, shape (N_PV,)
+            SI units (V, m, m/V, ...), in the kernel's order.
+        """
         p = self.params
         bw = self.hysteresis
         pv = np.empty(N_PV)
@@ -184,8 +203,17 @@ class VirtualStage:
         return pv
 
     def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, np.ndarray]:
-        """(A, B, C, band, pv) for the compiled kernel: discrete matrices, the bandwidth of A
-        and the packed parameters."""
+        """Return the arrays the compiled kernel takes.
+
+        Returns
+        -------
+        A, B, C : ndarray
+            Discrete state-space matrices of the linear part (x_h [m] -> x [m]).
+        band : int
+            Bandwidth of A.
+        pv : ndarray
+            The packed parameters (:meth:`packed_parameters`).
+        """
         m = self.discrete_model
         A = np.ascontiguousarray(m.A, dtype=float)
         B = np.ascontiguousarray(np.ravel(m.B), dtype=float)
@@ -195,20 +223,58 @@ class VirtualStage:
         return A, B, C, _bandwidth(A), self.packed_parameters()
 
     def initial_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """(x, st): the stage at rest: linear state 0 and st = (h, u, p) =
-        (:attr:`rest_state`, voltage_min, voltage_min)."""
+        """Return the state of the stage at rest.
+
+        Returns
+        -------
+        x : ndarray
+            Linear state, 0 (m).
+        st : ndarray
+            (h, u, p) = (:attr:`rest_state` in m, voltage_min in V, voltage_min in V).
+        """
         n = self.discrete_model.nstates
         v0 = self.params.voltage_min
         return np.zeros(n), np.array([self.rest_state, v0, v0])
 
     def noise(self, n: int, seed: int) -> np.ndarray:
-        """The measurement-noise samples a run of ``n`` samples with ``seed`` uses, m."""
+        """Draw the measurement-noise samples a run of ``n`` samples with ``seed`` uses.
+
+        Parameters
+        ----------
+        n : int
+            Number of samples.
+        seed : int
+            Seed, as in :meth:`simulate`.
+
+        Returns
+        -------
+        ndarray
+            Noise, m.
+        """
         rng = np.random.default_rng(seed)
         return rng.standard_normal(n) * self.params.noise_rms
 
     # -- simulation ------------------------------------------------------------------------
     def check_command(self, u: np.ndarray, *, name: str = "u") -> np.ndarray:
-        """Return ``u`` as float64 if it is finite and inside the stack's voltage range."""
+        """Return ``u`` as float64 if it is finite and inside the stack's voltage range.
+
+        Parameters
+        ----------
+        u : array_like
+            Stack voltage command, V.
+        name : str, optional
+            Name used in the error message.
+
+        Returns
+        -------
+        ndarray
+            ``u`` as C-contiguous float64, V.
+
+        Raises
+        ------
+        ParameterError
+            Not 1-D, not finite, or outside ``[voltage_min, voltage_max]``.
+        """
         p = self.params
         a = np.ascontiguousarray(u, dtype=np.float64)
         if a.ndim != 1 or a.size == 0:
@@ -242,6 +308,7 @@ class VirtualStage:
         Returns
         -------
         StageResponse
+            Command, stack voltage (V), measured and true displacement (m).
         """
         cmd = self.check_command(u)
         n = cmd.size
@@ -271,9 +338,11 @@ class VirtualStage:
 
 
 def _real_modal_form(sys: ct.StateSpace) -> ct.StateSpace:
-    """Similar system with A in real block-diagonal (modal) form, or ``sys`` balanced when A
-    is defective. The modal form keeps Eq. (3.1)'s eight decades of coefficients out of the
-    arithmetic and makes A banded, which the kernel exploits."""
+    """Return a similar system with A in real block-diagonal (modal) form.
+
+    Or ``sys`` balanced when A is defective. The modal form keeps Eq. (3.1)'s eight decades of
+    coefficients out of the arithmetic and makes A banded, which the kernel exploits.
+    """
     A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
     w, v = scipy.linalg.eig(A)
     order = np.argsort(-np.abs(w.real))
