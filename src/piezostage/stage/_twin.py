@@ -82,8 +82,12 @@ class VirtualStage:
     >>> stage = VirtualStage()
     >>> u = np.full(20000, 150.0)
     >>> r = stage.simulate(u, seed=1)
-    >>> round(r.y_true[-1] * 1e6)   # about 153 um after 2 s
-    154
+
+    The gain is calibrated so that a step from rest to 150 V reads 153 um after 1 s (thesis
+    3.8); creep adds about half a micrometre by 2 s:
+
+    >>> round(float(r.y_true[10000]) * 1e6, 1), round(float(r.y_true[-1]) * 1e6, 1)
+    (153.0, 153.5)
     """
 
     def __init__(self, params: StageParameters | None = None) -> None:
