@@ -28,6 +28,7 @@ PACKAGES = [
     "piezostage.identification",
     "piezostage.metrics",
     "piezostage.plotting",
+    "piezostage.runtime",
     "piezostage.signals",
     "piezostage.stage",
 ]

@@ -1,6 +1,8 @@
-"""The C99 controller runtime (``piezoctl``): the controller `track` designs, as C sources
-shipped with the package, compiled on first use, run by the simulations (numba calls
-``piezoctl_step``) and written out by ``piezostage export`` for real-time loops.
+"""The C99 controller runtime (``piezoctl``).
+
+The controller `track` designs, as C sources shipped with the package, compiled on first use,
+run by the simulations (numba calls ``piezoctl_step``) and written out by ``piezostage
+export`` for real-time loops.
 
 See ``docs/runtime.md``.
 """

@@ -39,7 +39,13 @@ _C_DIR = resources.files("piezostage.runtime") / "_c"
 
 
 def c_sources() -> tuple[Path, Path]:
-    """Paths of the shipped ``piezoctl.h`` and ``piezoctl.c``."""
+    """Return the paths of the shipped ``piezoctl.h`` and ``piezoctl.c``.
+
+    Returns
+    -------
+    header, source : Path
+        The two files.
+    """
     return Path(str(_C_DIR / "piezoctl.h")), Path(str(_C_DIR / "piezoctl.c"))
 
 
@@ -107,7 +113,7 @@ def _cache_root() -> Path:
 
 @functools.cache
 def library_path() -> Path:
-    """The compiled runtime library, built on first use and cached by source hash.
+    """Return the compiled runtime library, built on first use and cached by source hash.
 
     The cache directory is ``$PIEZOSTAGE_CACHE_DIR`` or ``$XDG_CACHE_HOME/piezostage`` (default
     ``~/.cache/piezostage``), under ``runtime/<hash>/``; the hash covers both sources, the
@@ -162,5 +168,5 @@ _register_numba_types()
 
 @functools.cache
 def lib():
-    """The loaded runtime (cffi ABI-mode library object)."""
+    """Return the loaded runtime (cffi ABI-mode library object)."""
     return ffi.dlopen(str(library_path()))

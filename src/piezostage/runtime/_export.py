@@ -52,10 +52,32 @@ class ExportResult:
 
 
 def vectors_reference(*, sample_time: float = 1e-4, stroke: float = 153e-6) -> Signal:
-    """The reference of ``vectors.csv``, m: 2.5 s (25,000 samples at 10 kHz) through sharp
-    corners (steps of 30, 60 and -30 um), beyond the stroke (``1.05 stroke`` for 0.4 s: the
-    command saturates at u_max), a drop below it (``-0.05 stroke`` for 0.3 s: saturation at
-    u_min) and a 5 Hz sine of 20 to 120 um."""
+    """Build the reference of ``vectors.csv``.
+
+    2.5 s (25,000 samples at 10 kHz) through sharp corners (steps of 30, 60 and -30 um),
+    beyond the stroke (``1.05 stroke`` for 0.4 s: the command saturates at u_max), a drop
+    below it (``-0.05 stroke`` for 0.3 s: saturation at u_min) and a 5 Hz sine of 20 to
+    120 um.
+
+    Parameters
+    ----------
+    sample_time : float, optional
+        s.
+    stroke : float, optional
+        Stage stroke, m.
+
+    Returns
+    -------
+    Signal
+        Position reference, m.
+
+    Examples
+    --------
+    >>> from piezostage.runtime import vectors_reference
+    >>> r = vectors_reference()
+    >>> r.values.size, round(float(r.values.max()) * 1e6, 2), round(float(r.values.min()) * 1e6, 2)
+    (25000, 160.65, -7.65)
+    """
     t = np.arange(int(round(2.5 / sample_time))) * sample_time
     levels = [(0.2, 0.0), (0.5, 30e-6), (0.8, 90e-6), (1.1, 60e-6), (1.5, 1.05 * stroke),
               (1.8, -0.05 * stroke)]
@@ -68,8 +90,14 @@ def vectors_reference(*, sample_time: float = 1e-4, stroke: float = 153e-6) -> S
 
 
 def field_meanings() -> dict[str, tuple[str, str]]:
-    """``{field: (meaning and unit, section)}`` of every ``piezoctl_params_t`` field, from
-    ``piezoctl.h``'s comments (the field's own comment, and the section comment above it)."""
+    """Read the meaning of every ``piezoctl_params_t`` field from ``piezoctl.h``'s comments.
+
+    Returns
+    -------
+    dict
+        ``{field: (meaning and unit, section)}``: the field's own comment, and the section
+        comment above it.
+    """
     text = c_sources()[0].read_text()
     body = text[text.index("typedef struct piezoctl_params {"):text.index("} piezoctl_params_t;")]
     out: dict[str, list[str]] = {}
@@ -108,7 +136,7 @@ def _c_value(v, is_int: bool) -> str:
 
 
 def params_c_source(params: ControllerParams, *, comment: str = "") -> str:
-    """``piezoctl_params.c``: the struct as designated initializers (``%.17g``)."""
+    """Write ``piezoctl_params.c``: the struct as designated initializers (``%.17g``)."""
     s = params.struct
     fields = params_fields(params)
     lines = ["/* piezoctl_params.c: a tracking design for the piezoctl runtime, written by",
@@ -185,7 +213,9 @@ def export_controller(design, controller: str, out_dir: str | Path, *, stage=Non
     Parameters
     ----------
     design : TrackingDesign
+        From :func:`~piezostage.control.design_tracking`.
     controller : {"pi", "pi+ff", "pi+zpetc", "pi+ff+zpetc"}
+        The architecture (as :func:`controller_params`).
     out_dir : path
         Created if missing; the files in it are replaced atomically one by one.
     stage : VirtualStage, optional
@@ -194,6 +224,11 @@ def export_controller(design, controller: str, out_dir: str | Path, *, stage=Non
         Noise seed of the vectors run.
     learned : array_like, optional
         Learned feedforward table, m (written as a static array).
+
+    Returns
+    -------
+    ExportResult
+        The files written and the vectors run's figures.
     """
     from ..control import run_closed_loop
     from ..stage import VirtualStage

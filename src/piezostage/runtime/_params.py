@@ -65,7 +65,24 @@ class ControllerParams:
 
 
 def strerror(code: int) -> str:
-    """``piezoctl_strerror(code)``."""
+    """Return ``piezoctl_strerror(code)``: the text of a runtime error code.
+
+    Parameters
+    ----------
+    code : int
+        A code ``piezoctl_init`` or ``piezoctl_check`` returned (0: no error).
+
+    Returns
+    -------
+    str
+        Its meaning.
+
+    Examples
+    --------
+    >>> from piezostage.runtime import strerror
+    >>> isinstance(strerror(0), str) and strerror(0) != strerror(1)
+    True
+    """
     return ffi.string(lib().piezoctl_strerror(int(code))).decode()
 
 
@@ -108,6 +125,7 @@ def controller_params(design, controller: str = "pi+ff+zpetc", *,
     Returns
     -------
     ControllerParams
+        The struct (checked by ``piezoctl_check`` when a :class:`Controller` is built).
     """
     if controller not in ARCHITECTURES:
         raise ParameterError("controller", controller, "one of: " + ", ".join(ARCHITECTURES))
@@ -203,8 +221,19 @@ def _set_prandtl_ishlinskii(s, inv) -> None:
 
 
 def params_fields(params: ControllerParams) -> dict:
-    """Every field of the struct by name: scalars as numbers, arrays trimmed to their used
-    length (as lists), the learned table as a list."""
+    """Return every field of the struct by name.
+
+    Parameters
+    ----------
+    params : ControllerParams
+        The filled struct.
+
+    Returns
+    -------
+    dict
+        Scalars as numbers, arrays trimmed to their used length (as lists), the learned table
+        as a list; SI units (the meanings: :func:`field_meanings`).
+    """
     s = params.struct
     out = {}
     counts = {"notch_b": s.n_notches, "notch_a": s.n_notches,
@@ -248,21 +277,53 @@ class Controller:
         self.preview = int(lib().piezoctl_preview(params.struct))
 
     def step(self, r_ahead: float, y: float) -> float:
-        """``piezoctl_step``: command (V) from ``r[k + preview]`` (m) and the measurement (m)."""
+        """Run ``piezoctl_step``: one sample of the controller.
+
+        Parameters
+        ----------
+        r_ahead : float
+            Reference ``r[k + preview]``, m.
+        y : float
+            Measured position at sample k, m.
+
+        Returns
+        -------
+        float
+            Command, V (stack voltage).
+        """
         return float(lib().piezoctl_step(self._c, float(r_ahead), float(y)))
 
     def reset(self) -> None:
-        """``piezoctl_reset``."""
+        """Run ``piezoctl_reset``: back to the state after ``piezoctl_init``."""
         lib().piezoctl_reset(self._c)
 
     def signals(self) -> dict:
-        """``piezoctl_signals`` of the last step (m, V)."""
+        """Return ``piezoctl_signals`` of the last step.
+
+        Returns
+        -------
+        dict
+            Signal name -> value, m for positions, V for voltages.
+        """
         lib().piezoctl_signals(self._c, self._sig)
         return {name: float(getattr(self._sig, name))
                 for name, _ in ffi.typeof("piezoctl_signals_t").fields}
 
     def run(self, r_ahead: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Steps over whole arrays (compiled loop), returns the commands."""
+        """Step over whole arrays (compiled loop), from the controller's current state.
+
+        Parameters
+        ----------
+        r_ahead : array_like
+            Reference already advanced by the preview, m.
+        y : array_like
+            Measurements, m, same length.
+
+        Returns
+        -------
+        ndarray
+            Commands, V.
+        """
         from ._replay import replay
 
         return replay(self, r_ahead, y)

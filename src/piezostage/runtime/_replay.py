@@ -19,8 +19,22 @@ def _replay(step, cbuf, r_ahead, y, u):
 
 
 def replay(controller, r_ahead: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Commands (V) of ``controller`` (a :class:`Controller`, stepped on from its state) for
-    the reference ``r_ahead`` (m, already advanced by the preview) and measurements ``y`` (m)."""
+    """Replay recorded references and measurements through a controller.
+
+    Parameters
+    ----------
+    controller : Controller
+        Stepped on from its current state.
+    r_ahead : array_like
+        Reference, m, already advanced by the preview.
+    y : array_like
+        Measurements, m, same length.
+
+    Returns
+    -------
+    ndarray
+        Commands, V.
+    """
     r = np.ascontiguousarray(r_ahead, dtype=float)
     yy = np.ascontiguousarray(y, dtype=float)
     if r.ndim != 1 or r.shape != yy.shape:

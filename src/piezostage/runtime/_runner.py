@@ -1,5 +1,6 @@
-"""The 10 kHz loop runner: an exported controller design closed on the virtual stage or on a
-Comedi DAQ board, paced in C (issue 11, point 5).
+"""The 10 kHz loop runner, paced in C (issue 11, point 5).
+
+An exported controller design closed on the virtual stage or on a Comedi DAQ board.
 
 The loop itself is C (``_c/runner.c``), compiled together with the export directory's
 ``piezoctl.c`` and ``piezoctl_params.c`` into one shared library, so the runner runs exactly
@@ -241,7 +242,13 @@ class RunResult:
         return int(self.t.size)
 
     def summary(self) -> dict:
-        """JSON-able summary: samples, overruns, latency and compute percentiles (us), stop."""
+        """Return a JSON-able summary of the run.
+
+        Returns
+        -------
+        dict
+            Samples, overruns, latency and compute percentiles (us), stop, settings.
+        """
         return {
             "samples": self.samples, "overruns": self.overruns,
             "latency_us": latency_summary(self.latency_us),
@@ -254,7 +261,24 @@ class RunResult:
 
 
 def latency_summary(values_us: np.ndarray) -> dict:
-    """``{median, p99, p999, max}`` of a timing column, us (NaN for an empty column)."""
+    """Summarise a timing column.
+
+    Parameters
+    ----------
+    values_us : array_like
+        Times, us.
+
+    Returns
+    -------
+    dict
+        ``{median, p99, p999, max}`` in us (NaN for an empty column).
+
+    Examples
+    --------
+    >>> from piezostage.runtime import latency_summary
+    >>> {k: round(v, 3) for k, v in latency_summary(range(1, 1001)).items()}
+    {'median': 500.5, 'p99': 990.01, 'p999': 999.001, 'max': 1000.0}
+    """
     a = np.asarray(values_us, dtype=float)
     if a.size == 0:
         return {"median": math.nan, "p99": math.nan, "p999": math.nan, "max": math.nan}
@@ -281,7 +305,18 @@ def _compiler() -> str:
 
 
 def comedi_available(cc: str | None = None) -> bool:
-    """True where libcomedi's header is found by the C compiler (Debian: libcomedi-dev)."""
+    """Tell whether libcomedi's header is found by the C compiler (Debian: libcomedi-dev).
+
+    Parameters
+    ----------
+    cc : str, optional
+        Compiler command (default ``$CC`` or ``cc``).
+
+    Returns
+    -------
+    bool
+        True when ``#include <comedilib.h>`` preprocesses.
+    """
     cmd = shlex.split(cc or _compiler())
     try:
         proc = subprocess.run([*cmd, "-E", "-x", "c", "-", "-o", os.devnull],
@@ -574,7 +609,9 @@ def run_design(design_dir: str | os.PathLike[str], reference, *, backend: str = 
         Position reference, m, one value per period; the run lasts ``len(reference)``
         periods. At sample k the controller gets ``r[min(k + P, n - 1)]`` (P its preview).
     backend : {"sim", "comedi"}
+        The virtual stage (its compiled kernel) or a Comedi DAQ board.
     settings : RunnerSettings, optional
+        Period, limits and safety stops (default ``RunnerSettings()``).
     stage : VirtualStage, optional
         The twin of the ``sim`` backend (default ``VirtualStage()``).
     seed : int
@@ -588,6 +625,7 @@ def run_design(design_dir: str | os.PathLike[str], reference, *, backend: str = 
     Returns
     -------
     RunResult
+        The log (t, r, y, u, latency) and the stop.
     """
     settings = settings if settings is not None else RunnerSettings()
     r = _reference_array(reference)
@@ -673,8 +711,24 @@ def _run_comedi(ffi, lib, r, settings: RunnerSettings, c: ComediSettings,
 
 def run_baseline(design_dir: str | os.PathLike[str], n: int, *,
                  settings: RunnerSettings | None = None) -> RunResult:
-    """The runner's paced loop alone (no controller, no I/O) for ``n`` periods: the latency
-    baseline of the same scheduling (``benchmarks/rt_latency.py``)."""
+    """Run the runner's paced loop alone (no controller, no I/O) for ``n`` periods.
+
+    The latency baseline of the same scheduling (``benchmarks/rt_latency.py``).
+
+    Parameters
+    ----------
+    design_dir : str or path-like
+        An export directory (its runner library is built from it).
+    n : int
+        Periods.
+    settings : RunnerSettings, optional
+        Period and scheduling (default ``RunnerSettings()``).
+
+    Returns
+    -------
+    RunResult
+        Only ``t`` and ``latency_us`` (us) are measured; the rest is NaN.
+    """
     settings = settings if settings is not None else RunnerSettings()
     n = check_integer("n", n, low=1)
     ffi, lib = _load(Path(design_dir), comedi=False)
@@ -699,6 +753,18 @@ def write_run_log(path: str | os.PathLike[str], result: RunResult) -> Path:
     ``#`` comment lines before the header give
     the settings, and after the last row the stop (``# stop = ...``, ``# stop_reason = ...``)
     and the timing summary.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A ``.csv`` file.
+    result : RunResult
+        The run.
+
+    Returns
+    -------
+    Path
+        The path written.
     """
     p = Path(path)
     if p.suffix.lower() != ".csv":
