@@ -23,11 +23,13 @@ import pytest
 PACKAGES = [
     "piezostage.data",
     "piezostage.design",
+    "piezostage.experiments",
     "piezostage.fem",
     "piezostage.hysteresis",
     "piezostage.identification",
     "piezostage.metrics",
     "piezostage.plotting",
+    "piezostage.report",
     "piezostage.runtime",
     "piezostage.signals",
     "piezostage.stage",

@@ -1,5 +1,7 @@
-"""Experiments: the thesis's procedures run end to end on the virtual stage or on data files,
-and the reproduction of the whole thesis as one report."""
+"""Experiments: the thesis's procedures run end to end.
+
+On the virtual stage or on data files, and the reproduction of the whole thesis as one report.
+"""
 
 from ._demo import DemoResult, run_demo
 from ._ranking import TWIN_VARIATIONS, RankingSpread, ranking_spread, twin_variation

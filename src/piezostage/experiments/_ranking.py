@@ -1,7 +1,7 @@
-"""The tracking ranking of thesis 3.7 (Tables 3.3, 3.4) as measured: over noise seeds and over
-variations of the twin, with its margins, so that no conclusion rests on one seed of one twin.
+"""The tracking ranking of thesis 3.7 (Tables 3.3, 3.4) as measured, with its margins.
 
-Each run designs the controllers as a user would (:func:`~piezostage.control.design_tracking`
+Over noise seeds and over variations of the twin, so that no conclusion rests on one seed of
+one twin. Each run designs the controllers as a user would (:func:`~piezostage.control.design_tracking`
 from models identified on that twin with that seed, :func:`~piezostage.control.design_models`)
 and tracks the thesis's sine and staircase with the four architectures. The twin variations
 move what the twin's sources do not pin down: the resonance (+/-10 %), the Bouc-Wen shape
@@ -36,11 +36,35 @@ _THESIS_ORDER = ("pi", "pi+zpetc", "pi+ff", "pi+ff+zpetc")  # Table 3.4, worst t
 
 
 def twin_variation(name: str, params: StageParameters | None = None) -> StageParameters:
-    """The stage parameters of the variation ``name`` of :data:`TWIN_VARIATIONS`.
+    """Return the stage parameters of the variation ``name`` of :data:`TWIN_VARIATIONS`.
 
     ``"resonance"`` scales the complex pole pair of Eq. (3.1) (its natural frequency, damping
     kept; the real pole and the zeros stay); ``"hysteresis"`` scales alpha, beta and gamma
     (``d`` is recalibrated to the stroke by the twin).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`TWIN_VARIATIONS`.
+    params : StageParameters, optional
+        The nominal twin (default ``StageParameters()``).
+
+    Returns
+    -------
+    StageParameters
+        The varied twin.
+
+    Examples
+    --------
+    The real pole stays, the resonance pair moves by 10 %:
+
+    >>> import numpy as np
+    >>> from piezostage.experiments import twin_variation
+    >>> from piezostage.stage import StageParameters
+    >>> nominal = np.sort_complex(np.roots(StageParameters().plant_den))
+    >>> varied = np.sort_complex(np.roots(twin_variation("resonance +10 %").plant_den))
+    >>> np.round(np.abs(varied) / np.abs(nominal), 6).tolist()
+    [1.0, 1.1, 1.1]
     """
     from .._validate import check_choice
 
@@ -76,7 +100,9 @@ class RankingSpread:
         controller per seed, and the ratio of PI's RMS error to each other controller's
         (min over seeds).
     seeds : tuple of int
+        The seeds run.
     variations : tuple of str
+        The twin variations run.
     """
 
     runs: list[dict[str, Any]]
@@ -85,6 +111,13 @@ class RankingSpread:
     variations: tuple[str, ...]
 
     def to_dict(self) -> dict[str, Any]:
+        """Return the runs and the summary as a JSON-ready dictionary (SI units).
+
+        Returns
+        -------
+        dict
+            ``seeds``, ``variations``, ``summary``, ``runs``.
+        """
         return {"seeds": list(self.seeds), "variations": list(self.variations),
                 "summary": self.summary, "runs": self.runs}
 
@@ -124,8 +157,9 @@ def ranking_spread(*, seeds: Sequence[int] = (0, 1, 2, 3, 4),
                    references: Sequence[str] = _REFERENCES,
                    params: StageParameters | None = None, cache=None, quick: bool = False,
                    progress: Callable[[int, int, str], None] | None = None) -> RankingSpread:
-    """Track the thesis's references with the four architectures over seeds and twin
-    variations, each design identified on its twin with its seed.
+    """Track the thesis's references with the four architectures over seeds and twin variations.
+
+    Each design is identified on its twin with its seed.
 
     Parameters
     ----------
@@ -142,6 +176,11 @@ def ranking_spread(*, seeds: Sequence[int] = (0, 1, 2, 3, 4),
         The quick identification experiments (30 s chirp, 60 x 10 GA).
     progress : callable, optional
         ``progress(done, total, label)`` after each design.
+
+    Returns
+    -------
+    RankingSpread
+        Every run's metrics and the summary per variation and reference.
     """
     from ..control import CONTROLLERS, design_models, design_tracking, thesis_reference, track
 

@@ -39,7 +39,29 @@ PROVENANCE = (
 
 @dataclass(frozen=True)
 class Section:
-    """One section of the report (numbers in SI units)."""
+    """One section of the report (numbers in SI units).
+
+    Attributes
+    ----------
+    key : str
+        Identifier (the key in ``results.json``).
+    title : str
+        Heading.
+    thesis_ref : str
+        Sections, tables and figures of the thesis it reproduces.
+    summary : str
+        One paragraph.
+    values : dict
+        Name -> number (SI) or nested dict/list of them.
+    comparisons : tuple of dict
+        Rows from :func:`comparison`.
+    tables : tuple of dict
+        Tables (``title``, ``columns``, ``rows``).
+    notes : tuple of str
+        Remarks (departures from the thesis and why).
+    figures : tuple of (str, str, Figure)
+        (file name, caption, matplotlib figure).
+    """
 
     key: str
     title: str
@@ -52,6 +74,13 @@ class Section:
     figures: tuple[tuple[str, str, Any], ...] = ()  # (name, caption, matplotlib Figure)
 
     def to_json(self) -> dict[str, Any]:
+        """Return the section as it is stored in ``results.json``.
+
+        Returns
+        -------
+        dict
+            The fields; figures by name and caption only.
+        """
         return {
             "key": self.key,
             "title": self.title,
@@ -76,7 +105,41 @@ def comparison(
     display_scale: float = 1.0,
     note: str = "",
 ) -> dict[str, Any]:
-    """A row ours-vs-thesis; the thesis value from :data:`THESIS` by key (or given)."""
+    """Build a row ours-vs-thesis; the thesis value from :data:`THESIS` by key (or given).
+
+    Parameters
+    ----------
+    quantity : str
+        What is compared.
+    ours : float or None
+        Our value, SI (in ``unit``).
+    thesis_key : str, optional
+        Key of :data:`THESIS` holding the thesis's value.
+    thesis : float, optional
+        The thesis's value, SI, when not taken from :data:`THESIS`.
+    unit : str
+        SI unit of both values.
+    display_unit : str, optional
+        Unit shown in the report (default ``unit``).
+    display_scale : float
+        Factor from ``unit`` to ``display_unit``.
+    note : str
+        Remark shown beside the row.
+
+    Returns
+    -------
+    dict
+        The row, with ``difference_percent = 100 (ours - thesis) / |thesis|`` (None without
+        both values or with a thesis value of 0).
+
+    Examples
+    --------
+    >>> from piezostage.experiments import comparison
+    >>> row = comparison("stroke", 150e-6, thesis=153e-6, unit="m", display_unit="um",
+    ...                  display_scale=1e6)
+    >>> round(row["difference_percent"], 3)
+    -1.961
+    """
     if thesis_key is not None:
         thesis = float(THESIS[thesis_key]["value"])
     diff = None
@@ -90,7 +153,19 @@ def comparison(
 
 @dataclass
 class Context:
-    """What the steps share: settings, the virtual stage, and a store of intermediate results."""
+    """What the steps share: settings, the virtual stage, and a store of intermediate results.
+
+    Attributes
+    ----------
+    seed : int
+        Seed of every stochastic step.
+    quick : bool
+        Quick run (shorter records, smaller GAs).
+    stage : VirtualStage
+        The twin the steps measure on.
+    store : dict
+        Intermediate results by name (SI), filled by earlier steps.
+    """
 
     seed: int
     quick: bool
@@ -100,6 +175,18 @@ class Context:
 
 @dataclass(frozen=True)
 class Step:
+    """One step of the pipeline.
+
+    Attributes
+    ----------
+    key : str
+        Identifier (the section's key).
+    title : str
+        Shown in the progress.
+    run : callable
+        ``run(ctx) -> Section``.
+    """
+
     key: str
     title: str
     run: Callable[[Context], Section]
@@ -107,7 +194,23 @@ class Step:
 
 @dataclass(frozen=True)
 class Reproduction:
-    """Result of :func:`reproduce`: the results document, the sections, and the files."""
+    """Result of :func:`reproduce`: the results document, the sections, and the files.
+
+    Attributes
+    ----------
+    results : dict
+        The content of ``results.json`` (SI).
+    sections : tuple of Section
+        In the order run.
+    report : Path
+        ``report.html``.
+    results_file : Path
+        ``results.json``.
+    figure_dir : Path
+        The folder of the figures.
+    elapsed : float
+        Wall time, s (informative).
+    """
 
     results: dict[str, Any]
     sections: tuple[Section, ...]
@@ -122,8 +225,10 @@ STEPS: list[Step] = []
 
 @contextlib.contextmanager
 def _figure_pool(workers: int, formats: tuple[str, ...]):
-    """Yields ``submit(fig) -> result()``: the figure's bytes per format, rendered by
-    ``plotting.render_figure`` in ``workers`` spawned processes (0: here, at once)."""
+    """Yield ``submit(fig) -> result()``: the figure's bytes per format.
+
+    Rendered by ``plotting.render_figure`` in ``workers`` spawned processes (0: here, at once).
+    """
     from ..plotting import render_figure
 
     n = int(workers)
@@ -160,13 +265,22 @@ def reproduce(
         Seed of every stochastic step: same seed, same ``results.json``.
     quick : bool
         Shorter records, coarser meshes, smaller GAs (under a minute).
+    stage : VirtualStage, optional
+        The twin (default ``VirtualStage()``).
     progress : callable, optional
         ``progress(done, total, title)`` before each step and at the end.
+    steps : list of Step, optional
+        The steps to run (default :data:`STEPS`, the whole thesis in order).
     workers : int
         Processes rendering the figures while the steps compute (``piezostage reproduce``: one
         when a core is idle); 0 (default) renders in this process after each step. The figures
         are pickled to the workers (0.4 s for a quick run's 90 MB). Workers are spawned, so a
         script that passes ``workers > 0`` needs the ``if __name__ == "__main__":`` guard.
+
+    Returns
+    -------
+    Reproduction
+        The results and the files written.
     """
     from ..report import render_html
 

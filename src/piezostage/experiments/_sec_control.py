@@ -1,7 +1,10 @@
-"""Report sections of thesis 3.5-3.7: PI design (Eq. 3.7, Fig. 3.17) and ZPETC (3.6, Fig. 3.20)
-on the identified model, and tracking with the four architectures on the staircase and the sine
-(Tables 3.3, 3.4, Fig. 3.26-3.31), each architecture also after iterative learning control
-over repeated trials (ILC rows, iteration curves)."""
+"""Report sections of thesis 3.5-3.7.
+
+PI design (Eq. 3.7, Fig. 3.17) and ZPETC (3.6, Fig. 3.20) on the identified model, and
+tracking with the four architectures on the staircase and the sine (Tables 3.3, 3.4, Fig.
+3.26-3.31), each architecture also after iterative learning control over repeated trials (ILC
+rows, iteration curves).
+"""
 
 from __future__ import annotations
 
@@ -16,9 +19,11 @@ __all__ = ["pi_zpetc_section", "tracking_section"]
 
 
 def _design(ctx: Context, *, literal: bool = False):
-    """The tracking design from the identified plant and Bouc-Wen model, built once: the
-    default one (ZVD shaper on the feedforward architectures' reference, the inverse in series
-    with the PI), or the thesis's literal structure (no shaper, the inverse in parallel)."""
+    """Return the tracking design from the identified plant and Bouc-Wen model, built once.
+
+    The default one (ZVD shaper on the feedforward architectures' reference, the inverse in
+    series with the PI), or the thesis's literal structure (no shaper, the inverse in parallel).
+    """
     from ..control import design_tracking
 
     key = "tracking_design_literal" if literal else "tracking_design"
@@ -102,8 +107,10 @@ def _runs(ctx: Context, design, ref_name: str):
 
 
 def _ilc_runs(ctx: Context, design, ref_name: str):
-    """Iterative learning control of each architecture on the reference repeated (fewer trials
-    in quick mode)."""
+    """Run iterative learning control of each architecture on the reference repeated.
+
+    Fewer trials in quick mode.
+    """
     from ..control import CONTROLLERS, learn_ilc, thesis_reference
 
     ref = thesis_reference(ref_name)
@@ -243,7 +250,7 @@ def tracking_section(ctx: Context) -> Section:
 
 
 def ranking_section(ctx: Context) -> Section:
-    """The ranking of Tables 3.3/3.4 over seeds and twin variations, with its margins."""
+    """Build the section on the ranking of Tables 3.3/3.4 over seeds and twin variations."""
     from ._ranking import TWIN_VARIATIONS, ranking_spread
 
     if ctx.quick:

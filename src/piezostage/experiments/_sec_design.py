@@ -1,6 +1,8 @@
-"""Report sections of thesis chapter 2: mechanism choice (Table 2.1), the bridge model on the
-thesis design with each hinge model and the load line (Table 2.2, 2.4-2.7, Fig. 2.21), and the
-GA optimisation (2.6)."""
+"""Report sections of thesis chapter 2.
+
+Mechanism choice (Table 2.1), the bridge model on the thesis design with each hinge model and
+the load line (Table 2.2, 2.4-2.7, Fig. 2.21), and the GA optimisation (2.6).
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,8 @@
-"""Report sections: finite-element validation of the thesis design (2.8: Fig. 2.27-2.31,
-Eq. 2.31) and the design verification (3.8, Table 3.5, Fig. 3.32)."""
+"""Report sections: finite-element validation and design verification.
+
+Finite-element validation of the thesis design (2.8: Fig. 2.27-2.31, Eq. 2.31) and the design
+verification (3.8, Table 3.5, Fig. 3.32).
+"""
 
 from __future__ import annotations
 

@@ -1,6 +1,9 @@
-"""Report sections of thesis 3.2-3.4: the chirp FRF and the 2nd/3rd/4th-order fits (Fig. 3.4,
-3.6, Eq. 3.1), the step validation (Fig. 3.7), and the Bouc-Wen identification by GA on the
-triangle test with its inverse feedforward (Table 3.2, Fig. 3.14-3.16)."""
+"""Report sections of thesis 3.2-3.4.
+
+The chirp FRF and the 2nd/3rd/4th-order fits (Fig. 3.4, 3.6, Eq. 3.1), the step validation
+(Fig. 3.7), and the Bouc-Wen identification by GA on the triangle test with its inverse
+feedforward (Table 3.2, Fig. 3.14-3.16).
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,8 @@
-"""The reproduction report: every result of the thesis pipeline as one self-contained HTML page
-(figures embedded) plus ``results.json``; the page is rendered from ``results.json`` alone."""
+"""The reproduction report: every result of the thesis pipeline as one HTML page.
+
+The page is self-contained (figures embedded) and comes with ``results.json``; it is rendered
+from ``results.json`` alone.
+"""
 
 from ._html import format_number, render_html
 

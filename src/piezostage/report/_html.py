@@ -30,7 +30,29 @@ nav ol{columns:2} .notes li{margin:.2em 0}
 
 
 def format_number(value: Any, scale: float = 1.0, digits: int = 4) -> str:
-    """Format a results value for display: ``value * scale`` to ``digits`` significant digits."""
+    """Format a results value for display: ``value * scale`` to ``digits`` significant digits.
+
+    Parameters
+    ----------
+    value : float, int, bool, None or any
+        The value (SI); None, NaN and inf show as ``-``, booleans as yes/no, an int unscaled
+        as itself, anything else as ``str``.
+    scale : float, optional
+        Factor from the SI unit to the displayed one (1e6 for um).
+    digits : int, optional
+        Significant digits.
+
+    Returns
+    -------
+    str
+        The text.
+
+    Examples
+    --------
+    >>> from piezostage.report import format_number
+    >>> format_number(153.48e-6, 1e6), format_number(None), format_number(True), format_number(7)
+    ('153.5', '-', 'yes', '7')
+    """
     if value is None:
         return "-"
     if isinstance(value, bool):
@@ -86,7 +108,7 @@ def _table(t: Mapping[str, Any]) -> str:
 
 
 def render_html(results: Mapping[str, Any], figures: Mapping[str, bytes]) -> str:
-    """The report page.
+    """Render the report page.
 
     Parameters
     ----------
@@ -96,6 +118,11 @@ def render_html(results: Mapping[str, Any], figures: Mapping[str, bytes]) -> str
         and ``figures`` (``name``, ``caption``).
     figures : mapping
         PNG bytes of each figure by name.
+
+    Returns
+    -------
+    str
+        The self-contained HTML page (figures embedded as data URIs).
     """
     meta = results["meta"]
     parts = [
