@@ -127,6 +127,7 @@ def _public(package: str):
     mod = importlib.import_module(package)
     for name in mod.__all__:
         obj = getattr(mod, name)
+        obj = getattr(obj, "py_func", obj)  # a numba dispatcher: check the Python function
         if getattr(obj, "__module__", None) in NOT_YET_CHECKED:
             continue
         if inspect.isclass(obj) or inspect.isfunction(obj):

@@ -166,6 +166,26 @@ def play(p, u, r):
     Input changes smaller than ``r`` after a reversal leave the output alone, so sensor noise
     fed back as a dither of the command does not wipe the Bouc-Wen state out (a plain n = 1
     Bouc-Wen operator forgets its state under dither; piezo ceramics keep their major loop).
+
+    Parameters
+    ----------
+    p : float
+        Output before this sample, V.
+    u : float
+        Input, V.
+    r : float
+        Half-width, V (>= 0).
+
+    Returns
+    -------
+    float
+        The new output, V.
+
+    Examples
+    --------
+    >>> from piezostage.hysteresis import play
+    >>> play(0.0, 0.5, 1.0), play(0.0, 3.0, 1.0), play(2.0, 1.5, 1.0)
+    (0.0, 2.0, 2.0)
     """
     if u > p + r:
         return u - r

@@ -50,7 +50,20 @@ def _quantise(v, lsb, full_scale):
 
 @_jit
 def output(x, C):
-    """Return the true displacement C x of the linear state, m."""
+    """Return the true displacement C x of the linear state.
+
+    Parameters
+    ----------
+    x : ndarray
+        Linear state, m.
+    C : ndarray
+        Output row.
+
+    Returns
+    -------
+    float
+        Displacement, m.
+    """
     y = 0.0
     for i in range(x.shape[0]):
         y += C[i] * x[i]
@@ -59,7 +72,22 @@ def output(x, C):
 
 @_jit
 def sensor_reading(y_true, noise, pv):
-    """Measured displacement, m: reading y/1.5 + noise, 16-bit ADC, scaled back by 1.5."""
+    """Return the measured displacement: reading y/1.5 + noise, 16-bit ADC, scaled back by 1.5.
+
+    Parameters
+    ----------
+    y_true : float
+        True displacement, m.
+    noise : float
+        Measurement noise, m.
+    pv : ndarray
+        Packed parameters (sensor gain and sensitivity, ADC LSB and range).
+
+    Returns
+    -------
+    float
+        Measured displacement, m.
+    """
     g = pv[P_SENSOR_GAIN]
     s = pv[P_SENSITIVITY]
     volts = _quantise((y_true + noise) / g * s, pv[P_ADC_LSB], pv[P_ADC_RANGE])
@@ -68,7 +96,22 @@ def sensor_reading(y_true, noise, pv):
 
 @_jit
 def amplifier_output(u_cmd, u_prev, pv):
-    """Stack voltage for a command (V at the stack): DAC, gain, stack range, slew limit."""
+    """Return the stack voltage for a command: DAC, gain, stack range, slew limit.
+
+    Parameters
+    ----------
+    u_cmd : float
+        Command, V at the stack.
+    u_prev : float
+        Stack voltage of the previous sample, V.
+    pv : ndarray
+        Packed parameters (DAC LSB and range, gain, voltage range, largest step per sample).
+
+    Returns
+    -------
+    float
+        Stack voltage, V.
+    """
     gain = pv[P_GAIN]
     target = _quantise(u_cmd / gain, pv[P_DAC_LSB], pv[P_DAC_RANGE]) * gain
     if target < pv[P_VMIN]:
@@ -90,6 +133,24 @@ def linear_step(x, v, A, B, band, work):
 
     ``band`` is the bandwidth of A (A[i, j] = 0 for |i - j| > band): 1 for the real modal form
     the twin uses (1x1 and 2x2 blocks), len(x) for a dense A.
+
+    Parameters
+    ----------
+    x : ndarray
+        Linear state, m; updated in place.
+    v : float
+        Input x_h of the linear part, m.
+    A, B : ndarray
+        Discrete state matrix and input column.
+    band : int
+        Bandwidth of A.
+    work : ndarray
+        Scratch, the size of x.
+
+    Returns
+    -------
+    None
+        ``x`` is updated in place.
     """
     n = x.shape[0]
     for i in range(n):
@@ -108,6 +169,32 @@ def stage_step(x, h, p, u_prev, u_cmd, A, B, band, pv, work):
     Returns ``(u, h, p)``: the stack voltage, the Bouc-Wen state and the play-operator state.
     The linear state ``x`` advances in place. The scalars are returned rather than stored so
     that compiled loops keep them in registers.
+
+    Parameters
+    ----------
+    x : ndarray
+        Linear state, m; updated in place.
+    h : float
+        Bouc-Wen state, m.
+    p : float
+        Play-operator output, V.
+    u_prev : float
+        Stack voltage of the previous sample, V.
+    u_cmd : float
+        Command, V at the stack.
+    A, B : ndarray
+        Discrete state matrix and input column.
+    band : int
+        Bandwidth of A.
+    pv : ndarray
+        Packed parameters.
+    work : ndarray
+        Scratch, the size of x.
+
+    Returns
+    -------
+    u, h, p : float
+        Stack voltage (V), Bouc-Wen state (m), play output (V) after the sample.
     """
     u = amplifier_output(u_cmd, u_prev, pv)
     h, pn = hysteresis_step(h, p, u, pv[P_D], pv[P_ALPHA], pv[P_BETA], pv[P_GAMMA], pv[P_N],
@@ -118,9 +205,33 @@ def stage_step(x, h, p, u_prev, u_cmd, A, B, band, pv, work):
 
 @numba.njit(cache=True, error_model="numpy")
 def run_open_loop(u_cmd, noise, A, B, C, band, pv, x, st, u_out, y_true, y_meas):
-    """Open-loop run over a block of samples; ``x`` and ``st`` = (h, u) carry the state.
+    """Run the stage open loop over a block of samples; ``x`` and ``st`` carry the state.
 
     Sample k reads the sensor before command k is applied, as in the real-time loop.
+
+    Parameters
+    ----------
+    u_cmd : ndarray, shape (N,)
+        Stack voltage commands, V.
+    noise : ndarray, shape (N,)
+        Measurement noise, m.
+    A, B, C : ndarray
+        Discrete linear part (:meth:`~piezostage.stage.VirtualStage.kernel_arrays`).
+    band : int
+        Bandwidth of A (1: the real modal form).
+    pv : ndarray
+        Packed parameters (:meth:`~piezostage.stage.VirtualStage.packed_parameters`).
+    x : ndarray
+        Linear state, m; updated in place.
+    st : ndarray, shape (3,)
+        (h in m, last stack voltage in V, play output in V); updated in place.
+    u_out, y_true, y_meas : ndarray, shape (N,)
+        Filled with the stack voltage (V), the true and the measured displacement (m).
+
+    Returns
+    -------
+    None
+        The outputs are written into ``u_out``, ``y_true`` and ``y_meas``.
     """
     v = np.empty(u_cmd.shape[0])
     _input_path(u_cmd, pv, st, u_out, v)
