@@ -128,12 +128,21 @@ def test_creep_switch():
     assert abs(rise_flat) < 1e-6
 
 
-def test_nominal_model_gain_and_poles(stage):
-    G = stage.nominal_model
-    assert float(np.real(G(0))) == pytest.approx(153e-6 / 150.0, rel=1e-12)
-    poles = np.sort_complex(G.poles())
-    f = np.abs(poles) / (2 * np.pi)
-    assert sorted(np.round(f, 1)) == [78.5, 132.2, 132.2]
+def test_nominal_model_is_eq_3_1_rescaled_to_the_stroke(stage):
+    # (replaces a check of G(0) = stroke / voltage_max, the formula that defines the model, and
+    # of pole frequencies rounded to 0.1 Hz 0.02 Hz from a rounding tie) Eq. (3.1) as printed
+    # in the thesis, in mm/V, typed here rather than read from the twin's parameters:
+    num, den = [0.39, 108.6, 4.9e5], [1.0, 635.8, 7.6e5, 3.4e8]
+    f = np.array([0.1, 10.0, 78.0, 132.0, 200.0, 1000.0])
+    s = 2j * np.pi * f
+    eq31 = 1e-3 * np.polyval(num, s) / np.polyval(den, s)  # m/V
+    # the twin keeps the shape of Eq. (3.1) and sets the gain from the measured stroke (153 um
+    # at 150 V, thesis 3.8) instead of Eq. (3.1)'s 216 um: one real factor at every frequency
+    factor = (153e-6 / 150.0) / (1e-3 * 4.9e5 / 3.4e8)
+    np.testing.assert_allclose(stage.nominal_model(s) / eq31, factor, rtol=1e-9)
+    assert factor == pytest.approx(153 / 216.2, rel=1e-3)  # the docs' 216 / 153 = 1.41
+    # the poles are the roots of Eq. (3.1)'s denominator (Vieta: their polynomial is it)
+    np.testing.assert_allclose(np.real(np.poly(stage.nominal_model.poles())), den, rtol=1e-9)
 
 
 def test_bad_parameters_and_commands(stage):

@@ -10,9 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from piezostage import signals
 from piezostage.experiments import STEPS, reproduce
-from piezostage.hysteresis import loop_width
 from piezostage.report import format_number
 from piezostage.stage import VirtualStage
 
@@ -32,18 +30,33 @@ def test_every_step_is_a_section(quick_run):
                 assert (res.figure_dir / f"{fig['name']}.{fmt}").stat().st_size > 1000
 
 
-def test_virtual_stage_numbers_match_an_independent_run(quick_run):
+def test_virtual_stage_numbers_against_thesis_and_closed_form(quick_run):
+    # (this replaced a re-run of the same simulation on the same code path, which could only
+    # check the plumbing) the section's numbers against the thesis and a second derivation
     _, doc = quick_run
     v = _section(doc, "virtual_stage")["values"]
-    stage = VirtualStage()
-    step = stage.simulate(signals.step(amplitude=150.0, step_time=0.1, duration=1.1).values,
-                          seed=0)
-    tri = stage.simulate(signals.triangle(duration=4.0, cycles=2).values, seed=1)
-    last = tri.t >= 2.0
-    # same seeds, same code path: equal to the last bit
-    assert v["stroke"] == float(np.mean(step.y[-1000:]) - np.mean(step.y[:1000]))
-    assert v["loop_width"] == loop_width(tri.u[last], tri.y[last])
-    assert v["bouc_wen_d"] == stage.hysteresis.d
+    p = VirtualStage().params
+    # stroke: thesis 3.8 measures 153 um at 150 V; the tolerance is 5 % (measured:
+    # 152.97 um, the twin being calibrated to 153 um 1 s after the step)
+    assert v["stroke"] == pytest.approx(153e-6, rel=0.05)
+    # loop width: the 5 to 20 % band of the thesis's triangle test (measured 13.6 %)
+    assert 0.05 < v["loop_width"] < 0.20
+    # d in closed form: for n = 1 a monotonic branch of Eq. (3.3) is a linear ODE in u on each
+    # side of h = 0. At rest (exercised, back at 0 V) h0 = -h_sat, h_sat = alpha d / (beta +
+    # gamma); rising, dh/du = alpha d + (gamma - beta) h while h < 0 (h reaches 0 at u1), then
+    # alpha d - (beta + gamma) h. The play output lags the voltage by bw_play, so the state
+    # rises to u_max - bw_play. The twin calibrates d so that d (u_max - (h_top - h0)) times
+    # the creep step response at 1 s is 153 um.
+    a, b, g = p.bw_alpha, p.bw_beta, p.bw_gamma  # per unit d: h in V
+    h_sat = a / (b + g)
+    u1 = np.log((a / (g - b)) / (a / (g - b) - h_sat)) / (g - b)
+    h_top = h_sat * (1 - np.exp(-(b + g) * (p.voltage_max - p.bw_play - u1)))
+    tau = np.asarray(p.creep_time_constants)
+    creep = 1 + np.sum(p.creep_per_decade * (1 - np.exp(-p.stroke_reference_time / tau)))
+    d = p.stroke_at_max_voltage / ((p.voltage_max - p.voltage_min - (h_top + h_sat)) * creep)
+    # 1e-4: the neglected exp(-(beta + gamma) 130 V) tails of the exercise cycle and the Heun
+    # sub-step error are both below 1e-5 (measured difference 7e-6)
+    assert v["bouc_wen_d"] == pytest.approx(d, rel=1e-4)
 
 
 def _cells(page: str) -> list[list[str]]:
