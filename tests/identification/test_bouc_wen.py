@@ -65,9 +65,17 @@ def test_quasi_static_limit_is_the_operator():
     np.testing.assert_allclose(x[tail], (xh - lag * slope)[tail], atol=2e-3 * 160e-6)
 
 
-def test_generalised_form():
-    p = bouc_wen_from_generalised(A=0.6 * 1.06e-6, beta=0.02, gamma=0.05, n=1.0, d=1.06e-6)
-    assert p.alpha == pytest.approx(0.6, rel=1e-12)
+def test_generalised_form_rising_branch_closed_form():
+    # (replaces alpha == A / d, the conversion's own formula) the generalised form dh/du = A -
+    # beta |du| h - gamma du |h| for n = 1 on a virgin rising branch (h >= 0) is the linear
+    # ODE dh/du = A - (beta + gamma) h: h = A / (beta + gamma) (1 - exp(-(beta + gamma) u))
+    A, beta, gamma = 0.6 * 1.06e-6, 0.02, 0.05
+    p = bouc_wen_from_generalised(A=A, beta=beta, gamma=gamma, n=1.0, d=1.06e-6)
+    u = np.linspace(0.0, 150.0, 601)
+    _, h = bouc_wen_response(u, p)
+    exact = A / (beta + gamma) * (1 - np.exp(-(beta + gamma) * u))
+    # Heun with 0.25 V steps: global error ~ (0.25 * 0.07)^2 / 12 = 3e-5 of h_sat (8.6 um)
+    np.testing.assert_allclose(h, exact, rtol=0, atol=1e-4 * A / (beta + gamma))
 
 
 def test_structure_from_second_order_model_is_exact():

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from piezostage._errors import DataFileError, ParameterError
+from piezostage.hysteresis import BoucWenParameters
 from piezostage.identification import BoucWenModel, load_model, save_model
 
 
@@ -40,8 +41,14 @@ def test_bouc_wen_round_trip(tmp_path):
                          "rest_voltage"]
     back = load_model(path)
     assert back == m
-    assert back.hysteresis.alpha == 0.6
-    assert math.isclose(back.natural_frequency, math.sqrt(7.67e4 / 0.1))
+    assert back.hysteresis == BoucWenParameters(d=1.1e-6, alpha=0.6, beta=0.02, gamma=0.05)
+    # second derivation of the structure's figures (not their own formulas): the poles p1, p2
+    # of k / (m s^2 + b s + k) (python-control's) have p1 p2 = omega_n^2 and p1 + p2 =
+    # -2 zeta omega_n (this structure is overdamped, zeta = 2.7: two real poles)
+    p1, p2 = back.linear_model.poles()
+    wn = np.sqrt(np.real(p1 * p2))
+    assert back.natural_frequency == pytest.approx(wn, rel=1e-9)
+    assert back.damping_ratio == pytest.approx(-np.real(p1 + p2) / (2 * wn), rel=1e-9)
 
 
 def test_nan_fit_written_as_null(tmp_path):
