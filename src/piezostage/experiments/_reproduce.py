@@ -46,7 +46,29 @@ PROVENANCE = (
 
 @dataclass(frozen=True)
 class Section:
-    """One section of the report (numbers in SI units)."""
+    """One section of the report (numbers in SI units).
+
+    Attributes
+    ----------
+    key : str
+        Identifier (the key in ``results.json``).
+    title : str
+        Heading.
+    thesis_ref : str
+        Sections, tables and figures of the thesis it reproduces.
+    summary : str
+        One paragraph.
+    values : dict
+        Name -> number (SI) or nested dict/list of them.
+    comparisons : tuple of dict
+        Rows from :func:`comparison`.
+    tables : tuple of dict
+        Tables (``title``, ``columns``, ``rows``).
+    notes : tuple of str
+        Remarks (departures from the thesis and why).
+    figures : tuple of (str, str, Figure)
+        (file name, caption, matplotlib figure).
+    """
 
     key: str
     title: str
@@ -59,6 +81,13 @@ class Section:
     figures: tuple[tuple[str, str, Any], ...] = ()  # (name, caption, matplotlib Figure)
 
     def to_json(self) -> dict[str, Any]:
+        """Return the section as it is stored in ``results.json``.
+
+        Returns
+        -------
+        dict
+            The fields; figures by name and caption only.
+        """
         return {
             "key": self.key,
             "title": self.title,
@@ -83,7 +112,41 @@ def comparison(
     display_scale: float = 1.0,
     note: str = "",
 ) -> dict[str, Any]:
-    """A row ours-vs-thesis; the thesis value from :data:`THESIS` by key (or given)."""
+    """Build a row ours-vs-thesis; the thesis value from :data:`THESIS` by key (or given).
+
+    Parameters
+    ----------
+    quantity : str
+        What is compared.
+    ours : float or None
+        Our value, SI (in ``unit``).
+    thesis_key : str, optional
+        Key of :data:`THESIS` holding the thesis's value.
+    thesis : float, optional
+        The thesis's value, SI, when not taken from :data:`THESIS`.
+    unit : str
+        SI unit of both values.
+    display_unit : str, optional
+        Unit shown in the report (default ``unit``).
+    display_scale : float
+        Factor from ``unit`` to ``display_unit``.
+    note : str
+        Remark shown beside the row.
+
+    Returns
+    -------
+    dict
+        The row, with ``difference_percent = 100 (ours - thesis) / |thesis|`` (None without
+        both values or with a thesis value of 0).
+
+    Examples
+    --------
+    >>> from piezostage.experiments import comparison
+    >>> row = comparison("stroke", 150e-6, thesis=153e-6, unit="m", display_unit="um",
+    ...                  display_scale=1e6)
+    >>> round(row["difference_percent"], 3)
+    -1.961
+    """
     if thesis_key is not None:
         thesis = float(THESIS[thesis_key]["value"])
     diff = None
@@ -97,8 +160,17 @@ def comparison(
 
 @dataclass(frozen=True)
 class Context:
-    """The settings every step sees: seed, quick mode and the virtual stage (results between
-    steps pass as the steps' declared outputs, see :class:`Step`)."""
+    """The settings every step sees (results between steps pass as their declared outputs).
+
+    Attributes
+    ----------
+    seed : int
+        Seed of every stochastic step.
+    quick : bool
+        Quick run (shorter records, smaller GAs).
+    stage : VirtualStage
+        The twin the steps measure on.
+    """
 
     seed: int
     quick: bool
@@ -106,8 +178,11 @@ class Context:
 
 
 class PipelineError(ValueError):
-    """The steps of a :class:`Pipeline` do not fit together (an input no earlier step produces,
-    an output produced twice, a type annotation that differs between producer and consumer)."""
+    """The steps of a :class:`Pipeline` do not fit together.
+
+    An input no earlier step produces, an output produced twice, or a type annotation that
+    differs between producer and consumer.
+    """
 
 
 @dataclass(frozen=True)
@@ -268,7 +343,23 @@ class Pipeline:
 
 @dataclass(frozen=True)
 class Reproduction:
-    """Result of :func:`reproduce`: the results document, the sections, and the files."""
+    """Result of :func:`reproduce`: the results document, the sections, and the files.
+
+    Attributes
+    ----------
+    results : dict
+        The content of ``results.json`` (SI).
+    sections : tuple of Section
+        In the order run.
+    report : Path
+        ``report.html``.
+    results_file : Path
+        ``results.json``.
+    figure_dir : Path
+        The folder of the figures.
+    elapsed : float
+        Wall time, s (informative).
+    """
 
     results: dict[str, Any]
     sections: tuple[Section, ...]
@@ -280,8 +371,10 @@ class Reproduction:
 
 @contextlib.contextmanager
 def _figure_pool(workers: int, formats: tuple[str, ...]):
-    """Yields ``submit(fig) -> result()``: the figure's bytes per format, rendered by
-    ``plotting.render_figure`` in ``workers`` spawned processes (0: here, at once)."""
+    """Yield ``submit(fig) -> result()``: the figure's bytes per format.
+
+    Rendered by ``plotting.render_figure`` in ``workers`` spawned processes (0: here, at once).
+    """
     from ..plotting import render_figure
 
     n = int(workers)
@@ -321,13 +414,22 @@ def reproduce(
         thesis); checked as a :class:`Pipeline` before anything runs.
     quick : bool
         Shorter records, coarser meshes, smaller GAs (under a minute).
+    stage : VirtualStage, optional
+        The twin (default ``VirtualStage()``).
     progress : callable, optional
         ``progress(done, total, title)`` before each step and at the end.
+    steps : list of Step, optional
+        The steps to run (default :data:`STEPS`, the whole thesis in order).
     workers : int
         Processes rendering the figures while the steps compute (``piezostage reproduce``: one
         when a core is idle); 0 (default) renders in this process after each step. The figures
         are pickled to the workers (0.4 s for a quick run's 90 MB). Workers are spawned, so a
         script that passes ``workers > 0`` needs the ``if __name__ == "__main__":`` guard.
+
+    Returns
+    -------
+    Reproduction
+        The results and the files written.
     """
     from ..report import render_html
     from ._steps import STEPS

@@ -1,6 +1,8 @@
-"""The report's steps in thesis order (each a section of ``report.html``), as a checked
-:class:`~piezostage.experiments.Pipeline`: a step's keyword parameters are the outputs of earlier
-steps it needs (see each ``*Outputs`` dataclass)."""
+"""The report's steps in thesis order (each a section of ``report.html``).
+
+They form a checked :class:`~piezostage.experiments.Pipeline`: a step's keyword parameters are
+the outputs of earlier steps it needs (see each ``*Outputs`` dataclass).
+"""
 
 from __future__ import annotations
 
