@@ -143,7 +143,28 @@ def _rate(h, s, d, alpha, beta, gamma, n):
 
 @numba.njit(cache=True, error_model="numpy")
 def bw_increment(h, du, d, alpha, beta, gamma, n, du_max):
-    """Advance h by an input increment du (Heun sub-steps of at most du_max); returns h, m."""
+    """Advance the Bouc-Wen state h by an input increment du (Eq. 3.3, rate independent).
+
+    Heun sub-steps of at most ``du_max``.
+
+    Parameters
+    ----------
+    h : float
+        Bouc-Wen state before the increment, m.
+    du : float
+        Input increment, V.
+    d : float
+        Piezoelectric coefficient of Eq. (3.2), m/V.
+    alpha, beta, gamma, n : float
+        Shape parameters of Eq. (3.3) (alpha, beta, gamma per V; n dimensionless).
+    du_max : float
+        Largest Heun sub-step, V (:data:`BOUC_WEN_DU_MAX`).
+
+    Returns
+    -------
+    float
+        The state after the increment, m.
+    """
     if du == 0.0:
         return h
     s = 1.0 if du > 0.0 else -1.0
@@ -198,8 +219,30 @@ def play(p, u, r):
 def hysteresis_step(h, q, u, d, alpha, beta, gamma, n, du_max, r):
     """Advance the state to the voltage ``u``.
 
-    The play output moves from q to q' and h follows it; returns ``(h', q')`` (``r = 0``: the
-    plain operator, q' = u).
+    The play output moves from q to q' and h follows it (``r = 0``: the plain operator,
+    q' = u).
+
+    Parameters
+    ----------
+    h : float
+        Bouc-Wen state before the increment, m.
+    q : float
+        Play output before the step, V.
+    u : float
+        The new voltage, V.
+    d : float
+        Piezoelectric coefficient of Eq. (3.2), m/V.
+    alpha, beta, gamma, n : float
+        Shape parameters of Eq. (3.3) (alpha, beta, gamma per V; n dimensionless).
+    du_max : float
+        Largest Heun sub-step, V (:data:`BOUC_WEN_DU_MAX`).
+    r : float
+        Play half-width, V (>= 0).
+
+    Returns
+    -------
+    (float, float)
+        ``(h', q')``: the new state, m, and play output, V.
     """
     qn = play(q, u, r)
     return bw_increment(h, qn - q, d, alpha, beta, gamma, n, du_max), qn

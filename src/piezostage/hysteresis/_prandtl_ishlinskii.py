@@ -192,6 +192,18 @@ def _inverse_dead_zone(d, s):
 
     Requires 0 = d_0 < d_1 < ..., cumulative slopes > 0: breakpoints at the images of d_j,
     slopes inverted.
+
+    Parameters
+    ----------
+    d : ndarray
+        Dead-zone thresholds, increasing from 0 (the unit of z).
+    s : ndarray
+        Their weights (cumulative sums > 0), dimensionless.
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        The inverse's thresholds (images of ``d``) and weights.
     """
     slopes = np.cumsum(s)
     # image of each breakpoint: S(d_j) = sum_{i<j} slope_i (d_{i+1} - d_i)
