@@ -30,6 +30,7 @@ import sys
 import time
 
 import numpy as np
+from _timing import best_of
 
 from piezostage.control import design_tracking, run_closed_loop, thesis_reference, track
 from piezostage.runtime import controller_params
@@ -38,16 +39,6 @@ from piezostage.stage import VirtualStage
 DURATION = 60.0  # s of simulated time (in-process figures)
 SHORT, LONG = 5.0, 305.0  # the command's two durations: 3e6 samples of difference
 REPEATS = 3
-
-
-def best_of(fn, repeats: int = REPEATS) -> float:
-    """Best-of wall time."""
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def command_time(duration: float, repeats: int = 3) -> tuple[float, float]:
@@ -67,16 +58,6 @@ def command_time(duration: float, repeats: int = 3) -> tuple[float, float]:
     return min(walls), min(cpus)
 
 
-def cpu_of(fn) -> float:
-    """Best-of CPU time of this process (less sensitive than wall time to other processes)."""
-    times = []
-    for _ in range(REPEATS):
-        t0 = time.process_time()
-        fn()
-        times.append(time.process_time() - t0)
-    return min(times)
-
-
 def main() -> None:
     stage = VirtualStage()
     design = design_tracking(stage)
@@ -91,8 +72,9 @@ def main() -> None:
     f_track = lambda: track(ref, "pi+ff+zpetc", design=design, stage=stage, seed=1)  # noqa: E731
     f_loop = lambda: run_closed_loop(stage, ref.values, params, seed=1)  # noqa: E731
     f_open = lambda: stage.simulate(u_open, seed=1)  # noqa: E731
-    t_track, t_loop, t_open = best_of(f_track), best_of(f_loop), best_of(f_open)
-    c_track, c_loop, c_open = cpu_of(f_track), cpu_of(f_loop), cpu_of(f_open)
+    t_track, t_loop, t_open = (best_of(f, REPEATS) for f in (f_track, f_loop, f_open))
+    c_track, c_loop, c_open = (best_of(f, REPEATS, clock=time.process_time)
+                                for f in (f_track, f_loop, f_open))
     command_time(SHORT, 1)  # warm the on-disk caches
     (w_long, c_long), (w_short, c_short) = command_time(LONG), command_time(SHORT)
     span = LONG - SHORT

@@ -13,7 +13,7 @@ Run: ``python benchmarks/ilc_speed.py``
 
 from __future__ import annotations
 
-import time
+from _timing import best_of
 
 from piezostage.control import design_tracking, learn_ilc, thesis_reference, track
 from piezostage.stage import VirtualStage
@@ -22,29 +22,21 @@ TRIALS = 10
 REPEATS = 5
 
 
-def best_of(fn) -> float:
-    times = []
-    for _ in range(REPEATS):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
-
-
 def main() -> None:
     stage = VirtualStage()
     design = design_tracking(stage)
     ref = thesis_reference("sine")
     track(thesis_reference("sine", duration=0.1), "pi+ff+zpetc", design=design, stage=stage)
 
-    t_track = best_of(lambda: track(ref, "pi+ff+zpetc", design=design, stage=stage, seed=1))
+    t_track = best_of(lambda: track(ref, "pi+ff+zpetc", design=design, stage=stage, seed=1),
+                      REPEATS)
     result = {}
 
     def learn():
         result["r"] = learn_ilc(ref, "pi+ff+zpetc", design=design, stage=stage,
                                 iterations=TRIALS, stop_factor=1.0, seed=1)
 
-    t_ilc = best_of(learn)
+    t_ilc = best_of(learn, REPEATS)
     runs = len(result["r"].iterations) + 1
     per_trial = t_ilc / runs
     dur = ref.values.size * stage.params.sample_time

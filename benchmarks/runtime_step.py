@@ -24,10 +24,10 @@ from __future__ import annotations
 
 import subprocess
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+from _timing import best_of
 
 from piezostage.control import CONTROLLERS, design_tracking, run_closed_loop, thesis_reference
 from piezostage.runtime import Controller, compile_c, controller_params, export_controller
@@ -35,15 +35,6 @@ from piezostage.stage import VirtualStage
 
 BENCH_MAIN = Path(__file__).parent / "c" / "step_bench.c"
 GOAL_NS = 100.0
-
-
-def best_of(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
