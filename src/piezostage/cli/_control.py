@@ -20,6 +20,7 @@ from ._common import (
     MODEL,
     RECORD,
     STAGE_CONFIG_OPTION,
+    api_flags,
     emit,
     output_option,
     progress_bar,
@@ -96,10 +97,10 @@ def _plant(model: Path | None, num: str | None, den: str | None, stage: VirtualS
         if not isinstance(m, ct.TransferFunction):
             raise ParameterError("--model", str(model), "a model file of kind transfer_function "
                                  "(a bouc_wen model goes to --hysteresis-model)")
-        plant = _checked(m, "--model")
+        from ..identification import PlantModel
+
         # the file's pure delay (s) goes with the plant into the PI, loop and ZPETC design
-        plant.delay = float(getattr(m, "delay", 0.0) or 0.0)
-        return plant, f"model file {model}"
+        return PlantModel.of(m, tf=_checked(m, "--model")), f"model file {model}"
     if (num is None) != (den is None):
         raise ParameterError("--num" if num is None else "--den", None,
                              "both --num and --den (descending powers of s)")
@@ -115,6 +116,15 @@ def _plant(model: Path | None, num: str | None, den: str | None, stage: VirtualS
         return stage.nominal_model, TRUTH_PLANT_SOURCE
     m = design_models(stage, seed=design_seed, hysteresis=False)
     return m.plant, m.plant_source
+
+
+def _delay_and_tf(plant):
+    """(pure delay [s], transfer function) of a PlantModel or a bare transfer function."""
+    from ..identification import PlantModel
+
+    if isinstance(plant, PlantModel):
+        return plant.delay, plant.tf
+    return 0.0, plant
 
 
 def _checked(plant, flag):
@@ -152,12 +162,15 @@ def pi_command(
     discretisation: str = _DISC,
     design_from: str = _DESIGN_FROM,
     design_seed: int = _DESIGN_SEED,
+    out: Path | None = output_option(MODEL, None, "--out", help="Write the PI design (JSON: kp, "
+                                     "ki, method, plant, step figures) to this .json, for "
+                                     "`control zpetc --pi` and `track --pi-file`."),
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
 ) -> None:
     """Tune a PI controller kp + ki/s (V/m, V/(m s)) for a plant model (default: identified
     on the virtual stage)."""
-    from ..control import spec_pi, thesis_pi, ziegler_nichols_pi
+    from ..control import design_pi, thesis_pi, write_pi
     from ..stage import VirtualStage, load_stage_parameters
 
     if method not in ("ziegler-nichols", "spec"):
@@ -171,14 +184,12 @@ def pi_command(
     stage = VirtualStage(load_stage_parameters(config))
     plant, source = _plant(model, num, den, stage, design_from=design_from,
                            design_seed=design_seed)
-    delay = float(getattr(plant, "delay", 0.0) or 0.0)
-    if method == "ziegler-nichols":
-        d = ziegler_nichols_pi(plant, sample_time=sample_time, method=discretisation,
-                               delay=delay)
-    else:
-        d = spec_pi(plant, rise_time=rise_time, settling_time=settling_time,
-                    overshoot_percent=overshoot, sample_time=sample_time, method=discretisation,
-                    delay=delay)
+    delay, plant = _delay_and_tf(plant)
+    targets = {} if method != "spec" else {"rise_time": rise_time,
+                                            "settling_time": settling_time,
+                                            "overshoot_percent": overshoot}
+    d = design_pi(plant, method, sample_time=sample_time, discretisation=discretisation,
+                  delay=delay, **targets)
     th = thesis_pi()
     result = {"method": method, "kp": d.kp, "ki": d.ki, "integral_time": d.integral_time,
               "plant_source": source, "design_from": _source_kind(model or num, design_from),
@@ -191,6 +202,9 @@ def pi_command(
                       inflection_time=d.process.inflection_time)
     if d.targets is not None:
         result["targets"] = d.targets
+    if out is not None:
+        write_pi(out, d, **{k: v for k, v in result.items() if k not in ("kp", "ki", "method")})
+        result["out"] = str(out)
 
     def lines() -> list[str]:
         out = [f"PI ({method}) for {source}:",
@@ -206,6 +220,8 @@ def pi_command(
         else:
             out.append("  warning: the discrete closed loop with these gains is unstable")
         out.append(f"  thesis Eq. (3.7) in SI: kp = {th.kp:.4g} V/m, ki = {th.ki:.4g} V/(m s)")
+        if "out" in result:
+            out.append(f"  PI file: {result['out']}")
         return out
 
     emit(result, as_json=as_json, lines=lines)
@@ -223,6 +239,15 @@ def zpetc_command(
                                       "unacceptable (not cancelled); 1 = Tomizuka's rule."),
     minus_one_margin: float = typer.Option(0.0, "--minus-one-margin", help="Zeros closer than "
                                            "this to z = -1 are unacceptable too (0: off)."),
+    model: Path | None = typer.Option(None, "--model", help="Plant model file (JSON, kind "
+                                      "transfer_function, with its delay) whose PI loop the "
+                                      "ZPETC inverts; default identified on the virtual stage."),
+    kp: float | None = typer.Option(None, "--kp", help="PI proportional gain of the loop, V/m "
+                                    "(with --ki; default the spec PI of the plant)."),
+    ki: float | None = typer.Option(None, "--ki", help="PI integral gain of the loop, V/(m s)."),
+    pi_file: Path | None = typer.Option(None, "--pi", help="PI gains of the loop from this file "
+                                        "(`piezostage control pi --out`)."),
+    discretisation: str = _DISC,
     plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the Bode plots of ZPETC, closed "
                                      "loop and product (Fig. 3.20) to this .png/.svg/.pdf."),
     design_from: str = _DESIGN_FROM,
@@ -232,19 +257,36 @@ def zpetc_command(
 ) -> None:
     """ZPETC filter G_zpetc(z) = z^p num(z^-1)/den(z^-1) for a discrete closed loop (default:
     the spec PI loop of the plant identified on the virtual stage)."""
-    from ..control import closed_loop, discretize_pi, spec_pi, zpetc
+    from ..control import closed_loop, design_pi, discretize_pi, zpetc
     from ..stage import VirtualStage, load_stage_parameters
 
     if (num is None) != (den is None):
         raise ParameterError("--num" if num is None else "--den", None, "both --num and --den")
+    if num is not None and (model is not None or kp is not None or ki is not None
+                            or pi_file is not None):
+        raise ParameterError("--num", num, "either --num/--den (a closed loop) or --model and "
+                             "the PI (--kp/--ki, --pi), not both")
+    if discretisation not in ("tustin", "zoh"):
+        raise ParameterError("--discretisation", discretisation, "one of: tustin, zoh")
     if num is None:
+        check_positive("--ts", ts, unit="s")
+        with api_flags(kp="--kp", ki="--ki", **{"kp, ki": "--kp/--ki"}):
+            given = _given_pi(kp, ki, None)
+        if pi_file is not None:
+            if given is not None:
+                raise ParameterError("--pi", str(pi_file), "either --pi or --kp/--ki")
+            given = read_pi_file(pi_file)
         stage = VirtualStage(load_stage_parameters(config))
-        plant, psource = _plant(None, None, None, stage, design_from=design_from,
+        plant, psource = _plant(model, None, None, stage, design_from=design_from,
                                 design_seed=design_seed)
-        design = spec_pi(plant, sample_time=ts)
-        b, a = closed_loop(plant, discretize_pi(design.kp, design.ki, sample_time=ts))
-        source = (f"spec PI loop (kp = {design.kp:.4g} V/m, ki = {design.ki:.4g} V/(m s)) of "
-                  f"{psource}")
+        delay, plant = _delay_and_tf(plant)
+        design = given if given is not None else design_pi(
+            plant, "spec", sample_time=ts, discretisation=discretisation, delay=delay)
+        b, a = closed_loop(plant, discretize_pi(design.kp, design.ki, sample_time=ts,
+                                                method=discretisation), delay=delay)
+        kind = {"spec": "spec PI", "manual": "PI"}.get(design.method, f"{design.method} PI")
+        source = (f"{kind} loop (kp = {design.kp:.4g} V/m, ki = {design.ki:.4g} V/(m s)) of "
+                  f"{psource}" + (f", delay {delay:g} s" if delay else ""))
     else:
         b, a = np.array(_floats(num, "--num")), np.array(_floats(den, "--den"))
         source = "--num/--den"
@@ -264,7 +306,7 @@ def zpetc_command(
         "unacceptable_zeros": [[z.real, z.imag] for z in f.unacceptable_zeros],
         "cancelled_zeros": [[z.real, z.imag] for z in f.cancelled_zeros],
         "sample_time": ts, "loop_source": source,
-        "design_from": "user model" if num is not None else design_from,
+        "design_from": "user model" if num is not None or model is not None else design_from,
         "max_phase_error": float(np.max(np.abs(np.angle(prod)))),
         "dc_gain": float(np.real(np.sum(f.num) / np.sum(f.den)
                                  * np.sum(f.loop_num) / np.sum(f.loop_den))),
@@ -291,61 +333,68 @@ def zpetc_command(
     emit(result, as_json=as_json, lines=lines)
 
 
-def tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discretisation,
-                     anti_windup, notch_hz, notch_damping, notch_depth, zero_radius,
-                     design_from="identified", design_seed=0, notch_auto=False, shaper="auto",
-                     ff_structure="series"):
-    """The TrackingDesign of the tracking commands (``track``, ``compare``; reusable by any
-    command that takes the same options, :data:`DESIGN_OPTIONS`): models from --model /
-    --hysteresis-model, the rest identified on the stage (cached, seeded by --design-seed)
-    or, with --design-from truth, the twin's own."""
-    from ..control import (
-        FEEDFORWARD_STRUCTURES,
-        SHAPER_CHOICES,
-        PIDesign,
-        design_tracking,
-        notch,
-        resonance_notches,
-        thesis_pi,
-        ziegler_nichols_pi,
-    )
+# the flags of the TrackingOptions fields and of the design's own checks (errors name the flag)
+_OPTION_FLAGS = {
+    "pi_method": "--pi", "discretisation": "--discretisation", "method": "--discretisation",
+    "anti_windup": "--anti-windup", "notch_frequencies": "--notch-hz", "notch_auto": "--notch-auto",
+    "notch_damping": "--notch-damping", "notch_depth": "--notch-depth",
+    "notch frequency": "--notch-hz", "notch damping": "--notch-damping",
+    "notch depth": "--notch-depth", "zero_radius": "--zero-radius",
+    "feedforward_structure": "--ff-structure", "shaper": "--shaper",
+    "design_from": "--design-from", "design_seed": "--design-seed", "kp, ki": "--kp/--ki",
+    "kp": "--kp", "ki": "--ki",
+}
 
-    if shaper not in SHAPER_CHOICES:
-        raise ParameterError("--shaper", shaper, "one of: " + ", ".join(SHAPER_CHOICES))
-    if ff_structure not in ("auto", *FEEDFORWARD_STRUCTURES):
-        raise ParameterError("--ff-structure", ff_structure,
-                             "one of: auto, " + ", ".join(FEEDFORWARD_STRUCTURES))
-    if discretisation not in ("tustin", "zoh"):
-        raise ParameterError("--discretisation", discretisation, "one of: tustin, zoh")
-    if anti_windup not in ("back-calculation", "clamping", "none"):
-        raise ParameterError("--anti-windup", anti_windup,
-                             "one of: back-calculation, clamping, none")
-    _design_from(design_from)
-    plant, source = _plant(model, None, None, stage, design_from=design_from,
-                           design_seed=design_seed)
+
+def tracking_options(*, pi_method="spec", kp=None, ki=None, pi_file=None,
+                     discretisation="tustin", anti_windup="back-calculation", notch_hz=None,
+                     notch_damping=0.7, notch_depth=0.12, zero_radius=1.0,
+                     design_from="identified", design_seed=0, notch_auto=False, shaper="auto",
+                     ff_structure="auto", **_models):
+    """The :class:`~piezostage.control.TrackingOptions` of the design options
+    (:data:`DESIGN_OPTIONS`), built once; errors name the flag."""
+    from ..control import TrackingOptions
+
+    with api_flags(**_OPTION_FLAGS):
+        pi = _given_pi(kp, ki, pi_file)
+        return TrackingOptions(pi=pi, pi_method=pi_method, discretisation=discretisation,
+                               anti_windup=anti_windup, notch_frequencies=tuple(notch_hz or ()),
+                               notch_auto=notch_auto, notch_damping=notch_damping,
+                               notch_depth=notch_depth, zero_radius=zero_radius,
+                               feedforward_structure=ff_structure, shaper=shaper,
+                               design_from=design_from, design_seed=design_seed)
+
+
+def read_pi_file(path):
+    """The PIDesign of a PI file (``control pi --out``)."""
+    from ..control import read_pi
+
+    return read_pi(path)
+
+
+def _given_pi(kp, ki, pi_file):
+    """The PIDesign of --kp/--ki or --pi-file (None: designed by --pi)."""
+    from ..control import PIDesign
+
     if (kp is None) != (ki is None):
         raise ParameterError("--kp" if kp is None else "--ki", None, "both --kp and --ki")
-    if kp is not None:
-        pi = PIDesign(kp=kp, ki=ki, method="manual")
-    elif pi_method == "spec":
-        pi = None
-    elif pi_method == "ziegler-nichols":
-        pi = ziegler_nichols_pi(plant, sample_time=stage.params.sample_time,
-                                delay=float(getattr(plant, "delay", 0.0) or 0.0))
-    elif pi_method == "thesis":
-        pi = thesis_pi()
-    else:
-        raise ParameterError("--pi", pi_method, "one of: spec, ziegler-nichols, thesis")
-    if notch_auto and notch_hz:
-        raise ParameterError("--notch-auto", True, "either --notch-auto or --notch-hz")
-    if notch_auto:
-        notches = resonance_notches(plant, damping=notch_damping,
-                                    sample_time=stage.params.sample_time)
-    else:
-        notches = tuple(notch(f, damping=notch_damping, depth=notch_depth,
-                              sample_time=stage.params.sample_time) for f in (notch_hz or []))
-    if len(notches) > 2:
-        raise ParameterError("--notch-hz", notch_hz, "at most two notch filters")
+    if pi_file is not None and kp is not None:
+        raise ParameterError("--pi-file", str(pi_file), "either --pi-file or --kp/--ki")
+    if pi_file is not None:
+        return read_pi_file(pi_file)
+    return None if kp is None else PIDesign(kp=kp, ki=ki, method="manual")
+
+
+def tracking_design(stage, *, model=None, hysteresis_model=None, **options):
+    """The TrackingDesign of the tracking commands (``track``, ``compare``, ``export``): the
+    design options (:data:`DESIGN_OPTIONS`) as a TrackingOptions, models from --model /
+    --hysteresis-model, the rest identified on the stage (cached, seeded by --design-seed)
+    or, with --design-from truth, the twin's own."""
+    from ..control import design_tracking
+
+    opts = tracking_options(**options)
+    plant, source = _plant(model, None, None, stage, design_from=opts.design_from,
+                           design_seed=opts.design_seed)
     hyst, hsource = None, None
     if hysteresis_model is not None:
         from ..identification import BoucWenModel, PrandtlIshlinskiiModel, load_model
@@ -354,29 +403,17 @@ def tracking_design(stage, *, model, hysteresis_model, pi_method, kp, ki, discre
         if not isinstance(m, BoucWenModel | PrandtlIshlinskiiModel):
             raise ParameterError("--hysteresis-model", str(hysteresis_model),
                                  "a model file of kind bouc_wen or prandtl_ishlinskii")
-        if isinstance(m, PrandtlIshlinskiiModel) and ff_structure == "series":
-            raise ParameterError("--ff-structure", ff_structure, "parallel or auto with a "
+        if isinstance(m, PrandtlIshlinskiiModel) and opts.feedforward_structure == "series":
+            raise ParameterError("--ff-structure", "series", "parallel or auto with a "
                                  "Prandtl-Ishlinskii model (its analytic inverse acts on the "
                                  "reference; the in-loop series inverse is Bouc-Wen's)")
-        if ff_structure == "auto":
-            ff_structure = "parallel" if isinstance(m, PrandtlIshlinskiiModel) else "series"
         hyst, hsource = m, f"model file {hysteresis_model}"
-    if ff_structure == "auto":
-        ff_structure = "series"
-    try:
-        design = design_tracking(stage, plant=plant, plant_source=source, pi=pi,
-                                 method=discretisation, anti_windup=anti_windup,
-                                 notches=notches, zero_radius=zero_radius, hysteresis=hyst,
-                                 hysteresis_source=hsource, shaper=shaper,
-                                 feedforward_structure=ff_structure, design_from=design_from,
-                                 design_seed=design_seed)
-    except ParameterError as exc:
-        if exc.name == "kp, ki":
-            raise ParameterError("--kp/--ki", exc.value, exc.valid) from None
-        raise
+    with api_flags(**_OPTION_FLAGS):
+        design = design_tracking(stage, opts, plant=plant, plant_source=source,
+                                 hysteresis=hyst, hysteresis_source=hsource)
     # the plant was resolved here (file or identified/truth): name its origin, not "user model"
-    label = {"plant": "user model" if model is not None else design_from,
-             "hysteresis": "user model" if hysteresis_model is not None else design_from}
+    label = {"plant": "user model" if model is not None else opts.design_from,
+             "hysteresis": "user model" if hysteresis_model is not None else opts.design_from}
     kind = (label["plant"] if label["plant"] == label["hysteresis"]
             else f"plant: {label['plant']}, hysteresis: {label['hysteresis']}")
     return dataclasses.replace(design, design_from=kind)
@@ -418,6 +455,16 @@ def _zoom(text: str | None) -> tuple[float, float] | None:
     if len(vals) != 2 or not vals[0] < vals[1]:
         raise ParameterError("--zoom-s", text, "'t0,t1' with t0 < t1, s")
     return vals[0], vals[1]
+
+
+def _coefficients(design, controller) -> dict:
+    """Every designed coefficient the controller runs with (the C runtime's parameters: PI,
+    notches, ZPETC num/den and preview, shaper taps, feedforward inverse), SI."""
+    from ..runtime import controller_params, params_fields
+
+    fields = params_fields(controller_params(design, controller))
+    fields.pop("learned", None)  # not designed: --learned-in / --learned-out hold it
+    return fields
 
 
 def _metrics_dict(res) -> dict:
@@ -463,6 +510,8 @@ def design_options():
                                "ziegler-nichols, or thesis (Eq. 3.7 in SI)."),
         kp=typer.Option(None, "--kp", help="Proportional gain, V/m (with --ki, overrides --pi)."),
         ki=typer.Option(None, "--ki", help="Integral gain, V/(m s)."),
+        pi_file=typer.Option(None, "--pi-file", help="PI gains from this file (`piezostage "
+                             "control pi --out`), instead of --pi or --kp/--ki."),
         discretisation=typer.Option("tustin", "--discretisation", help="PI discretisation: "
                                     "tustin or zoh."),
         anti_windup=typer.Option("back-calculation", "--anti-windup", help="back-calculation, "
@@ -496,7 +545,7 @@ _D = DESIGN_OPTIONS
 # the annotations of the design options (typer reads the type of each from them)
 DESIGN_OPTION_TYPES = {
     "model": Path | None, "hysteresis_model": Path | None, "pi_method": str,
-    "kp": float | None, "ki": float | None, "discretisation": str, "anti_windup": str,
+    "kp": float | None, "ki": float | None, "pi_file": Path | None, "discretisation": str, "anti_windup": str,
     "notch_hz": list[float] | None, "notch_auto": bool, "notch_damping": float,
     "notch_depth": float, "zero_radius": float, "shaper": str, "ff_structure": str,
     "design_from": str, "design_seed": int,
@@ -673,6 +722,7 @@ def track_command(
                         progress=update, learned=initial)
     result = {**_metrics_dict(res), "reference": sig.name, "duration": len(sig) *
               stage.params.sample_time, "seed": seed, **design.info()}
+    result["coefficients"] = _coefficients(design, controller)
     if learned_in is not None:
         result["learned_in"] = str(learned_in)
     if ilc is not None:

@@ -1,6 +1,13 @@
 """Control (thesis 3.5-3.7): PI design, ZPETC, Bouc-Wen feedforward, closed-loop tracking and
-iterative learning control for repeated motion."""
+iterative learning control for repeated motion.
 
+The tracking references (:func:`thesis_reference`, :func:`read_reference`) live in
+:mod:`piezostage.data` and the tracking figures (:func:`tracking_metrics`) in
+:mod:`piezostage.metrics`; they are re-exported here for convenience.
+"""
+
+from ..data import read_reference, thesis_reference
+from ..metrics import TrackingMetrics, tracking_metrics
 from ._discrete import (
     DiscretePI,
     Notch,
@@ -18,6 +25,7 @@ from ._identified import (
     PlantIdentification,
     cache_directory,
     design_models,
+    identified_hysteresis,
     identify_hysteresis_on_stage,
     identify_plant_on_stage,
 )
@@ -34,25 +42,32 @@ from ._ilc import (
     write_learned,
 )
 from ._loop import ANTI_WINDUP, LoopRun, LoopSettings, run_closed_loop
-from ._pi import FOPDT, PIDesign, check_plant, fopdt_tangent, spec_pi, thesis_pi, ziegler_nichols_pi
+from ._options import DESIGN_SOURCES, FEEDFORWARD_STRUCTURES, SHAPER_CHOICES, TrackingOptions
+from ._pi import (
+    DISCRETISATIONS,
+    FOPDT,
+    PI_FILE_KIND,
+    PI_METHODS,
+    PIDesign,
+    check_plant,
+    design_pi,
+    fopdt_tangent,
+    read_pi,
+    spec_pi,
+    thesis_pi,
+    write_pi,
+    ziegler_nichols_pi,
+)
 from ._shaper import SHAPERS, InputShaper, input_shaper, lightly_damped_pair, residual_vibration
 from ._tracking import (
     CONTROLLERS,
-    DESIGN_SOURCES,
-    FEEDFORWARD_STRUCTURES,
-    SHAPER_CHOICES,
     TRUTH_HYSTERESIS_SOURCE,
     TRUTH_PLANT_SOURCE,
     TrackingDesign,
-    TrackingMetrics,
     TrackingResult,
     design_tracking,
-    identified_hysteresis,
-    read_reference,
     stroke_limits,
-    thesis_reference,
     track,
-    tracking_metrics,
 )
 from ._zpetc import ZPETC, zpetc
 
@@ -61,9 +76,12 @@ __all__ = [
     "CACHE_ENV",
     "CONTROLLERS",
     "DESIGN_SOURCES",
+    "DISCRETISATIONS",
     "FEEDFORWARD_STRUCTURES",
     "FOPDT",
     "LEARNED_FORMAT",
+    "PI_FILE_KIND",
+    "PI_METHODS",
     "SHAPERS",
     "SHAPER_CHOICES",
     "TRUTH_HYSTERESIS_SOURCE",
@@ -83,11 +101,13 @@ __all__ = [
     "PlantIdentification",
     "TrackingDesign",
     "TrackingMetrics",
+    "TrackingOptions",
     "TrackingResult",
     "cache_directory",
     "check_plant",
     "closed_loop",
     "design_models",
+    "design_pi",
     "design_tracking",
     "discrete_plant",
     "discretize_pi",
@@ -104,6 +124,7 @@ __all__ = [
     "noise_rms_estimate",
     "notch",
     "read_learned",
+    "read_pi",
     "read_reference",
     "residual_vibration",
     "resonance_notches",
@@ -115,6 +136,7 @@ __all__ = [
     "track",
     "tracking_metrics",
     "write_learned",
+    "write_pi",
     "ziegler_nichols_pi",
     "zpetc",
 ]

@@ -43,6 +43,7 @@ __all__ = [
     "PlantIdentification",
     "cache_directory",
     "design_models",
+    "identified_hysteresis",
     "identify_hysteresis_on_stage",
     "identify_plant_on_stage",
 ]
@@ -308,3 +309,21 @@ def design_models(stage: VirtualStage | None = None, *, seed: int = 0, plant: bo
             files.append(str(path))
     return DesignModels(plant=tf, plant_source=tf_source, hysteresis=bw,
                         hysteresis_source=bw_source, cache_files=tuple(files))
+
+
+def identified_hysteresis(stage: VirtualStage, *, seed: int = 0,
+                          cache: bool | str | os.PathLike[str] | None = None,
+                          ) -> tuple[Any, str]:
+    """Bouc-Wen parameters identified on the stage itself, as a user would on hardware.
+
+    The triangle test of Fig. 3.10 (0-150 V, 2 cycles in 4 s) open loop on ``stage`` and
+    :func:`piezostage.identification.identify_bouc_wen` (GA seeded with ``seed``, Table 3.1's
+    structure): :func:`design_models` (cached on disk).
+
+    Returns
+    -------
+    (BoucWenParameters, str)
+        The operator's parameters and a description for ``hysteresis_source``.
+    """
+    m = design_models(stage, seed=seed, plant=False, cache=cache)
+    return m.hysteresis.hysteresis, m.hysteresis_source

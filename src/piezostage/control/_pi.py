@@ -34,17 +34,29 @@ from ..metrics import StepInfo, step_info
 from ._discrete import closed_loop, discretize_pi
 
 __all__ = [
+    "DISCRETISATIONS",
     "FOPDT",
+    "PI_FILE_KIND",
+    "PI_METHODS",
     "PIDesign",
+    "design_pi",
     "fopdt_tangent",
+    "read_pi",
     "spec_pi",
     "thesis_pi",
+    "write_pi",
     "ziegler_nichols_pi",
 ]
 
 #: Eq. (3.7) as printed: Gc = 8721 (1 + 2009 / s), gain in V/mm (the plant Eq. 3.1 is in mm/V)
 THESIS_KP_V_PER_MM = 8721.0
 THESIS_TI_INV = 2009.0  # 1/s, the 2009 inside the bracket
+#: the ``kind`` of a PI file (:func:`write_pi`)
+PI_FILE_KIND = "pi"
+#: PI tunings of :func:`design_pi`
+PI_METHODS = ("spec", "ziegler-nichols", "thesis")
+#: PI discretisations (:func:`~piezostage.control.discretize_pi`)
+DISCRETISATIONS = ("tustin", "zoh")
 
 
 @dataclass(frozen=True)
@@ -407,3 +419,114 @@ def thesis_pi(*, interpretation: str = "series") -> PIDesign:
     else:
         raise ParameterError("interpretation", interpretation, "one of: series, as-printed")
     return PIDesign(kp=kp, ki=ki, method="thesis")
+
+
+def design_pi(plant: ct.TransferFunction, method: str = "spec", *, sample_time: float = 1e-4,
+              discretisation: str = "tustin", delay: float = 0.0, **targets) -> PIDesign:
+    """The PI of one tuning method: the one place the method is chosen (the commands, the
+    tracking design and the report call it).
+
+    Parameters
+    ----------
+    plant : control.TransferFunction
+        Continuous model u [V] -> x [m].
+    method : {"spec", "ziegler-nichols", "thesis"}
+        :func:`spec_pi`, :func:`ziegler_nichols_pi` or :func:`thesis_pi` (Eq. 3.7 in SI, which
+        ignores the plant).
+    sample_time : float
+        Ts of the discrete closed loop, s.
+    discretisation : {"tustin", "zoh"}
+        PI discretisation of the discrete closed loop.
+    delay : float
+        Pure delay of the plant, s.
+    **targets
+        ``rise_time``, ``settling_time``, ``overshoot_percent`` of :func:`spec_pi` (spec only).
+
+    Returns
+    -------
+    PIDesign
+    """
+    if method not in PI_METHODS:
+        raise ParameterError("pi_method", method, "one of: " + ", ".join(PI_METHODS))
+    if targets and method != "spec":
+        raise ParameterError("pi_method", method, "spec (the only method with step targets: "
+                             + ", ".join(sorted(targets)) + ")")
+    if method == "thesis":
+        return thesis_pi()
+    if method == "ziegler-nichols":
+        return ziegler_nichols_pi(plant, sample_time=sample_time, method=discretisation,
+                                  delay=delay)
+    return spec_pi(plant, sample_time=sample_time, method=discretisation, delay=delay, **targets)
+
+
+def write_pi(path, design: PIDesign, **info) -> None:
+    """Write a PI design to a JSON file (atomically): ``{"kind": "pi", "kp": V/m, "ki":
+    V/(m s), "method": ..., **info}``, which :func:`read_pi` (``piezostage control zpetc
+    --pi``, ``track --pi-file``) reads back.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A ``.json`` file.
+    design : PIDesign
+    **info
+        JSON-able facts stored beside the gains (sample time, plant source, step figures).
+    """
+    import json
+
+    from .._atomic import atomic_write_text
+    from .._json import jsonable
+
+    doc = {"kind": PI_FILE_KIND, "kp": float(design.kp), "ki": float(design.ki),
+           "method": design.method, **info}
+    atomic_write_text(path, json.dumps(jsonable(doc), indent=2) + "\n")
+
+
+def read_pi(path) -> PIDesign:
+    """Read a PI file written by :func:`write_pi`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    PIDesign
+        ``kp``, ``ki`` and ``method`` of the file (the other facts are not needed to use it).
+
+    Raises
+    ------
+    DataFileError
+        Missing or unreadable file, another kind, a missing or non-numeric gain, or gains out
+        of range (kp >= 0, ki > 0), naming the file and the field.
+    """
+    import json
+    import math
+    from pathlib import Path
+
+    from .._errors import DataFileError
+
+    p = Path(path)
+    where = f"PI file {str(p)!r}"
+    if not p.is_file():
+        raise DataFileError(f"{where} does not exist")
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise DataFileError(f"{where}: not a readable JSON file ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("kind") != PI_FILE_KIND:
+        kind = doc.get("kind") if isinstance(doc, dict) else type(doc).__name__
+        raise DataFileError(f"{where}: kind {kind!r}; valid range is {PI_FILE_KIND!r} (from "
+                            "`piezostage control pi --out`)")
+    for key in ("kp", "ki"):
+        v = doc.get(key)
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise DataFileError(f"{where}: field {key!r} = {v!r}; valid range is a finite "
+                                "number")
+    try:
+        return PIDesign(kp=float(doc["kp"]), ki=float(doc["ki"]),
+                        method=str(doc.get("method", "manual")))
+    except ParameterError as exc:
+        raise DataFileError(f"{where}: field {exc.name!r} = {exc.value!r}; valid range is "
+                            f"{exc.valid}") from None
+

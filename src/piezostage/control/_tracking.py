@@ -7,21 +7,21 @@ controllers (Fig. 3.22-3.25) on the staircase (Fig. 3.21) and the 1 Hz sine (Fig
   the Bouc-Wen parameters of the feedforward.
 - :func:`track` runs one architecture and returns a :class:`TrackingResult` with the
   metrics of Tables 3.3/3.4 (:func:`tracking_metrics`).
-- :func:`thesis_reference` gives the thesis's references in m; :func:`read_reference` reads a
-  user's ``t, r`` file.
+
+The references are :mod:`piezostage.data`'s (:func:`~piezostage.data.thesis_reference`,
+:func:`~piezostage.data.read_reference`), the figures :mod:`piezostage.metrics`'
+(:func:`~piezostage.metrics.tracking_metrics`), the options a :class:`TrackingOptions`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import itertools
 from dataclasses import dataclass
-from pathlib import Path
 
 import control as ct
 import numpy as np
 
-from .._errors import DataFileError, ParameterError
+from .._errors import ParameterError
 from .._validate import check_choice, check_positive, check_range
 from ..hysteresis import (
     BoucWenParameters,
@@ -29,252 +29,36 @@ from ..hysteresis import (
     bouc_wen_response,
     exercised_state,
 )
-from ..identification import BoucWenModel, PrandtlIshlinskiiModel
-from ..metrics import max_abs_error, rms_error, steady_state_error, vaf
+from ..identification import BoucWenModel, PlantModel, PrandtlIshlinskiiModel
+from ..metrics import TrackingMetrics, tracking_metrics
 from ..runtime import controller_params
-from ..signals import Signal, sine, staircase
+from ..signals import Signal
 from ..stage import VirtualStage
-from ._discrete import Notch, closed_loop, discretize_pi
+from ._discrete import closed_loop, discretize_pi, notch, resonance_notches
 from ._identified import design_models
 from ._loop import LoopSettings, run_closed_loop
-from ._pi import PIDesign, check_plant, spec_pi
-from ._shaper import SHAPERS, InputShaper, input_shaper, lightly_damped_pair
+from ._options import FEEDFORWARD_STRUCTURES, TrackingOptions
+from ._pi import PIDesign, check_plant, design_pi
+from ._shaper import InputShaper, input_shaper, lightly_damped_pair
 from ._zpetc import ZPETC, zpetc
 
 __all__ = [
     "CONTROLLERS",
-    "DESIGN_SOURCES",
-    "FEEDFORWARD_STRUCTURES",
-    "SHAPER_CHOICES",
     "TRUTH_HYSTERESIS_SOURCE",
     "TRUTH_PLANT_SOURCE",
     "TrackingDesign",
-    "TrackingMetrics",
     "TrackingResult",
     "design_tracking",
-    "identified_hysteresis",
-    "read_reference",
     "stroke_limits",
-    "thesis_reference",
     "track",
-    "tracking_metrics",
 ]
 
 CONTROLLERS = ("pi", "pi+ff", "pi+zpetc", "pi+ff+zpetc")
-DESIGN_SOURCES = ("identified", "truth")
 TRUTH_PLANT_SOURCE = ("the twin's true parameters (design_from='truth'): virtual stage nominal "
                       "model, Eq. 3.1 shape, 153 um/150 V")
 TRUTH_HYSTERESIS_SOURCE = ("the twin's true parameters (design_from='truth'): the virtual "
                            "stage's own Bouc-Wen operator and play")
-FEEDFORWARD_STRUCTURES = ("series", "parallel")
-SHAPER_CHOICES = ("auto", *SHAPERS)
 _AUTO_SHAPER_DAMPING = 0.3  # "auto" shapes for a pole pair less damped than this
-# ringing is measured from this long after a jump (a ZVD shaper's span at 132 Hz is 7.6 ms)
-# until the next jump, at most _RINGING_WINDOW, in the band around the resonance
-_RINGING_DELAY = 0.010
-_RINGING_WINDOW = 0.2
-_RINGING_BAND = (0.7, 1.4)
-_SETTLING_BAND = 0.02  # fraction of the jump (or of the reference range for smooth references)
-_JUMP = 0.01  # a sample-to-sample change above this fraction of the range is a jump
-
-
-def thesis_reference(name: str, *, duration: float | None = None,
-                     sample_time: float = 1e-4) -> Signal:
-    """The thesis's tracking references, in m.
-
-    ``"staircase"``: 0 to 120 um in 30 um steps and back, 1 s per level (Fig. 3.21; 9 s; a
-    ``duration`` other than 9 s scales the dwell). ``"sine"``: 1 Hz, 0 to 150 um (Fig. 3.29;
-    default 5 s).
-    """
-    check_choice("reference", name, ("staircase", "sine"))
-    if name == "staircase":
-        dwell = 1.0 if duration is None else check_positive("duration", duration, unit="s") / 9.0
-        sig = staircase(amplitude=120e-6, offset=0.0, steps=4, dwell=dwell,
-                        sample_time=sample_time)
-    else:
-        sig = sine(frequency=1.0, amplitude=75e-6, offset=75e-6,
-                   duration=5.0 if duration is None else duration, sample_time=sample_time)
-    return Signal(sig.t, sig.values, sig.name, unit="m", info=sig.info)
-
-
-def read_reference(path: str | Path, *, sample_time: float = 1e-4) -> Signal:
-    """Read a reference ``r`` [m] from a CSV file with columns ``t,r`` (a header row, ``#``
-    comments) or from a piezostage record with an ``r`` column (.csv or .mat).
-
-    The time column must be uniformly sampled at ``sample_time`` (the loop's rate).
-    """
-    from ..data import read_record
-
-    p = Path(path)
-    if not p.is_file():
-        raise DataFileError(f"reference file {str(p)!r} does not exist")
-    t = r = None
-    header = None
-    if p.suffix.lower() == ".csv":
-        with open(p, encoding="utf-8", errors="replace") as fh:
-            for line in fh:
-                s = line.strip()
-                if s and not s.startswith("#"):
-                    header = [h.strip().lower() for h in s.split(",")]
-                    break
-    if header is not None and "u" not in header:
-        if header != ["t", "r"]:
-            raise DataFileError(f"reference file {str(p)!r}: header {','.join(header)!r}; "
-                                "valid range is 't,r' (s, m) or a record with an r column")
-        try:
-            data = np.loadtxt(p, delimiter=",", comments="#", skiprows=1, ndmin=2)
-        except ValueError as exc:
-            raise DataFileError(f"reference file {str(p)!r}: cannot parse numbers ({exc})") from None
-        if data.shape[1] != 2 or data.shape[0] < 2:
-            raise DataFileError(f"reference file {str(p)!r}: need >= 2 rows of t,r")
-        t, r = data[:, 0], data[:, 1]
-        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(r))):
-            raise DataFileError(f"reference file {str(p)!r}: NaN or inf; valid range is finite")
-    else:
-        rec = read_record(p)
-        if rec.r is None:
-            raise DataFileError(f"reference file {str(p)!r}: no column 'r' (the reference, m)")
-        t, r = rec.t, rec.r
-    dt = np.diff(t)
-    if np.any(np.abs(dt - sample_time) > 1e-3 * sample_time):
-        i = int(np.argmax(np.abs(dt - sample_time)))
-        raise DataFileError(f"reference file {str(p)!r}: time step {dt[i]:.6g} s at sample "
-                            f"{i + 1}; valid range is the loop's sample time {sample_time:g} s "
-                            "throughout")
-    return Signal(t - t[0], np.ascontiguousarray(r, dtype=float), p.stem, unit="m",
-                  info={"file": str(p)})
-
-
-@dataclass(frozen=True)
-class TrackingMetrics:
-    """Figures of a tracking run (m and s; VAF in percent).
-
-    Attributes
-    ----------
-    vaf_percent : float
-        Eq. (3.4) with the reference as the "experimental" signal and the measured position as
-        the "model" (Tables 3.3 and 3.4).
-    rms_error, max_error : float
-        Of ``r - y_meas``, m.
-    steady_state_error : float
-        Mean absolute error over the last 20 % of every constant level (last 20 % of the record
-        for a reference that never holds), measured position, m.
-    settling_time : float
-        Largest time after a reference jump until the true position stays within 2 % of the
-        jump (until the next jump), over the jumps after which it settles; for a reference
-        without jumps, the time after which ``|r - y_true|`` stays within 2 % of the reference
-        range. NaN if it never settles.
-    overshoot_percent : float
-        Largest overshoot of the true position past a new level, percent of the jump (NaN
-        without jumps).
-    unsettled_steps : int
-        Jumps after which the position never settled (e.g. a level below what the stage
-        reaches on its falling branch at the lowest voltage).
-    ringing_percent : float
-        Oscillation while converging (thesis Fig. 3.27): the largest peak-to-peak of the true
-        position's component near the resonance (zero-phase band-pass, 0.7 to 1.4 times
-        ``resonance_frequency``) from 10 ms after a jump to the next jump (at most 0.2 s),
-        percent of the jump. NaN without jumps or without a resonance.
-    rms_error_true, max_error_true : float
-        Of ``r - y_true`` (what the sensor noise hides), m.
-    """
-
-    vaf_percent: float
-    rms_error: float
-    max_error: float
-    steady_state_error: float
-    settling_time: float
-    overshoot_percent: float
-    unsettled_steps: int
-    rms_error_true: float
-    max_error_true: float
-    ringing_percent: float = float("nan")
-
-    def as_dict(self) -> dict:
-        return {k: getattr(self, k) for k in self.__dataclass_fields__}
-
-
-def _jumps(r: np.ndarray) -> np.ndarray:
-    span = float(r.max() - r.min())
-    if span == 0:
-        return np.array([], dtype=np.int64)
-    return np.flatnonzero(np.abs(np.diff(r)) > _JUMP * span) + 1
-
-
-def _ringing_percent(yt: np.ndarray, r: np.ndarray, jumps: np.ndarray, ts: float,
-                     frequency: float | None) -> float:
-    if frequency is None or jumps.size == 0:
-        return float("nan")
-    import scipy.signal
-
-    lo, hi = (c * frequency * 2.0 * ts for c in _RINGING_BAND)  # fractions of Nyquist
-    if hi >= 1.0:
-        return float("nan")
-    sos = scipy.signal.butter(2, [lo, hi], btype="bandpass", output="sos")
-    band = scipy.signal.sosfiltfilt(sos, yt)
-    d0 = round(_RINGING_DELAY / ts)
-    w = round(_RINGING_WINDOW / ts)
-    bounds = np.concatenate([jumps, [r.size]])
-    worst = 0.0
-    for a, b in itertools.pairwise(bounds):
-        seg = band[a + d0:min(b, a + w)]
-        if seg.size:
-            worst = max(worst, 100.0 * float(np.ptp(seg)) / abs(r[a] - r[a - 1]))
-    return worst
-
-
-def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
-                     y_true: np.ndarray, *, lead_steps: int = 0,
-                     resonance_frequency: float | None = None) -> TrackingMetrics:
-    """Score a run (see :class:`TrackingMetrics` for the definitions).
-
-    ``lead_steps``: samples before each jump that are left out of the previous level's
-    settling and overshoot, because a previewed (advanced) reference moves the stage there on
-    purpose (the input shaper's advance, :class:`InputShaper`). ``resonance_frequency`` (Hz):
-    the mode whose ringing is measured (``ringing_percent``; None: not measured).
-    """
-    t = np.asarray(t, dtype=float)
-    r = np.asarray(r, dtype=float)
-    ym = np.asarray(y_meas, dtype=float)
-    yt = np.asarray(y_true, dtype=float)
-    ts = float(t[1] - t[0])
-    jumps = _jumps(r)
-    unsettled = 0
-    if jumps.size:
-        bounds = np.concatenate([jumps, [r.size]])
-        settle = 0.0
-        overshoot = 0.0
-        for a, b_next in itertools.pairwise(bounds):
-            b = b_next - lead_steps if b_next < r.size else b_next
-            b = max(b, a + 1)
-            step = r[a] - r[a - 1]
-            band = _SETTLING_BAND * abs(step)
-            out = np.flatnonzero(np.abs(yt[a:b] - r[a:b]) > band)
-            if out.size and out[-1] == b - a - 1:
-                unsettled += 1
-            elif out.size:
-                settle = max(settle, (out[-1] + 1) * ts)
-            past = np.sign(step) * (yt[a:b] - r[a:b])
-            overshoot = max(overshoot, 100.0 * float(past.max()) / abs(step))
-        if unsettled == jumps.size:
-            settle = float("nan")
-    else:
-        band = _SETTLING_BAND * float(r.max() - r.min())
-        out = np.flatnonzero(np.abs(yt - r) > band)
-        if out.size == 0:
-            settle = 0.0
-        elif out[-1] == r.size - 1:
-            settle = float("nan")
-            unsettled = 1
-        else:
-            settle = float((out[-1] + 1) * ts)
-        overshoot = float("nan")
-    return TrackingMetrics(
-        vaf_percent=vaf(r, ym), rms_error=rms_error(r, ym), max_error=max_abs_error(r, ym),
-        steady_state_error=steady_state_error(r, ym), settling_time=settle,
-        overshoot_percent=overshoot, unsettled_steps=unsettled,
-        rms_error_true=rms_error(r, yt), max_error_true=max_abs_error(r, yt),
-        ringing_percent=_ringing_percent(yt, r, jumps, ts, resonance_frequency))
 
 
 @dataclass(frozen=True)
@@ -382,25 +166,13 @@ class TrackingDesign:
 
 def design_tracking(
     stage: VirtualStage | None = None,
+    options: TrackingOptions | None = None,
     *,
-    plant: ct.TransferFunction | None = None,
+    plant=None,
     plant_source: str | None = None,
-    pi: PIDesign | None = None,
-    method: str = "tustin",
-    anti_windup: str = "back-calculation",
-    notches: tuple[Notch, ...] = (),
-    zero_radius: float = 1.0,
-    minus_one_margin: float = 0.0,
-    hysteresis: BoucWenParameters | None = None,
+    hysteresis=None,
     hysteresis_source: str | None = None,
-    hysteresis_play: float | None = None,
-    feedforward_structure: str = "series",
-    shaper: str = "auto",
-    design_from: str = "identified",
-    design_seed: int = 0,
-    cache: bool | str | Path | None = None,
-    hysteresis_rest_state: float | None = None,
-    plant_delay: float | None = None,
+    **option_changes,
 ) -> TrackingDesign:
     """Design the controllers for tracking on ``stage``.
 
@@ -409,63 +181,60 @@ def design_tracking(
     stage : VirtualStage, optional
         Default ``VirtualStage()``; gives Ts and the amplifier range, and is what the
         identification experiments run on.
-    plant : control.TransferFunction, optional
-        Design model u [V] -> x [m]. Default (``design_from="identified"``): the 3rd-order fit of
-        the chirp experiment on ``stage`` (:func:`design_models`); with ``design_from="truth"``
-        the twin's own ``stage.nominal_model`` (Eq. 3.1's shape, 153 um / 150 V).
-    pi : PIDesign, optional
-        Default :func:`spec_pi` of the plant with the thesis's 0.04 s, 0.08 s, 20 %.
-    method : {"tustin", "zoh"}
-        PI discretisation.
-    anti_windup : {"back-calculation", "clamping", "none"}
-    notches : tuple of Notch
-    zero_radius, minus_one_margin : float
-        ZPETC's rule for unacceptable zeros (:func:`zpetc`).
+    options : TrackingOptions, optional
+        How to design (PI tuning, discretisation, anti-windup, notches, ZPETC zeros, shaper,
+        feedforward structure, where missing models come from); default
+        ``TrackingOptions()``.
+    plant : control.TransferFunction or PlantModel, optional
+        Design model u [V] -> x [m] (a :class:`~piezostage.identification.PlantModel` brings
+        its pure delay). Default (``design_from="identified"``): the 3rd-order fit of the chirp
+        experiment on ``stage`` (:func:`design_models`); with ``design_from="truth"`` the
+        twin's own ``stage.nominal_model`` (Eq. 3.1's shape, 153 um / 150 V).
+    plant_source : str, optional
+        Where ``plant`` came from (reported).
     hysteresis : BoucWenParameters, BoucWenModel or PrandtlIshlinskiiModel, optional
         Feedforward model (a :class:`~piezostage.identification.BoucWenModel` with its rest
         state, ``rest_state`` / ``state_at``; a
         :class:`~piezostage.identification.PrandtlIshlinskiiModel`, whose exact analytic
-        inverse then replaces the Bouc-Wen inverse, with ``feedforward_structure="parallel"``
-        only). Default (``design_from="identified"``): the Bouc-Wen model the GA
-        identifies on the triangle test on ``stage`` (:func:`design_models`), with its rest
-        state; with ``design_from="truth"`` the twin's own parameters ``stage.hysteresis``.
+        inverse then replaces the Bouc-Wen inverse, parallel structure only). Default
+        (``design_from="identified"``): the Bouc-Wen model the GA identifies on the triangle
+        test on ``stage`` (:func:`design_models`), with its rest state; with
+        ``design_from="truth"`` the twin's own parameters ``stage.hysteresis``.
     hysteresis_source : str, optional
         Where ``hysteresis`` came from (reported).
-    hysteresis_play : float, optional
-        Play half-width of the feedforward model, V; default the twin's ``bw_play`` with the
-        twin's own parameters, 0 (the plain operator of Eq. 3.3) otherwise.
-    feedforward_structure : {"series", "parallel"}
-        Where the Bouc-Wen inverse sits (see :class:`TrackingDesign`).
-    shaper : {"auto", "none", "zv", "zvd"}
-        Input shaper on the reference (:func:`input_shaper`) for the design plant's least
-        damped pole pair (:func:`lightly_damped_pair`), with preview, on the reference of
-        PI+FF, PI+ZPETC and PI+FF+ZPETC (not PI alone); ``"auto"``: ZVD if that pair's
-        damping is below 0.3, else none. A sharp corner asks an inverse (ZPETC, the
-        feedforward) for an unbounded voltage; see ``docs/control.md``.
-    design_from : {"identified", "truth"}
-        Where the models that are not given come from: ``"identified"`` (default), identified
-        on ``stage`` as a user would on hardware; ``"truth"``, the twin's own parameters (an
-        oracle no user has: only to study the twin itself). Reported in
-        :meth:`TrackingDesign.info`.
-    design_seed : int
-        Seed of the identification experiments (noise and GA).
-    cache : bool or path, optional
-        Cache of the identified models (:func:`design_models`): None/True the default
-        directory, False none, a path that directory.
-    hysteresis_rest_state : float, optional
-        Bouc-Wen state h of the feedforward model with the stage at rest at ``voltage_min``, m.
-        Default: the identified model's own, or (given ``hysteresis``, or the truth) the state
-        of the exercised stage (:func:`~piezostage.hysteresis.exercised_state`).
-    plant_delay : float, optional
-        Pure delay of the plant beyond the ZOH, s, used by the discrete plant of the PI
-        design, the closed loops and the ZPETC filters (whose preview grows by the whole
-        samples of delay). Default: the plant's ``delay`` attribute (an identified model
-        file's, :func:`~piezostage.identification.load_model`), else 0.
+    **option_changes
+        Fields of :class:`TrackingOptions` replacing those of ``options`` (the keyword form;
+        ``method`` is accepted for ``discretisation``).
+
+    Returns
+    -------
+    TrackingDesign
+
+    Notes
+    -----
+    The PI is ``options.pi`` if given, else :func:`design_pi` by ``options.pi_method`` (spec:
+    the thesis's 0.04 s, 0.08 s, 20 %). The shaper (``"auto"``: ZVD if the design plant's
+    least damped pole pair is damped below 0.3) and the automatic notches are for the
+    plant's resonance, found once (:func:`lightly_damped_pair`, :func:`resonance_notches`).
+    A sharp corner asks an inverse (ZPETC, the feedforward) for an unbounded voltage; see
+    ``docs/control.md``. The plant's pure delay (``options.plant_delay``, default the model's)
+    is in the PI design, the closed loops and the ZPETC filters (whose preview grows by the
+    whole samples of delay).
     """
-    check_choice("shaper", shaper, SHAPER_CHOICES)
-    check_choice("design_from", design_from, DESIGN_SOURCES)
+    if "method" in option_changes:
+        option_changes["discretisation"] = option_changes.pop("method")
+    options = options if options is not None else TrackingOptions()
+    if option_changes:
+        unknown = sorted(set(option_changes) - set(TrackingOptions.field_names()))
+        if unknown:
+            raise TypeError(f"design_tracking() got unexpected keyword argument(s): "
+                            f"{', '.join(unknown)}")
+        options = options.replace(**option_changes)
+    o = options
+    shaper, design_from, design_seed, cache = o.shaper, o.design_from, o.design_seed, o.cache
+    feedforward_structure = o.feedforward_structure
+    hysteresis_play, hysteresis_rest_state = o.hysteresis_play, o.hysteresis_rest_state
     plant_given, hysteresis_given = plant is not None, hysteresis is not None
-    check_choice("feedforward_structure", feedforward_structure, FEEDFORWARD_STRUCTURES)
     stage = stage if stage is not None else VirtualStage()
     p = stage.params
     identified = None
@@ -477,12 +246,32 @@ def design_tracking(
     elif plant is None:
         plant = stage.nominal_model
         plant_source = plant_source or TRUTH_PLANT_SOURCE
+    plant_delay = o.plant_delay
+    if isinstance(plant, PlantModel):
+        plant_source = plant_source or plant.source or None
+        if plant_delay is None:
+            plant_delay = plant.delay
+        plant = plant.tf
     if plant_delay is None:
         plant_delay = float(getattr(plant, "delay", 0.0) or 0.0)
     delay = check_positive("plant_delay", plant_delay, unit="s", allow_zero=True)
     plant = check_plant(plant)
-    if pi is None:
-        pi = spec_pi(plant, sample_time=p.sample_time, method=method, delay=delay)
+    ts = p.sample_time
+    pair = _resonance(plant)
+    pi = o.pi if o.pi is not None else design_pi(plant, o.pi_method, sample_time=ts,
+                                                 discretisation=o.discretisation, delay=delay)
+    method = o.discretisation
+    notches = o.notches + tuple(notch(f, damping=o.notch_damping, depth=o.notch_depth,
+                                      sample_time=ts) for f in o.notch_frequencies)
+    if o.notch_auto:
+        notches += resonance_notches(plant, damping=o.notch_damping, sample_time=ts)
+    if hysteresis is None and identified is not None:
+        hysteresis, hysteresis_source = identified.hysteresis, identified.hysteresis_source
+    if feedforward_structure == "auto":
+        feedforward_structure = ("parallel" if isinstance(hysteresis, PrandtlIshlinskiiModel)
+                                 else "series")
+    check_choice("feedforward_structure", feedforward_structure, FEEDFORWARD_STRUCTURES)
+    zero_radius, minus_one_margin, anti_windup = o.zero_radius, o.minus_one_margin, o.anti_windup
     dpi = discretize_pi(pi.kp, pi.ki, sample_time=p.sample_time, method=method)
     settings = LoopSettings(pi=dpi, anti_windup=anti_windup, notches=tuple(notches),
                             u_min=p.voltage_min, u_max=p.voltage_max)
@@ -494,8 +283,6 @@ def design_tracking(
                            delay=delay)
     z_ff = zpetc(num, den, sample_time=p.sample_time, zero_radius=zero_radius,
                  minus_one_margin=minus_one_margin)
-    if hysteresis is None and identified is not None:
-        hysteresis, hysteresis_source = identified.hysteresis, identified.hysteresis_source
     if isinstance(hysteresis, PrandtlIshlinskiiModel):
         if feedforward_structure != "parallel":
             raise ParameterError("feedforward_structure", feedforward_structure,
@@ -505,7 +292,7 @@ def design_tracking(
         return _design_with_pi_model(
             hysteresis, hysteresis_source or hysteresis.source or "user model", plant=plant,
             plant_source=plant_source, pi=pi, settings=settings, k0=k0, z_pi=z_pi, z_ff=z_ff,
-            shaper=shaper, stage=stage,
+            shaper=shaper, pair=pair, stage=stage,
             design_from=_design_label(design_from, plant_given, hysteresis_given),
             delay=delay)
     if isinstance(hysteresis, BoucWenModel):  # a model (file) carries its rest state
@@ -531,7 +318,7 @@ def design_tracking(
     ramp = np.linspace(p.voltage_min, p.voltage_max, 2001)
     xh, _ = bouc_wen_response(ramp, hysteresis, h0=h0, u0=p.voltage_min, play=play)
     ff_scale = float((xh[-1] - xh[0]) / (k0 * (p.voltage_max - p.voltage_min)))
-    shp, pair = _shaper(plant, shaper, p.sample_time)
+    shp = _shaper(shaper, pair, p.sample_time)
     return TrackingDesign(plant=plant, plant_source=plant_source or "user model", pi=pi,
                           settings=settings, zpetc_pi=z_pi, zpetc_ff=z_ff,
                           feedforward_gain=k0, hysteresis=hysteresis,
@@ -544,18 +331,23 @@ def design_tracking(
                           plant_delay=delay)
 
 
-def _shaper(plant, shaper: str, sample_time: float):
-    """(InputShaper or None, (omega_n, zeta) or None) for the design plant."""
+def _resonance(plant) -> tuple[float, float] | None:
+    """``(omega_n [rad/s], zeta)`` of the design plant's least damped pole pair, None without
+    a complex pair: the one place the design finds the resonance."""
     poles = np.asarray(ct.poles(plant), dtype=complex)
-    pair = lightly_damped_pair(plant) if np.any(poles.imag > 0) else None
+    return lightly_damped_pair(plant) if np.any(poles.imag > 0) else None
+
+
+def _shaper(shaper: str, pair, sample_time: float) -> InputShaper | None:
+    """The input shaper for the design plant's pole pair ``pair`` (None: off)."""
     if shaper == "auto":
         shaper = "zvd" if pair is not None and pair[1] < _AUTO_SHAPER_DAMPING else "none"
     if shaper == "none":
-        return None, pair
+        return None
     if pair is None:
         raise ParameterError("shaper", shaper, "'none' for a plant without a complex pole "
                              "pair (nothing to shape for)")
-    return input_shaper(shaper, *pair, sample_time=sample_time), pair
+    return input_shaper(shaper, *pair, sample_time=sample_time)
 
 
 def _pi_model_at_rest(model: PrandtlIshlinskiiModel, u0: float) -> PrandtlIshlinskiiModel:
@@ -571,7 +363,7 @@ def _pi_model_at_rest(model: PrandtlIshlinskiiModel, u0: float) -> PrandtlIshlin
 
 
 def _design_with_pi_model(model, source, *, plant, plant_source, pi, settings, k0, z_pi, z_ff,
-                          shaper, stage, design_from, delay) -> TrackingDesign:
+                          shaper, pair, stage, design_from, delay) -> TrackingDesign:
     p = stage.params
     model = _pi_model_at_rest(model, p.voltage_min)
     ramp = np.linspace(p.voltage_min, p.voltage_max, 2001)
@@ -581,7 +373,7 @@ def _design_with_pi_model(model, source, *, plant, plant_source, pi, settings, k
     # can move sits at v -/+ r there): the range the inverse's target is held to, so that
     # the inverse's state stays the state of a voltage the amplifier can give
     out_range = (float(y[-1]), float(y[ramp.size - 1]))
-    shp, pair = _shaper(plant, shaper, p.sample_time)
+    shp = _shaper(shaper, pair, p.sample_time)
     return TrackingDesign(plant=plant, plant_source=plant_source or "user model", pi=pi,
                           settings=settings, zpetc_pi=z_pi, zpetc_ff=z_ff,
                           feedforward_gain=k0, hysteresis=None, hysteresis_source=source,
@@ -608,24 +400,6 @@ def _design_label(design_from: str, plant_given: bool, hysteresis_given: bool) -
         return design_from
     return (f"plant: {'user model' if plant_given else design_from}, "
             f"hysteresis: {'user model' if hysteresis_given else design_from}")
-
-
-def identified_hysteresis(stage: VirtualStage, *, seed: int = 0,
-                          cache: bool | str | Path | None = None,
-                          ) -> tuple[BoucWenParameters, str]:
-    """Bouc-Wen parameters identified on the stage itself, as a user would on hardware.
-
-    The triangle test of Fig. 3.10 (0-150 V, 2 cycles in 4 s) open loop on ``stage`` and
-    :func:`piezostage.identification.identify_bouc_wen` (GA seeded with ``seed``, Table 3.1's
-    structure): :func:`design_models` (cached on disk).
-
-    Returns
-    -------
-    (BoucWenParameters, str)
-        The operator's parameters and a description for ``hysteresis_source``.
-    """
-    m = design_models(stage, seed=seed, plant=False, cache=cache)
-    return m.hysteresis.hysteresis, m.hysteresis_source
 
 
 @dataclass(frozen=True)

@@ -335,6 +335,35 @@ def read_record(path: str | os.PathLike[str], *, columns: dict[str, str] | None 
     DataFileError
         Missing file or column, unequal lengths, NaN/inf, non-monotonic or non-uniform time.
     """
+    p, cols, meta = _read_columns(path, columns=columns, sample_time=sample_time,
+                                  lag_samples=lag_samples)
+    where = f"data file {str(p)!r}"
+    if "t" not in cols and sample_time is not None and "u" in cols:
+        cols["t"] = np.arange(np.asarray(cols["u"]).size) * float(sample_time)
+    for name in ("t", "u", "y"):
+        if name not in cols:
+            hint = " (or give the sample time)" if name == "t" else ""
+            raise DataFileError(f"{where}: no column {name!r}{hint}; "
+                                "a record needs t [s], u [V] and y [m] (r [m] optional)")
+    if lag_samples:
+        n = np.asarray(cols["u"]).size
+        if lag_samples >= n:
+            raise DataFileError(f"{where}: lag_samples = {lag_samples}; valid range is < {n}")
+        cols = {k: (np.asarray(v)[lag_samples:] if k == "y" else np.asarray(v)[: n - lag_samples])
+                for k, v in cols.items()}
+        meta["lag_samples"] = lag_samples
+    _check_columns({k: cols.get(k) for k in ("t", "u", "y", "r")}, where)
+    return Record(t=cols["t"], u=cols["u"], y=cols["y"], r=cols.get("r"), meta=meta)
+
+
+def _read_columns(path, *, columns: dict[str, str] | None = None,
+                  sample_time: float | None = None, lag_samples: int = 0,
+                  ) -> tuple[Path, dict[str, np.ndarray], dict]:
+    """Read the named columns of a data file (``.csv`` with a header, ``.mat``, or mapped).
+
+    The one reader behind :func:`read_record` and :func:`~piezostage.data.read_reference`,
+    before the record's own checks.
+    """
     p = Path(path)
     where = f"data file {str(p)!r}"
     if not p.is_file():
@@ -380,22 +409,7 @@ def read_record(path: str | os.PathLike[str], *, columns: dict[str, str] | None 
     else:
         raise DataFileError(f"{where}: suffix {p.suffix!r}; valid range is .csv, .mat, .dat "
                             "or .txt")
-    if "t" not in cols and sample_time is not None and "u" in cols:
-        cols["t"] = np.arange(np.asarray(cols["u"]).size) * float(sample_time)
-    for name in ("t", "u", "y"):
-        if name not in cols:
-            hint = " (or give the sample time)" if name == "t" else ""
-            raise DataFileError(f"{where}: no column {name!r}{hint}; "
-                                "a record needs t [s], u [V] and y [m] (r [m] optional)")
-    if lag_samples:
-        n = np.asarray(cols["u"]).size
-        if lag_samples >= n:
-            raise DataFileError(f"{where}: lag_samples = {lag_samples}; valid range is < {n}")
-        cols = {k: (np.asarray(v)[lag_samples:] if k == "y" else np.asarray(v)[: n - lag_samples])
-                for k, v in cols.items()}
-        meta["lag_samples"] = lag_samples
-    _check_columns({k: cols.get(k) for k in ("t", "u", "y", "r")}, where)
-    return Record(t=cols["t"], u=cols["u"], y=cols["y"], r=cols.get("r"), meta=meta)
+    return p, cols, meta
 
 
 def _read_mapped(p: Path, columns: dict[str, str], where: str, *, csv: bool
@@ -450,7 +464,7 @@ def _read_csv(p: Path) -> tuple[dict[str, np.ndarray], dict]:
     known = {"t", "u", "y", "r"}
     for h in header:
         if h not in known:
-            raise DataFileError(f"data file {str(p)!r}: unknown column {h!r}; "
+            raise DataFileError(f"data file {str(p)!r}: unknown column {h!r} in the header; "
                                 "valid columns are t, u, y, r")
     try:
         data = np.loadtxt(p, delimiter=",", skiprows=rows_start, comments="#", ndmin=2)

@@ -21,6 +21,7 @@ from ._model_file import (
     load_model,
     save_model,
 )
+from ._plant_model import PlantModel
 from ._prandtl_ishlinskii_id import PrandtlIshlinskiiIdentification, identify_prandtl_ishlinskii
 from ._tf_fit import (
     TransferFunctionFit,
@@ -39,6 +40,7 @@ __all__ = [
     "BoucWenModel",
     "FeedforwardComparison",
     "FrequencyResponse",
+    "PlantModel",
     "PrandtlIshlinskiiIdentification",
     "PrandtlIshlinskiiModel",
     "TransferFunctionFit",

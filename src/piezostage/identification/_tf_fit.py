@@ -106,6 +106,17 @@ class TransferFunctionFit:
     def den(self) -> np.ndarray:
         return np.asarray(self.model.den[0][0], dtype=float)
 
+    @property
+    def plant(self):
+        """The fitted model with its figures of merit as a
+        :class:`~piezostage.identification.PlantModel` (transfer function, fit, delay, phase
+        lag): what the control design takes."""
+        from ._plant_model import PlantModel
+
+        return PlantModel(tf=self.model, fit_percent=self.fit_percent,
+                          source=str(getattr(self.model, "source", "") or ""),
+                          delay=self.plant_delay, phase_lag=-self.phase_offset)
+
     def to_dict(self) -> dict:
         """JSON-ready summary (SI: rad/s, s, rad)."""
         return {

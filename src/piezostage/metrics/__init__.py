@@ -1,6 +1,7 @@
 """Figures of merit.
 
-VAF (thesis Eq. 3.4), RMS and maximum error, steady-state error, step response figures.
+VAF (thesis Eq. 3.4), RMS and maximum error, steady-state error, step response figures, and
+the figures of a tracking run (Tables 3.3, 3.4).
 """
 
 from ._metrics import (
@@ -11,5 +12,7 @@ from ._metrics import (
     step_info,
     vaf,
 )
+from ._tracking import TrackingMetrics, tracking_metrics
 
-__all__ = ["StepInfo", "max_abs_error", "rms_error", "steady_state_error", "step_info", "vaf"]
+__all__ = ["StepInfo", "TrackingMetrics", "max_abs_error", "rms_error", "steady_state_error",
+           "step_info", "tracking_metrics", "vaf"]

@@ -1,0 +1,92 @@
+"""Position references for closed-loop tracking.
+
+The thesis's (staircase of Fig. 3.21, 1 Hz sine of Fig. 3.29) and a user's ``t, r`` file, read
+by the same reader as the records (:func:`~piezostage.data.read_record`).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from .._errors import DataFileError
+from .._validate import check_choice, check_positive
+from ..signals import Signal, sine, staircase
+from ._records import _check_columns, _read_columns
+
+__all__ = ["REFERENCES", "read_reference", "thesis_reference"]
+
+#: the thesis's named references (:func:`thesis_reference`)
+REFERENCES = ("staircase", "sine")
+
+
+def thesis_reference(name: str, *, duration: float | None = None,
+                     sample_time: float = 1e-4) -> Signal:
+    """Give one of the thesis's tracking references, in m.
+
+    Parameters
+    ----------
+    name : {"staircase", "sine"}
+        ``"staircase"``: 0 to 120 um in 30 um steps and back, 1 s per level (Fig. 3.21; 9 s).
+        ``"sine"``: 1 Hz, 0 to 150 um (Fig. 3.29; default 5 s).
+    duration : float, optional
+        Length, s. For the staircase a duration other than 9 s scales the dwell.
+    sample_time : float
+        s.
+
+    Returns
+    -------
+    Signal
+        Values in m.
+    """
+    check_choice("reference", name, REFERENCES)
+    if name == "staircase":
+        dwell = 1.0 if duration is None else check_positive("duration", duration, unit="s") / 9.0
+        sig = staircase(amplitude=120e-6, offset=0.0, steps=4, dwell=dwell,
+                        sample_time=sample_time)
+    else:
+        sig = sine(frequency=1.0, amplitude=75e-6, offset=75e-6,
+                   duration=5.0 if duration is None else duration, sample_time=sample_time)
+    return Signal(sig.t, sig.values, sig.name, unit="m", info=sig.info)
+
+
+def read_reference(path: str | os.PathLike[str], *, sample_time: float = 1e-4) -> Signal:
+    """Read a reference ``r`` [m] from a file with columns ``t`` [s] and ``r`` [m].
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A CSV file with a ``t,r`` header (``#`` comments) or a piezostage record with an ``r``
+        column (.csv or .mat); read by the records' reader.
+    sample_time : float
+        The loop's sample time, s: the time column must be uniform at this step.
+
+    Returns
+    -------
+    Signal
+        Time from 0, values in m, named after the file.
+
+    Raises
+    ------
+    DataFileError
+        Missing file, no ``t`` or ``r`` column, NaN/inf, fewer than 2 samples, or a time step
+        other than ``sample_time``.
+    """
+    p, cols, _ = _read_columns(path)
+    where = f"reference file {str(p)!r}"
+    for name in ("t", "r"):
+        if name not in cols:
+            raise DataFileError(f"{where}: no column {name!r} in the header; valid range is "
+                                "'t,r' (s, m) or a record with an r column")
+    t = np.asarray(cols["t"], dtype=float)
+    r = np.ascontiguousarray(cols["r"], dtype=float)
+    if t.size < 2:
+        raise DataFileError(f"{where}: need >= 2 rows of t,r")
+    _check_columns({"t": t, "r": r}, where)
+    dt = np.diff(t)
+    if np.any(np.abs(dt - sample_time) > 1e-3 * sample_time):
+        i = int(np.argmax(np.abs(dt - sample_time)))
+        raise DataFileError(f"{where}: time step {dt[i]:.6g} s at sample {i + 1}; valid range "
+                            f"is the loop's sample time {sample_time:g} s throughout")
+    return Signal(t - t[0], r, p.stem, unit="m", info={"file": str(p)})

@@ -1,0 +1,156 @@
+"""Figures of a closed-loop tracking run (thesis Tables 3.3 and 3.4).
+
+VAF (Eq. 3.4), RMS, maximum and steady-state error, settling time, overshoot and ringing after
+the reference's jumps.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._metrics import max_abs_error, rms_error, steady_state_error, vaf
+
+__all__ = ["TrackingMetrics", "tracking_metrics"]
+
+# ringing is measured from this long after a jump (a ZVD shaper's span at 132 Hz is 7.6 ms)
+# until the next jump, at most _RINGING_WINDOW, in the band around the resonance
+_RINGING_DELAY = 0.010
+_RINGING_WINDOW = 0.2
+_RINGING_BAND = (0.7, 1.4)
+_SETTLING_BAND = 0.02  # fraction of the jump (or of the reference range for smooth references)
+_JUMP = 0.01  # a sample-to-sample change above this fraction of the range is a jump
+
+
+@dataclass(frozen=True)
+class TrackingMetrics:
+    """Figures of a tracking run (m and s; VAF in percent).
+
+    Attributes
+    ----------
+    vaf_percent : float
+        Eq. (3.4) with the reference as the "experimental" signal and the measured position as
+        the "model" (Tables 3.3 and 3.4).
+    rms_error, max_error : float
+        Of ``r - y_meas``, m.
+    steady_state_error : float
+        Mean absolute error over the last 20 % of every constant level (last 20 % of the record
+        for a reference that never holds), measured position, m.
+    settling_time : float
+        Largest time after a reference jump until the true position stays within 2 % of the
+        jump (until the next jump), over the jumps after which it settles; for a reference
+        without jumps, the time after which ``|r - y_true|`` stays within 2 % of the reference
+        range. NaN if it never settles.
+    overshoot_percent : float
+        Largest overshoot of the true position past a new level, percent of the jump (NaN
+        without jumps).
+    unsettled_steps : int
+        Jumps after which the position never settled (e.g. a level below what the stage
+        reaches on its falling branch at the lowest voltage).
+    ringing_percent : float
+        Oscillation while converging (thesis Fig. 3.27): the largest peak-to-peak of the true
+        position's component near the resonance (zero-phase band-pass, 0.7 to 1.4 times
+        ``resonance_frequency``) from 10 ms after a jump to the next jump (at most 0.2 s),
+        percent of the jump. NaN without jumps or without a resonance.
+    rms_error_true, max_error_true : float
+        Of ``r - y_true`` (what the sensor noise hides), m.
+    """
+
+    vaf_percent: float
+    rms_error: float
+    max_error: float
+    steady_state_error: float
+    settling_time: float
+    overshoot_percent: float
+    unsettled_steps: int
+    rms_error_true: float
+    max_error_true: float
+    ringing_percent: float = float("nan")
+
+    def as_dict(self) -> dict:
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+def _jumps(r: np.ndarray) -> np.ndarray:
+    span = float(r.max() - r.min())
+    if span == 0:
+        return np.array([], dtype=np.int64)
+    return np.flatnonzero(np.abs(np.diff(r)) > _JUMP * span) + 1
+
+
+def _ringing_percent(yt: np.ndarray, r: np.ndarray, jumps: np.ndarray, ts: float,
+                     frequency: float | None) -> float:
+    if frequency is None or jumps.size == 0:
+        return float("nan")
+    import scipy.signal
+
+    lo, hi = (c * frequency * 2.0 * ts for c in _RINGING_BAND)  # fractions of Nyquist
+    if hi >= 1.0:
+        return float("nan")
+    sos = scipy.signal.butter(2, [lo, hi], btype="bandpass", output="sos")
+    band = scipy.signal.sosfiltfilt(sos, yt)
+    d0 = round(_RINGING_DELAY / ts)
+    w = round(_RINGING_WINDOW / ts)
+    bounds = np.concatenate([jumps, [r.size]])
+    worst = 0.0
+    for a, b in itertools.pairwise(bounds):
+        seg = band[a + d0:min(b, a + w)]
+        if seg.size:
+            worst = max(worst, 100.0 * float(np.ptp(seg)) / abs(r[a] - r[a - 1]))
+    return worst
+
+
+def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
+                     y_true: np.ndarray, *, lead_steps: int = 0,
+                     resonance_frequency: float | None = None) -> TrackingMetrics:
+    """Score a run (see :class:`TrackingMetrics` for the definitions).
+
+    ``lead_steps``: samples before each jump that are left out of the previous level's
+    settling and overshoot, because a previewed (advanced) reference moves the stage there on
+    purpose (the input shaper's advance, :class:`InputShaper`). ``resonance_frequency`` (Hz):
+    the mode whose ringing is measured (``ringing_percent``; None: not measured).
+    """
+    t = np.asarray(t, dtype=float)
+    r = np.asarray(r, dtype=float)
+    ym = np.asarray(y_meas, dtype=float)
+    yt = np.asarray(y_true, dtype=float)
+    ts = float(t[1] - t[0])
+    jumps = _jumps(r)
+    unsettled = 0
+    if jumps.size:
+        bounds = np.concatenate([jumps, [r.size]])
+        settle = 0.0
+        overshoot = 0.0
+        for a, b_next in itertools.pairwise(bounds):
+            b = b_next - lead_steps if b_next < r.size else b_next
+            b = max(b, a + 1)
+            step = r[a] - r[a - 1]
+            band = _SETTLING_BAND * abs(step)
+            out = np.flatnonzero(np.abs(yt[a:b] - r[a:b]) > band)
+            if out.size and out[-1] == b - a - 1:
+                unsettled += 1
+            elif out.size:
+                settle = max(settle, (out[-1] + 1) * ts)
+            past = np.sign(step) * (yt[a:b] - r[a:b])
+            overshoot = max(overshoot, 100.0 * float(past.max()) / abs(step))
+        if unsettled == jumps.size:
+            settle = float("nan")
+    else:
+        band = _SETTLING_BAND * float(r.max() - r.min())
+        out = np.flatnonzero(np.abs(yt - r) > band)
+        if out.size == 0:
+            settle = 0.0
+        elif out[-1] == r.size - 1:
+            settle = float("nan")
+            unsettled = 1
+        else:
+            settle = float((out[-1] + 1) * ts)
+        overshoot = float("nan")
+    return TrackingMetrics(
+        vaf_percent=vaf(r, ym), rms_error=rms_error(r, ym), max_error=max_abs_error(r, ym),
+        steady_state_error=steady_state_error(r, ym), settling_time=settle,
+        overshoot_percent=overshoot, unsettled_steps=unsettled,
+        rms_error_true=rms_error(r, yt), max_error_true=max_abs_error(r, yt),
+        ringing_percent=_ringing_percent(yt, r, jumps, ts, resonance_frequency))
