@@ -19,6 +19,7 @@ import json
 import os
 import sys
 import tempfile
+import types
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,13 +41,16 @@ __all__ = [
     "STAGE_CONFIG_OPTION",
     "TABLE",
     "OutputKind",
+    "aliases_of",
     "api_flags",
     "check_outputs",
     "emit",
     "guard_outputs",
+    "hide_aliases",
     "jsonable",
     "output_option",
     "progress_bar",
+    "renamed",
     "seed_option",
     "steps",
     "to_json",
@@ -149,6 +153,73 @@ def api_flags(**names: str | tuple[str, float, str]) -> Iterator[None]:
             bounds = (lo * scale, hi * scale, lo_open, hi_open)
             valid = interval(*bounds, unit=unit)
         raise ParameterError(flag, value, valid, unit=unit, bounds=bounds) from None
+
+
+# ---------------------------------------------------------------------------------------------
+# renamed options (one naming scheme, docs/cli.md): the old name is a hidden alias
+
+# (new, old) pairs registered by renamed(); hide_aliases() hides each old name of an option that
+# also has the new one
+_RENAMED: set[tuple[str, str]] = set()
+
+
+def renamed(default: Any, new: str, *old: str, **kwargs: Any) -> Any:
+    """A typer option named ``new`` that still accepts the ``old`` names, hidden, for one release.
+
+    ``renamed(None, "--sample-time-s", "--ts", help="Sample time, s.")`` is
+    ``typer.Option(None, "--sample-time-s", "--ts", help=...)`` whose ``--ts`` parses exactly
+    as ``--sample-time-s`` but is shown nowhere: not in ``--help``, not in error messages.
+    Using an old name prints nothing extra (no deprecation line: scripts that parse stderr or
+    ``--json`` keep working unchanged). Every error message -- click's own and every
+    ParameterError raised through :func:`api_flags` -- names the option by its NEW name, also
+    when the user typed the alias. Other keywords go to ``typer.Option``.
+
+    The hiding is applied to the click command tree by :func:`hide_aliases` (``main`` does it).
+    """
+    if not new.startswith("--") or not old or any(not o.startswith("-") for o in old):
+        raise ValueError(f"renamed({new!r}, {old!r}): give the new long name, then the old names")
+    for o in old:
+        _RENAMED.add((new, o))
+    return typer.Option(default, new, *old, **kwargs)
+
+
+def aliases_of(param) -> list[str]:
+    """The hidden old names of a click parameter (``renamed``), in declaration order."""
+    opts = list(getattr(param, "opts", ()))
+    return [o for o in opts if any((n, o) in _RENAMED for n in opts if n != o)]
+
+
+def _help_record_without_aliases(param, ctx):
+    """``param.get_help_record`` with its hidden old names left out of the help line."""
+    hidden = param._piezostage_aliases
+    opts, secondary = param.opts, param.secondary_opts
+    param.opts = [o for o in opts if o not in hidden]
+    param.secondary_opts = [o for o in secondary if o not in hidden]
+    try:
+        return type(param).get_help_record(param, ctx)
+    finally:
+        param.opts, param.secondary_opts = opts, secondary
+
+
+def _error_hint_without_aliases(param, ctx=None) -> str:
+    """click's ``'--a' / '--b'`` hint in usage errors, without the hidden old names."""
+    return " / ".join(f"'{o}'" for o in param.opts if o not in param._piezostage_aliases)
+
+
+def hide_aliases(command) -> None:
+    """Hide the old names registered by :func:`renamed` in every option of the click tree
+    ``command`` (help lines and click's error hints; parsing is unchanged)."""
+    subs = getattr(command, "commands", None)
+    if subs is not None:
+        for sub in subs.values():
+            hide_aliases(sub)
+        return
+    for param in command.params:
+        hidden = aliases_of(param)
+        if hidden:
+            param._piezostage_aliases = tuple(hidden)
+            param.get_help_record = types.MethodType(_help_record_without_aliases, param)
+            param.get_error_hint = types.MethodType(_error_hint_without_aliases, param)
 
 
 def seed_option(default: int = 0):

@@ -14,7 +14,7 @@ import typer
 
 from .. import __version__
 from .._errors import PiezostageError
-from ._common import guard_outputs
+from ._common import guard_outputs, hide_aliases
 
 __all__ = ["app", "main"]
 
@@ -75,8 +75,10 @@ _register()
 @functools.cache
 def _command():
     """The click command tree, built once per process, every command guarded (output files
-    checked before it runs, written only if it succeeds: see ``_common.guard_outputs``)."""
+    checked before it runs, written only if it succeeds: see ``_common.guard_outputs``) and
+    the old names of renamed options hidden (``_common.renamed``)."""
     command = typer.main.get_command(app)
+    hide_aliases(command)
     guard_outputs(command)
     return command
 
