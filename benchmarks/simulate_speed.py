@@ -59,7 +59,7 @@ def _median(f, repeat: int) -> float:
 def _command(duration: float, out: Path) -> float:
     t0 = time.perf_counter()
     with contextlib.redirect_stdout(io.StringIO()):
-        rc = cli(["--quiet", "simulate", "chirp", "--duration", f"{duration:g}", "--out",
+        rc = cli(["--quiet", "simulate", "chirp", "--duration-s", f"{duration:g}", "--out",
                   str(out)])
     dt = time.perf_counter() - t0
     if rc != 0:

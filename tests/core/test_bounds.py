@@ -25,9 +25,9 @@ def test_check_samples_message_has_need_budget_and_limit(budget_100mb):
 
 
 @pytest.mark.parametrize(("args", "needle"), [
-    (["simulate", "chirp", "--duration", "1000"], "duration = 1000 s is invalid: valid range is "
+    (["simulate", "chirp", "--duration-s", "1000"], "--duration-s = 1000 s is invalid: valid range is "
      "at most 62.5 s"),
-    (["simulate", "staircase", "--dwell", "1000"], "dwell = 1000 s is invalid: valid range is "
+    (["simulate", "staircase", "--dwell-s", "1000"], "--dwell-s = 1000 s is invalid: valid range is "
      "at most 6.94 s"),
     (["track", "--duration", "1000"], "--duration = 1000 s is invalid: valid range is at most "
      "62.5 s"),
@@ -50,7 +50,7 @@ def test_too_large_refused_before_allocating(capsys, tmp_path, budget_100mb, arg
 
 def test_huge_duration_refused_on_any_machine(capsys, tmp_path):
     # 1e5 s = 1e9 samples = 160 GB: above half of any workstation's memory today
-    assert main(["simulate", "chirp", "--duration", "1e5", "--out", str(tmp_path / "x.csv")]) == 2
+    assert main(["simulate", "chirp", "--duration-s", "1e5", "--out", str(tmp_path / "x.csv")]) == 2
     assert "1e+09 samples need about 160 GB of memory" in capsys.readouterr().err
 
 

@@ -19,7 +19,7 @@ def run(capsys, *args):
 
 def test_simulate_step_json_settles_near_153_um(capsys, tmp_path):
     out_file = tmp_path / "s.csv"
-    rc, out, _ = run(capsys, "simulate", "step", "--amplitude", "150", "--duration", "1.2",
+    rc, out, _ = run(capsys, "simulate", "step", "--amplitude-v", "150", "--duration-s", "1.2",
                      "--out", str(out_file), "--json")
     assert rc == 0
     res = json.loads(out)
@@ -41,7 +41,7 @@ def test_same_seed_byte_identical_different_seed_differs(capsys, tmp_path, suffi
     files = []
     for name, seed in (("a", "4"), ("b", "4"), ("c", "5")):
         f = tmp_path / f"{name}{suffix}"
-        assert run(capsys, "simulate", "multisine", "--duration", "0.5", "--f0", "4", "--seed", seed,
+        assert run(capsys, "simulate", "multisine", "--duration-s", "0.5", "--f-min-hz", "4", "--seed", seed,
                    "--out", str(f))[0] == 0
         files.append(f)
     assert files[0].read_bytes() == files[1].read_bytes()
@@ -53,11 +53,11 @@ def test_same_seed_byte_identical_different_seed_differs(capsys, tmp_path, suffi
 @pytest.mark.parametrize(
     ("args", "needle"),
     [
-        (["simulate", "chirp", "--duration", "-1"], "duration = -1 s is invalid"),
+        (["simulate", "chirp", "--duration-s", "-1"], "--duration-s = -1 s is invalid"),
         (["simulate", "nonsense"], "No such command 'nonsense'"),
-        (["simulate", "chirp", "--f1", "6000"], "f1 = 6000 Hz is invalid: valid range is (0, 5000) Hz"),
-        (["simulate", "step", "--amplitude", "200"], "--offset + --amplitude = 200 V"),
-        (["simulate", "sine", "--offset", "-10"], "--offset - --amplitude = -85 V"),
+        (["simulate", "chirp", "--f-max-hz", "6000"], "--f-max-hz = 6000 Hz is invalid: valid range is (0, 5000) Hz"),
+        (["simulate", "step", "--amplitude-v", "200"], "--offset-v + --amplitude-v = 200 V"),
+        (["simulate", "sine", "--offset-v", "-10"], "--offset-v - --amplitude-v = -85 V"),
     ],
 )
 def test_bad_input_one_line_exit_2_no_file(capsys, tmp_path, args, needle):

@@ -51,3 +51,119 @@ def test_renamed_alias_parses_as_new_name_and_is_hidden():
     # a second pass changes nothing (main may build the tree once, tests again)
     hide_aliases(command)
     assert _run(command, ["--ts", "0.5"])[0] == "0.5 3\n"
+
+
+# ---------------------------------------------------------------------------------------------
+# the whole command tree (as main builds it)
+
+import re  # noqa: E402
+import typing  # noqa: E402
+
+import pytest  # noqa: E402
+
+from piezostage.cli._main import _command, main  # noqa: E402
+
+
+def _leaves(cmd, path=()):
+    subs = getattr(cmd, "commands", None)
+    if subs is None:
+        yield path, cmd
+        return
+    for name, sub in subs.items():
+        yield from _leaves(sub, (*path, name))
+
+
+_TREE = list(_leaves(_command()))
+_ALIASED = [(" ".join(path), cmd, p) for path, cmd in _TREE for p in cmd.params if aliases_of(p)]
+
+
+def _annotation(cmd, param):
+    ann = typing.get_type_hints(cmd.callback).get(param.name)
+    args = typing.get_args(ann)
+    if typing.get_origin(ann) is list:
+        return args[0]
+    return next((a for a in args if a is not type(None)), ann) if args else ann
+
+
+def _sample_value(cmd, param) -> str:
+    ann = _annotation(cmd, param)
+    return {float: "0.125", int: "3"}.get(ann, "x.csv")
+
+
+def test_some_options_are_renamed():
+    # the simulate/identify/fem renames of naming.md; a tree without any would make the tests
+    # below vacuous
+    names = {o for _, _, p in _ALIASED for o in aliases_of(p)}
+    assert {"--f0", "--f1", "--duration", "--amplitude", "--offset", "--rayleigh-a"} <= names
+
+
+@pytest.mark.parametrize(("where", "cmd", "param"), _ALIASED,
+                         ids=[f"{w} {p.opts[0]}" for w, _, p in _ALIASED])
+def test_alias_parses_as_new_name(where, cmd, param):
+    value = _sample_value(cmd, param)
+    new = param.opts[0]
+    parsed = {}
+    for flag in [new, *aliases_of(param)]:
+        ctx = cmd.make_context(where, [flag, value], resilient_parsing=True)
+        parsed[flag] = ctx.params[param.name]
+    assert parsed[new] is not None
+    assert all(v == parsed[new] for v in parsed.values()), parsed
+
+
+def test_no_alias_in_any_help(capsys):
+    checked = 0
+    for path, cmd in _TREE:
+        # an old name is hidden in the command that renamed it (another command may still
+        # have an option of that name of its own)
+        aliases = {o for p in cmd.params for o in aliases_of(p)}
+        assert main([*path, "--help"]) == 0
+        text = capsys.readouterr().out
+        shown = set(re.findall(r"(?<![\w-])--[a-z0-9][a-z0-9-]*", text))
+        assert not shown & aliases, (path, shown & aliases)
+        assert {p.opts[0] for p in cmd.params if aliases_of(p)} <= shown
+        checked += len(aliases)
+    assert checked
+
+
+# Options whose value has a unit end in it (naming.md rule 1). Float options that are really
+# dimensionless, each with why:
+DIMENSIONLESS = {
+    "--crossover": "GA crossover probability",
+    "--safety-factor": "ratio of stresses",
+    "--mesh-size-factor": "ratio of element size to the default",
+    "--damping-ratio": "modal damping ratio zeta",
+    "--ilc-gain": "learning gain",
+    "--ilc-stop-factor": "ratio of errors",
+    "--notch-damping": "notch damping ratio",
+    "--notch-depth": "notch depth, a gain ratio",
+    "--zero-radius": "radius in the z plane",
+    "--n": "Bouc-Wen exponent",
+    "--bound": "GA search box of alpha (dimensionless) and beta, gamma (1/V): no one unit",
+    "--amplifier-gain": "V/V",
+    "--minus-one-margin": "distance in the z plane",
+}
+# float options of the commands the r2c1 branch renames (control, track, compare, export,
+# rt): they drop out of this list as they are renamed
+PENDING_R2C1 = {"--duration", "--ts", "--kp", "--ki"}
+
+_UNIT = r"(s|ms|us|m|mm|um|nm|hz|khz|v|kv|kg|g|n|deg|rad|pa|kpa|mpa|gpa|percent|db|samples)"
+_SUFFIX = re.compile(rf"-{_UNIT}(-{_UNIT})*(-per-{_UNIT}(-{_UNIT})*)?$|-per-{_UNIT}$")
+
+
+def test_unit_bearing_options_end_in_their_unit():
+    bad = set()
+    for path, cmd in _TREE:
+        for p in cmd.params:
+            if _annotation(cmd, p) is not float:
+                continue
+            name = p.opts[0]
+            if name in DIMENSIONLESS or name in PENDING_R2C1 or _SUFFIX.search(name):
+                continue
+            bad.add((" ".join(path), name))
+    assert not bad, f"float options without a unit suffix (or add to DIMENSIONLESS): {sorted(bad)}"
+
+
+def test_suffix_rule_itself():
+    assert _SUFFIX.search("--stiffness-n-per-m") and _SUFFIX.search("--rayleigh-a-per-s")
+    assert _SUFFIX.search("--slew-v-per-s") and _SUFFIX.search("--f-min-hz")
+    assert not _SUFFIX.search("--amplitude") and not _SUFFIX.search("--duration")

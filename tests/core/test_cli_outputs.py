@@ -172,7 +172,7 @@ def test_output_equal_to_an_input_is_refused(capsys, tmp_path):
 
 def test_frf_onto_its_own_record_is_refused(capsys, tmp_path):
     rec = tmp_path / "c1.csv"
-    assert main(["simulate", "chirp", "--duration", "2", "--f0", "5", "--f1", "50",
+    assert main(["simulate", "chirp", "--duration-s", "2", "--f-min-hz", "5", "--f-max-hz", "50",
                  "--out", str(rec)]) == 0
     before = rec.read_bytes()
     capsys.readouterr()
@@ -230,7 +230,7 @@ def test_command_failing_after_its_first_write_replaces_nothing(capsys, tmp_path
     sys.stdout = Broken()
     try:
         with pytest.raises(OSError):
-            main(["simulate", "step", "--duration", "0.2", "--out", str(rec)])
+            main(["simulate", "step", "--duration-s", "0.2", "--out", str(rec)])
     finally:
         sys.stdout = old
     assert rec.read_text() == "precious\n"

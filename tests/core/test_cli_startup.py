@@ -51,7 +51,7 @@ def test_controller_help_lists_every_architecture(capsys):
 
 
 def test_quiet_is_a_root_option(capsys, tmp_path):
-    rc = main(["--quiet", "simulate", "step", "--duration", "0.2", "--out",
+    rc = main(["--quiet", "simulate", "step", "--duration-s", "0.2", "--out",
                str(tmp_path / "s.csv"), "--json"])
     assert rc == 0 and json.loads(capsys.readouterr().out)["samples"] == 2000
 
@@ -65,7 +65,7 @@ def test_progress_bar_on_a_terminal_only_without_json_or_quiet(monkeypatch, caps
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
     root = ["--quiet"] if flags == ["--quiet"] else []
     tail = ["--json"] if flags == ["--json"] else []
-    rc = main([*root, "simulate", "step", "--duration", "0.2", "--out", str(tmp_path / "s.csv"),
+    rc = main([*root, "simulate", "step", "--duration-s", "0.2", "--out", str(tmp_path / "s.csv"),
                *tail])
     assert rc == 0
     assert ("simulating step" in capsys.readouterr().err) == bar

@@ -52,7 +52,7 @@ def test_stage_sample_time_from_config_is_used_by_simulate(capsys, tmp_path):
     """The signal is made at the configured stage's sample time (no sample_time error)."""
     cfg = tmp_path / "ts.toml"
     cfg.write_text("[stage]\nsample_time = 2e-4\n")
-    assert main(["simulate", "step", "--duration", "0.2", "--config", str(cfg), "--out",
+    assert main(["simulate", "step", "--duration-s", "0.2", "--config", str(cfg), "--out",
                  str(tmp_path / "s.csv"), "--json"]) == 0
     import json
 

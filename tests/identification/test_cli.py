@@ -120,7 +120,7 @@ def test_hysteresis_from_linear_model(files, capsys):
                    str(d / "lin.json"), "--phase-offset", "--json"])
     res = _json(capsys, ["identify", "hysteresis", "--data", str(d / "tri.csv"), "--population",
                          "40", "--generations", "4", "--linear-model", str(d / "lin.json"),
-                         "--mass", "0.2", "--json"])
+                         "--mass-kg", "0.2", "--json"])
     assert res["mass"] == 0.2
     # the stage's low-frequency lag is ~2 ms: b/k from the fitted Eq. 3.1 shape within 10 %
     assert res["damping"] / res["stiffness"] == pytest.approx(2.0e-3, rel=0.1)
@@ -163,11 +163,11 @@ def test_initial_state_option(files, capsys):
 def test_tf_delay_auto_cli(files, capsys):
     d = files
     res = _json(capsys, ["identify", "tf", "--data", str(d / "chirp.csv"), "--orders", "3",
-                         "--delay", "auto", "--max-delay-s", "3e-4", "--phase-offset", "--out",
+                         "--delay-s", "auto", "--max-delay-s", "3e-4", "--phase-offset", "--out",
                          str(d / "tfd.json"), "--json"])
     m = res["models"][0]
     assert m["delay_estimated"] and 0 <= m["plant_delay"] <= 3e-4
     model = load_model(d / "tfd.json")
     assert model.delay == pytest.approx(m["plant_delay"]) and model.phase_lag == m["phase_lag"]
-    assert main(["identify", "tf", "--data", str(d / "chirp.csv"), "--delay", "soon"]) == 2
-    assert "--delay" in capsys.readouterr().err
+    assert main(["identify", "tf", "--data", str(d / "chirp.csv"), "--delay-s", "soon"]) == 2
+    assert "--delay-s" in capsys.readouterr().err

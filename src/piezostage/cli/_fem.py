@@ -18,6 +18,7 @@ from ._common import (
     emit,
     output_option,
     progress_bar,
+    renamed,
     seed_option,
     steps,
 )
@@ -261,10 +262,10 @@ def harmonic(
     damping_ratio: float = typer.Option(0.086, "--damping-ratio",
                                         help="Modal damping ratio of every mode, dimensionless "
                                         "(0.086: the resonant poles of Eq. 3.1)."),
-    rayleigh_a: float | None = typer.Option(None, "--rayleigh-a",
+    rayleigh_a: float | None = renamed(None, "--rayleigh-a-per-s", "--rayleigh-a",
                                             help="Rayleigh mass coefficient a, 1/s (with "
-                                            "--rayleigh-b replaces --damping-ratio)."),
-    rayleigh_b: float | None = typer.Option(None, "--rayleigh-b",
+                                            "--rayleigh-b-s replaces --damping-ratio)."),
+    rayleigh_b: float | None = renamed(None, "--rayleigh-b-s", "--rayleigh-b",
                                             help="Rayleigh stiffness coefficient b, s."),
     modes: int = typer.Option(12, "--modes", help="Modes in the superposition, 1 to 50."),
     payload_kg: float = typer.Option(0.0, "--payload-kg",
@@ -291,13 +292,13 @@ def harmonic(
     fmax = check_positive("--f-max-hz", f_max_hz, unit="Hz")
     m = check_positive("--payload-kg", payload_kg, unit="kg", allow_zero=True)
     if (rayleigh_a is None) != (rayleigh_b is None):
-        raise ParameterError("--rayleigh-a/--rayleigh-b", (rayleigh_a, rayleigh_b),
+        raise ParameterError("--rayleigh-a-per-s/--rayleigh-b-s", (rayleigh_a, rayleigh_b),
                              "both given or neither")
     rayleigh = None
     zeta = None
     if rayleigh_a is not None:
-        rayleigh = (check_positive("--rayleigh-a", rayleigh_a, unit="1/s", allow_zero=True),
-                    check_positive("--rayleigh-b", rayleigh_b, unit="s", allow_zero=True))
+        rayleigh = (check_positive("--rayleigh-a-per-s", rayleigh_a, unit="1/s", allow_zero=True),
+                    check_positive("--rayleigh-b-s", rayleigh_b, unit="s", allow_zero=True))
     else:
         zeta = check_positive("--damping-ratio", damping_ratio, allow_zero=True)
         if zeta >= 1.0:

@@ -19,6 +19,7 @@ from ._common import (
     emit,
     output_option,
     progress_bar,
+    renamed,
     seed_option,
 )
 from ._main import app
@@ -162,9 +163,9 @@ def _delay_option(text: str | None):
     try:
         v = float(text)
     except ValueError:
-        raise ParameterError("--delay", text, "a delay in s >= 0 or 'auto'") from None
+        raise ParameterError("--delay-s", text, "a delay in s >= 0 or 'auto'") from None
     if not (np.isfinite(v) and v >= 0):
-        raise ParameterError("--delay", text, "a delay in s >= 0 or 'auto'")
+        raise ParameterError("--delay-s", text, "a delay in s >= 0 or 'auto'")
     return v
 
 
@@ -200,16 +201,17 @@ def tf_command(
                                            "resonance weighting, Hz (default: the |G| peak)."),
     stable: bool = typer.Option(True, "--stable/--no-stable", help="Force poles into Re s < 0."),
     min_phase: bool = typer.Option(False, "--min-phase", help="Force zeros into Re s < 0."),
-    dc_gain: float | None = typer.Option(None, "--dc-gain", help="Fix the DC gain, m/V."),
+    dc_gain: float | None = renamed(None, "--dc-gain-m-per-v", "--dc-gain",
+                                         help="Fix the DC gain, m/V."),
     phase_offset: bool = typer.Option(False, "--phase-offset/--no-phase-offset", help="Also fit "
                                       "a constant phase lag (hysteresis) beside the model; "
                                       "reported and stored in the model file as phase_lag."),
-    delay: str | None = typer.Option(None, "--delay", help="Plant delay, s, or 'auto' to "
+    delay: str | None = renamed(None, "--delay-s", "--delay", help="Plant delay, s, or 'auto' to "
                                      "estimate it with the model (default: half a sample, the "
                                      "DAQ's ZOH; 0 for an FRF file without a sample time). The "
                                      "model file stores what exceeds the ZOH's half sample."),
     max_delay: float | None = typer.Option(None, "--max-delay-s", help="Largest delay "
-                                           "searched by --delay auto, s (default 10 samples)."),
+                                           "searched by --delay-s auto, s (default 10 samples)."),
     zoh: bool = typer.Option(True, "--zoh/--no-zoh", help="The input is a zero-order-hold "
                              "command (its half sample is then not part of the plant's delay); "
                              "--no-zoh for a measured input."),
@@ -252,8 +254,8 @@ def tf_command(
         where = f"--data {data}"
     fits = []
     with progress_bar("fitting", total=len(order_list)) as update, _flags(
-            weighting="--weighting", resonance="--resonance-hz", dc_gain="--dc-gain",
-            delay="--delay", max_delay="--max-delay-s", order="--orders", orders="--orders"):
+            weighting="--weighting", resonance="--resonance-hz", dc_gain="--dc-gain-m-per-v",
+            delay="--delay-s", max_delay="--max-delay-s", order="--orders", orders="--orders"):
         for i, n in enumerate(order_list):
             fits += fit_orders(frf, [n], n_zeros=n - relative_degree, weighting=weighting,
                                stable=stable, min_phase=min_phase, dc_gain=dc_gain,
@@ -330,18 +332,20 @@ def hysteresis_command(
                                     "(thesis: 0.8)."),
     bound: float = typer.Option(2.0, "--bound", help="Search alpha, beta [1/V], gamma [1/V] in "
                                 "[-bound, bound] (Eq. 3.6: 2)."),
-    mass: float | None = typer.Option(None, "--mass", help="Structure mass, kg (default Table "
-                                      "3.1: 0.1)."),
-    stiffness: float | None = typer.Option(None, "--stiffness", help="Structure stiffness, "
-                                           "N/m (default Table 3.1: 76.7e3)."),
-    damping: float | None = typer.Option(None, "--damping", help="Structure damping, N s/m "
-                                         "(default Table 3.1 read as 470 N s/m)."),
+    mass: float | None = renamed(None, "--mass-kg", "--mass", help="Structure mass, kg "
+                                 "(default Table 3.1: 0.1)."),
+    stiffness: float | None = renamed(None, "--stiffness-n-per-m", "--stiffness",
+                                      help="Structure stiffness, N/m (default Table 3.1: "
+                                      "76.7e3)."),
+    damping: float | None = renamed(None, "--damping-n-s-per-m", "--damping",
+                                    help="Structure damping, N s/m (default Table 3.1 read as "
+                                    "470 N s/m)."),
     linear_model: Path | None = typer.Option(None, "--linear-model", help="Transfer-function "
                                              "model file: take stiffness and damping from it "
-                                             "(moment match, with --mass)."),
-    d: float | None = typer.Option(None, "--d", help="Fix the voltage-to-displacement "
+                                             "(moment match, with --mass-kg)."),
+    d: float | None = renamed(None, "--d-m-per-v", "--d", help="Fix the voltage-to-displacement "
                                    "coefficient, m/V (default: fitted)."),
-    offset: float | None = typer.Option(None, "--offset", help="Fix the output offset, m "
+    offset: float | None = renamed(None, "--offset-m", "--offset", help="Fix the output offset, m "
                                         "(default: fitted)."),
     n: float = typer.Option(1.0, "--n", help="Bouc-Wen exponent n (thesis: 1)."),
     refine: bool = typer.Option(True, "--refine/--no-refine", help="Polish the GA's best with "
@@ -388,17 +392,19 @@ def hysteresis_command(
     for key, val in (("mass", mass), ("stiffness", stiffness), ("damping", damping)):
         if val is not None:
             structure[key] = val
-    for key, unit in (("mass", "kg"), ("stiffness", "N/m"), ("damping", "N s/m")):
+    for key, unit, flag in (("mass", "kg", "--mass-kg"), ("stiffness", "N/m", "--stiffness-n-per-m"),
+                            ("damping", "N s/m", "--damping-n-s-per-m")):
         v = structure[key]
         ok = np.isfinite(v) and (v >= 0 if key == "damping" else v > 0)
         if not ok:
-            raise ParameterError(f"--{key}", v, ">= 0" if key == "damping" else "> 0", unit=unit)
+            raise ParameterError(flag, v, ">= 0" if key == "damping" else "> 0", unit=unit)
     if not (np.isfinite(bound) and bound > 0):
         raise ParameterError("--bound", bound, "> 0")
     with progress_bar("GA", total=generations) as update, _flags(
             population="--population", generations="--generations", crossover="--crossover",
-            n="--n", d="--d", offset="--offset", mass="--mass", stiffness="--stiffness",
-            damping="--damping", seed="--seed", initial_state="--initial-state"):
+            n="--n", d="--d-m-per-v", offset="--offset-m", mass="--mass-kg",
+            stiffness="--stiffness-n-per-m", damping="--damping-n-s-per-m", seed="--seed",
+            initial_state="--initial-state"):
         res = identify_bouc_wen(rec, **structure, n=n, d=d, offset=offset,
                                 bounds=(-bound, bound), population=population,
                                 generations=generations, crossover=crossover, seed=seed,

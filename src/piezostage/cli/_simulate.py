@@ -11,9 +11,11 @@ from ._common import (
     JSON_OPTION,
     RECORD,
     STAGE_CONFIG_OPTION,
+    api_flags,
     emit,
     output_option,
     progress_bar,
+    renamed,
     seed_option,
 )
 from ._main import app
@@ -30,18 +32,23 @@ app.add_typer(simulate_app, name="simulate")
 _OUT = output_option(RECORD, ..., "--out", help="Output file, .csv or .mat (written atomically).")
 _CONFIG = STAGE_CONFIG_OPTION
 _JSON = JSON_OPTION
+# the signal generators' parameters as the user wrote them
+_SIGNAL_FLAGS = dict(f0="--f-min-hz", f1="--f-max-hz", duration="--duration-s",
+                     amplitude="--amplitude-v", offset="--offset-v", dwell="--dwell-s",
+                     frequency="--frequency-hz", step_time="--step-time-s", cycles="--cycles",
+                     steps="--steps", periods="--periods")
 
 
 def _duration(default: float):
-    return typer.Option(default, "--duration", help="Signal length, s.")
+    return renamed(default, "--duration-s", "--duration", help="Signal length, s.")
 
 
 def _amplitude(default: float, what: str):
-    return typer.Option(default, "--amplitude", help=f"{what}, V at the stack.")
+    return renamed(default, "--amplitude-v", "--amplitude", help=f"{what}, V at the stack.")
 
 
 def _offset(default: float, what: str = "Mean voltage"):
-    return typer.Option(default, "--offset", help=f"{what}, V at the stack.")
+    return renamed(default, "--offset-v", "--offset", help=f"{what}, V at the stack.")
 
 
 def _run(sig, *, seed: int, config: Path | None, out: Path, as_json: bool, extra) -> None:
@@ -52,9 +59,10 @@ def _run(sig, *, seed: int, config: Path | None, out: Path, as_json: bool, extra
     p = stage.params
     lo, hi = float(sig.values.min()), float(sig.values.max())
     if lo < p.voltage_min or hi > p.voltage_max:
-        bad, which = (lo, "--offset - --amplitude") if lo < p.voltage_min else (hi, "--offset + --amplitude")
+        bad, which = ((lo, "--offset-v - --amplitude-v") if lo < p.voltage_min
+                      else (hi, "--offset-v + --amplitude-v"))
         if sig.name == "step":
-            which = "--offset" if lo < p.voltage_min else "--offset + --amplitude"
+            which = "--offset-v" if lo < p.voltage_min else "--offset-v + --amplitude-v"
         raise ParameterError(which, bad, f"[{p.voltage_min:g}, {p.voltage_max:g}] V "
                              "(the stack's voltage range)", unit="V")
     with progress_bar(f"simulating {sig.name}", total=len(sig)) as update:
@@ -109,18 +117,19 @@ def _no_extra(resp) -> dict:
 def chirp(
     out: Path = _OUT,
     duration: float = _duration(300.0),
-    f0: float = typer.Option(1.0, "--f0", help="Start frequency, Hz."),
-    f1: float = typer.Option(150.0, "--f1", help="End frequency, Hz (below Nyquist, 5 kHz)."),
+    f0: float = renamed(1.0, "--f-min-hz", "--f0", help="Start frequency, Hz."),
+    f1: float = renamed(150.0, "--f-max-hz", "--f1", help="End frequency, Hz (below Nyquist, 5 kHz)."),
     amplitude: float = _amplitude(50.0, "Half peak-to-peak"),
     offset: float = _offset(75.0),
     seed: int = seed_option(),
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
 ) -> None:
-    """Logarithmic chirp f0 -> f1 (thesis 3.2: 1 to 150 Hz in 300 s)."""
+    """Logarithmic chirp --f-min-hz -> --f-max-hz (thesis 3.2: 1 to 150 Hz in 300 s)."""
     from .. import signals
 
-    sig = signals.log_chirp(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset,
+    with api_flags(**_SIGNAL_FLAGS):
+        sig = signals.log_chirp(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset,
                             sample_time=_sample_time(config))
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)
 
@@ -140,7 +149,8 @@ def triangle(
     from .. import signals
     from ..hysteresis import loop_width
 
-    sig = signals.triangle(amplitude=amplitude, offset=offset, duration=duration, cycles=cycles,
+    with api_flags(**_SIGNAL_FLAGS):
+        sig = signals.triangle(amplitude=amplitude, offset=offset, duration=duration, cycles=cycles,
                            sample_time=_sample_time(config))
 
     def extra(resp) -> dict:
@@ -154,10 +164,10 @@ def triangle(
 @simulate_app.command("staircase")
 def staircase(
     out: Path = _OUT,
-    amplitude: float = _amplitude(120.0, "Height of the top level above --offset"),
+    amplitude: float = _amplitude(120.0, "Height of the top level above --offset-v"),
     offset: float = _offset(0.0, "Lowest level"),
     steps: int = typer.Option(4, "--steps", help="Number of equal steps up (then as many down)."),
-    dwell: float = typer.Option(1.0, "--dwell", help="Time on each level, s."),
+    dwell: float = renamed(1.0, "--dwell-s", "--dwell", help="Time on each level, s."),
     seed: int = seed_option(),
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
@@ -165,7 +175,8 @@ def staircase(
     """Staircase with sharp corners (Fig. 3.21), duration (2 steps + 1) x dwell."""
     from .. import signals
 
-    sig = signals.staircase(amplitude=amplitude, offset=offset, steps=steps, dwell=dwell,
+    with api_flags(**_SIGNAL_FLAGS):
+        sig = signals.staircase(amplitude=amplitude, offset=offset, steps=steps, dwell=dwell,
                             sample_time=_sample_time(config))
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)
 
@@ -174,7 +185,7 @@ def staircase(
 def sine(
     out: Path = _OUT,
     duration: float = _duration(5.0),
-    frequency: float = typer.Option(1.0, "--frequency", help="Frequency, Hz."),
+    frequency: float = renamed(1.0, "--frequency-hz", "--frequency", help="Frequency, Hz."),
     amplitude: float = _amplitude(75.0, "Half peak-to-peak"),
     offset: float = _offset(75.0),
     seed: int = seed_option(),
@@ -184,7 +195,8 @@ def sine(
     """Sine starting at its minimum (thesis 3.7 uses 1 Hz, 0 to 150 um)."""
     from .. import signals
 
-    sig = signals.sine(frequency=frequency, amplitude=amplitude, offset=offset, duration=duration,
+    with api_flags(**_SIGNAL_FLAGS):
+        sig = signals.sine(frequency=frequency, amplitude=amplitude, offset=offset, duration=duration,
                        sample_time=_sample_time(config))
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)
 
@@ -195,7 +207,7 @@ def step(
     duration: float = _duration(2.0),
     amplitude: float = _amplitude(120.0, "Step height (thesis 3.2: 120 V)"),
     offset: float = _offset(0.0, "Voltage before the step"),
-    step_time: float = typer.Option(0.1, "--step-time", help="When the step is applied, s."),
+    step_time: float = renamed(0.1, "--step-time-s", "--step-time", help="When the step is applied, s."),
     seed: int = seed_option(),
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
@@ -205,7 +217,8 @@ def step(
 
     from .. import signals
 
-    sig = signals.step(amplitude=amplitude, offset=offset, step_time=step_time, duration=duration,
+    with api_flags(**_SIGNAL_FLAGS):
+        sig = signals.step(amplitude=amplitude, offset=offset, step_time=step_time, duration=duration,
                        sample_time=_sample_time(config))
 
     def extra(resp) -> dict:
@@ -219,9 +232,9 @@ def step(
 def multisine(
     out: Path = _OUT,
     duration: float = _duration(10.0),
-    f0: float = typer.Option(1.0, "--f0", help="Lowest excited frequency, Hz."),
-    f1: float = typer.Option(150.0, "--f1", help="Highest excited frequency, Hz."),
-    amplitude: float = _amplitude(50.0, "Peak deviation from --offset"),
+    f0: float = renamed(1.0, "--f-min-hz", "--f0", help="Lowest excited frequency, Hz."),
+    f1: float = renamed(150.0, "--f-max-hz", "--f1", help="Highest excited frequency, Hz."),
+    amplitude: float = _amplitude(50.0, "Peak deviation from --offset-v"),
     offset: float = _offset(75.0),
     periods: int = typer.Option(1, "--periods", help="Identical periods in the record."),
     seed: int = seed_option(),
@@ -231,7 +244,8 @@ def multisine(
     """Random-phase multisine (phases and noise from --seed)."""
     from .. import signals
 
-    sig = signals.multisine(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset,
+    with api_flags(**_SIGNAL_FLAGS):
+        sig = signals.multisine(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset,
                             periods=periods, seed=seed,
                             sample_time=_sample_time(config))
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)
