@@ -142,9 +142,6 @@ DIMENSIONLESS = {
     "--amplifier-gain": "V/V",
     "--minus-one-margin": "distance in the z plane",
 }
-# float options of the commands the r2c1 branch renames (control, track, compare, export,
-# rt): they drop out of this list as they are renamed
-PENDING_R2C1 = {"--duration", "--ts", "--kp", "--ki"}
 
 _UNIT = r"(s|ms|us|m|mm|um|nm|hz|khz|v|kv|kg|g|n|deg|rad|pa|kpa|mpa|gpa|percent|db|samples)"
 _SUFFIX = re.compile(rf"-{_UNIT}(-{_UNIT})*(-per-{_UNIT}(-{_UNIT})*)?$|-per-{_UNIT}$")
@@ -157,7 +154,7 @@ def test_unit_bearing_options_end_in_their_unit():
             if _annotation(cmd, p) is not float:
                 continue
             name = p.opts[0]
-            if name in DIMENSIONLESS or name in PENDING_R2C1 or _SUFFIX.search(name):
+            if name in DIMENSIONLESS or _SUFFIX.search(name):
                 continue
             bad.add((" ".join(path), name))
     assert not bad, f"float options without a unit suffix (or add to DIMENSIONLESS): {sorted(bad)}"

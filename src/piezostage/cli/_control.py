@@ -24,6 +24,7 @@ from ._common import (
     emit,
     output_option,
     progress_bar,
+    renamed,
     seed_option,
 )
 from ._main import app
@@ -157,7 +158,7 @@ def pi_command(
                                         "time, s (spec; thesis 0.08 s)."),
     overshoot: float = typer.Option(20.0, "--overshoot-percent", help="Target overshoot, percent "
                                     "(spec; thesis 20 %)."),
-    sample_time: float = typer.Option(1e-4, "--ts", help="Sample time of the discrete loop whose "
+    sample_time: float = renamed(1e-4, "--sample-time-s", "--ts", help="Sample time of the discrete loop whose "
                                       "step figures are reported, s."),
     discretisation: str = _DISC,
     design_from: str = _DESIGN_FROM,
@@ -177,9 +178,10 @@ def pi_command(
         raise ParameterError("--method", method, "one of: ziegler-nichols, spec")
     if discretisation not in ("tustin", "zoh"):
         raise ParameterError("--discretisation", discretisation, "one of: tustin, zoh")
-    check_positive("--ts", sample_time, unit="s")
+    check_positive("--sample-time-s", sample_time, unit="s")
     if method == "spec" and not sample_time < rise_time:
-        raise ParameterError("--ts", sample_time, f"(0, {rise_time:g}) s (below --rise-time-s)",
+        raise ParameterError("--sample-time-s", sample_time,
+                             f"(0, {rise_time:g}) s (below --rise-time-s)",
                              unit="s")
     stage = VirtualStage(load_stage_parameters(config))
     plant, source = _plant(model, num, den, stage, design_from=design_from,
@@ -234,7 +236,7 @@ def zpetc_command(
                                    "the stage's PI loop."),
     den: str | None = typer.Option(None, "--den", help="Closed-loop denominator 1,a1,... in "
                                    "ascending powers of z^-1."),
-    ts: float = typer.Option(1e-4, "--ts", help="Sample time, s."),
+    ts: float = renamed(1e-4, "--sample-time-s", "--ts", help="Sample time, s."),
     zero_radius: float = typer.Option(1.0, "--zero-radius", help="Zeros with |z| >= R are "
                                       "unacceptable (not cancelled); 1 = Tomizuka's rule."),
     minus_one_margin: float = typer.Option(0.0, "--minus-one-margin", help="Zeros closer than "
@@ -242,10 +244,13 @@ def zpetc_command(
     model: Path | None = typer.Option(None, "--model", help="Plant model file (JSON, kind "
                                       "transfer_function, with its delay) whose PI loop the "
                                       "ZPETC inverts; default identified on the virtual stage."),
-    kp: float | None = typer.Option(None, "--kp", help="PI proportional gain of the loop, V/m "
-                                    "(with --ki; default the spec PI of the plant)."),
-    ki: float | None = typer.Option(None, "--ki", help="PI integral gain of the loop, V/(m s)."),
-    pi_file: Path | None = typer.Option(None, "--pi", help="PI gains of the loop from this file "
+    kp: float | None = renamed(None, "--kp-v-per-m", "--kp", help="PI proportional gain of "
+                                    "the loop, V/m (with --ki-v-per-m-s; default the spec PI "
+                                    "of the plant)."),
+    ki: float | None = renamed(None, "--ki-v-per-m-s", "--ki", help="PI integral gain of the "
+                                "loop, V/(m s)."),
+    pi_file: Path | None = renamed(None, "--pi-file", "--pi", help="PI gains of the loop from "
+                                   "this file "
                                         "(`piezostage control pi --out`)."),
     discretisation: str = _DISC,
     plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the Bode plots of ZPETC, closed "
@@ -265,16 +270,18 @@ def zpetc_command(
     if num is not None and (model is not None or kp is not None or ki is not None
                             or pi_file is not None):
         raise ParameterError("--num", num, "either --num/--den (a closed loop) or --model and "
-                             "the PI (--kp/--ki, --pi), not both")
+                             "the PI (--kp-v-per-m/--ki-v-per-m-s, --pi-file), not both")
     if discretisation not in ("tustin", "zoh"):
         raise ParameterError("--discretisation", discretisation, "one of: tustin, zoh")
     if num is None:
-        check_positive("--ts", ts, unit="s")
-        with api_flags(kp="--kp", ki="--ki", **{"kp, ki": "--kp/--ki"}):
+        check_positive("--sample-time-s", ts, unit="s")
+        with api_flags(kp="--kp-v-per-m", ki="--ki-v-per-m-s",
+                       **{"kp, ki": "--kp-v-per-m/--ki-v-per-m-s"}):
             given = _given_pi(kp, ki, None)
         if pi_file is not None:
             if given is not None:
-                raise ParameterError("--pi", str(pi_file), "either --pi or --kp/--ki")
+                raise ParameterError("--pi-file", str(pi_file),
+                                     "either --pi-file or --kp-v-per-m/--ki-v-per-m-s")
             given = read_pi_file(pi_file)
         stage = VirtualStage(load_stage_parameters(config))
         plant, psource = _plant(model, None, None, stage, design_from=design_from,
@@ -296,7 +303,7 @@ def zpetc_command(
         f = zpetc(b, a, sample_time=ts, zero_radius=zero_radius, minus_one_margin=minus_one_margin)
     except ParameterError as exc:
         flag = {"num": "--num", "den": "--den", "zero_radius": "--zero-radius",
-                "sample_time": "--ts", "minus_one_margin": "--minus-one-margin"}.get(exc.name,
+                "sample_time": "--sample-time-s", "minus_one_margin": "--minus-one-margin"}.get(exc.name,
                                                                                      exc.name)
         raise ParameterError(flag, exc.value, exc.valid) from None
     freq = np.logspace(-2, np.log10(0.5 / ts), 400)[:-1]
@@ -341,8 +348,8 @@ _OPTION_FLAGS = {
     "notch frequency": "--notch-hz", "notch damping": "--notch-damping",
     "notch depth": "--notch-depth", "zero_radius": "--zero-radius",
     "feedforward_structure": "--ff-structure", "shaper": "--shaper",
-    "design_from": "--design-from", "design_seed": "--design-seed", "kp, ki": "--kp/--ki",
-    "kp": "--kp", "ki": "--ki",
+    "design_from": "--design-from", "design_seed": "--design-seed", "kp, ki": "--kp-v-per-m/--ki-v-per-m-s",
+    "kp": "--kp-v-per-m", "ki": "--ki-v-per-m-s",
 }
 
 
@@ -373,13 +380,15 @@ def read_pi_file(path):
 
 
 def _given_pi(kp, ki, pi_file):
-    """The PIDesign of --kp/--ki or --pi-file (None: designed by --pi)."""
+    """The PIDesign of --kp-v-per-m/--ki-v-per-m-s or --pi-file (None: designed by --pi)."""
     from ..control import PIDesign
 
     if (kp is None) != (ki is None):
-        raise ParameterError("--kp" if kp is None else "--ki", None, "both --kp and --ki")
+        raise ParameterError("--kp-v-per-m" if kp is None else "--ki-v-per-m-s", None,
+                             "both --kp-v-per-m and --ki-v-per-m-s")
     if pi_file is not None and kp is not None:
-        raise ParameterError("--pi-file", str(pi_file), "either --pi-file or --kp/--ki")
+        raise ParameterError("--pi-file", str(pi_file),
+                             "either --pi-file or --kp-v-per-m/--ki-v-per-m-s")
     if pi_file is not None:
         return read_pi_file(pi_file)
     return None if kp is None else PIDesign(kp=kp, ki=ki, method="manual")
@@ -424,7 +433,8 @@ def _reference(reference: str, duration: float | None, stage):
 
     ts = stage.params.sample_time
     if duration is not None:
-        check_samples("--duration", check_positive("--duration", duration, unit="s"), duration / ts)
+        check_samples("--duration-s", check_positive("--duration-s", duration, unit="s"),
+                      duration / ts)
     if reference in ("staircase", "sine"):
         sig = thesis_reference(reference, duration=duration, sample_time=ts)
     else:
@@ -435,7 +445,7 @@ def _reference(reference: str, duration: float | None, stage):
         if duration is not None:
             n = int(round(duration / ts))
             if not 2 <= n <= sig.values.size:
-                raise ParameterError("--duration", duration,
+                raise ParameterError("--duration-s", duration,
                                      f"2 samples to the file's {sig.values.size * ts:g} s",
                                      unit="s")
             sig = type(sig)(sig.t[:n], sig.values[:n], sig.name, sig.unit, sig.info)
@@ -479,7 +489,7 @@ def _divergence_warning(res) -> str | None:
     if m.vaf_percent < 90.0 or m.max_error_true > span:
         msg = (f"warning: {res.controller} did not track (VAF {m.vaf_percent:.1f} %, max error "
                f"{m.max_error_true * 1e6:.1f} um): the gains are too high for the amplifier's "
-               "range and slew rate (a limit cycle); lower --kp/--ki or use --pi spec")
+               "range and slew rate (a limit cycle); lower --kp-v-per-m/--ki-v-per-m-s or use --pi spec")
         typer.echo(msg, err=True)
         return msg
     return None
@@ -508,10 +518,11 @@ def design_options():
                                       "--design-from)."),
         pi_method=typer.Option("spec", "--pi", help="PI tuning: spec (0.04 s / 0.08 s / 20 %), "
                                "ziegler-nichols, or thesis (Eq. 3.7 in SI)."),
-        kp=typer.Option(None, "--kp", help="Proportional gain, V/m (with --ki, overrides --pi)."),
-        ki=typer.Option(None, "--ki", help="Integral gain, V/(m s)."),
+        kp=renamed(None, "--kp-v-per-m", "--kp", help="Proportional gain, V/m (with "
+                    "--ki-v-per-m-s, overrides --pi)."),
+        ki=renamed(None, "--ki-v-per-m-s", "--ki", help="Integral gain, V/(m s)."),
         pi_file=typer.Option(None, "--pi-file", help="PI gains from this file (`piezostage "
-                             "control pi --out`), instead of --pi or --kp/--ki."),
+                             "control pi --out`), instead of --pi or --kp-v-per-m/--ki-v-per-m-s."),
         discretisation=typer.Option("tustin", "--discretisation", help="PI discretisation: "
                                     "tustin or zoh."),
         anti_windup=typer.Option("back-calculation", "--anti-windup", help="back-calculation, "
@@ -659,8 +670,8 @@ def track_command(
     reference: str = typer.Option("staircase", "--reference", help="staircase (0-120 um, 30 um "
                                   "steps, 1 s each), sine (1 Hz, 0-150 um), or a file with "
                                   "columns t [s], r [m] (.csv) or a record with r."),
-    duration: float | None = typer.Option(None, "--duration", help="Length, s (staircase: 9 s, "
-                                          "scales the dwell; sine: 5 s)."),
+    duration: float | None = renamed(None, "--duration-s", "--duration", help="Length, s "
+                                     "(staircase: 9 s, scales the dwell; sine: 5 s)."),
     seed: int = seed_option(),
     out: Path | None = output_option(RECORD, None, "--out", help="Write t [s], u [V], y [m, measured], "
                                     "r [m] to this .csv/.mat (atomically)."),
@@ -786,7 +797,7 @@ def track_command(
 def compare_command(
     reference: str = typer.Option("staircase", "--reference", help="staircase, sine, or a "
                                   "t,r file (m)."),
-    duration: float | None = typer.Option(None, "--duration", help="Length, s."),
+    duration: float | None = renamed(None, "--duration-s", "--duration", help="Length, s."),
     seed: int = seed_option(),
     plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the tracking and error figure "
                                      "of the four runs to this .png/.svg/.pdf."),

@@ -9,7 +9,15 @@ from pathlib import Path
 import typer
 
 from .._errors import ParameterError
-from ._common import JSON_OPTION, STAGE_CONFIG_OPTION, TABLE, emit, output_option, seed_option
+from ._common import (
+    JSON_OPTION,
+    STAGE_CONFIG_OPTION,
+    TABLE,
+    emit,
+    output_option,
+    renamed,
+    seed_option,
+)
 from ._control import _reference
 from ._main import app
 
@@ -51,8 +59,9 @@ def run_command(
     reference: str = typer.Option("staircase", "--reference", help="staircase (0-120 um, 30 um "
                                   "steps), sine (1 Hz, 0-150 um), or a file with columns t [s], "
                                   "r [m] (.csv) or a record with r, sampled at the design's sample time."),
-    duration: float | None = typer.Option(None, "--duration", help="Length, s (staircase: 9 s, "
-                                          "scales the dwell; sine: 5 s; a file: its first S s)."),
+    duration: float | None = renamed(None, "--duration-s", "--duration", help="Length, s "
+                                     "(staircase: 9 s, scales the dwell; sine: 5 s; a file: "
+                                     "its first S s)."),
     log: Path = output_option(TABLE, ..., "--log", help="Write the log t [s], r [m], y [m], u [V], "
                              "latency_us, compute_us to this .csv (atomically), with the stop "
                              "reason."),
