@@ -6,7 +6,7 @@ session (the identification and the PI search take seconds)."""
 
 import pytest
 
-from piezostage.control import design_tracking
+from piezostage.control import TrackingOptions, design_tracking
 
 
 @pytest.fixture(scope="session")
@@ -18,7 +18,7 @@ def design(stage):
 
 @pytest.fixture(scope="session")
 def literal_design(stage):
-    return design_tracking(stage, shaper="none", feedforward_structure="parallel")
+    return design_tracking(stage, TrackingOptions(shaper="none", feedforward_structure="parallel"))
 
 
 @pytest.fixture(scope="session")

@@ -428,6 +428,51 @@ def tracking_design(stage, *, model=None, hysteresis_model=None, **options):
     return dataclasses.replace(design, design_from=kind)
 
 
+def plant_options():
+    """The options that replace the twin by the user's models as the closed loop's plant."""
+    return dict(
+        plant=typer.Option(None, "--plant", help="Run the closed loop on this identified "
+                           "linear model (JSON, kind transfer_function, with its delay) "
+                           "instead of the twin, on the twin's kernel (DAQ, amplifier, sensor "
+                           "noise of --config; no creep)."),
+        plant_hysteresis=typer.Option(None, "--plant-hysteresis", help="With --plant: the "
+                                      "actuator's Bouc-Wen model (JSON, kind bouc_wen) ahead of "
+                                      "the linear model (default: linear)."),
+    )
+
+
+_P = plant_options()
+
+
+def loop_stage(config, plant=None, plant_hysteresis=None):
+    """The stage the closed loop runs on: the twin of --config, or (--plant) the user's models
+    on the twin's kernel."""
+    from ..stage import VirtualStage, load_stage_parameters
+
+    params = load_stage_parameters(config)
+    if plant is None:
+        if plant_hysteresis is not None:
+            raise ParameterError("--plant-hysteresis", str(plant_hysteresis), "only with --plant")
+        return VirtualStage(params)
+    import control as ct
+
+    from ..identification import BoucWenModel, PlantModel, load_model
+
+    m = load_model(plant)
+    if not isinstance(m, ct.TransferFunction):
+        raise ParameterError("--plant", str(plant), "a model file of kind transfer_function")
+    hyst = None
+    if plant_hysteresis is not None:
+        hyst = load_model(plant_hysteresis)
+        if not isinstance(hyst, BoucWenModel):
+            raise ParameterError("--plant-hysteresis", str(plant_hysteresis),
+                                 "a model file of kind bouc_wen")
+    with api_flags(**{"plant": "--plant", "plant DC gain": "--plant", "plant delay": "--plant",
+                      "hysteresis": "--plant-hysteresis"}):
+        return VirtualStage.from_model(PlantModel.of(m, tf=_checked(m, "--plant")),
+                                       hysteresis=hyst, params=params)
+
+
 def _reference(reference: str, duration: float | None, stage):
     from ..control import read_reference, stroke_limits, thesis_reference
 
@@ -465,6 +510,13 @@ def _zoom(text: str | None) -> tuple[float, float] | None:
     if len(vals) != 2 or not vals[0] < vals[1]:
         raise ParameterError("--zoom-s", text, "'t0,t1' with t0 < t1, s")
     return vals[0], vals[1]
+
+
+def _loop_plant(plant, plant_hysteresis) -> str:
+    if plant is None:
+        return "the virtual stage (twin)"
+    return f"model file {plant}" + (f" with hysteresis {plant_hysteresis}"
+                                    if plant_hysteresis is not None else " (linear)")
 
 
 def _coefficients(design, controller) -> dict:
@@ -694,6 +746,8 @@ def track_command(
                                            "feedforward from this file (--learned-out) to the "
                                            "loop reference; with --learning ilc, start from "
                                            "it."),
+    plant: Path | None = _P["plant"],
+    plant_hysteresis: Path | None = _P["plant_hysteresis"],
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
     design_options: dict | None = None,
@@ -702,7 +756,6 @@ def track_command(
     iterative learning control over repeated trials (--learning ilc)."""
     from ..control import CONTROLLERS, read_learned, track, write_learned
     from ..data import Record, write_record
-    from ..stage import VirtualStage, load_stage_parameters
 
     if controller not in CONTROLLERS:
         raise ParameterError("--controller", controller, "one of: " + ", ".join(CONTROLLERS))
@@ -712,7 +765,7 @@ def track_command(
     if ilc_plot is not None and not use_ilc:
         raise ParameterError("--ilc-plot", str(ilc_plot), "only with --learning ilc")
     window = _zoom(zoom)
-    stage = VirtualStage(load_stage_parameters(config))
+    stage = loop_stage(config, plant, plant_hysteresis)
     sig = _reference(reference, duration, stage)
     initial = None
     if learned_in is not None:
@@ -732,7 +785,8 @@ def track_command(
             res = track(sig, controller, design=design, stage=stage, seed=seed,
                         progress=update, learned=initial)
     result = {**_metrics_dict(res), "reference": sig.name, "duration": len(sig) *
-              stage.params.sample_time, "seed": seed, **design.info()}
+              stage.params.sample_time, "seed": seed, **design.info(),
+              "loop_plant": _loop_plant(plant, plant_hysteresis)}
     result["coefficients"] = _coefficients(design, controller)
     if learned_in is not None:
         result["learned_in"] = str(learned_in)
@@ -771,6 +825,7 @@ def track_command(
             f"{m.settling_time * 1e3:.1f} ms   overshoot {m.overshoot_percent:.1f} %   ringing "
             f"{m.ringing_percent:.1f} %",
             f"  design from {design.design_from}: plant {design.plant_source}",
+            f"  closed loop on {result['loop_plant']}",
             f"  feedforward: {design.hysteresis_source} ({design.feedforward_structure})",
         ]
         if design.shaper is not None:
@@ -810,6 +865,8 @@ def compare_command(
     ilc_filter_order: int = _L["ilc_filter_order"],
     ilc_stop_factor: float = _L["ilc_stop_factor"],
     ilc_plot: Path | None = _L["ilc_plot"],
+    plant: Path | None = _P["plant"],
+    plant_hysteresis: Path | None = _P["plant_hysteresis"],
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
     design_options: dict | None = None,
@@ -817,13 +874,12 @@ def compare_command(
     """The four architectures on one reference, as Tables 3.3 / 3.4 (same seed for all); with
     --learning ilc, each after iterative learning (the best trial's figures)."""
     from ..control import CONTROLLERS, track
-    from ..stage import VirtualStage, load_stage_parameters
 
     use_ilc = _check_learning(learning)
     if ilc_plot is not None and not use_ilc:
         raise ParameterError("--ilc-plot", str(ilc_plot), "only with --learning ilc")
     window = _zoom(zoom)
-    stage = VirtualStage(load_stage_parameters(config))
+    stage = loop_stage(config, plant, plant_hysteresis)
     sig = _reference(reference, duration, stage)
     design = tracking_design(stage, **design_options)
     runs, ilcs = [], []
@@ -845,7 +901,8 @@ def compare_command(
     rows = [_metrics_dict(r) for r in runs]
     for row, x in zip(rows, ilcs, strict=False):
         row.update(x.info(), trial_seed=x.final.seed, iterations=_iterations_list(x))
-    result = {"reference": sig.name, "seed": seed, "rows": rows, **design.info()}
+    result = {"reference": sig.name, "seed": seed, "rows": rows, **design.info(),
+              "loop_plant": _loop_plant(plant, plant_hysteresis)}
     if use_ilc:
         result.update(learning="ilc", ilc_gain=ilc_gain, ilc_cutoff_frequency=ilc_cutoff_hz)
         if ilc_plot is not None:
@@ -872,6 +929,7 @@ def compare_command(
                        f"{m.settling_time * 1e3:>11.1f}{m.overshoot_percent:>13.1f}"
                        f"{m.ringing_percent:>11.1f}")
         out.append(f"design from {design.design_from}: plant {design.plant_source}")
+        out.append(f"closed loop on {result['loop_plant']}")
         out.append(f"feedforward: {design.hysteresis_source} ({design.feedforward_structure})")
         if design.shaper is not None:
             out.append(_shaper_line(design.shaper))

@@ -19,16 +19,17 @@ def _design(ctx: Context, *, literal: bool = False):
     """The tracking design from the identified plant and Bouc-Wen model, built once: the
     default one (ZVD shaper on the feedforward architectures' reference, the inverse in series
     with the PI), or the thesis's literal structure (no shaper, the inverse in parallel)."""
-    from ..control import design_tracking
+    from ..control import TrackingOptions, design_tracking
 
     key = "tracking_design_literal" if literal else "tracking_design"
     if key not in ctx.store:
         fit = ctx.store["plant_fit"]
         bw = ctx.store["bouc_wen"]
-        extra = {"shaper": "none", "feedforward_structure": "parallel"} if literal else {}
+        options = (TrackingOptions(shaper="none", feedforward_structure="parallel") if literal
+                   else TrackingOptions())
         design = design_tracking(
-            ctx.stage, plant=fit.model, plant_source=ctx.store["plant_source"],
-            hysteresis=bw, hysteresis_source=ctx.store["bouc_wen_source"], **extra)
+            ctx.stage, options, plant=fit.plant, plant_source=ctx.store["plant_source"],
+            hysteresis=bw, hysteresis_source=ctx.store["bouc_wen_source"])
         # the models are this report's own identification experiments on the twin (the ones
         # design_models runs for the commands' default), not user files
         ctx.store[key] = dataclasses.replace(design, design_from="identified")

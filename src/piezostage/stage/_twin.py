@@ -269,6 +269,108 @@ class VirtualStage:
             t = np.arange(n) * self.params.sample_time
         return StageResponse(t=t, command=cmd, u=u_out, y=y_meas, y_true=y_true, seed=int(seed))
 
+    @classmethod
+    def from_model(cls, plant, *, hysteresis=None,
+                   params: StageParameters | None = None) -> VirtualStage:
+        """A stage whose actuator and dynamics are a user's identified models, on the twin's
+        kernel (same DAC, amplifier, sensor and noise as ``params``; no creep).
+
+        Parameters
+        ----------
+        plant : control.TransferFunction or PlantModel
+            Linear model u [V] -> x [m] (stable, strictly proper). Its shape (unit DC gain) is
+            the dynamics; a PlantModel's pure delay is simulated rounded to whole samples.
+        hysteresis : BoucWenModel or BoucWenParameters, optional
+            The actuator's Bouc-Wen operator ``x_h = d u - h`` (its gain ``d`` then sets the
+            static gain; a BoucWenModel's state at rest at ``voltage_min`` is the initial
+            state). None: linear, ``x_h`` = the plant's DC gain times ``u``.
+        params : StageParameters, optional
+            DAQ, amplifier and sensor (default the thesis's set-up). Its plant, Bouc-Wen and
+            creep entries are replaced by the models' (so that identification caches keyed by
+            the parameters tell the stages apart).
+
+        Returns
+        -------
+        VirtualStage
+        """
+        return _ModelStage(plant, hysteresis, params if params is not None
+                           else StageParameters())
+
+
+class _ModelStage(VirtualStage):
+    """:meth:`VirtualStage.from_model`: the twin's chain with the user's models inside."""
+
+    def __init__(self, plant, hysteresis, params: StageParameters) -> None:
+        tf = getattr(plant, "tf", plant)
+        if not isinstance(tf, ct.TransferFunction) or not tf.isctime(strict=True) \
+                or tf.ninputs != 1 or tf.noutputs != 1:
+            raise ParameterError("plant", type(tf).__name__,
+                                 "a continuous SISO control.TransferFunction")
+        ts = params.sample_time
+        delay = float(getattr(plant, "delay", 0.0) or 0.0)
+        if not (np.isfinite(delay) and delay >= 0):
+            raise ParameterError("plant delay", delay, ">= 0", unit="s")
+        self._delay_steps = round(delay / ts)
+        num = tuple(float(c) for c in np.atleast_1d(np.squeeze(tf.num[0][0])))
+        den = tuple(float(c) for c in np.atleast_1d(np.squeeze(tf.den[0][0])))
+        k0 = float(np.real(ct.dcgain(tf)))
+        if not (np.isfinite(k0) and k0 > 0):
+            raise ParameterError("plant DC gain", k0, "> 0 and finite (u [V] -> x [m])",
+                                 unit="m/V")
+        rest = 0.0
+        if hysteresis is None:
+            bw = BoucWenParameters(d=k0, alpha=0.0, beta=0.0, gamma=0.0, n=1.0)
+        elif isinstance(hysteresis, BoucWenParameters):
+            bw = hysteresis
+            rest = exercised_state(bw, u_min=params.voltage_min, u_max=params.voltage_max)
+        elif hasattr(hysteresis, "state_at") and hasattr(hysteresis, "hysteresis"):
+            bw = hysteresis.hysteresis
+            rest = float(hysteresis.state_at(params.voltage_min))
+        else:
+            raise ParameterError("hysteresis", type(hysteresis).__name__,
+                                 "a Bouc-Wen model (the twin's kernel runs a Bouc-Wen operator)")
+        lo, hi = params.voltage_min, params.voltage_max
+        xh, _ = bouc_wen_response(np.linspace(lo, hi, 2001), bw, h0=rest, u0=lo)
+        # the position at voltage_max on the rising branch from rest, measured from rest (the
+        # kernel's output is d u - h less its value at rest; unit-DC dynamics, no creep)
+        stroke = float(xh[-1] - (bw.d * lo - rest))
+        if not (np.isfinite(stroke) and stroke > 0):
+            raise ParameterError("hysteresis", "a model whose output does not rise with u",
+                                 "a rising branch from rest to voltage_max")
+        super().__init__(params.replace(
+            plant_num=num, plant_den=den, creep_time_constants=(), creep_per_decade=0.0,
+            bw_alpha=bw.alpha, bw_beta=bw.beta, bw_gamma=bw.gamma, bw_n=bw.n, bw_play=0.0,
+            stroke_at_max_voltage=stroke))
+        self._bw = bw
+        self._rest = rest
+
+    @cached_property
+    def hysteresis(self) -> BoucWenParameters:
+        """The model's operator (not calibrated: its own gain)."""
+        return self._bw
+
+    @cached_property
+    def rest_state(self) -> float:
+        """The model's Bouc-Wen state at rest at ``voltage_min``, m."""
+        return self._rest
+
+    @cached_property
+    def discrete_model(self) -> ct.StateSpace:
+        """ZOH discretisation with the whole samples of the plant's delay ahead of it."""
+        sysd = ct.c2d(self.continuous_model, self.params.sample_time, method="zoh")
+        d = self._delay_steps
+        if d == 0:
+            return sysd
+        n = sysd.nstates
+        A = np.zeros((n + d, n + d))
+        A[:n, :n] = sysd.A
+        A[:n, n + d - 1] = np.ravel(sysd.B)  # the oldest input of the shift chain drives it
+        A[n + 1:, n:n + d - 1] = np.eye(d - 1)
+        B = np.zeros((n + d, 1))
+        B[n, 0] = 1.0
+        C = np.concatenate([np.ravel(sysd.C), np.zeros(d)])[None, :]
+        return ct.ss(A, B, C, sysd.D, self.params.sample_time)
+
 
 def _real_modal_form(sys: ct.StateSpace) -> ct.StateSpace:
     """Similar system with A in real block-diagonal (modal) form, or ``sys`` balanced when A

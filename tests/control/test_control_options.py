@@ -1,0 +1,154 @@
+"""TrackingOptions (one place for the design's options), the PI file of the own-stage chain
+(control pi --out -> control zpetc --pi-file -> track --pi-file), track --json's coefficients,
+and the closed loop on a user's model (VirtualStage.from_model, track --plant)."""
+
+import json
+
+import control as ct
+import numpy as np
+import pytest
+
+from piezostage._errors import DataFileError, ParameterError
+from piezostage.cli._main import main
+from piezostage.control import (
+    PIDesign,
+    TrackingOptions,
+    closed_loop,
+    design_tracking,
+    discretize_pi,
+    read_pi,
+    write_pi,
+    zpetc,
+)
+from piezostage.data import read_reference
+from piezostage.identification import PlantModel, save_model
+from piezostage.stage import VirtualStage
+
+TS = 1e-4
+
+
+@pytest.fixture(scope="module")
+def truth_stage():
+    return VirtualStage()
+
+
+def test_options_object_and_keywords_give_the_same_design(truth_stage):
+    opts = TrackingOptions(design_from="truth", shaper="none", zero_radius=0.9,
+                           notch_frequencies=(132.0,))
+    a = design_tracking(truth_stage, opts)
+    b = design_tracking(truth_stage, design_from="truth", shaper="none", zero_radius=0.9,
+                        notch_frequencies=(132.0,))
+    assert a.pi.kp == b.pi.kp and np.array_equal(a.zpetc_ff.num, b.zpetc_ff.num)
+    assert [n.frequency for n in a.settings.notches] == [132.0]
+    assert a.shaper is None
+    # the old keyword for the discretisation still works
+    c = design_tracking(truth_stage, design_from="truth", method="zoh", shaper="none")
+    assert c.settings.pi.method == "zoh"
+    with pytest.raises(TypeError, match="no_such_option"):
+        design_tracking(truth_stage, no_such_option=1)
+
+
+@pytest.mark.parametrize(("field", "value"), [("shaper", "zz"), ("anti_windup", "off"),
+                                              ("pi_method", "pid"), ("design_from", "twin"),
+                                              ("feedforward_structure", "both")])
+def test_bad_option_names_its_field(field, value):
+    with pytest.raises(ParameterError, match=field):
+        TrackingOptions(**{field: value})
+
+
+def test_pi_file_round_trip_and_bad_files(tmp_path):
+    path = tmp_path / "pi.json"
+    write_pi(path, PIDesign(kp=1.5e5, ki=2.5e7, method="spec"), sample_time=TS)
+    back = read_pi(path)
+    assert (back.kp, back.ki, back.method) == (1.5e5, 2.5e7, "spec")
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"kind": "transfer_function", "kp": 1, "ki": 1}))
+    with pytest.raises(DataFileError, match="kind"):
+        read_pi(bad)
+    bad.write_text(json.dumps({"kind": "pi", "kp": 1.0, "ki": -1.0}))
+    with pytest.raises(DataFileError, match="'ki'"):
+        read_pi(bad)
+
+
+def test_chain_pi_file_to_zpetc_and_track(tmp_path, capsys):
+    g = VirtualStage().nominal_model
+    model = tmp_path / "tf.json"
+    save_model(model, g, fit_percent=99.0, source="test")
+    pi_file = tmp_path / "pi.json"
+    assert main(["control", "pi", "--model", str(model), "--out", str(pi_file), "--json"]) == 0
+    capsys.readouterr()
+    pi = read_pi(pi_file)
+    assert main(["control", "zpetc", "--model", str(model), "--pi-file", str(pi_file),
+                 "--json"]) == 0
+    z = json.loads(capsys.readouterr().out)
+    # independent: the ZPETC of the discrete PI loop built here from the same gains
+    b, a = closed_loop(g, discretize_pi(pi.kp, pi.ki, sample_time=TS))
+    ref = zpetc(b, a, sample_time=TS)
+    np.testing.assert_allclose(z["num"], ref.num, rtol=1e-12)
+    assert z["preview_steps"] == ref.preview_steps
+    assert main(["track", "--model", str(model), "--design-from", "truth", "--pi-file",
+                 str(pi_file), "--reference", "sine", "--duration-s", "0.2", "--controller",
+                 "pi+zpetc", "--shaper", "none", "--json"]) == 0
+    t = json.loads(capsys.readouterr().out)
+    assert (t["kp"], t["ki"]) == (pi.kp, pi.ki)
+    c = t["coefficients"]
+    np.testing.assert_allclose(c["zpetc_num"], ref.num, rtol=1e-12)
+    np.testing.assert_allclose(c["zpetc_den"], ref.den, rtol=1e-12)
+    assert c["kp"] == pi.kp and c["n_shaper_taps"] == 0
+
+
+def test_model_stage_is_the_linear_model_with_the_daq(tmp_path):
+    g = ct.tf([2e-6 * (2 * np.pi * 80) ** 2], [1, 2 * 0.2 * 2 * np.pi * 80, (2 * np.pi * 80) ** 2])
+    stage = VirtualStage.from_model(g)
+    r = stage.simulate(np.linspace(0.0, 100.0, 3000), seed=3)
+    # independent: python-control's ZOH simulation of the model driven by the voltage the
+    # stack received (after DAC and slew). Tolerance 1e-7 of the 2e-4 m stroke: the kernel
+    # runs the model in modal form at unit DC gain times d (measured 6e-9 relative); a wrong
+    # gain, pole or sample shift is >= 1e-3
+    y = ct.forced_response(ct.c2d(g, TS), T=np.arange(3000) * TS, U=r.u).outputs
+    assert np.max(np.abs(r.y_true - y)) < 1e-7 * 2e-4
+    # a pure delay of 3 samples shifts the output by 3 samples
+    d = VirtualStage.from_model(PlantModel(tf=g, delay=3 * TS)).simulate(
+        np.linspace(0.0, 100.0, 3000), seed=3)
+    np.testing.assert_allclose(d.y_true[3:], r.y_true[:-3], rtol=0, atol=1e-15)
+    assert d.y_true[:3].tolist() == [0.0, 0.0, 0.0]
+
+
+def test_track_on_user_plant(tmp_path, capsys):
+    from piezostage.data import read_record
+
+    g = VirtualStage().nominal_model
+    model, plant, run = tmp_path / "tf.json", tmp_path / "plant.json", tmp_path / "run.csv"
+    save_model(model, g, fit_percent=99.0, source="test")
+    # the loop's plant has twice the design model's gain: its error is about half the twin's
+    # (4.9 um), so a loop that ran on the twin instead fails the check below
+    g = 2.0 * g
+    save_model(plant, g, fit_percent=99.0, source="test")
+    assert main(["track", "--model", str(model), "--design-from", "truth", "--plant",
+                 str(plant), "--reference", "sine", "--duration-s", "2", "--controller", "pi",
+                 "--out", str(run), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["loop_plant"].startswith("model file")
+    # independent: on a linear plant the PI's steady error on the 1 Hz, 75 um sine is
+    # |S(j 2 pi)| 75 um, S = 1 / (1 + C P) of the continuous loop. 5 %: the 0.5 um sensor
+    # noise adds in quadrature (0.5 %), the discrete PI and ZOH differ at 1 Hz by < 1 %
+    c = ct.tf([out["kp"], out["ki"]], [1, 0])
+    s = 1.0 / abs(1.0 + complex(ct.evalfr(c * g, 2j * np.pi)))
+    rec = read_record(run)
+    last = rec.t >= 1.0  # one whole cycle, long after the start-up transient
+    rms = float(np.sqrt(np.mean((rec.r[last] - rec.y[last]) ** 2)))
+    assert rms == pytest.approx(s * 75e-6 / np.sqrt(2), rel=0.05)
+    assert main(["track", "--plant-hysteresis", str(model)]) == 2
+
+
+def test_reference_reader_takes_a_record(tmp_path):
+    from piezostage.data import Record, write_record
+
+    t = np.arange(5) * TS
+    path = tmp_path / "rec.csv"
+    write_record(path, Record(t=t, u=np.zeros(5), y=np.zeros(5), r=t * 1e-3))
+    np.testing.assert_allclose(read_reference(path).values, t * 1e-3)
+    bad = tmp_path / "nor.csv"
+    write_record(bad, Record(t=t, u=np.zeros(5), y=np.zeros(5)))
+    with pytest.raises(DataFileError, match="'r'"):
+        read_reference(bad)
