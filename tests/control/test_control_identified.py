@@ -48,7 +48,7 @@ def test_cache_entries_are_model_files_keyed_by_seed_and_stage(design_model_cach
     assert not [p for p in design_model_cache.iterdir() if p.name.startswith(".")]
     again = design_models(stage, seed=0)
     assert again.cache_files == m.cache_files
-    np.testing.assert_array_equal(again.plant.num[0][0], m.plant.num[0][0])
+    np.testing.assert_array_equal(again.plant.tf.num[0][0], m.plant.tf.num[0][0])
     assert again.hysteresis == m.hysteresis
     # another stage (or seed) is another entry: nothing stale is reused
     other = VirtualStage(StageParameters(noise_rms=0.4e-6))
@@ -84,7 +84,7 @@ def test_corrupt_cache_entry_is_recomputed(tmp_path, stage):
     # recomputed and overwritten with a valid model file, which the next call reads back
     assert json.loads(path.read_text(encoding="utf-8"))["kind"] == "transfer_function"
     m2 = design_models(stage, seed=0, hysteresis=False, quick=True, cache=tmp_path)
-    np.testing.assert_array_equal(m2.plant.den[0][0], m.plant.den[0][0])
+    np.testing.assert_array_equal(m2.plant.tf.den[0][0], m.plant.tf.den[0][0])
     with pytest.raises(ParameterError, match="seed"):
         design_models(stage, seed=-1)
 

@@ -157,11 +157,7 @@ def identify_plant_on_stage(stage: VirtualStage, *, seed: int = 0,
     fit = next(f for f in fits if f.order == s["design_order"])
     return PlantIdentification(record=rec, frf=frf, fits=fits, fit=fit,
                                source=_plant_source(s, seed, fit.fit_percent,
-                                                    _phase_lag(fit.model)))
-
-
-def _phase_lag(model) -> float:
-    return float(getattr(model, "phase_lag", 0.0) or 0.0)
+                                                    -fit.phase_offset))
 
 
 def identify_hysteresis_on_stage(stage: VirtualStage, *, seed: int = 0,
@@ -197,8 +193,9 @@ class DesignModels:
 
     Attributes
     ----------
-    plant : control.TransferFunction or None
-        u [V] -> y [m].
+    plant : PlantModel or None
+        u [V] -> y [m], with its fit, delay and phase lag
+        (:class:`~piezostage.identification.PlantModel`).
     plant_source : str
     hysteresis : BoucWenModel or None
     hysteresis_source : str
@@ -206,7 +203,7 @@ class DesignModels:
         The cache entries read or written (empty when the cache is off).
     """
 
-    plant: ct.TransferFunction | None
+    plant: Any
     plant_source: str
     hysteresis: Any
     hysteresis_source: str
@@ -274,7 +271,7 @@ def design_models(stage: VirtualStage | None = None, *, seed: int = 0, plant: bo
     -------
     DesignModels
     """
-    from ..identification import BoucWenModel, save_model
+    from ..identification import BoucWenModel, PlantModel, save_model
 
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ParameterError("seed", seed, "an integer >= 0")
@@ -286,13 +283,15 @@ def design_models(stage: VirtualStage | None = None, *, seed: int = 0, plant: bo
     if plant:
         s = _plant_settings(quick)
         path = None if folder is None else folder / f"{_key('plant', stage, seed, s)}.json"
-        tf = _cached(path, ct.TransferFunction)
-        if tf is None:
+        cached = _cached(path, ct.TransferFunction)
+        if cached is not None:
+            tf = PlantModel.of(cached)
+        else:
             ident = identify_plant_on_stage(stage, seed=seed, quick=quick)
-            tf = ident.fit.model
+            tf = ident.fit.plant
             if path is not None:
-                save_model(path, tf, fit_percent=ident.fit.fit_percent, source=ident.source)
-        tf_source = _plant_source(s, seed, tf.fit_percent, _phase_lag(tf))
+                save_model(path, tf, source=ident.source)
+        tf_source = _plant_source(s, seed, tf.fit_percent, tf.phase_lag)
         if path is not None:
             files.append(str(path))
     if hysteresis:

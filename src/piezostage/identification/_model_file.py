@@ -242,10 +242,10 @@ class PrandtlIshlinskiiModel:
                 "vaf_percent": self.vaf_percent, "source": self.source}
 
 
-
-def _tf_dict(model: ct.TransferFunction, fit_percent: float, source: str) -> dict:
-    delay = float(getattr(model, "delay", 0.0))
-    lag = float(getattr(model, "phase_lag", 0.0))
+def _tf_dict(model: ct.TransferFunction, fit_percent: float, source: str, *,
+             delay: float | None = None, phase_lag: float | None = None) -> dict:
+    delay = float(getattr(model, "delay", 0.0) if delay is None else delay)
+    lag = float(getattr(model, "phase_lag", 0.0) if phase_lag is None else phase_lag)
     if not (math.isfinite(delay) and delay >= 0):
         raise ParameterError("delay", delay, ">= 0", unit="s")
     if not math.isfinite(lag):
@@ -278,9 +278,11 @@ def save_model(
     ----------
     path : path-like
         Target ``.json`` file.
-    model : control.TransferFunction, BoucWenModel or PrandtlIshlinskiiModel
-        A continuous-time SISO transfer function u [V] -> y [m] (its ``delay`` and
-        ``phase_lag`` attributes, if set, are stored), or a hysteresis model.
+    model : PlantModel, control.TransferFunction, BoucWenModel or PrandtlIshlinskiiModel
+        A fitted plant (:class:`~piezostage.identification.PlantModel`: its fit, source,
+        delay and phase lag are stored), a continuous-time SISO transfer function u [V] ->
+        y [m] (its ``delay`` and ``phase_lag`` attributes, if set, are stored), or a
+        hysteresis model.
     fit_percent : float, optional
         Weighted fit of a transfer function, percent (stored as ``fit_percent``). Default: the
         model's ``fit_percent`` attribute if it has one (set by
@@ -288,10 +290,16 @@ def save_model(
     source : str, optional
         Provenance text. Default: the model's ``source`` (Bouc-Wen) or ``""``.
     """
+    from ._plant_model import PlantModel
+
     if isinstance(model, BoucWenModel | PrandtlIshlinskiiModel):
         doc = model.to_dict()
         if source is not None:
             doc["source"] = str(source)
+    elif isinstance(model, PlantModel):
+        doc = _tf_dict(model.tf, model.fit_percent if fit_percent is None else fit_percent,
+                       model.source if source is None else source, delay=model.delay,
+                       phase_lag=model.phase_lag)
     elif isinstance(model, ct.TransferFunction):
         fit = fit_percent if fit_percent is not None else getattr(model, "fit_percent", math.nan)
         doc = _tf_dict(model, fit, source if source is not None else getattr(model, "source", ""))
