@@ -29,8 +29,8 @@ def test_check_samples_message_has_need_budget_and_limit(budget_100mb):
      "at most 62.5 s"),
     (["simulate", "staircase", "--dwell-s", "1000"], "--dwell-s = 1000 s is invalid: valid range is "
      "at most 6.94 s"),
-    (["track", "--duration", "1000"], "--duration = 1000 s is invalid: valid range is at most "
-     "62.5 s"),
+    (["track", "--duration-s", "1000"], "--duration-s = 1000 s is invalid: valid range is at "
+     "most 62.5 s"),
     (["design", "optimize", "--population", "100000"], "population = 100000 is invalid: valid "
      "range is at most 2.44e+04"),
     (["fem", "static", "--mesh-size-factor", "0.05"], "--mesh-size-factor = 0.05 is invalid: "

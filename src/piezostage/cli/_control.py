@@ -73,12 +73,19 @@ def _floats(text: str, flag: str) -> list[float]:
     return vals
 
 
-def _design_from(value: str) -> str:
-    from ..control import DESIGN_SOURCES
+def _choice(flag: str, value: str, name: str) -> str:
+    """``value`` if it is one of ``piezostage.control.<name>`` (the library's list, not a
+    copy), else a ParameterError naming ``flag``."""
+    from .. import control
 
-    if value not in DESIGN_SOURCES:
-        raise ParameterError("--design-from", value, "one of: " + ", ".join(DESIGN_SOURCES))
+    choices = getattr(control, name)
+    if value not in choices:
+        raise ParameterError(flag, value, "one of: " + ", ".join(choices))
     return value
+
+
+def _design_from(value: str) -> str:
+    return _choice("--design-from", value, "DESIGN_SOURCES")
 
 
 def _plant(model: Path | None, num: str | None, den: str | None, stage: VirtualStage, *,
@@ -158,14 +165,14 @@ def pi_command(
                                         "time, s (spec; thesis 0.08 s)."),
     overshoot: float = typer.Option(20.0, "--overshoot-percent", help="Target overshoot, percent "
                                     "(spec; thesis 20 %)."),
-    sample_time: float = renamed(1e-4, "--sample-time-s", "--ts", help="Sample time of the discrete loop whose "
-                                      "step figures are reported, s."),
+    sample_time: float = renamed(1e-4, "--sample-time-s", "--ts", help="Sample time of the "
+                                 "discrete loop whose step figures are reported, s."),
     discretisation: str = _DISC,
     design_from: str = _DESIGN_FROM,
     design_seed: int = _DESIGN_SEED,
     out: Path | None = output_option(MODEL, None, "--out", help="Write the PI design (JSON: kp, "
                                      "ki, method, plant, step figures) to this .json, for "
-                                     "`control zpetc --pi` and `track --pi-file`."),
+                                     "`control zpetc --pi-file` and `track --pi-file`."),
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
 ) -> None:
@@ -174,10 +181,9 @@ def pi_command(
     from ..control import design_pi, thesis_pi, write_pi
     from ..stage import VirtualStage, load_stage_parameters
 
-    if method not in ("ziegler-nichols", "spec"):
+    if method not in ("ziegler-nichols", "spec"):  # design_pi's methods that use the plant
         raise ParameterError("--method", method, "one of: ziegler-nichols, spec")
-    if discretisation not in ("tustin", "zoh"):
-        raise ParameterError("--discretisation", discretisation, "one of: tustin, zoh")
+    _choice("--discretisation", discretisation, "DISCRETISATIONS")
     check_positive("--sample-time-s", sample_time, unit="s")
     if method == "spec" and not sample_time < rise_time:
         raise ParameterError("--sample-time-s", sample_time,
@@ -271,8 +277,7 @@ def zpetc_command(
                             or pi_file is not None):
         raise ParameterError("--num", num, "either --num/--den (a closed loop) or --model and "
                              "the PI (--kp-v-per-m/--ki-v-per-m-s, --pi-file), not both")
-    if discretisation not in ("tustin", "zoh"):
-        raise ParameterError("--discretisation", discretisation, "one of: tustin, zoh")
+    _choice("--discretisation", discretisation, "DISCRETISATIONS")
     if num is None:
         check_positive("--sample-time-s", ts, unit="s")
         with api_flags(kp="--kp-v-per-m", ki="--ki-v-per-m-s",
