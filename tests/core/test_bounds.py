@@ -59,7 +59,8 @@ def test_huge_duration_refused_on_any_machine(capsys, tmp_path):
      "error: --x-min-um = -inf um is invalid: valid range is a finite real number\n"),
     (["identify", "feedforward", "--x-min-um", "100", "--x-max-um", "50"],
      "error: --x-min-um = 100 um is invalid: valid range is < 50 um\n"),
-    (["control", "pi", "--ts", "0"], "error: --ts = 0 s is invalid: valid range is > 0\n"),
+    (["control", "pi", "--ts", "0"], "error: --sample-time-s = 0 s is invalid: valid range is "
+     "> 0\n"),
     (["design", "optimize", "--min-stroke-um", "1e6"],
      "error: --min-stroke-um = 1e+06 um is invalid: valid range is [0, 540] um (the stack's "
      "free stroke 28.3 um x cot of the smallest arm angle: no design in the bounds reaches "

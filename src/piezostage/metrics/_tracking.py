@@ -70,6 +70,13 @@ class TrackingMetrics:
     ringing_percent: float = float("nan")
 
     def as_dict(self) -> dict:
+        """Return the figures by name.
+
+        Returns
+        -------
+        dict
+            Field name to value (m, s, percent).
+        """
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
 
 
@@ -107,10 +114,26 @@ def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
                      resonance_frequency: float | None = None) -> TrackingMetrics:
     """Score a run (see :class:`TrackingMetrics` for the definitions).
 
-    ``lead_steps``: samples before each jump that are left out of the previous level's
-    settling and overshoot, because a previewed (advanced) reference moves the stage there on
-    purpose (the input shaper's advance, :class:`InputShaper`). ``resonance_frequency`` (Hz):
-    the mode whose ringing is measured (``ringing_percent``; None: not measured).
+    Parameters
+    ----------
+    t : ndarray
+        Sample times, s (uniform).
+    r : ndarray
+        Reference, m.
+    y_meas : ndarray
+        Measured position, m.
+    y_true : ndarray
+        True position, m.
+    lead_steps : int
+        Samples before each jump that are left out of the previous level's settling and
+        overshoot, because a previewed (advanced) reference moves the stage there on purpose
+        (an input shaper's advance).
+    resonance_frequency : float, optional
+        The mode whose ringing is measured, Hz (``ringing_percent``; None: not measured).
+
+    Returns
+    -------
+    TrackingMetrics
     """
     t = np.asarray(t, dtype=float)
     r = np.asarray(r, dtype=float)
