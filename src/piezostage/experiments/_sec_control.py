@@ -36,12 +36,13 @@ def _design(ctx: Context, plant_fit, plant_source: str, bouc_wen, bouc_wen_sourc
     The default one (ZVD shaper on the feedforward architectures' reference, the inverse in
     series with the PI), or the thesis's literal structure (no shaper, the inverse in parallel).
     """
-    from ..control import design_tracking
+    from ..control import TrackingOptions, design_tracking
 
-    extra = {"shaper": "none", "feedforward_structure": "parallel"} if literal else {}
+    options = (TrackingOptions(shaper="none", feedforward_structure="parallel") if literal
+               else TrackingOptions())
     design = design_tracking(
-        ctx.stage, plant=plant_fit.model, plant_source=plant_source,
-        hysteresis=bouc_wen, hysteresis_source=bouc_wen_source, **extra)
+        ctx.stage, options, plant=plant_fit.plant, plant_source=plant_source,
+        hysteresis=bouc_wen, hysteresis_source=bouc_wen_source)
     # the models are this report's own identification experiments on the twin (the ones
     # design_models runs for the commands' default), not user files
     return dataclasses.replace(design, design_from="identified")
