@@ -1,6 +1,8 @@
-"""A fitted plant model with its figures of merit: the transfer function and what the fit and
-the model file say about it, as one frozen result instead of attributes on the transfer
-function (which any arithmetic on it drops)."""
+"""A fitted plant model with its figures of merit.
+
+The transfer function and what the fit and the model file say about it, as one frozen result
+instead of attributes on the transfer function (which any arithmetic on it drops).
+"""
 
 from __future__ import annotations
 
@@ -39,8 +41,23 @@ class PlantModel:
 
     @classmethod
     def of(cls, model, **overrides) -> PlantModel:
-        """A PlantModel from a PlantModel or a transfer function (reading the ``fit_percent``,
-        ``source``, ``delay`` and ``phase_lag`` a model file or a fit gave it, if any)."""
+        """Build a PlantModel from a PlantModel or a transfer function.
+
+        Reads the ``fit_percent``, ``source``, ``delay`` and ``phase_lag`` a model file or a fit
+        gave the transfer function, if any.
+
+        Parameters
+        ----------
+        model : PlantModel or control.TransferFunction
+            The model, u [V] -> x [m].
+        **overrides
+            Fields to set instead (``fit_percent``, ``source``, ``delay`` in s, ``phase_lag``
+            in rad).
+
+        Returns
+        -------
+        PlantModel
+        """
         if isinstance(model, cls):
             return cls(**{**model.__dict__, **overrides})
         fields = {k: getattr(model, k) for k in ("fit_percent", "source", "delay", "phase_lag")

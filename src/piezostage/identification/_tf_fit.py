@@ -110,9 +110,11 @@ class TransferFunctionFit:
 
     @property
     def plant(self):
-        """The fitted model with its figures of merit as a
-        :class:`~piezostage.identification.PlantModel` (transfer function, fit, delay, phase
-        lag): what the control design takes."""
+        """The fitted model with its figures of merit.
+
+        A :class:`~piezostage.identification.PlantModel` (transfer function, fit, delay, phase
+        lag): what the control design takes.
+        """
         from ._plant_model import PlantModel
 
         return PlantModel(tf=self.model, fit_percent=self.fit_percent,

@@ -342,8 +342,10 @@ class VirtualStage:
     @classmethod
     def from_model(cls, plant, *, hysteresis=None,
                    params: StageParameters | None = None) -> VirtualStage:
-        """A stage whose actuator and dynamics are a user's identified models, on the twin's
-        kernel (same DAC, amplifier, sensor and noise as ``params``; no creep).
+        """Build a stage whose actuator and dynamics are a user's identified models.
+
+        It runs on the twin's kernel (same DAC, amplifier, sensor and noise as ``params``; no
+        creep).
 
         Parameters
         ----------
