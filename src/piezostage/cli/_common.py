@@ -7,6 +7,9 @@ command) checks them all before the command runs -- the folder exists and is wri
 is one the kind knows, the path is not a folder, not under a file, not one of the command's input
 files, not another output -- and runs the command in :func:`piezostage._atomic.staged`, so every
 file is written to a temporary and renamed only when the whole command has succeeded.
+Before that it also refuses, for every command alike, a NaN, an infinity or an absurdly large
+number in any numeric option (:func:`check_numbers`) and a missing or empty input file
+(:func:`check_inputs`), naming the option.
 
 This module is imported by ``piezostage --help``: keep heavy libraries out of it.
 """
@@ -16,6 +19,7 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import json
+import math
 import os
 import sys
 import tempfile
@@ -36,14 +40,19 @@ __all__ = [
     "FOLDER",
     "JSON_OPTION",
     "MODEL",
+    "NUMBER_LIMIT",
     "OUTPUT_KINDS",
     "RECORD",
+    "SEED_MAX",
     "STAGE_CONFIG_OPTION",
     "TABLE",
     "OutputKind",
     "aliases_of",
     "api_flags",
+    "check_inputs",
+    "check_numbers",
     "check_outputs",
+    "check_record",
     "emit",
     "guard_outputs",
     "hide_aliases",
@@ -54,6 +63,7 @@ __all__ = [
     "seed_option",
     "steps",
     "to_json",
+    "warn",
 ]
 
 JSON_OPTION = typer.Option(False, "--json", help="Print one JSON object (SI units) instead of text.")
@@ -66,8 +76,55 @@ def to_json(obj: Any) -> str:
     return json.dumps(jsonable(obj), sort_keys=False)
 
 
+# warnings of the running command (set by guard_outputs): printed at once, kept for --json
+_WARNINGS: contextvars.ContextVar[list[str] | None] = contextvars.ContextVar(
+    "piezostage_warnings", default=None)
+
+
+def warn(message: str) -> str:
+    """A plausibility warning: one line ``warning: ...`` on stderr now, and in the command's
+    ``--json`` object under ``"warnings"`` (added by :func:`emit`). Say what was seen and what
+    to check. Returns the line printed."""
+    line = f"warning: {message}"
+    typer.echo(line, err=True)
+    collected = _WARNINGS.get()
+    if collected is not None:
+        collected.append(message)
+    return line
+
+
+def check_record(rec, *, flag: str = "--data", path: Any = None) -> list[str]:
+    """Plausibility warnings for a record that is valid but likely in the wrong units: y in um
+    rather than m, t in ms rather than s, u in mV rather than V. Returns the warnings."""
+    import numpy as np
+
+    where = f"{flag} {path}" if path is not None else flag
+    out = []
+    y_max = float(np.max(np.abs(rec.y))) if len(rec.y) else 0.0
+    if y_max > 1e-2:
+        out.append(f"{where}: |y| reaches {y_max:.4g} m, more than a nanopositioner's 1 cm: is "
+                   "y in um or mm rather than m? (a column map such as --columns y=3:um "
+                   "converts it)")
+    dt = float(rec.sample_time)
+    if dt > 5e-2:
+        out.append(f"{where}: the sample time is {dt:.4g} s ({1 / dt:.3g} Hz sampling), far too "
+                   "slow for a piezo stage: is t in ms rather than s? (--columns t=1:ms)")
+    u_max = float(np.max(np.abs(rec.u))) if len(rec.u) else 0.0
+    if u_max > 1e3:
+        out.append(f"{where}: |u| reaches {u_max:.4g} V, beyond the +-1 kV of any piezo "
+                   "amplifier: is u in mV rather than V? (--columns u=2:mV)")
+    for w in out:
+        warn(w)
+    return out
+
+
 def emit(result: dict[str, Any], *, as_json: bool, lines: Callable[[], list[str]]) -> None:
-    """Print ``result`` as one JSON object (``--json``) or as the human-readable ``lines()``."""
+    """Print ``result`` as one JSON object (``--json``) or as the human-readable ``lines()``.
+    The warnings of :func:`warn` go into the JSON object under ``"warnings"``."""
+    collected = _WARNINGS.get()
+    if collected:
+        have = result.setdefault("warnings", [])
+        result["warnings"] = [*have, *(w for w in collected if w not in have)]
     if as_json:
         typer.echo(to_json(result))
     else:
@@ -222,10 +279,13 @@ def hide_aliases(command) -> None:
             param.get_error_hint = types.MethodType(_error_hint_without_aliases, param)
 
 
+SEED_MAX = 2**32 - 1  # seeds are 32-bit (what every generator and the C runtime take)
+
+
 def seed_option(default: int = 0):
     """The ``--seed`` option every stochastic command takes."""
     return typer.Option(default, "--seed", help="Seed of every random generator (noise, GA, phases): "
-                        "same seed, same numbers.", min=0)
+                        "same seed, same numbers.", min=0, max=SEED_MAX)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -331,6 +391,48 @@ def check_outputs(outputs: list[tuple[str, Any, OutputKind]], inputs: list[tuple
         seen.append((flag, path))
 
 
+# no option of any command takes a number beyond this magnitude in its own unit (m, V, Hz, kg,
+# N/m, mm, um, s, counts): a larger one is a typo or an overflow waiting to happen
+NUMBER_LIMIT = 1e15
+
+
+def _numbers(value) -> list:
+    if isinstance(value, list | tuple):
+        return [v for v in value if isinstance(v, int | float) and not isinstance(v, bool)]
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return [value]
+    return []
+
+
+def check_numbers(params: list[tuple[str, Any, Any]]) -> None:
+    """Refuse a NaN, an infinity or a number beyond :data:`NUMBER_LIMIT` in any numeric option
+    ``(flag, value, default)`` before a command runs (unless its default is itself infinite),
+    naming the flag: every command, every option, one rule."""
+    for flag, value, default in params:
+        infinite_default = any(isinstance(d, float) and not math.isfinite(d)
+                               for d in _numbers(default))
+        for v in _numbers(value):
+            if isinstance(v, float) and math.isnan(v):
+                raise ParameterError(flag, v, "a number (not NaN)")
+            if infinite_default and isinstance(v, float) and math.isinf(v):
+                continue
+            if not abs(v) < NUMBER_LIMIT:
+                raise ParameterError(flag, v, f"a finite number of magnitude < {NUMBER_LIMIT:g}")
+
+
+def check_inputs(inputs: list[tuple[str, Any]]) -> None:
+    """Refuse, before a command runs, an input file option ``(flag, path)`` naming a missing
+    or an empty file (a folder is left to the command: some inputs are folders)."""
+    for flag, value in inputs:
+        for v in (value if isinstance(value, list | tuple) else [value]):
+            if not isinstance(v, Path):
+                continue
+            if not v.exists():
+                raise ParameterError(flag, str(v), "an existing file (no such file or folder)")
+            if v.is_file() and v.stat().st_size == 0:
+                raise ParameterError(flag, str(v), "a non-empty file (this one is empty)")
+
+
 def guard_outputs(command) -> None:
     """Wrap every command of the click tree ``command`` so that its output options are checked
     before it runs and its files are written only if it succeeds (see the module docstring)."""
@@ -344,10 +446,11 @@ def guard_outputs(command) -> None:
     invoke = command.invoke
 
     def guarded_invoke(ctx):
-        outputs, inputs, quiet = [], [], False
+        outputs, inputs, numbers, quiet = [], [], [], False
         for param in ctx.command.params:
             value = ctx.params.get(param.name)
             flag = _flag(param)
+            numbers.append((flag, value, getattr(param, "default", None)))
             kind = OUTPUT_KINDS.get(getattr(param, "metavar", None) or "")
             if kind is not None:
                 outputs.append((flag, value, kind))
@@ -358,8 +461,11 @@ def guard_outputs(command) -> None:
         root = ctx.find_root()
         if root.params.get("quiet"):
             quiet = True
+        check_numbers(numbers)
         check_outputs(outputs, inputs)
+        check_inputs(inputs)
         token = _PROGRESS.set(not quiet)
+        warnings_token = _WARNINGS.set([])
         deliberate = None
         try:
             with staged():
@@ -371,6 +477,7 @@ def guard_outputs(command) -> None:
                     deliberate = exc
         finally:
             _PROGRESS.reset(token)
+            _WARNINGS.reset(warnings_token)
         raise deliberate
 
     command.invoke = guarded_invoke

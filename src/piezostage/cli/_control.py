@@ -425,17 +425,37 @@ def _metrics_dict(res) -> dict:
 
 
 def _divergence_warning(res) -> str | None:
-    """A warning when the loop did not follow at all (a limit cycle: the linear design is
-    stable but saturation and the slew-rate limit are not in it)."""
-    m = res.metrics
-    span = float(res.r.max() - res.r.min())
-    if m.vaf_percent < 90.0 or m.max_error_true > span:
-        msg = (f"warning: {res.controller} did not track (VAF {m.vaf_percent:.1f} %, max error "
-               f"{m.max_error_true * 1e6:.1f} um): the gains are too high for the amplifier's "
-               "range and slew rate (a limit cycle); lower --kp/--ki or use --pi spec")
-        typer.echo(msg, err=True)
-        return msg
-    return None
+    """A warning when the loop did not follow (a limit cycle: the linear design is stable but
+    saturation and the slew-rate limit are not in it).
+
+    Judged after the first settling only: a reference that starts away from where the stage
+    rests (a sine from 60 um) gives a start-up transient, which is no limit cycle. Settled means
+    within 5 % of the reference's scale (its span, or its largest value for a constant one);
+    after that the loop must keep its error below half that scale and its VAF above 90 %.
+    """
+    e = np.asarray(res.r - res.y_true, dtype=float)
+    r = np.asarray(res.r, dtype=float)
+    scale = max(float(r.max() - r.min()), float(np.max(np.abs(r))), 1e-12)
+    inside = np.flatnonzero(np.abs(e) <= 0.05 * scale)
+    if inside.size == 0:
+        seen = (f"never came within 5 % ({0.05 * scale * 1e6:.2g} um) of the reference "
+                f"(max error {float(np.max(np.abs(e))) * 1e6:.1f} um)")
+    else:
+        k = int(inside[0])
+        rest, r_rest = e[k:], r[k:]
+        var_r = float(np.var(r_rest))
+        vaf = 100.0 * (1.0 - float(np.var(rest)) / var_r) if var_r > 0 else 100.0
+        worst = float(np.max(np.abs(rest)))
+        if worst <= 0.5 * scale and vaf >= 90.0:
+            return None
+        seen = (f"after settling at {float(res.t[k]):.3g} s its error still reached "
+                f"{worst * 1e6:.1f} um (VAF {vaf:.1f} %)")
+    msg = (f"warning: {res.controller} did not track: it {seen}; check the plant model's "
+           "units (y in m, u in V) and, if they are right, the gains, which are too high for "
+           "the amplifier's range and slew rate (a limit cycle): lower --kp/--ki or use --pi "
+           "spec")
+    typer.echo(msg, err=True)
+    return msg
 
 
 # written out, not built from control.CONTROLLERS, so --help need not import python-control

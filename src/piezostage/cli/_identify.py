@@ -16,11 +16,13 @@ from ._common import (
     MODEL,
     TABLE,
     api_flags,
+    check_record,
     emit,
     output_option,
     progress_bar,
     renamed,
     seed_option,
+    warn,
 )
 from ._main import app
 
@@ -66,10 +68,16 @@ _FRF_FLAGS = dict(f_min="--f-min-hz", f_max="--f-max-hz", method="--method",
 
 
 def _read(data: Path, columns: str | None, sample_time: float | None, lag: int):
+    from .._errors import DataFileError
     from ..data import parse_columns, read_record
 
-    return read_record(data, columns=None if columns is None else parse_columns(columns),
-                       sample_time=sample_time, lag_samples=lag)
+    try:
+        column_map = None if columns is None else parse_columns(columns)
+    except DataFileError as exc:
+        raise DataFileError(f"--columns: {exc}") from None
+    rec = read_record(data, columns=column_map, sample_time=sample_time, lag_samples=lag)
+    check_record(rec, path=data)
+    return rec
 
 
 def _frf(rec, method: str, f_min, f_max, detrend: str, resolution, periods=None,
@@ -169,6 +177,23 @@ def _delay_option(text: str | None):
     return v
 
 
+def _tf_plausibility(frf, fits) -> None:
+    """Warn of a fit that is valid but means little: a pole above the data's Nyquist frequency
+    (the data cannot show it, so its "fit %" says nothing about it). Too few points for the
+    parameters is refused by the fit itself."""
+    ts = float(frf.sample_time)
+    if not (np.isfinite(ts) and ts > 0):
+        return
+    nyquist = 0.5 / ts
+    for f in fits:
+        above = [w / (2 * np.pi) for w in f.natural_frequencies if w / (2 * np.pi) > nyquist]
+        if above:
+            warn(f"order {f.order}: pole at {max(above):.4g} Hz, above the data's Nyquist "
+                 f"frequency {nyquist:.4g} Hz: the data cannot show it, so its fit "
+                 f"{f.fit_percent:.1f} % says nothing there; check --orders and "
+                 "--relative-degree")
+
+
 @identify_app.command("tf")
 def tf_command(
     data: Path | None = typer.Option(None, "--data", help="Record file (t [s], u [V], y [m]; "
@@ -264,6 +289,7 @@ def tf_command(
                                source=f"identify tf {where} ({frf.method}, order {n}"
                                f"{', delay auto' if delay_v == 'auto' else ''})")
             update(i + 1, len(order_list))
+    _tf_plausibility(frf, fits)
     chosen = select_order(fits) if select is None else select
     if chosen not in order_list:
         raise ParameterError("--select", chosen, "one of --orders " + orders)
@@ -560,7 +586,7 @@ def feedforward_command(
     )
     from ..stage import VirtualStage, load_stage_parameters
 
-    mdl = load_model(model)
+    mdl = load_model(model, invertible=True)
     if not isinstance(mdl, BoucWenModel | PrandtlIshlinskiiModel):
         raise ParameterError("--model", str(model), "a bouc_wen or prandtl_ishlinskii model file")
     stage = VirtualStage(load_stage_parameters(config))

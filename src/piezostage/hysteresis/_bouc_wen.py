@@ -104,6 +104,21 @@ class BoucWenParameters:
                     "alpha < (beta + gamma) / (2 beta) otherwise)")
         return problems
 
+    def physical_problem(self) -> tuple[str, float, str] | None:
+        """The first reason of :meth:`physical_problems` as ``(parameter, value, valid range)``,
+        or None for a physical loop (what an error message names)."""
+        if self.alpha <= 0:
+            return "alpha", self.alpha, "> 0 (a bounded, counter-clockwise loop)"
+        if self.beta + self.gamma <= 0:
+            return "beta + gamma", self.beta + self.gamma, "> 0 (a bounded loop)"
+        if self.physical_problems():
+            limit = (1.0 if self.beta <= self.gamma
+                     else (self.beta + self.gamma) / (2.0 * self.beta))
+            return "alpha", self.alpha, (f"< {limit:.6g} with beta = {self.beta:.6g}, gamma = "
+                                         f"{self.gamma:.6g} (else the displacement falls while "
+                                         "the voltage rises)")
+        return None
+
     def as_array(self) -> np.ndarray:
         """(d, alpha, beta, gamma, n) as float64, the layout the compiled kernels take."""
         return np.array([self.d, self.alpha, self.beta, self.gamma, self.n], dtype=np.float64)
@@ -371,9 +386,9 @@ def invert_bouc_wen(
     play, play_state : float, optional
         As in :func:`bouc_wen_response`, V.
     """
-    problems = params.physical_problems()
-    if problems:
-        raise ParameterError("params", params, "a physical (invertible) loop: " + "; ".join(problems))
+    problem = params.physical_problem()
+    if problem is not None:
+        raise ParameterError(*problem)
     a = _as_signal("x_desired", x_desired)
     r, q0 = _play_args(play, play_state, u0)
     return _inverse(a, params.as_array(), float(h0), float(u0), float(du_max),

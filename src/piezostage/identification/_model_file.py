@@ -55,6 +55,21 @@ def _check_rest_voltage(v) -> None:
         raise ParameterError("rest_voltage", v, "a finite voltage or None", unit="V")
 
 _TF_KEYS = ("kind", "num", "den", "order", "fit_percent", "source")
+# every field a file of each kind may hold (the required ones are the *_KEYS but "source")
+_OPTIONAL_KEYS = {"transfer_function": ("delay", "phase_lag"),
+                  "bouc_wen": ("rest_state", "initial_state", "rest_voltage"),
+                  "prandtl_ishlinskii": ("initial_state", "rest_voltage")}
+# physical ranges of the scalar fields: (test, valid range in words)
+_RANGES = {
+    "mass": (lambda v: v > 0, "> 0 kg"),
+    "stiffness": (lambda v: v > 0, "> 0 N/m"),
+    "damping": (lambda v: v >= 0, ">= 0 N s/m"),
+    "d": (lambda v: v > 0, "> 0 m/V"),
+    "n": (lambda v: v >= 1, ">= 1"),
+    "delay": (lambda v: v >= 0, ">= 0 s"),
+    "fit_percent": (lambda v: v <= 100, "<= 100 % (or null)"),
+    "vaf_percent": (lambda v: v <= 100, "<= 100 % (or null)"),
+}
 _PI_KEYS = ("kind", "thresholds", "weights", "initial", "deadzone_thresholds",
             "deadzone_weights", "u_offset", "y_offset", "vaf_percent", "source")
 _BW_KEYS = ("kind", "mass", "stiffness", "damping", "d", "alpha", "beta", "gamma", "n", "offset",
@@ -328,9 +343,24 @@ def _coefficients(doc: dict, key: str, where: str) -> list[float]:
     return [_number({key: c}, key, where) for c in v]
 
 
-def load_model(path: str | os.PathLike[str]
+def load_model(path: str | os.PathLike[str], *, invertible: bool = False
                ) -> ct.TransferFunction | BoucWenModel | PrandtlIshlinskiiModel:
     """Read a model file written by :func:`save_model` (or by hand, in the same format).
+
+    The file is checked against the format above: every required field present, no unknown
+    field (the error names the closest valid one), numbers finite and in their physical range
+    (mass, stiffness > 0, damping >= 0, d > 0 m/V, n >= 1, delay >= 0, fit/VAF <= 100 %), the
+    order equal to ``len(den) - 1``. Each error names the file and the field.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.json`` model file.
+    invertible : bool, optional
+        Also require a Bouc-Wen loop that a feedforward can invert (alpha > 0,
+        beta + gamma > 0, output rising with the voltage; see
+        :meth:`~piezostage.hysteresis.BoucWenParameters.physical_problems`); an identified
+        model may fail this and still be simulated and validated.
 
     Returns
     -------
@@ -341,7 +371,8 @@ def load_model(path: str | os.PathLike[str]
     Raises
     ------
     DataFileError
-        Missing file, invalid JSON, unknown kind, missing or non-numeric field.
+        Missing file, invalid JSON, unknown kind, missing, unknown, wrong-typed or
+        out-of-range field.
     """
     p = Path(path)
     where = f"model file {str(p)!r}"
@@ -362,6 +393,7 @@ def load_model(path: str | os.PathLike[str]
     missing = [k for k in keys if k not in doc and k != "source"]
     if missing:
         raise DataFileError(f"{where}: missing field(s) {', '.join(missing)} for kind {kind!r}")
+    _check_schema(doc, kind, (*keys, *_OPTIONAL_KEYS[kind]), where)
     source = str(doc.get("source", ""))
     if kind == "transfer_function":
         num = _coefficients(doc, "num", where)
@@ -372,6 +404,9 @@ def load_model(path: str | os.PathLike[str]
         if len(num) > len(den):
             raise DataFileError(f"{where}: {len(num)} numerator and {len(den)} denominator "
                                 "coefficients; valid range is a proper model (len(num) <= len(den))")
+        if doc["order"] != len(den) - 1:
+            raise DataFileError(f"{where}: field 'order' = {doc['order']!r}; valid range is "
+                                f"{len(den) - 1} (len(den) - 1)")
         tf = ct.tf(num, den)
         tf.fit_percent = _number(doc, "fit_percent", where)
         tf.source = source
@@ -407,7 +442,39 @@ def load_model(path: str | os.PathLike[str]
     if "rest_state" in doc:
         values["rest_state"] = _number(doc, "rest_state", where)
     try:
-        return BoucWenModel(**values, source=source, initial_state=state,
-                            rest_voltage=rest_voltage)
+        model = BoucWenModel(**values, source=source, initial_state=state,
+                             rest_voltage=rest_voltage)
     except ParameterError as exc:
-        raise DataFileError(f"{where}: {exc}") from None
+        raise DataFileError(f"{where}: field {exc.name!r} = {exc.value!r}; valid range is "
+                            f"{exc.valid}") from None
+    if invertible:
+        problem = model.hysteresis.physical_problem()
+        if problem is not None:
+            field, value, valid = problem
+            raise DataFileError(f"{where}: field {field!r} = {value:.6g}; valid range is {valid} "
+                                "(the feedforward inverts this loop)")
+    return model
+
+
+def _check_schema(doc: dict, kind: str, allowed: tuple[str, ...], where: str) -> None:
+    """Unknown fields (with the closest valid name), wrong types and unphysical scalars."""
+    import difflib
+
+    for key in doc:
+        if key not in allowed:
+            close = difflib.get_close_matches(str(key), allowed, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise DataFileError(f"{where}: unknown field {key!r} for kind {kind!r}{hint}; valid "
+                                f"fields are {', '.join(allowed)}")
+    for key in ("source", "initial_state"):
+        if key in doc and not isinstance(doc[key], str):
+            raise DataFileError(f"{where}: field {key!r} = {doc[key]!r}; valid range is a text")
+    if "order" in doc and (isinstance(doc["order"], bool) or not isinstance(doc["order"], int)):
+        raise DataFileError(f"{where}: field 'order' = {doc['order']!r}; valid range is an "
+                            "integer")
+    for key, (ok, valid) in _RANGES.items():
+        if key not in doc or key == "order" or (doc[key] is None and key.endswith("_percent")):
+            continue
+        v = _number(doc, key, where)
+        if not ok(v):
+            raise DataFileError(f"{where}: field {key!r} = {v:.6g}; valid range is {valid}")
