@@ -128,10 +128,14 @@ def test_thesis_table_3_2_alpha_is_unphysical():
     # |alpha| = 1.2 with beta = 0.02, gamma = 0.05: the output would fall while u rises
     bad = BoucWenParameters(d=1e-6, alpha=1.2, beta=0.02, gamma=0.05)
     assert bad.physical_problems()
-    with pytest.raises(ParameterError, match="params"):
+    # the error names the parameter and its limit (no repr of the parameter set)
+    with pytest.raises(ParameterError, match=r"^alpha = 1\.2 is invalid: valid range is < 1 "):
         invert_bouc_wen(np.zeros(3), bad)
     neg = BoucWenParameters(d=1e-6, alpha=-1.2, beta=0.02, gamma=0.05)
     assert any("alpha" in s for s in neg.physical_problems())
+    assert neg.physical_problem() == ("alpha", -1.2, "> 0 (a physical loop: bounded, "
+                                      "counter-clockwise)")
+    assert BoucWenParameters(d=1e-6, alpha=0.3, beta=0.02, gamma=0.05).physical_problem() is None
 
 
 def test_bad_parameters():

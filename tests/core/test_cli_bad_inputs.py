@@ -124,10 +124,12 @@ def _check(capsys, args, flag, inputs, out, *, accepted_ok=False, also=None):
         capsys.readouterr()
         return f"raised {type(exc).__name__}: {exc}"[:300]
     err = capsys.readouterr().err
-    if (_snapshot(inputs), _snapshot(out)) != before:
-        return f"files touched (rc {rc})"
-    if rc == 0 and accepted_ok:
+    if _snapshot(inputs) != before[0]:
+        return f"input files touched (rc {rc})"
+    if rc == 0 and accepted_ok:  # an accepted value: the command ran and wrote its outputs
         return None
+    if _snapshot(out) != before[1]:
+        return f"output files touched (rc {rc})"
     if rc != 2:
         return f"exit {rc}: {err.strip()[:200]}"
     lines = err.strip().splitlines()

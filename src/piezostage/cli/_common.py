@@ -63,6 +63,7 @@ __all__ = [
     "seed_option",
     "steps",
     "to_json",
+    "unit_of",
     "warn",
 ]
 
@@ -404,6 +405,27 @@ def _numbers(value) -> list:
     return []
 
 
+# the unit a flag's name ends in (naming scheme: --x-min-um, --f-max-hz, --slew-v-per-s)
+_UNITS = {"s": "s", "ms": "ms", "m": "m", "mm": "mm", "um": "um", "nm": "nm", "hz": "Hz",
+          "v": "V", "kg": "kg", "deg": "deg", "pa": "Pa", "percent": "%", "n": "N"}
+
+
+def unit_of(flag: str) -> str:
+    """The unit named by the end of ``flag`` (``--x-min-um``: "um", ``--slew-v-per-s``:
+    "V/s"), "" for a dimensionless option."""
+    parts = flag.lstrip("-").split("-")
+    if "per" in parts[1:]:
+        i = len(parts) - 1 - parts[::-1].index("per")
+        num = []
+        for p in reversed(parts[:i]):
+            if p not in _UNITS:
+                break
+            num.insert(0, _UNITS[p])
+        den = [_UNITS.get(p, p) for p in parts[i + 1:]]
+        return (" ".join(num) or "1") + "/" + " ".join(den)
+    return _UNITS.get(parts[-1], "") if len(parts) > 1 else ""
+
+
 def check_numbers(params: list[tuple[str, Any, Any]]) -> None:
     """Refuse a NaN, an infinity or a number beyond :data:`NUMBER_LIMIT` in any numeric option
     ``(flag, value, default)`` before a command runs (unless its default is itself infinite),
@@ -411,13 +433,15 @@ def check_numbers(params: list[tuple[str, Any, Any]]) -> None:
     for flag, value, default in params:
         infinite_default = any(isinstance(d, float) and not math.isfinite(d)
                                for d in _numbers(default))
+        unit = unit_of(flag)
         for v in _numbers(value):
-            if isinstance(v, float) and math.isnan(v):
-                raise ParameterError(flag, v, "a number (not NaN)")
-            if infinite_default and isinstance(v, float) and math.isinf(v):
+            if isinstance(v, float) and math.isinf(v) and infinite_default:
                 continue
+            if isinstance(v, float) and not math.isfinite(v):
+                raise ParameterError(flag, v, "a finite real number", unit=unit)
             if not abs(v) < NUMBER_LIMIT:
-                raise ParameterError(flag, v, f"a finite number of magnitude < {NUMBER_LIMIT:g}")
+                raise ParameterError(flag, v, f"a real number of magnitude < {NUMBER_LIMIT:g}",
+                                     unit=unit)
 
 
 def check_inputs(inputs: list[tuple[str, Any]]) -> None:
@@ -428,7 +452,7 @@ def check_inputs(inputs: list[tuple[str, Any]]) -> None:
             if not isinstance(v, Path):
                 continue
             if not v.exists():
-                raise ParameterError(flag, str(v), "an existing file (no such file or folder)")
+                raise ParameterError(flag, str(v), "an existing file (this one does not exist)")
             if v.is_file() and v.stat().st_size == 0:
                 raise ParameterError(flag, str(v), "a non-empty file (this one is empty)")
 

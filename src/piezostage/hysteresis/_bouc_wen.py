@@ -108,15 +108,15 @@ class BoucWenParameters:
         """The first reason of :meth:`physical_problems` as ``(parameter, value, valid range)``,
         or None for a physical loop (what an error message names)."""
         if self.alpha <= 0:
-            return "alpha", self.alpha, "> 0 (a bounded, counter-clockwise loop)"
+            return "alpha", self.alpha, "> 0 (a physical loop: bounded, counter-clockwise)"
         if self.beta + self.gamma <= 0:
-            return "beta + gamma", self.beta + self.gamma, "> 0 (a bounded loop)"
+            return "beta + gamma", self.beta + self.gamma, "> 0 (a physical loop: bounded)"
         if self.physical_problems():
             limit = (1.0 if self.beta <= self.gamma
                      else (self.beta + self.gamma) / (2.0 * self.beta))
             return "alpha", self.alpha, (f"< {limit:.6g} with beta = {self.beta:.6g}, gamma = "
-                                         f"{self.gamma:.6g} (else the displacement falls while "
-                                         "the voltage rises)")
+                                         f"{self.gamma:.6g} (a physical loop: else the "
+                                         "displacement falls while the voltage rises)")
         return None
 
     def as_array(self) -> np.ndarray:
