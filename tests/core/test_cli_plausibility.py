@@ -138,3 +138,21 @@ def test_limit_cycle_after_settling_warns(capsys):
     msg = _divergence_warning(_run(r, y))
     assert msg is not None and "limit cycle" in msg and "after settling" in msg
     assert capsys.readouterr().err.count("\n") == 1
+
+
+@pytest.mark.parametrize(("extra", "seen"), [
+    ({"lerned_x": 1}, "unknown field 'lerned_x'"),
+    ({"sample_tme": 1e-4}, "did you mean 'sample_time'"),
+    ({"length": 3}, "field 'length' = 3; valid range is 2"),
+    ({"controller": 5}, "field 'controller' = 5; valid range is a text"),
+])
+def test_learned_file_is_strict(tmp_path, extra, seen):
+    from piezostage.control import LEARNED_FORMAT, read_learned
+
+    doc = {"format": LEARNED_FORMAT, "version": 1, "unit": "m", "sample_time": 1e-4,
+           "learned": [0.0, 1e-9]}
+    assert read_learned(_write(tmp_path, doc)).learned.size == 2
+    p = _write(tmp_path, {**doc, **extra}, "bad.json")
+    with pytest.raises(DataFileError) as err:
+        read_learned(p)
+    assert str(p) in str(err.value) and seen in str(err.value), str(err.value)

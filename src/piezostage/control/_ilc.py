@@ -382,6 +382,11 @@ def write_learned(path: str | Path, result: ILCResult, *, design: TrackingDesign
     return p
 
 
+# every field a learned-feedforward file may hold (write_learned writes them all)
+_LEARNED_KEYS = ("format", "version", "unit", "sample_time", "length", "controller", "reference",
+                 "design", "ilc", "reference_values", "learned")
+
+
 def read_learned(path: str | Path, *, length: int | None = None,
                  sample_time: float | None = None) -> LearnedFeedforward:
     """Read a learned-feedforward file; check it against the run it is for.
@@ -414,6 +419,21 @@ def read_learned(path: str | Path, *, length: int | None = None,
     if doc.get("version") != _LEARNED_VERSION:
         raise DataFileError(f"learned feedforward file {str(p)!r}: version "
                             f"{doc.get('version')!r}; valid range is {_LEARNED_VERSION}")
+    unknown = [k for k in doc if k not in _LEARNED_KEYS]
+    if unknown:
+        import difflib
+
+        close = difflib.get_close_matches(str(unknown[0]), _LEARNED_KEYS, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise DataFileError(f"learned feedforward file {str(p)!r}: unknown field "
+                            f"{unknown[0]!r}{hint}; valid fields are {', '.join(_LEARNED_KEYS)}")
+    for key, kind, what in (("sample_time", (int, float), "a number of s"),
+                            ("length", (int,), "an integer"),
+                            ("controller", (str,), "a text"), ("reference", (str,), "a text"),
+                            ("design", (dict,), "an object"), ("ilc", (dict,), "an object")):
+        if key in doc and (isinstance(doc[key], bool) or not isinstance(doc[key], kind)):
+            raise DataFileError(f"learned feedforward file {str(p)!r}: field {key!r} = "
+                                f"{doc[key]!r}; valid range is {what}")
     try:
         ell = np.asarray(doc["learned"], dtype=float)
         ts = float(doc["sample_time"])
@@ -424,6 +444,13 @@ def read_learned(path: str | Path, *, length: int | None = None,
     if ell.ndim != 1 or ell.size < 2 or not np.all(np.isfinite(ell)):
         raise DataFileError(f"learned feedforward file {str(p)!r}: 'learned' must be >= 2 "
                             "finite numbers (m)")
+    if not (np.isfinite(ts) and ts > 0):
+        raise DataFileError(f"learned feedforward file {str(p)!r}: field 'sample_time' = "
+                            f"{ts!r}; valid range is > 0 s")
+    if "length" in doc and doc["length"] != ell.size:
+        raise DataFileError(f"learned feedforward file {str(p)!r}: field 'length' = "
+                            f"{doc['length']!r}; valid range is {ell.size} (the samples of "
+                            "'learned')")
     if doc.get("unit", "m") != "m":
         raise DataFileError(f"learned feedforward file {str(p)!r}: unit {doc.get('unit')!r}; "
                             "valid range is 'm'")
