@@ -103,6 +103,12 @@ def _snapshot(folder: Path) -> dict[str, tuple[int, int]]:
 _REPR = re.compile(r"\b[A-Z][A-Za-z]+\([a-z_]+=")  # a dataclass repr: BoucWenParameters(d=...
 
 
+@pytest.fixture(autouse=True)
+def _in_tmp(tmp_path, monkeypatch):
+    # a command whose bad value is accepted writes its default outputs (demo-out/) here
+    monkeypatch.chdir(tmp_path)
+
+
 _BUDGET = "above the budget of 1 B"
 
 
