@@ -120,6 +120,26 @@ class BoucWenParameters:
                     "alpha < (beta + gamma) / (2 beta) otherwise)")
         return problems
 
+    def physical_problem(self) -> tuple[str, float, str] | None:
+        """Return the first reason of :meth:`physical_problems` for an error message.
+
+        Returns
+        -------
+        (str, float, str) or None
+            ``(parameter, value, valid range)``, or None for a physical loop.
+        """
+        if self.alpha <= 0:
+            return "alpha", self.alpha, "> 0 (a physical loop: bounded, counter-clockwise)"
+        if self.beta + self.gamma <= 0:
+            return "beta + gamma", self.beta + self.gamma, "> 0 (a physical loop: bounded)"
+        if self.physical_problems():
+            limit = (1.0 if self.beta <= self.gamma
+                     else (self.beta + self.gamma) / (2.0 * self.beta))
+            return "alpha", self.alpha, (f"< {limit:.6g} with beta = {self.beta:.6g}, gamma = "
+                                         f"{self.gamma:.6g} (a physical loop: else the "
+                                         "displacement falls while the voltage rises)")
+        return None
+
     def as_array(self) -> np.ndarray:
         """Pack the parameters in the layout the compiled kernels take.
 
@@ -504,9 +524,9 @@ def invert_bouc_wen(
     >>> bool(np.max(np.abs(x_h - x)) < 1e-12)
     True
     """
-    problems = params.physical_problems()
-    if problems:
-        raise ParameterError("params", params, "a physical (invertible) loop: " + "; ".join(problems))
+    problem = params.physical_problem()
+    if problem is not None:
+        raise ParameterError(*problem)
     a = _as_signal("x_desired", x_desired)
     r, q0 = _play_args(play, play_state, u0)
     return _inverse(a, params.as_array(), float(h0), float(u0), float(du_max),
