@@ -17,7 +17,7 @@ SRC = Path(piezostage.__file__).parent
 
 # control/ and cli/ are being restructured by another work stream; the integrator empties this
 # set once their imports go through the packages' __init__s
-ALLOWED_PACKAGES = {"control", "cli"}
+ALLOWED_PACKAGES: set[str] = set()
 
 
 def _modules():

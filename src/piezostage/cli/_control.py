@@ -324,8 +324,7 @@ def zpetc_command(
                                  * np.sum(f.loop_num) / np.sum(f.loop_den))),
     }
     if plot is not None:
-        from ..plotting import save_figure
-        from ..plotting._control import plot_zpetc_bode
+        from ..plotting import plot_zpetc_bode, save_figure
 
         result["plot"] = str(save_figure(plot_zpetc_bode(f), plot))
 
@@ -833,8 +832,7 @@ def track_command(
         write_record(out, Record(t=res.t, u=res.u, y=res.y, r=res.r, meta=meta))
         result["out"] = str(out)
     if plot is not None:
-        from ..plotting import save_figure
-        from ..plotting._control import plot_tracking
+        from ..plotting import plot_tracking, save_figure
 
         result["plot"] = str(save_figure(plot_tracking([res], zoom=window), plot))
     m = res.metrics
@@ -936,8 +934,7 @@ def compare_command(
     if warnings:
         result["warnings"] = warnings
     if plot is not None:
-        from ..plotting import save_figure
-        from ..plotting._control import plot_tracking
+        from ..plotting import plot_tracking, save_figure
 
         result["plot"] = str(save_figure(plot_tracking(runs, zoom=window), plot))
 

@@ -28,7 +28,7 @@ import numpy as np
 from .._errors import ParameterError
 from .._validate import check_choice
 from ..runtime import CONSTANTS, Controller, ControllerParams, ffi, lib
-from ..stage._kernel import output, sensor_reading, stage_step
+from ..stage import output, sensor_reading, stage_step
 from ._discrete import DiscretePI, Notch
 
 __all__ = ["ANTI_WINDUP", "LoopRun", "LoopSettings", "run_closed_loop"]
