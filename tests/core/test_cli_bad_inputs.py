@@ -20,19 +20,9 @@ from pathlib import Path
 import pytest
 
 from piezostage.cli._common import OUTPUT_KINDS
-from piezostage.cli._main import _command, main
+from piezostage.cli._main import leaf_commands, main
 
-
-def _leaves(cmd, path=()):
-    subs = getattr(cmd, "commands", None)
-    if subs is None:
-        yield path, cmd
-        return
-    for name, sub in subs.items():
-        yield from _leaves(sub, (*path, name))
-
-
-_TREE = list(_leaves(_command()))
+_TREE = list(leaf_commands())
 
 
 def _annotation(cmd, param):

@@ -61,19 +61,9 @@ import typing  # noqa: E402
 
 import pytest  # noqa: E402
 
-from piezostage.cli._main import _command, main  # noqa: E402
+from piezostage.cli._main import leaf_commands, main  # noqa: E402
 
-
-def _leaves(cmd, path=()):
-    subs = getattr(cmd, "commands", None)
-    if subs is None:
-        yield path, cmd
-        return
-    for name, sub in subs.items():
-        yield from _leaves(sub, (*path, name))
-
-
-_TREE = list(_leaves(_command()))
+_TREE = list(leaf_commands())
 _ALIASED = [(" ".join(path), cmd, p) for path, cmd in _TREE for p in cmd.params if aliases_of(p)]
 
 

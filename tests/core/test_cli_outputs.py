@@ -16,22 +16,13 @@ import typer
 
 from piezostage._atomic import atomic_write_text, staged
 from piezostage.cli._common import OUTPUT_KINDS
-from piezostage.cli._main import app, main
+from piezostage.cli._main import app, leaf_commands, main
 
 # a Path option named like one of these writes a file: it must be declared with output_option
 _OUTPUT_NAME = re.compile(r"^--(out|output|plot|log|save|report|figure|write|export|dump)(-|$)|-out$")
 
 
-def _leaves(cmd, path=()):
-    subs = getattr(cmd, "commands", None)
-    if subs is None:
-        yield path, cmd
-        return
-    for name, sub in subs.items():
-        yield from _leaves(sub, (*path, name))
-
-
-_TREE = list(_leaves(typer.main.get_command(app)))
+_TREE = list(leaf_commands(typer.main.get_command(app)))
 
 
 def _flag(param) -> str:

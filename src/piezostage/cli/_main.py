@@ -16,7 +16,7 @@ from .. import __version__
 from .._errors import PiezostageError
 from ._common import guard_outputs, hide_aliases
 
-__all__ = ["app", "main"]
+__all__ = ["app", "leaf_commands", "main"]
 
 # typer vendors click from 0.2x on; reach its exception classes through a public name
 _UsageError = typer.BadParameter.__mro__[1]
@@ -81,6 +81,21 @@ def _command():
     hide_aliases(command)
     guard_outputs(command)
     return command
+
+
+def leaf_commands(command=None):
+    """Yield ``(path, command)`` for every leaf command of the tree (``path``: the words that
+    name it, e.g. ``("identify", "tf")``); default the guarded tree of :func:`_command`. The
+    tests that drive every command's options walk it."""
+    command = _command() if command is None else command
+    stack = [((), command)]
+    while stack:
+        path, cmd = stack.pop(0)
+        subs = getattr(cmd, "commands", None)
+        if subs is None:
+            yield path, cmd
+        else:
+            stack[0:0] = [((*path, name), sub) for name, sub in subs.items()]
 
 
 def main(argv: list[str] | None = None) -> int:
