@@ -21,6 +21,7 @@ import re
 import pytest
 
 PACKAGES = [
+    "piezostage.control",
     "piezostage.data",
     "piezostage.design",
     "piezostage.experiments",
@@ -37,7 +38,7 @@ PACKAGES = [
 
 # modules of the listed packages kept by another work stream; the integrator empties this set
 # once their docstrings pass
-NOT_YET_CHECKED = {"piezostage.plotting._control"}
+NOT_YET_CHECKED: set[str] = set()
 
 _HEADER = re.compile(r"^(?P<indent>[ \t]*)(?P<title>[A-Z][A-Za-z ]+)\n(?P=indent)-{3,}[ \t]*$",
                      re.MULTILINE)

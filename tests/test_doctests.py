@@ -15,6 +15,9 @@ import pytest
 
 MODULES = [
     "piezostage._json",
+    "piezostage.control._discrete",
+    "piezostage.control._shaper",
+    "piezostage.control._zpetc",
     "piezostage.data._records",
     "piezostage.design",
     "piezostage.design._bridge",

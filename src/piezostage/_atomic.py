@@ -39,6 +39,16 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     The temporary file keeps the target's suffix, so libraries that choose a format from the
     suffix (``scipy.io.savemat``, ``matplotlib.savefig``) behave as they would on ``path``.
     Inside :func:`staged`, the rename waits for the end of the staged block.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The target file (its folder is created if missing).
+
+    Yields
+    ------
+    pathlib.Path
+        The temporary file to write.
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -70,6 +80,11 @@ def staged() -> Iterator[None]:
 
     On success the temporary files are renamed onto their targets (in the order written); on any
     exception they are deleted and no target is touched.
+
+    Yields
+    ------
+    None
+        Inside the block, :func:`atomic_path` writes are held back.
     """
     pending: list[tuple[Path, Path]] = []
     token = _STAGED.set(pending)
@@ -95,10 +110,26 @@ def _write(path: str | os.PathLike[str], mode: str, writer: Callable[[IO], None]
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` (UTF-8) to ``path`` atomically."""
+    """Write ``text`` (UTF-8) to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The target file.
+    text : str
+        The content.
+    """
     _write(path, "w", lambda fh: fh.write(text))
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically."""
+    """Write ``data`` to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The target file.
+    data : bytes
+        The content.
+    """
     _write(path, "wb", lambda fh: fh.write(data))

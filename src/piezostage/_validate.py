@@ -48,8 +48,14 @@ def _available_memory() -> int:
 
 
 def memory_budget() -> int:
-    """Bytes one run may allocate: :data:`MEMORY_FRACTION` of the available memory, or the
-    ``PIEZOSTAGE_MEMORY_BUDGET`` environment variable (bytes) when set."""
+    """Give the bytes one run may allocate.
+
+    Returns
+    -------
+    int
+        :data:`MEMORY_FRACTION` of the available memory, or the ``PIEZOSTAGE_MEMORY_BUDGET``
+        environment variable (bytes) when set.
+    """
     env = os.environ.get("PIEZOSTAGE_MEMORY_BUDGET")
     if env:
         try:
@@ -76,12 +82,30 @@ def check_memory(
     unit: str = "",
     allowed: Callable[[float], str] | None = None,
 ) -> None:
-    """Refuse, before allocating, a run whose ``items`` (samples, nodes, individuals) would need
-    more than :func:`memory_budget` at ``bytes_per_item`` each.
+    """Refuse, before allocating, a run that would need more than :func:`memory_budget`.
 
-    ``name``/``value``/``unit`` are the parameter the user set (``duration``, ``population``);
-    ``allowed(max_items)`` gives its valid range in words (default: ``value`` scaled down in
-    proportion, "at most ..."). The message carries the memory needed and the budget.
+    The message carries the memory needed and the budget.
+
+    Parameters
+    ----------
+    name, value : str, float
+        The parameter the user set (``duration``, ``population``) and its value.
+    items : float
+        Items the run allocates (samples, nodes, individuals).
+    bytes_per_item : float
+        Bytes per item.
+    what : str
+        What the items are, for the message.
+    unit : str
+        Unit of ``value``.
+    allowed : callable, optional
+        ``allowed(max_items)`` gives the valid range in words (default: ``value`` scaled down
+        in proportion, "at most ...").
+
+    Raises
+    ------
+    ParameterError
+        If the run would need more than the budget.
     """
     need = float(items) * float(bytes_per_item)
     budget = memory_budget()
@@ -99,7 +123,22 @@ def check_memory(
 
 
 def check_finite(name: str, value: float, *, unit: str = "") -> float:
-    """Return ``float(value)`` if it is a finite real number."""
+    """Return ``float(value)`` if it is a finite real number.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error.
+    value : float
+        The value to check.
+    unit : str
+        Its unit, for the error.
+
+    Returns
+    -------
+    float
+        ``float(value)``.
+    """
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -110,7 +149,24 @@ def check_finite(name: str, value: float, *, unit: str = "") -> float:
 
 
 def check_positive(name: str, value: float, *, unit: str = "", allow_zero: bool = False) -> float:
-    """Return ``value`` if it is finite and > 0 (>= 0 with ``allow_zero``)."""
+    """Return ``value`` if it is finite and > 0 (>= 0 with ``allow_zero``).
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error.
+    value : float
+        The value to check.
+    unit : str
+        Its unit, for the error.
+    allow_zero : bool
+        Accept 0.
+
+    Returns
+    -------
+    float
+        ``float(value)``.
+    """
     v = check_finite(name, value, unit=unit)
     if v < 0 or (v == 0 and not allow_zero):
         raise ParameterError(name, value, ">= 0" if allow_zero else "> 0", unit=unit)
@@ -127,7 +183,26 @@ def check_range(
     low_open: bool = False,
     high_open: bool = False,
 ) -> float:
-    """Return ``value`` if ``low <= value <= high`` (strict at an open end)."""
+    """Return ``value`` if ``low <= value <= high`` (strict at an open end).
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error.
+    value : float
+        The value to check.
+    low, high : float
+        The bounds (may be infinite), in ``unit``.
+    unit : str
+        The unit, for the error.
+    low_open, high_open : bool
+        Exclude the bound itself.
+
+    Returns
+    -------
+    float
+        ``float(value)``.
+    """
     v = check_finite(name, value, unit=unit)
     bad_low = v <= low if low_open else v < low
     bad_high = v >= high if high_open else v > high
@@ -139,7 +214,22 @@ def check_range(
 
 def interval(low: float, high: float, low_open: bool = False, high_open: bool = False,
              unit: str = "") -> str:
-    """An interval in words: ``[0, 150] V``, ``< 5e-05 m`` (no infinite end printed)."""
+    """Write an interval in words: ``[0, 150] V``, ``< 5e-05 m`` (no infinite end printed).
+
+    Parameters
+    ----------
+    low, high : float
+        The bounds (may be infinite).
+    low_open, high_open : bool
+        Whether the bound itself is excluded.
+    unit : str
+        The unit, appended.
+
+    Returns
+    -------
+    str
+        The interval.
+    """
     u = f" {unit}" if unit else ""
     if math.isinf(low) and math.isinf(high):
         return f"a finite number{u}"
@@ -151,7 +241,22 @@ def interval(low: float, high: float, low_open: bool = False, high_open: bool = 
 
 
 def check_integer(name: str, value: int, *, low: int | None = None, high: int | None = None) -> int:
-    """Return ``int(value)`` if it is an integer within ``[low, high]``."""
+    """Return ``int(value)`` if it is an integer within ``[low, high]``.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error.
+    value : int
+        The value (a float with an integer value is accepted).
+    low, high : int, optional
+        The bounds (None: unbounded).
+
+    Returns
+    -------
+    int
+        ``int(value)``.
+    """
     if isinstance(value, bool) or not isinstance(value, int | np.integer):
         if isinstance(value, float) and value.is_integer():
             value = int(value)
@@ -166,7 +271,22 @@ def check_integer(name: str, value: int, *, low: int | None = None, high: int | 
 
 
 def check_choice(name: str, value: str, choices: Iterable[str]) -> str:
-    """Return ``value`` if it is one of ``choices``."""
+    """Return ``value`` if it is one of ``choices``.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error.
+    value : str
+        The value to check.
+    choices : iterable of str
+        The valid values.
+
+    Returns
+    -------
+    str
+        ``value``.
+    """
     options = list(choices)
     if value not in options:
         raise ParameterError(name, value, "one of: " + ", ".join(options))
@@ -175,6 +295,18 @@ def check_choice(name: str, value: str, choices: Iterable[str]) -> str:
 
 def check_samples(name: str, value: float, samples: float, *, unit: str = "s",
                   bytes_per_sample: float = RUN_BYTES_PER_SAMPLE) -> None:
-    """:func:`check_memory` for a time series of ``samples`` samples set by ``name = value``
-    (a duration, a dwell: the valid range scales with it)."""
+    """Run :func:`check_memory` for a time series of ``samples`` samples.
+
+    Parameters
+    ----------
+    name, value : str, float
+        The parameter that sets the length (a duration, a dwell: the valid range scales with
+        it) and its value.
+    samples : float
+        Samples of the series.
+    unit : str
+        Unit of ``value``.
+    bytes_per_sample : float
+        Bytes per sample of the run.
+    """
     check_memory(name, value, items=samples, bytes_per_item=bytes_per_sample, unit=unit)

@@ -1,5 +1,7 @@
-"""Control (thesis 3.5-3.7): PI design, ZPETC, Bouc-Wen feedforward, closed-loop tracking and
-iterative learning control for repeated motion.
+"""Control (thesis 3.5-3.7): PI, ZPETC, feedforward, tracking and iterative learning control.
+
+PI design, ZPETC, Bouc-Wen feedforward, closed-loop tracking and iterative learning control
+for repeated motion.
 
 The tracking references (:func:`thesis_reference`, :func:`read_reference`) live in
 :mod:`piezostage.data` and the tracking figures (:func:`tracking_metrics`) in

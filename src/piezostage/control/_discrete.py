@@ -53,6 +53,7 @@ class DiscretePI:
     sample_time : float
         s.
     method : str
+        ``"tustin"`` or ``"zoh"``.
     w1, w0 : float
         Weights of the current and previous error in the integrator update.
     """
@@ -90,6 +91,20 @@ def discretize_pi(kp: float, ki: float, *, sample_time: float = 1e-4,
         s.
     method : {"tustin", "zoh"}
         Tustin (bilinear) or zero-order hold of the integrator (``ki Ts z^-1 / (1 - z^-1)``).
+
+    Returns
+    -------
+    DiscretePI
+        The gains, the sample time and the integrator weights ``(w1, w0)``.
+
+    Examples
+    --------
+    Tustin: ``num = [kp + ki Ts / 2, -kp + ki Ts / 2]`` over ``1 - z^-1``.
+
+    >>> from piezostage.control import discretize_pi
+    >>> pi = discretize_pi(2.0, 3000.0, sample_time=1e-4)
+    >>> [round(float(c), 12) for c in pi.num], [float(c) for c in pi.den]
+    ([2.15, -1.85], [1.0, -1.0])
     """
     check_positive("kp", kp, unit="V/m", allow_zero=True)
     check_positive("ki", ki, unit="V/(m s)")
@@ -125,8 +140,11 @@ class Notch:
 
 def notch(frequency: float, *, damping: float = 0.3, depth: float = 0.05,
           sample_time: float = 1e-4) -> Notch:
-    """Notch ``(s^2 + 2 depth damping w s + w^2) / (s^2 + 2 damping w s + w^2)``, Tustin with
-    pre-warping so that the centre stays at ``frequency``.
+    """Design a discrete notch biquad at ``frequency``.
+
+    The continuous notch ``(s^2 + 2 depth damping w s + w^2) / (s^2 + 2 damping w s + w^2)`` is
+    discretised by Tustin with pre-warping (``control.c2d``), so the centre stays at
+    ``frequency``.
 
     Parameters
     ----------
@@ -136,6 +154,26 @@ def notch(frequency: float, *, damping: float = 0.3, depth: float = 0.05,
         Damping ratio of the poles (half the relative -3 dB width), in (0, 1].
     depth : float
         Gain at the centre, in (0, 1).
+    sample_time : float
+        s (> 0).
+
+    Returns
+    -------
+    Notch
+        Coefficients normalised to ``a[0] = 1``.
+
+    Examples
+    --------
+    The gain is 1 at DC and ``depth`` at the centre frequency:
+
+    >>> import numpy as np
+    >>> from piezostage.control import notch
+    >>> n = notch(132.17, damping=0.7, depth=0.123, sample_time=1e-4)
+    >>> def gain(f):
+    ...     z = np.exp(-2j * np.pi * f * 1e-4)   # z^-1 on the unit circle
+    ...     return abs(np.polyval(n.b[::-1], z) / np.polyval(n.a[::-1], z))
+    >>> round(gain(0.0), 9), round(gain(132.17), 9)
+    (1.0, 0.123)
     """
     check_positive("sample_time", sample_time, unit="s")
     check_range("notch frequency", frequency, 0.0, 0.5 / sample_time, unit="Hz", low_open=True,
@@ -160,6 +198,24 @@ def resonance_notches(plant: ct.TransferFunction, *, max_damping: float = 0.3,
     lightly damped first, below Nyquist) gets a notch at its natural frequency whose zeros have
     the pole's damping (``depth = zeta_pole / damping``), i.e. the resonance is replaced by a
     pair with damping ``damping``. For the stage model: 132.17 Hz, depth 0.086 / 0.7 = 0.123.
+
+    Parameters
+    ----------
+    plant : control.TransferFunction
+        Continuous plant u [V] -> x [m].
+    max_damping : float
+        Only pole pairs with a damping ratio below this get a notch, in (0, 1].
+    damping : float
+        Damping ratio of the notch's poles (the resonance's damping after the notch).
+    sample_time : float
+        s; pairs at or above the Nyquist frequency ``0.5 / sample_time`` are skipped.
+    count : int
+        Largest number of notches.
+
+    Returns
+    -------
+    tuple of Notch
+        The most lightly damped resonance first; empty if none qualifies.
     """
     check_range("max_damping", max_damping, 0.0, 1.0, low_open=True)
     poles = np.roots(np.atleast_1d(np.squeeze(plant.den[0][0])).astype(float))
@@ -178,7 +234,18 @@ def resonance_notches(plant: ct.TransferFunction, *, max_damping: float = 0.3,
 
 
 def poly_add(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Sum of two polynomials in ascending powers of z^-1."""
+    """Add two polynomials in ascending powers of z^-1.
+
+    Parameters
+    ----------
+    p, q : ndarray
+        Coefficients, ascending powers of z^-1 (any lengths).
+
+    Returns
+    -------
+    ndarray
+        The sum, as long as the longer of the two.
+    """
     n = max(len(p), len(q))
     out = np.zeros(n)
     out[: len(p)] += p
@@ -188,13 +255,26 @@ def poly_add(p: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 def discrete_plant(plant: ct.TransferFunction, sample_time: float, *,
                    delay: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """Zero-order-hold discretisation of a continuous plant, ascending powers of z^-1.
+    """Discretise a continuous plant by zero-order hold, ascending powers of z^-1.
 
-    Returns ``(num, den)`` with ``den[0] = 1``; a strictly proper plant has ``num[0] = 0``
-    (one sample of delay: the output read at k does not depend on the command written at k).
-    ``delay`` (s): a pure delay ``e^{-s tau}`` of the plant (an identified model's ``delay``),
-    discretised exactly (:func:`~piezostage.identification.discrete_plant_delayed`: whole
-    samples as z^-d, the fraction by the modified z-transform).
+    A strictly proper plant has ``num[0] = 0`` (one sample of delay: the output read at k does
+    not depend on the command written at k).
+
+    Parameters
+    ----------
+    plant : control.TransferFunction
+        Continuous plant u [V] -> x [m].
+    sample_time : float
+        s (> 0).
+    delay : float
+        A pure delay ``e^{-s tau}`` of the plant, s (an identified model's ``delay``),
+        discretised exactly (:func:`~piezostage.identification.discrete_plant_delayed`: whole
+        samples as z^-d, the fraction by the modified z-transform).
+
+    Returns
+    -------
+    num, den : ndarray
+        Ascending powers of z^-1, ``den[0] = 1``; ``num`` in m/V.
     """
     check_positive("sample_time", sample_time, unit="s")
     check_positive("delay", delay, unit="s", allow_zero=True)
@@ -241,6 +321,7 @@ def closed_loop(
     plant : control.TransferFunction
         Continuous plant u [V] -> x [m] (discretised by zero-order hold at ``pi.sample_time``).
     pi : DiscretePI
+        The discrete PI (its ``sample_time`` is the loop's).
     notches : tuple of Notch
         On the command (PI output plus feedforward), as in commercial piezo controllers.
     feedforward_gain : float, optional
@@ -253,7 +334,12 @@ def closed_loop(
     Returns
     -------
     num, den : ndarray
-        ``den[0] = 1``. Raises :class:`ParameterError` if the closed loop is unstable.
+        Ascending powers of z^-1, ``den[0] = 1`` (m/m: reference to position).
+
+    Raises
+    ------
+    ParameterError
+        If the closed loop is unstable (a pole on or outside the unit circle).
     """
     pn, pd = discrete_plant(plant, pi.sample_time, delay=delay)
     nn, nd = _notch_product(notches)
@@ -276,9 +362,19 @@ def closed_loop(
 
 
 def loop_poles(den: np.ndarray) -> np.ndarray:
-    """Poles in z of a denominator in ascending powers of z^-1.
+    """Compute the poles in z of a denominator in ascending powers of z^-1.
 
     ``a0 + a1 z^-1 + ... + an z^-n = z^-n (a0 z^n + ... + an)``: the same coefficients read as
     a polynomial in z with descending powers.
+
+    Parameters
+    ----------
+    den : array_like
+        Denominator coefficients, ascending powers of z^-1.
+
+    Returns
+    -------
+    ndarray
+        The poles (complex), ``len(den) - 1`` of them.
     """
     return np.roots(np.asarray(den, dtype=float))

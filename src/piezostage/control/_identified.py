@@ -77,6 +77,7 @@ class PlantIdentification:
     record : Record
         The chirp (u [V], y [m]).
     frf : FrequencyResponse
+        Its FFT frequency response (Hz, m/V).
     fits : tuple of TransferFunctionFit
         Orders 2, 3, 4.
     fit : TransferFunctionFit
@@ -101,6 +102,7 @@ class HysteresisIdentification:
     record : Record
         The triangle test (u [V], y [m]).
     identification : BoucWenIdentification
+        The GA's result (the model, its VAF in percent).
     source : str
         Description for ``hysteresis_source``.
     """
@@ -138,10 +140,16 @@ def identify_plant_on_stage(stage: VirtualStage, *, seed: int = 0,
     Parameters
     ----------
     stage : VirtualStage
+        The stage to run the experiment on.
     seed : int
         Noise seed of the chirp record.
     quick : bool
         A 30 s chirp instead of 300 s.
+
+    Returns
+    -------
+    PlantIdentification
+        The record, its FRF and the fits (the 3rd-order one in ``fit``).
     """
     from .. import signals
     from ..identification import estimate_frf, fit_orders
@@ -167,10 +175,16 @@ def identify_hysteresis_on_stage(stage: VirtualStage, *, seed: int = 0,
     Parameters
     ----------
     stage : VirtualStage
+        The stage to run the experiment on.
     seed : int
         Seed of the GA; the record's noise seed is ``seed + 20``.
     quick : bool
         A 60 x 10 GA instead of 200 x 20.
+
+    Returns
+    -------
+    HysteresisIdentification
+        The record and the Bouc-Wen identification.
     """
     from .. import signals
     from ..identification import identify_bouc_wen
@@ -197,8 +211,11 @@ class DesignModels:
         u [V] -> y [m], with its fit, delay and phase lag
         (:class:`~piezostage.identification.PlantModel`).
     plant_source : str
+        How the plant was obtained (experiment, seed, fit).
     hysteresis : BoucWenModel or None
+        The Bouc-Wen model, u [V] -> y [m].
     hysteresis_source : str
+        How the hysteresis model was obtained (experiment, GA, seed, VAF).
     cache_files : tuple of str
         The cache entries read or written (empty when the cache is off).
     """
@@ -211,9 +228,20 @@ class DesignModels:
 
 
 def cache_directory(cache: bool | str | os.PathLike[str] | None = None) -> Path | None:
-    """The cache directory: ``cache`` if a path, None if ``cache`` is False or
-    ``$PIEZOSTAGE_CACHE_DIR`` says off, else ``$PIEZOSTAGE_CACHE_DIR``,
-    ``$XDG_CACHE_HOME/piezostage`` or ``~/.cache/piezostage``."""
+    """Resolve the cache directory of the identified design models.
+
+    Parameters
+    ----------
+    cache : bool or str or os.PathLike, optional
+        A path: that directory; False: no cache; None or True: ``$PIEZOSTAGE_CACHE_DIR``
+        (which may say off: ``0``, ``off``, ...), else ``$XDG_CACHE_HOME/piezostage`` or
+        ``~/.cache/piezostage``.
+
+    Returns
+    -------
+    pathlib.Path or None
+        The directory (not created here), or None when the cache is off.
+    """
     if cache is False:
         return None
     if cache not in (None, True):
@@ -235,8 +263,10 @@ def _key(kind: str, stage: VirtualStage, seed: int, settings: dict) -> str:
 
 
 def _cached(path: Path | None, kind: type):
-    """The model in ``path`` if it is a readable model file of ``kind``, else None (a corrupt
-    or foreign entry is recomputed and overwritten)."""
+    """Load the model in ``path`` if it is a readable model file of ``kind``, else None.
+
+    A corrupt or foreign entry is recomputed and overwritten.
+    """
     from ..identification import load_model
 
     if path is None or not path.is_file():
@@ -251,8 +281,9 @@ def _cached(path: Path | None, kind: type):
 def design_models(stage: VirtualStage | None = None, *, seed: int = 0, plant: bool = True,
                   hysteresis: bool = True, quick: bool = False,
                   cache: bool | str | os.PathLike[str] | None = None) -> DesignModels:
-    """Identified design models of ``stage``: the 3rd-order plant of the chirp experiment and
-    the Bouc-Wen model of the triangle test, from the cache or identified now.
+    """Identify the design models of ``stage``, or read them from the cache.
+
+    The 3rd-order plant of the chirp experiment and the Bouc-Wen model of the triangle test.
 
     Parameters
     ----------
@@ -270,6 +301,7 @@ def design_models(stage: VirtualStage | None = None, *, seed: int = 0, plant: bo
     Returns
     -------
     DesignModels
+        The models, their sources and the cache entries used.
     """
     from ..identification import BoucWenModel, PlantModel, save_model
 
@@ -318,6 +350,15 @@ def identified_hysteresis(stage: VirtualStage, *, seed: int = 0,
     The triangle test of Fig. 3.10 (0-150 V, 2 cycles in 4 s) open loop on ``stage`` and
     :func:`piezostage.identification.identify_bouc_wen` (GA seeded with ``seed``, Table 3.1's
     structure): :func:`design_models` (cached on disk).
+
+    Parameters
+    ----------
+    stage : VirtualStage
+        The stage to run the triangle test on.
+    seed : int
+        Seed of the experiment (noise and GA), >= 0.
+    cache : bool or str or os.PathLike, optional
+        As in :func:`design_models`.
 
     Returns
     -------

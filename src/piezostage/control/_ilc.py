@@ -129,6 +129,13 @@ class ILCIteration:
     learned_rms: float
 
     def as_dict(self) -> dict:
+        """Give the trial's figures as a JSON-able dict.
+
+        Returns
+        -------
+        dict
+            Field name -> value (m, percent), as in the attributes.
+        """
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
 
 
@@ -139,15 +146,18 @@ class ILCResult:
     Attributes
     ----------
     controller : str
+        The tracking architecture learned with (``"pi+ff+zpetc"``, ...).
     iterations : tuple of ILCIteration
         One per trial run, in order.
     learned : ndarray
         The learned signal (m) of the trial with the smallest in-band error ``rms(Q[e])``
         (``final``; the total RMS of the measured error is mostly sensor noise near the
-        floor, the in-band error is what learning acts on): the one to reuse (``track(..., learned=...)``, ``piezostage track --learned-in``).
+        floor, the in-band error is what learning acts on): the one to reuse
+        (``track(..., learned=...)``, ``piezostage track --learned-in``).
     final : TrackingResult
         That trial's run.
     best_trial : int
+        The trial (1, 2, ...) ``learned`` comes from.
     noise_rms : float
         Sensor noise estimate, m: the median of the trials' estimates.
     inband_noise_floor : float
@@ -193,7 +203,13 @@ class ILCResult:
     design: TrackingDesign | None = None
 
     def info(self) -> dict:
-        """JSON-able summary of the learning (SI)."""
+        """Summarise the learning for a JSON report.
+
+        Returns
+        -------
+        dict
+            ``ilc_*`` settings and outcome, and the noise figures (m), in SI.
+        """
         return {"learning": "ilc", "ilc_gain": self.gain,
                 "ilc_cutoff_frequency": self.cutoff_frequency,
                 "ilc_filter_order": self.filter_order, "ilc_stop_factor": self.stop_factor,
@@ -206,15 +222,42 @@ class ILCResult:
 
 
 def ilc_trial_seed(seed: int, trial: int) -> int:
-    """Noise seed of trial ``trial`` (1, 2, ...) from the base ``seed``: the first word of
-    ``numpy.random.SeedSequence((seed, trial))``, so trials differ and the same base seed
-    gives the same trials."""
+    """Derive the noise seed of one trial from the base seed.
+
+    The first word of ``numpy.random.SeedSequence((seed, trial))``, so trials differ and the
+    same base seed gives the same trials.
+
+    Parameters
+    ----------
+    seed : int
+        Base seed of the learning.
+    trial : int
+        Trial number, 1, 2, ... (0: the repeated first trial of the noise floor).
+
+    Returns
+    -------
+    int
+        The trial's noise seed.
+    """
     return int(np.random.SeedSequence((int(seed), int(trial))).generate_state(1)[0])
 
 
 def noise_rms_estimate(error: np.ndarray) -> float:
-    """White-noise RMS in a measured error signal, from the median absolute deviation of its
-    first difference (robust to the few large differences at reference corners), m."""
+    """Estimate the white-noise RMS in a measured error signal.
+
+    From the median absolute deviation of its first difference (robust to the few large
+    differences at reference corners).
+
+    Parameters
+    ----------
+    error : array_like
+        Measured tracking error, 1-D, >= 3 samples, m.
+
+    Returns
+    -------
+    float
+        Noise RMS, m.
+    """
     d = np.diff(np.asarray(error, dtype=float))
     if d.size < 2:
         raise ParameterError("error", f"{d.size + 1} samples", ">= 3 samples")
@@ -229,13 +272,27 @@ def _q_filter(cutoff: float, order: int, sample_time: float) -> np.ndarray:
 
 def ilc_learning_design(design: TrackingDesign, stage: VirtualStage, *,
                         feedback: str = "integral") -> TrackingDesign:
-    """The design whose loop the ILC trials run (see the module, "Feedback during learning").
+    """Give the design whose loop the ILC trials run (module docstring, "Feedback during learning").
 
     ``"design"`` returns ``design``. ``"integral"`` redesigns it from the same models (the
     design's plant, delay, Bouc-Wen model, its rest state and play, shaper kind, structure, PI
     discretisation, anti-windup and notches: nothing new identified) with the PI's
     proportional gain set to 0 and its integral gain kept; the ZPETC filters (and so ``L``)
     are those of that loop.
+
+    Parameters
+    ----------
+    design : TrackingDesign
+        The tracking design (from :func:`design_tracking`).
+    stage : VirtualStage
+        The stage the trials run on.
+    feedback : {"design", "integral"}
+        The feedback during learning.
+
+    Returns
+    -------
+    TrackingDesign
+        ``design`` itself, or the integral-only redesign.
     """
     check_choice("feedback", feedback, ILC_FEEDBACK)
     if feedback == "design":
@@ -257,7 +314,7 @@ def ilc_learning_design(design: TrackingDesign, stage: VirtualStage, *,
 
 
 def _saturated(res: TrackingResult, design: TrackingDesign) -> np.ndarray:
-    """Samples where the command sits at an amplifier limit and the error asks to go further."""
+    """Mark the samples where the command sits at a limit and the error asks to go further."""
     u = res.u_command if res.u_command is not None else res.u
     s = design.settings
     e = res.r - res.y
@@ -266,9 +323,28 @@ def _saturated(res: TrackingResult, design: TrackingDesign) -> np.ndarray:
 
 def ilc_noise_floor(design: TrackingDesign, *, noise_rms: float, cutoff_frequency: float,
                     filter_order: int = 2) -> float:
-    """RMS that white sensor noise of ``noise_rms`` (m) leaves in ``Q[e]``: the measured error's
-    noise is ``-S n`` (``S = 1/(1 + C P)`` of the design's loop), filtered by the zero-phase Q
-    (power gain ``|H_butter|^4``); ``sqrt(noise_rms^2 mean(|H|^4 |S|^2))`` over 0 to Nyquist."""
+    """Compute the RMS that white sensor noise leaves in ``Q[e]``.
+
+    The measured error's noise is ``-S n`` (``S = 1/(1 + C P)`` of the design's loop), filtered
+    by the zero-phase Q (power gain ``|H_butter|^4``): ``sqrt(noise_rms^2 mean(|H|^4 |S|^2))``
+    over 0 to Nyquist.
+
+    Parameters
+    ----------
+    design : TrackingDesign
+        The design whose PI loop ``S`` is taken from.
+    noise_rms : float
+        RMS of the white sensor noise, m.
+    cutoff_frequency : float
+        Cut-off of Q, Hz (below Nyquist).
+    filter_order : int
+        Order of Q's Butterworth prototype.
+
+    Returns
+    -------
+    float
+        The in-band noise floor, m.
+    """
     z = design.zpetc_pi
     ts = z.sample_time
     sos = _q_filter(cutoff_frequency, filter_order, ts)
@@ -337,6 +413,7 @@ def learn_ilc(
     Returns
     -------
     ILCResult
+        The trials' figures, the learned signal (m) and the best trial's run.
     """
     check_choice("controller", controller, CONTROLLERS)
     check_choice("feedback", feedback, ILC_FEEDBACK)
@@ -451,10 +528,28 @@ class LearnedFeedforward:
 
 def write_learned(path: str | Path, result: ILCResult, *, design: TrackingDesign,
                   reference_name: str) -> Path:
-    """Write ``result.learned`` atomically as JSON (format ``piezostage-learned-feedforward``,
-    version 1; see ``docs/control.md``): ``sample_time`` (s), ``length``, ``unit`` ("m"),
-    ``controller``, ``reference`` (name), ``reference_values`` (m), ``design``, ``ilc`` and
-    ``learned`` (m, one value per sample)."""
+    """Write ``result.learned`` atomically as JSON.
+
+    Format ``piezostage-learned-feedforward``, version 1 (see ``docs/control.md``):
+    ``sample_time`` (s), ``length``, ``unit`` ("m"), ``controller``, ``reference`` (name),
+    ``reference_values`` (m), ``design``, ``ilc`` and ``learned`` (m, one value per sample).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The JSON file to write.
+    result : ILCResult
+        The learning (from :func:`learn_ilc`).
+    design : TrackingDesign
+        The design it was learned with (stored as :meth:`TrackingDesign.info`).
+    reference_name : str
+        Name of the reference (``"sine"``, a file's stem).
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
     p = Path(path)
     doc = {"format": LEARNED_FORMAT, "version": _LEARNED_VERSION, "unit": "m",
            "sample_time": result.sample_time, "length": int(result.learned.size),
@@ -477,11 +572,17 @@ def read_learned(path: str | Path, *, length: int | None = None,
 
     Parameters
     ----------
-    path : path
+    path : str or pathlib.Path
+        The JSON file (from :func:`write_learned`).
     length : int, optional
         Samples of the reference it will be added to (must match).
     sample_time : float, optional
         The loop's sample time, s (must match to 1e-9 relative).
+
+    Returns
+    -------
+    LearnedFeedforward
+        The learned signal (m) and what it was learned with.
 
     Raises
     ------

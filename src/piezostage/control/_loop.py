@@ -47,6 +47,7 @@ class LoopSettings:
     Attributes
     ----------
     pi : DiscretePI
+        The discrete PI (gains in V/m and V/(m s), sample time in s).
     anti_windup : {"back-calculation", "clamping", "none"}
         Back-calculation feeds ``(Ts / Tt) (u_sat - u)`` back into the integrator with the
         tracking time ``Tt = tracking_time`` (default ``Ti = kp / ki``, at least ``Ts``);
@@ -104,9 +105,10 @@ class LoopRun:
 
 
 def _series_feedforward(s, x_ff: np.ndarray) -> np.ndarray:
-    """The feedforward voltage of a series design, for ``LoopRun.u_ff``: the inverse of the
-    feedforward target alone along the run, from the design's rest state (the parallel
-    structure's voltage for the same target).
+    """Compute the feedforward voltage of a series design, for ``LoopRun.u_ff``.
+
+    It is the inverse of the feedforward target alone along the run, from the design's rest
+    state (the parallel structure's voltage for the same target).
 
     The runtime's own per-sample figure (``piezoctl_series_feedforward``: the target alone
     from the model state the command left) costs a second inverse per sample, many Heun
@@ -155,6 +157,7 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
     Parameters
     ----------
     stage : VirtualStage
+        The virtual stage (its sample time is the loop's, s).
     reference : ndarray
         Position reference r, m, at the stage's sample time; the controller at sample k gets
         ``r[min(k + P, N - 1)]`` (P = ``params.preview``).
@@ -168,6 +171,7 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
     Returns
     -------
     LoopRun
+        The run's signals (V and m), one sample per stage sample time.
     """
     r = np.ascontiguousarray(reference, dtype=float)
     if r.ndim != 1 or r.size < 1 or not np.all(np.isfinite(r)):

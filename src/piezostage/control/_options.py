@@ -1,6 +1,7 @@
-"""The options of a tracking design (:func:`~piezostage.control.design_tracking`), gathered in
-one frozen dataclass that the CLI, the report's experiments and the tests build once and pass
-down: an option is added here, and only here.
+"""The options of a tracking design (:func:`~piezostage.control.design_tracking`).
+
+They are gathered in one frozen dataclass that the CLI, the report's experiments and the tests
+build once and pass down: an option is added here, and only here.
 
 The models themselves (plant, hysteresis) are not options: they are the design's inputs, given
 to :func:`~piezostage.control.design_tracking` beside the options.
@@ -136,12 +137,29 @@ class TrackingOptions:
             check_positive("plant_delay", self.plant_delay, unit="s", allow_zero=True)
 
     def replace(self, **changes) -> TrackingOptions:
-        """A copy with ``changes`` (field names), checked again."""
+        """Return a copy with some options changed, checked again.
+
+        Parameters
+        ----------
+        **changes
+            New values, by field name (the units of the fields).
+
+        Returns
+        -------
+        TrackingOptions
+            The copy.
+        """
         import dataclasses
 
         return dataclasses.replace(self, **changes)
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
-        """The option names (the keyword arguments :func:`design_tracking` accepts)."""
+        """List the option names (the keyword arguments :func:`design_tracking` accepts).
+
+        Returns
+        -------
+        tuple of str
+            The field names, in declaration order.
+        """
         return tuple(f.name for f in fields(cls))

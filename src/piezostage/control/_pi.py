@@ -1,5 +1,7 @@
-"""PI feedback design (thesis 3.5): Ziegler-Nichols process reaction, specification-based
-tuning, and the thesis's Eq. (3.7) converted to SI.
+"""PI feedback design (thesis 3.5): Ziegler-Nichols, specification-based tuning, Eq. (3.7).
+
+Ziegler-Nichols process reaction, specification-based tuning, and the thesis's Eq. (3.7)
+converted to SI.
 
 The PI law is the parallel form ``C(s) = kp + ki / s`` in SI: ``kp`` in V/m, ``ki`` in
 V/(m s), acting on the position error in m and giving a stack voltage in V.
@@ -124,15 +126,36 @@ class PIDesign:
         return self.kp / self.ki
 
     def transfer_function(self) -> ct.TransferFunction:
-        """C(s) = (kp s + ki) / s, V/m."""
+        """Build the continuous controller ``C(s) = (kp s + ki) / s``.
+
+        Returns
+        -------
+        control.TransferFunction
+            ``C(s)``, V/m (position error in m to voltage in V).
+        """
         return ct.tf([self.kp, self.ki], [1.0, 0.0])
 
 
 def check_plant(plant: ct.TransferFunction, *, name: str = "model") -> ct.TransferFunction:
     """Return ``plant`` if it is a stable, proper, continuous SISO model with a positive DC gain.
 
-    Raises :class:`ParameterError` otherwise (a non-causal/improper model, an unstable plant, a
-    discrete model, or a zero or negative static gain).
+    Parameters
+    ----------
+    plant : control.TransferFunction or anything ``control.tf`` accepts
+        Continuous model u [V] -> x [m].
+    name : str
+        The parameter's name in the error message.
+
+    Returns
+    -------
+    control.TransferFunction
+        The plant with leading zero coefficients trimmed, m/V.
+
+    Raises
+    ------
+    ParameterError
+        A non-causal/improper model, an unstable plant, a discrete or MIMO model, or a zero or
+        negative static gain.
     """
     if not isinstance(plant, ct.TransferFunction):
         try:
@@ -338,8 +361,17 @@ def spec_pi(
         Requested 10-90 % rise time and 2 % settling time, s.
     overshoot_percent : float
         Requested overshoot, percent of the step.
+    sample_time : float
+        Ts of the discrete closed loop, s.
+    method : {"tustin", "zoh"}
+        PI discretisation (:func:`discretize_pi`).
     delay : float
         Pure delay of the plant, s (in the discrete loop, :func:`discrete_plant`).
+
+    Returns
+    -------
+    PIDesign
+        ``kp`` (V/m), ``ki`` (V/(m s)) and the achieved step figures in ``step``.
     """
     check_positive("delay", delay, unit="s", allow_zero=True)
     g = check_plant(plant)
@@ -423,8 +455,10 @@ def thesis_pi(*, interpretation: str = "series") -> PIDesign:
 
 def design_pi(plant: ct.TransferFunction, method: str = "spec", *, sample_time: float = 1e-4,
               discretisation: str = "tustin", delay: float = 0.0, **targets) -> PIDesign:
-    """The PI of one tuning method: the one place the method is chosen (the commands, the
-    tracking design and the report call it).
+    """Design the PI by one tuning method.
+
+    The one place the method is chosen (the commands, the tracking design and the report call
+    it).
 
     Parameters
     ----------
@@ -445,6 +479,7 @@ def design_pi(plant: ct.TransferFunction, method: str = "spec", *, sample_time: 
     Returns
     -------
     PIDesign
+        ``kp`` in V/m, ``ki`` in V/(m s).
     """
     if method not in PI_METHODS:
         raise ParameterError("pi_method", method, "one of: " + ", ".join(PI_METHODS))
@@ -460,15 +495,17 @@ def design_pi(plant: ct.TransferFunction, method: str = "spec", *, sample_time: 
 
 
 def write_pi(path, design: PIDesign, **info) -> None:
-    """Write a PI design to a JSON file (atomically): ``{"kind": "pi", "kp": V/m, "ki":
-    V/(m s), "method": ..., **info}``, which :func:`read_pi` (``piezostage control zpetc
-    --pi``, ``track --pi-file``) reads back.
+    """Write a PI design to a JSON file (atomically).
+
+    The file is ``{"kind": "pi", "kp": V/m, "ki": V/(m s), "method": ..., **info}``, which
+    :func:`read_pi` (``piezostage control zpetc --pi``, ``track --pi-file``) reads back.
 
     Parameters
     ----------
     path : str or os.PathLike
         A ``.json`` file.
     design : PIDesign
+        The gains to write.
     **info
         JSON-able facts stored beside the gains (sample time, plant source, step figures).
     """
@@ -488,6 +525,7 @@ def read_pi(path) -> PIDesign:
     Parameters
     ----------
     path : str or os.PathLike
+        The JSON file.
 
     Returns
     -------

@@ -1,5 +1,7 @@
-"""Input shaping of the tracking reference: zero-vibration (ZV) and zero-vibration-derivative
-(ZVD) shapers (Singer & Seering 1990) from a lightly damped pole pair of the design model.
+"""Input shaping of the tracking reference: ZV and ZVD shapers (Singer & Seering 1990).
+
+The zero-vibration (ZV) and zero-vibration-derivative (ZVD) shapers are built from a lightly
+damped pole pair of the design model.
 
 A shaper convolves the reference with impulses ``A_i`` at times ``t_i`` chosen so that the
 residual vibration of a second-order mode ``(omega_n, zeta)`` after a step is zero (ZV), and
@@ -41,6 +43,7 @@ class InputShaper:
     Attributes
     ----------
     kind : {"zv", "zvd"}
+        The shaper.
     frequency : float
         Natural frequency of the shaped mode, Hz.
     damping : float
@@ -67,8 +70,19 @@ class InputShaper:
     advance_steps: int
 
     def apply(self, r: np.ndarray) -> np.ndarray:
-        """Shape ``r`` (held at ``r[0]`` before and ``r[-1]`` after), advanced by
-        ``advance_steps`` samples (preview)."""
+        """Shape a reference, advanced by ``advance_steps`` samples (preview).
+
+        Parameters
+        ----------
+        r : array_like
+            Reference, 1-D, one sample per ``sample_time`` (m); taken as held at ``r[0]``
+            before the record and at ``r[-1]`` after it.
+
+        Returns
+        -------
+        ndarray
+            The shaped reference, same length and unit as ``r``.
+        """
         r = np.asarray(r, dtype=float)
         n, m, a = r.size, self.taps.size, self.advance_steps
         padded = np.concatenate([np.full(m, r[0]), r, np.full(a, r[-1])])
@@ -76,13 +90,39 @@ class InputShaper:
         return np.ascontiguousarray(y[a: a + n])
 
     def info(self) -> dict:
+        """Summarise the shaper for a JSON report.
+
+        Returns
+        -------
+        dict
+            ``kind``, ``frequency`` (Hz), ``damping``, ``amplitudes``, ``times`` (s) and
+            ``advance_steps`` (samples).
+        """
         return {"kind": self.kind, "frequency": self.frequency, "damping": self.damping,
                 "amplitudes": self.amplitudes.tolist(), "times": self.times.tolist(),
                 "advance_steps": self.advance_steps}
 
 
 def lightly_damped_pair(plant: ct.TransferFunction) -> tuple[float, float]:
-    """``(omega_n [rad/s], zeta)`` of the continuous plant's least damped complex pole pair."""
+    """Find the continuous plant's least damped complex pole pair.
+
+    Parameters
+    ----------
+    plant : control.TransferFunction
+        Continuous plant u [V] -> x [m].
+
+    Returns
+    -------
+    omega_n : float
+        Natural frequency of the pair, rad/s.
+    zeta : float
+        Its damping ratio.
+
+    Raises
+    ------
+    ParameterError
+        If the plant has no complex pole pair.
+    """
     poles = np.asarray(ct.poles(plant), dtype=complex)
     pairs = poles[poles.imag > 0]
     if pairs.size == 0:
@@ -94,7 +134,38 @@ def lightly_damped_pair(plant: ct.TransferFunction) -> tuple[float, float]:
 
 def input_shaper(kind: str, omega_n: float, zeta: float, *,
                  sample_time: float = 1e-4) -> InputShaper:
-    """ZV or ZVD shaper for the mode ``(omega_n [rad/s], zeta)`` (see the module docstring)."""
+    """Design a ZV or ZVD shaper for a mode (see the module docstring).
+
+    Parameters
+    ----------
+    kind : {"zv", "zvd"}
+        Zero vibration, or zero vibration and zero derivative (robust to a shifted resonance).
+    omega_n : float
+        Natural frequency of the mode, rad/s, below Nyquist (``pi / sample_time``).
+    zeta : float
+        Damping ratio of the mode, in [0, 1).
+    sample_time : float
+        s (> 0).
+
+    Returns
+    -------
+    InputShaper
+        The impulses and their discrete FIR realisation.
+
+    Examples
+    --------
+    A ZVD shaper for the stage's 132.17 Hz resonance (damping 0.086) leaves no residual
+    vibration of that mode and has unit DC gain:
+
+    >>> import numpy as np
+    >>> from piezostage.control import input_shaper, residual_vibration
+    >>> w = 2 * np.pi * 132.17
+    >>> s = input_shaper("zvd", w, 0.086, sample_time=1e-4)
+    >>> [round(float(a), 4) for a in s.amplitudes]
+    [0.3219, 0.4909, 0.1872]
+    >>> round(residual_vibration(s.amplitudes, s.times, w, 0.086), 12), round(s.taps.sum(), 12)
+    (0.0, 1.0)
+    """
     check_choice("shaper", kind, ("zv", "zvd"))
     check_positive("omega_n", omega_n, unit="rad/s")
     check_range("zeta", zeta, 0.0, 1.0, high_open=True)
@@ -125,9 +196,27 @@ def input_shaper(kind: str, omega_n: float, zeta: float, *,
 
 
 def residual_vibration(amplitudes, times, omega_n: float, zeta: float) -> float:
-    """Residual vibration of the mode ``(omega_n, zeta)`` after the impulse train, relative to a
-    single unit impulse (Singer & Seering's V):
-    ``|sum A_i exp(zeta omega_n t_i) exp(j omega_d t_i)| / sum A_i``."""
+    """Compute the residual vibration of a mode after an impulse train.
+
+    Singer & Seering's V, relative to a single unit impulse:
+    ``|sum A_i exp(zeta omega_n t_i) exp(j omega_d t_i)| / sum A_i``.
+
+    Parameters
+    ----------
+    amplitudes : array_like
+        Impulse amplitudes ``A_i`` (dimensionless).
+    times : array_like
+        Impulse times ``t_i``, s.
+    omega_n : float
+        Natural frequency of the mode, rad/s.
+    zeta : float
+        Damping ratio of the mode, in [0, 1).
+
+    Returns
+    -------
+    float
+        V, dimensionless: 0 for no residual vibration, 1 for that of a single impulse.
+    """
     a = np.asarray(amplitudes, dtype=float)
     t = np.asarray(times, dtype=float)
     wd = omega_n * np.sqrt(1.0 - zeta * zeta)

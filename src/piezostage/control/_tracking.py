@@ -1,5 +1,7 @@
-"""Tracking experiments of thesis 3.7 on the virtual stage: design, run and score the four
-controllers (Fig. 3.22-3.25) on the staircase (Fig. 3.21) and the 1 Hz sine (Fig. 3.29).
+"""Tracking experiments of thesis 3.7 on the virtual stage: design, run and score.
+
+The four controllers (Fig. 3.22-3.25) run on the staircase (Fig. 3.21) and the 1 Hz sine
+(Fig. 3.29).
 
 - :func:`design_tracking` builds everything a run needs once: the PI (default: the thesis's
   specification 0.04 s / 0.08 s / 20 % met as closely as a PI can, :func:`spec_pi`), its
@@ -144,7 +146,14 @@ class TrackingDesign:
     hysteresis_output_range: tuple[float, float] | None = None
 
     def info(self) -> dict:
-        """JSON-able summary (SI)."""
+        """Summarise the design for a JSON report.
+
+        Returns
+        -------
+        dict
+            Gains (V/m, V/(m s)), delay (s), notch and resonance frequencies (Hz), sources,
+            ZPETC previews (samples) and the shaper, in SI.
+        """
         return {
             "design_from": self.design_from,
             "plant_delay": self.plant_delay,
@@ -209,6 +218,7 @@ def design_tracking(
     Returns
     -------
     TrackingDesign
+        The PI, its discretisation, the ZPETC filters, the feedforward model and the shaper.
 
     Notes
     -----
@@ -332,14 +342,16 @@ def design_tracking(
 
 
 def _resonance(plant) -> tuple[float, float] | None:
-    """``(omega_n [rad/s], zeta)`` of the design plant's least damped pole pair, None without
-    a complex pair: the one place the design finds the resonance."""
+    """Find ``(omega_n [rad/s], zeta)`` of the design plant's least damped pole pair.
+
+    None without a complex pair: the one place the design finds the resonance.
+    """
     poles = np.asarray(ct.poles(plant), dtype=complex)
     return lightly_damped_pair(plant) if np.any(poles.imag > 0) else None
 
 
 def _shaper(shaper: str, pair, sample_time: float) -> InputShaper | None:
-    """The input shaper for the design plant's pole pair ``pair`` (None: off)."""
+    """Build the input shaper for the design plant's pole pair ``pair`` (None: off)."""
     if shaper == "auto":
         shaper = "zvd" if pair is not None and pair[1] < _AUTO_SHAPER_DAMPING else "none"
     if shaper == "none":
@@ -351,8 +363,10 @@ def _shaper(shaper: str, pair, sample_time: float) -> InputShaper | None:
 
 
 def _pi_model_at_rest(model: PrandtlIshlinskiiModel, u0: float) -> PrandtlIshlinskiiModel:
-    """The model with its plays moved monotonically from its rest voltage to ``u0``: a play of
-    threshold r driven from output p to input v ends at min(max(p, v - r), v + r)."""
+    """Move the model's plays monotonically from its rest voltage to ``u0``.
+
+    A play of threshold r driven from output p to input v ends at min(max(p, v - r), v + r).
+    """
     op = model.operator
     if not np.isfinite(model.rest_voltage) or model.rest_voltage == u0:
         return model
@@ -426,8 +440,11 @@ class TrackingResult:
     y_true : ndarray
         True position, m.
     controller : str
+        The architecture run (``"pi"``, ``"pi+ff"``, ``"pi+zpetc"``, ``"pi+ff+zpetc"``).
     metrics : TrackingMetrics
+        The figures of Tables 3.3/3.4 (m, percent).
     seed : int
+        Noise seed of the run.
     u_command : ndarray or None
         The controller's command before DAC and amplifier, V.
     """
@@ -446,7 +463,18 @@ class TrackingResult:
 
 
 def stroke_limits(stage: VirtualStage) -> tuple[float, float]:
-    """Positions the stage reaches quasi-statically: (K0 u_min, stroke at u_max), m."""
+    """Give the positions the stage reaches quasi-statically.
+
+    Parameters
+    ----------
+    stage : VirtualStage
+        The stage (its voltage range and stroke).
+
+    Returns
+    -------
+    low, high : float
+        ``K0 u_min`` and the stroke at ``u_max``, m.
+    """
     p = stage.params
     k0 = p.stroke_at_max_voltage / p.voltage_max
     return k0 * p.voltage_min, p.stroke_at_max_voltage
@@ -470,9 +498,11 @@ def track(
     reference : Signal or array_like
         Position reference, m, sampled at the stage's Ts.
     controller : {"pi", "pi+ff", "pi+zpetc", "pi+ff+zpetc"}
+        The architecture.
     design : TrackingDesign, optional
         Default :func:`design_tracking` of ``stage``.
     stage : VirtualStage, optional
+        Default ``VirtualStage()``.
     seed : int
         Noise seed.
     check_stroke : bool
@@ -485,6 +515,13 @@ def track(
         reference after the input shaper and the ZPETC (so with feedforward it also enters the
         inverse's target); ``TrackingResult.r_loop`` includes it.
 
+    Returns
+    -------
+    TrackingResult
+        The run's signals (s, m, V) and its metrics.
+
+    Notes
+    -----
     The controller is the C runtime (:mod:`piezostage.runtime`), called once per sample by
     the compiled loop against the virtual stage (:func:`run_closed_loop`).
     """

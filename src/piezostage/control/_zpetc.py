@@ -72,13 +72,35 @@ class ZPETC:
     loop_den: np.ndarray
 
     def frequency_response(self, frequency: np.ndarray) -> np.ndarray:
-        """G_zpetc(e^{j 2 pi f Ts}) at ``frequency`` (Hz), preview included."""
+        """Evaluate the filter on the unit circle, preview included.
+
+        Parameters
+        ----------
+        frequency : array_like
+            Frequencies, Hz (any shape).
+
+        Returns
+        -------
+        ndarray
+            ``G_zpetc(e^{j 2 pi f Ts})``, complex, the shape of ``frequency`` (m/m).
+        """
         f = np.asarray(frequency, dtype=float)
         zinv = np.exp(-2j * np.pi * f * self.sample_time)
         return _freqz(self.num, self.den, f, self.sample_time) * zinv ** (-self.preview_steps)
 
     def loop_response(self, frequency: np.ndarray) -> np.ndarray:
-        """G_cl(e^{j 2 pi f Ts}) of the loop it was designed for."""
+        """Evaluate the closed loop the filter was designed for on the unit circle.
+
+        Parameters
+        ----------
+        frequency : array_like
+            Frequencies, Hz (any shape).
+
+        Returns
+        -------
+        ndarray
+            ``G_cl(e^{j 2 pi f Ts})``, complex, the shape of ``frequency`` (m/m).
+        """
         return _freqz(self.loop_num, self.loop_den, np.asarray(frequency, dtype=float),
                       self.sample_time)
 
@@ -87,6 +109,16 @@ class ZPETC:
 
         The reference is taken as held at ``r[0]`` before the record (the filter starts in
         its steady state there) and at ``r[-1]`` for the ``p`` samples after it.
+
+        Parameters
+        ----------
+        reference : array_like
+            Reference position, 1-D, non-empty, one sample per ``sample_time`` (m).
+
+        Returns
+        -------
+        ndarray
+            The filtered reference (the closed loop's input), same length and unit.
         """
         r = np.ascontiguousarray(reference, dtype=float)
         if r.ndim != 1 or r.size == 0:
@@ -135,12 +167,29 @@ def zpetc(
     Returns
     -------
     ZPETC
+        The filter, its preview and the split of the loop's zeros.
 
     Raises
     ------
     ParameterError
         ``den[0] = 0`` (a non-causal loop), a zero numerator, an unstable loop, or an
         unacceptable zero at z = 1 (no DC gain to normalise).
+
+    Examples
+    --------
+    A closed loop with one sample of delay and a zero at z = -2 (outside the unit circle, so
+    not cancelled): the preview is 2 samples and ``G_zpetc G_cl`` is real (zero phase) and 1
+    at DC.
+
+    >>> import numpy as np
+    >>> from piezostage.control import zpetc
+    >>> g = zpetc([0.0, 0.5 / 3, 1.0 / 3], [1.0, -0.5], sample_time=1e-4)
+    >>> g.preview_steps, [complex(z) for z in g.unacceptable_zeros]
+    (2, [(-2+0j)])
+    >>> f = np.array([0.0, 100.0, 1000.0])                      # Hz
+    >>> h = g.frequency_response(f) * g.loop_response(f)
+    >>> bool(np.all(np.abs(h.imag) < 1e-12)), round(float(h[0].real), 12)
+    (True, 1.0)
     """
     check_positive("sample_time", sample_time, unit="s")
     check_range("zero_radius", zero_radius, 0.0, 1.0, low_open=True)

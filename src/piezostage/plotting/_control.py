@@ -1,6 +1,8 @@
-"""Figures of the control chapter: tracking and error comparisons (thesis Fig. 3.26-3.31),
-the Bode plots of ZPETC, closed loop and their product (Fig. 3.20), and the iteration curve
-of iterative learning control."""
+"""Figures of the control chapter (thesis Fig. 3.20 and 3.26-3.31).
+
+Tracking and error comparisons (Fig. 3.26-3.31), the Bode plots of ZPETC, closed loop and their
+product (Fig. 3.20), and the iteration curve of iterative learning control.
+"""
 
 from __future__ import annotations
 
@@ -12,7 +14,7 @@ __all__ = ["plot_ilc", "plot_tracking", "plot_zpetc_bode"]
 
 
 def plot_tracking(results, *, zoom: tuple[float, float] | None = None):
-    """Reference and measured position (top) and error (bottom) of several runs.
+    """Plot the reference and position (top) and the error (bottom) of several runs.
 
     Parameters
     ----------
@@ -20,6 +22,11 @@ def plot_tracking(results, *, zoom: tuple[float, float] | None = None):
         Runs on the same reference (e.g. the four architectures).
     zoom : (float, float), optional
         Time window, s (Fig. 3.27 shows 4 to 5 s of the staircase).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two axes: true position and error, in um, against time in s.
     """
     fig = new_figure(figsize=(10, 6), layout="constrained")
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
@@ -43,13 +50,19 @@ def plot_tracking(results, *, zoom: tuple[float, float] | None = None):
 
 
 def plot_zpetc_bode(filt, *, f_min: float = 0.1):
-    """Magnitude and phase of G_zpetc, G_cl and G_zpetc G_cl (thesis Fig. 3.20).
+    """Plot the magnitude and phase of G_zpetc, G_cl and G_zpetc G_cl (thesis Fig. 3.20).
 
     Parameters
     ----------
     filt : ZPETC
+        The filter (it holds the closed loop it was designed for).
     f_min : float
         Lowest frequency, Hz (up to the Nyquist frequency).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two axes: magnitude in dB and phase in degrees, against frequency in Hz.
     """
     f = np.logspace(np.log10(f_min), np.log10(0.5 / filt.sample_time), 600)[:-1]
     gz = filt.frequency_response(f)
@@ -69,7 +82,7 @@ def plot_zpetc_bode(filt, *, f_min: float = 0.1):
 
 
 def plot_ilc(results):
-    """Iteration curve of iterative learning control: error per trial beside the noise floor.
+    """Plot the iteration curve of iterative learning control beside the noise floor.
 
     Top: RMS of the measured error (sensor view), of the true error, and of the in-band error
     ``Q[e]`` per trial, with the estimated sensor noise and the measured in-band noise floor
@@ -79,6 +92,11 @@ def plot_ilc(results):
     ----------
     results : ILCResult or sequence of ILCResult
         E.g. one per architecture.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two axes: RMS errors in nm (log scale) and VAF in percent, against the trial.
     """
     if not isinstance(results, (list, tuple)):
         results = [results]
