@@ -83,9 +83,12 @@ _WARNINGS: contextvars.ContextVar[list[str] | None] = contextvars.ContextVar(
 
 
 def warn(message: str) -> str:
-    """A plausibility warning: one line ``warning: ...`` on stderr now, and in the command's
-    ``--json`` object under ``"warnings"`` (added by :func:`emit`). Say what was seen and what
-    to check. Returns the line printed."""
+    """Print a plausibility warning and keep it for the command's ``--json`` object.
+
+    One line ``warning: ...`` on stderr now, and in the command's ``--json`` object under
+    ``"warnings"`` (added by :func:`emit`). Say what was seen and what to check. Returns the
+    line printed.
+    """
     line = f"warning: {message}"
     typer.echo(line, err=True)
     collected = _WARNINGS.get()
@@ -95,8 +98,10 @@ def warn(message: str) -> str:
 
 
 def check_record(rec, *, flag: str = "--data", path: Any = None) -> list[str]:
-    """Plausibility warnings for a record that is valid but likely in the wrong units: y in um
-    rather than m, t in ms rather than s, u in mV rather than V. Returns the warnings."""
+    """Warn about a record that is valid but likely in the wrong units.
+
+    y in um rather than m, t in ms rather than s, u in mV rather than V. Returns the warnings.
+    """
     import numpy as np
 
     where = f"{flag} {path}" if path is not None else flag
@@ -121,7 +126,9 @@ def check_record(rec, *, flag: str = "--data", path: Any = None) -> list[str]:
 
 def emit(result: dict[str, Any], *, as_json: bool, lines: Callable[[], list[str]]) -> None:
     """Print ``result`` as one JSON object (``--json``) or as the human-readable ``lines()``.
-    The warnings of :func:`warn` go into the JSON object under ``"warnings"``."""
+
+    The warnings of :func:`warn` go into the JSON object under ``"warnings"``.
+    """
     collected = _WARNINGS.get()
     if collected:
         have = result.setdefault("warnings", [])
@@ -143,8 +150,9 @@ _PROGRESS: contextvars.ContextVar[bool] = contextvars.ContextVar("piezostage_pro
 
 @contextlib.contextmanager
 def progress_bar(description: str, *, total: float) -> Iterator[Callable[..., None]]:
-    """A rich progress bar on stderr when it is a terminal; nothing when piped, under ``--json``
-    or with ``piezostage --quiet``.
+    """Show a rich progress bar on stderr when it is a terminal.
+
+    Nothing is shown when piped, under ``--json`` or with ``piezostage --quiet``.
 
     Yields a callback ``update(done, total, description=None)`` (``description`` renames the
     bar, e.g. to the step being run).
@@ -222,7 +230,10 @@ _RENAMED: set[tuple[str, str]] = set()
 
 
 def renamed(default: Any, new: str, *old: str, **kwargs: Any) -> Any:
-    """A typer option named ``new`` that still accepts the ``old`` names, hidden, for one release.
+    """Make a typer option named ``new`` that still accepts the ``old`` names, hidden.
+
+    The old names are kept for one release.
+
 
     ``renamed(None, "--sample-time-s", "--ts", help="Sample time, s.")`` is
     ``typer.Option(None, "--sample-time-s", "--ts", help=...)`` whose ``--ts`` parses exactly
@@ -242,7 +253,7 @@ def renamed(default: Any, new: str, *old: str, **kwargs: Any) -> Any:
 
 
 def aliases_of(param) -> list[str]:
-    """The hidden old names of a click parameter (``renamed``), in declaration order."""
+    """List the hidden old names of a click parameter (``renamed``), in declaration order."""
     opts = list(getattr(param, "opts", ()))
     return [o for o in opts if any((n, o) in _RENAMED for n in opts if n != o)]
 
@@ -260,13 +271,16 @@ def _help_record_without_aliases(param, ctx):
 
 
 def _error_hint_without_aliases(param, ctx=None) -> str:
-    """click's ``'--a' / '--b'`` hint in usage errors, without the hidden old names."""
+    """Give click's ``'--a' / '--b'`` hint in usage errors, without the hidden old names."""
     return " / ".join(f"'{o}'" for o in param.opts if o not in param._piezostage_aliases)
 
 
 def hide_aliases(command) -> None:
-    """Hide the old names registered by :func:`renamed` in every option of the click tree
-    ``command`` (help lines and click's error hints; parsing is unchanged)."""
+    """Hide the old names registered by :func:`renamed` in every option of the click tree.
+
+    Help lines and click's error hints of ``command`` and its subcommands; parsing is
+    unchanged.
+    """
     subs = getattr(command, "commands", None)
     if subs is not None:
         for sub in subs.values():
@@ -284,7 +298,7 @@ SEED_MAX = 2**32 - 1  # seeds are 32-bit (what every generator and the C runtime
 
 
 def seed_option(default: int = 0):
-    """The ``--seed`` option every stochastic command takes."""
+    """Make the ``--seed`` option every stochastic command takes."""
     return typer.Option(default, "--seed", help="Seed of every random generator (noise, GA, phases): "
                         "same seed, same numbers.", min=0, max=SEED_MAX)
 
@@ -295,8 +309,10 @@ def seed_option(default: int = 0):
 
 @dataclass(frozen=True)
 class OutputKind:
-    """A kind of file a command writes: its metavar in ``--help`` and the suffixes it takes
-    (``folder``: a directory that is created if missing, its parent must exist)."""
+    """A kind of file a command writes: its metavar in ``--help`` and the suffixes it takes.
+
+    ``folder``: a directory that is created if missing, its parent must exist.
+    """
 
     metavar: str
     suffixes: tuple[str, ...] = ()
@@ -322,8 +338,11 @@ OUTPUT_KINDS: dict[str, OutputKind] = {k.metavar: k for k in (FIGURE, RECORD, MO
 
 
 def output_option(kind: OutputKind, default: Any, *flags: str, help: str) -> Any:
-    """A typer option naming a file (or folder) the command writes, checked by
-    :func:`guard_outputs` before the command runs (``--help`` shows the kind as its metavar)."""
+    """Make a typer option naming a file (or folder) the command writes.
+
+    It is checked by :func:`guard_outputs` before the command runs (``--help`` shows the kind
+    as its metavar).
+    """
     if OUTPUT_KINDS.setdefault(kind.metavar, kind) != kind:
         raise ValueError(f"output kind {kind.metavar} defined twice")
     return typer.Option(default, *flags, help=help, metavar=kind.metavar)
@@ -411,8 +430,10 @@ _UNITS = {"s": "s", "ms": "ms", "m": "m", "mm": "mm", "um": "um", "nm": "nm", "h
 
 
 def unit_of(flag: str) -> str:
-    """The unit named by the end of ``flag`` (``--x-min-um``: "um", ``--slew-v-per-s``:
-    "V/s"), "" for a dimensionless option."""
+    """Read the unit named by the end of ``flag``.
+
+    ``--x-min-um``: "um", ``--slew-v-per-s``: "V/s", "" for a dimensionless option.
+    """
     parts = flag.lstrip("-").split("-")
     if "per" in parts[1:]:
         i = len(parts) - 1 - parts[::-1].index("per")
@@ -427,9 +448,11 @@ def unit_of(flag: str) -> str:
 
 
 def check_numbers(params: list[tuple[str, Any, Any]]) -> None:
-    """Refuse a NaN, an infinity or a number beyond :data:`NUMBER_LIMIT` in any numeric option
-    ``(flag, value, default)`` before a command runs (unless its default is itself infinite),
-    naming the flag: every command, every option, one rule."""
+    """Refuse a NaN, an infinity or a number beyond :data:`NUMBER_LIMIT` in a numeric option.
+
+    Each option is ``(flag, value, default)``, checked before a command runs (unless its
+    default is itself infinite), naming the flag: every command, every option, one rule.
+    """
     for flag, value, default in params:
         infinite_default = any(isinstance(d, float) and not math.isfinite(d)
                                for d in _numbers(default))
@@ -445,8 +468,11 @@ def check_numbers(params: list[tuple[str, Any, Any]]) -> None:
 
 
 def check_inputs(inputs: list[tuple[str, Any]]) -> None:
-    """Refuse, before a command runs, an input file option ``(flag, path)`` naming a missing
-    or an empty file (a folder is left to the command: some inputs are folders)."""
+    """Refuse, before a command runs, an input file option naming a missing or empty file.
+
+    Each option is ``(flag, path)``; a folder is left to the command (some inputs are
+    folders).
+    """
     for flag, value in inputs:
         for v in (value if isinstance(value, list | tuple) else [value]):
             if not isinstance(v, Path):
@@ -458,8 +484,11 @@ def check_inputs(inputs: list[tuple[str, Any]]) -> None:
 
 
 def guard_outputs(command) -> None:
-    """Wrap every command of the click tree ``command`` so that its output options are checked
-    before it runs and its files are written only if it succeeds (see the module docstring)."""
+    """Wrap every command of the click tree ``command`` to guard its outputs.
+
+    Its output options are checked before it runs and its files are written only if it
+    succeeds (see the module docstring).
+    """
     subs = getattr(command, "commands", None)
     if subs is not None:
         for sub in subs.values():

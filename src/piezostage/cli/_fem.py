@@ -154,7 +154,7 @@ def static(
                                      "Mises stress (Fig. 2.27, 2.29) to this .png/.svg/.pdf."),
     as_json: bool = _JSON,
 ) -> None:
-    """Static analysis at --voltage-v: block motions, amplification ratio, K_in, stresses."""
+    """Analyse statically at --voltage-v: block motions, amplification ratio, K_in, stresses."""
     from ..fem import build_bridge_mesh, static_analysis
 
     geom, mat, stk, layout, model, msf = _setup(r_mm, t_mm, b_mm, alpha_deg, la_mm, material,

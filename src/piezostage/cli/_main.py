@@ -47,7 +47,7 @@ def _root(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bars (they are also off "
                                "under --json and when stderr is not a terminal)."),
 ) -> None:
-    """piezostage command line."""
+    """Piezostage command line."""
 
 
 # one module per command group; importing it adds its commands to ``app``
@@ -74,9 +74,12 @@ _register()
 
 @functools.cache
 def _command():
-    """The click command tree, built once per process, every command guarded (output files
-    checked before it runs, written only if it succeeds: see ``_common.guard_outputs``) and
-    the old names of renamed options hidden (``_common.renamed``)."""
+    """Build the click command tree, once per process.
+
+    Every command is guarded (output files checked before it runs, written only if it
+    succeeds: see ``_common.guard_outputs``) and the old names of renamed options are hidden
+    (``_common.renamed``).
+    """
     command = typer.main.get_command(app)
     hide_aliases(command)
     guard_outputs(command)

@@ -12,9 +12,11 @@ from ._main import app
 
 
 def _render_workers() -> int:
-    """Processes rendering the figures beside the computation: one if a core is idle (the
-    1-minute load average leaves one), else none -- on a busy machine the worker would only
-    compete with the steps for the same cores."""
+    """Count the processes rendering the figures beside the computation.
+
+    One if a core is idle (the 1-minute load average leaves one), else none -- on a busy
+    machine the worker would only compete with the steps for the same cores.
+    """
     cpus = os.cpu_count() or 1
     try:
         busy = os.getloadavg()[0]
@@ -34,8 +36,10 @@ def reproduce_cmd(
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object (paths and "
                                  "timing) instead of text."),
 ) -> None:
-    """Run the thesis pipeline end to end (design, FEM, identification, hysteresis, control,
-    tracking) and write a self-contained report."""
+    """Run the thesis pipeline end to end and write a self-contained report.
+
+    Design, FEM, identification, hysteresis, control and tracking.
+    """
     from ..experiments import reproduce
     from ..stage import VirtualStage, load_stage_parameters
 

@@ -1,6 +1,8 @@
-"""``piezostage rt run``: run an exported controller design in the paced C loop (10 kHz) on the
-virtual stage (``sim``) or on a Comedi DAQ board (``comedi``). SI units except the timing
-columns (us)."""
+"""``piezostage rt run``: run an exported controller design in the paced C loop (10 kHz).
+
+It runs on the virtual stage (``sim``) or on a Comedi DAQ board (``comedi``). SI units except
+the timing columns (us).
+"""
 
 from __future__ import annotations
 

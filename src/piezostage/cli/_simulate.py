@@ -103,7 +103,7 @@ def _run(sig, *, seed: int, config: Path | None, out: Path, as_json: bool, extra
 
 
 def _sample_time(config: Path | None) -> float:
-    """The stage's sample time (its --config may change it): every signal is made at it."""
+    """Read the stage's sample time (its --config may change it): every signal is made at it."""
     from ..stage import load_stage_parameters
 
     return load_stage_parameters(config).sample_time
