@@ -1,5 +1,8 @@
-"""``piezostage control pi|zpetc``, ``piezostage track`` and ``piezostage compare``: PI design,
-ZPETC design and closed-loop tracking on the virtual stage (thesis 3.5-3.7). SI units."""
+"""``piezostage control pi|zpetc``, ``piezostage track`` and ``piezostage compare``.
+
+PI design, ZPETC design and closed-loop tracking on the virtual stage (thesis 3.5-3.7). SI
+units.
+"""
 
 from __future__ import annotations
 
@@ -74,8 +77,10 @@ def _floats(text: str, flag: str) -> list[float]:
 
 
 def _choice(flag: str, value: str, name: str) -> str:
-    """``value`` if it is one of ``piezostage.control.<name>`` (the library's list, not a
-    copy), else a ParameterError naming ``flag``."""
+    """Return ``value`` if it is one of ``piezostage.control.<name>``, else refuse it.
+
+    The list is the library's, not a copy; the ParameterError names ``flag``.
+    """
     from .. import control
 
     choices = getattr(control, name)
@@ -90,8 +95,11 @@ def _design_from(value: str) -> str:
 
 def _plant(model: Path | None, num: str | None, den: str | None, stage: VirtualStage, *,
            design_from: str = "identified", design_seed: int = 0):
-    """(plant, source) from --model, --num/--den, else identified on the stage (chirp
-    experiment, cached) or, with --design-from truth, the twin's nominal model."""
+    """Give (plant, source) from --model or --num/--den, else identified on the stage.
+
+    Identified by the chirp experiment (cached) or, with --design-from truth, the twin's
+    nominal model.
+    """
     import control as ct
 
     from ..control import TRUTH_PLANT_SOURCE, design_models
@@ -176,8 +184,10 @@ def pi_command(
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
 ) -> None:
-    """Tune a PI controller kp + ki/s (V/m, V/(m s)) for a plant model (default: identified
-    on the virtual stage)."""
+    """Tune a PI controller kp + ki/s (V/m, V/(m s)) for a plant model.
+
+    The plant defaults to the one identified on the virtual stage.
+    """
     from ..control import design_pi, thesis_pi, write_pi
     from ..stage import VirtualStage, load_stage_parameters
 
@@ -266,8 +276,10 @@ def zpetc_command(
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
 ) -> None:
-    """ZPETC filter G_zpetc(z) = z^p num(z^-1)/den(z^-1) for a discrete closed loop (default:
-    the spec PI loop of the plant identified on the virtual stage)."""
+    """Design a ZPETC filter G_zpetc(z) = z^p num(z^-1)/den(z^-1) for a discrete closed loop.
+
+    The loop defaults to the spec PI loop of the plant identified on the virtual stage.
+    """
     from ..control import closed_loop, design_pi, discretize_pi, zpetc
     from ..stage import VirtualStage, load_stage_parameters
 
@@ -362,8 +374,10 @@ def tracking_options(*, pi_method="spec", kp=None, ki=None, pi_file=None,
                      notch_damping=0.7, notch_depth=0.12, zero_radius=1.0,
                      design_from="identified", design_seed=0, notch_auto=False, shaper="auto",
                      ff_structure="auto", **_models):
-    """The :class:`~piezostage.control.TrackingOptions` of the design options
-    (:data:`DESIGN_OPTIONS`), built once; errors name the flag."""
+    """Build the :class:`~piezostage.control.TrackingOptions` of the design options, once.
+
+    The options are :data:`DESIGN_OPTIONS`; errors name the flag.
+    """
     from ..control import TrackingOptions
 
     with api_flags(**_OPTION_FLAGS):
@@ -377,14 +391,14 @@ def tracking_options(*, pi_method="spec", kp=None, ki=None, pi_file=None,
 
 
 def read_pi_file(path):
-    """The PIDesign of a PI file (``control pi --out``)."""
+    """Read the PIDesign of a PI file (``control pi --out``)."""
     from ..control import read_pi
 
     return read_pi(path)
 
 
 def _given_pi(kp, ki, pi_file):
-    """The PIDesign of --kp-v-per-m/--ki-v-per-m-s or --pi-file (None: designed by --pi)."""
+    """Give the PIDesign of --kp-v-per-m/--ki-v-per-m-s or --pi-file (None: designed by --pi)."""
     from ..control import PIDesign
 
     if (kp is None) != (ki is None):
@@ -399,10 +413,12 @@ def _given_pi(kp, ki, pi_file):
 
 
 def tracking_design(stage, *, model=None, hysteresis_model=None, **options):
-    """The TrackingDesign of the tracking commands (``track``, ``compare``, ``export``): the
-    design options (:data:`DESIGN_OPTIONS`) as a TrackingOptions, models from --model /
+    """Design the TrackingDesign of the tracking commands (``track``, ``compare``, ``export``).
+
+    The design options (:data:`DESIGN_OPTIONS`) as a TrackingOptions, models from --model /
     --hysteresis-model, the rest identified on the stage (cached, seeded by --design-seed)
-    or, with --design-from truth, the twin's own."""
+    or, with --design-from truth, the twin's own.
+    """
     from ..control import design_tracking
 
     opts = tracking_options(**options)
@@ -433,7 +449,7 @@ def tracking_design(stage, *, model=None, hysteresis_model=None, **options):
 
 
 def plant_options():
-    """The options that replace the twin by the user's models as the closed loop's plant."""
+    """Make the options that replace the twin by the user's models as the closed loop's plant."""
     return dict(
         plant=typer.Option(None, "--plant", help="Run the closed loop on this identified "
                            "linear model (JSON, kind transfer_function, with its delay) "
@@ -449,8 +465,10 @@ _P = plant_options()
 
 
 def loop_stage(config, plant=None, plant_hysteresis=None):
-    """The stage the closed loop runs on: the twin of --config, or (--plant) the user's models
-    on the twin's kernel."""
+    """Build the stage the closed loop runs on.
+
+    The twin of --config, or (--plant) the user's models on the twin's kernel.
+    """
     from ..stage import VirtualStage, load_stage_parameters
 
     params = load_stage_parameters(config)
@@ -524,8 +542,11 @@ def _loop_plant(plant, plant_hysteresis) -> str:
 
 
 def _coefficients(design, controller) -> dict:
-    """Every designed coefficient the controller runs with (the C runtime's parameters: PI,
-    notches, ZPETC num/den and preview, shaper taps, feedforward inverse), SI."""
+    """List every designed coefficient the controller runs with, SI.
+
+    The C runtime's parameters: PI, notches, ZPETC num/den and preview, shaper taps,
+    feedforward inverse.
+    """
     from ..runtime import controller_params, params_fields
 
     fields = params_fields(controller_params(design, controller))
@@ -538,8 +559,10 @@ def _metrics_dict(res) -> dict:
 
 
 def _divergence_warning(res) -> str | None:
-    """A warning when the loop did not follow (a limit cycle: the linear design is stable but
-    saturation and the slew-rate limit are not in it).
+    """Warn when the loop did not follow.
+
+    A limit cycle: the linear design is stable but saturation and the slew-rate limit are not
+    in it.
 
     Judged after the first settling only: a reference that starts away from where the stage
     rests (a sine from 60 um) gives a start-up transient, which is no limit cycle. Settled means
@@ -776,8 +799,10 @@ def track_command(
     as_json: bool = _JSON,
     design_options: dict | None = None,
 ) -> None:
-    """Closed-loop tracking on the virtual stage at 10 kHz (thesis 3.7), optionally with
-    iterative learning control over repeated trials (--learning ilc)."""
+    """Track a reference in closed loop on the virtual stage at 10 kHz (thesis 3.7).
+
+    Optionally with iterative learning control over repeated trials (--learning ilc).
+    """
     from ..control import CONTROLLERS, read_learned, track, write_learned
     from ..data import Record, write_record
 
@@ -894,8 +919,11 @@ def compare_command(
     as_json: bool = _JSON,
     design_options: dict | None = None,
 ) -> None:
-    """The four architectures on one reference, as Tables 3.3 / 3.4 (same seed for all); with
-    --learning ilc, each after iterative learning (the best trial's figures)."""
+    """Compare the four architectures on one reference, as Tables 3.3 / 3.4.
+
+    Same seed for all; with --learning ilc, each after iterative learning (the best trial's
+    figures).
+    """
     from ..control import CONTROLLERS, track
 
     use_ilc = _check_learning(learning)

@@ -1,5 +1,8 @@
-"""``piezostage export``: write a tracking design as a C controller directory (the piezoctl
-runtime, the design as C, its coefficients as JSON, test vectors; docs/runtime.md)."""
+"""``piezostage export``: write a tracking design as a C controller directory.
+
+The piezoctl runtime, the design as C, its coefficients as JSON, test vectors
+(docs/runtime.md).
+"""
 
 from __future__ import annotations
 
@@ -31,8 +34,11 @@ def export_command(
     as_json: bool = JSON_OPTION,
     design_options: dict | None = None,
 ) -> None:
-    """Export a tracking design (every design option of `track`) as a C99 controller for a
-    real-time loop, with test vectors from a closed-loop run on the virtual stage."""
+    """Export a tracking design as a C99 controller for a real-time loop.
+
+    Every design option of `track`; with test vectors from a closed-loop run on the virtual
+    stage.
+    """
     from ..control import CONTROLLERS
     from ..runtime import export_controller
     from ..stage import VirtualStage, load_stage_parameters

@@ -1,5 +1,8 @@
-"""``piezostage identify ...``: FRF, transfer-function fit, Bouc-Wen identification, model
-validation and the inverse feedforward check (thesis 3.2-3.4)."""
+"""``piezostage identify ...``: FRF, fits, hysteresis identification, validation (thesis 3.2-3.4).
+
+FRF, transfer-function fit, Bouc-Wen identification, model validation and the inverse
+feedforward check.
+"""
 
 from __future__ import annotations
 
@@ -178,9 +181,11 @@ def _delay_option(text: str | None):
 
 
 def _tf_plausibility(frf, fits) -> None:
-    """Warn of a fit that is valid but means little: a pole above the data's Nyquist frequency
-    (the data cannot show it, so its "fit %" says nothing about it). Too few points for the
-    parameters is refused by the fit itself."""
+    """Warn of a fit that is valid but means little.
+
+    A pole above the data's Nyquist frequency (the data cannot show it, so its "fit %" says
+    nothing about it). Too few points for the parameters is refused by the fit itself.
+    """
     ts = float(frf.sample_time)
     if not (np.isfinite(ts) and ts > 0):
         return
@@ -381,8 +386,11 @@ def hysteresis_command(
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
 ) -> None:
-    """Fit a hysteresis model to a triangle or sine test: Bouc-Wen (Eq. 3.2, 3.3) with the GA
-    (thesis 3.4), or Prandtl-Ishlinskii (classical or modified) by least squares."""
+    """Fit a hysteresis model to a triangle or sine test.
+
+    Bouc-Wen (Eq. 3.2, 3.3) with the GA (thesis 3.4), or Prandtl-Ishlinskii (classical or
+    modified) by least squares.
+    """
     from ..identification import (
         INITIAL_STATES,
         TABLE_3_1,
@@ -576,8 +584,10 @@ def feedforward_command(
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
 ) -> None:
-    """Open-loop hysteresis on the virtual stage without and with the inverse hysteresis
-    feedforward (thesis 3.3), from the model's stored initial state."""
+    """Check the inverse hysteresis feedforward open loop on the virtual stage (thesis 3.3).
+
+    Without and with the feedforward, from the model's stored initial state.
+    """
     from ..identification import (
         BoucWenModel,
         PrandtlIshlinskiiModel,
