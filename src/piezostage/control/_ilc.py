@@ -379,10 +379,12 @@ def learn_ilc(
     reference : Signal or array_like
         Position reference of one trial, m, at the stage's sample time.
     controller : {"pi", "pi+ff", "pi+zpetc", "pi+ff+zpetc"}
+        The architecture of the trials.
     design : TrackingDesign, optional
         Default :func:`design_tracking` of ``stage``. ``L`` and the noise floor come from it:
         design it from identified models.
     stage : VirtualStage, optional
+        Default ``VirtualStage()``.
     iterations : int
         Most trials to run (>= 1); the first runs with ``initial``, and once more with
         another seed for the noise floor (``iterations + 1`` runs at most).

@@ -47,6 +47,7 @@ class TrackingOptions:
     discretisation : {"tustin", "zoh"}
         PI discretisation.
     anti_windup : {"back-calculation", "clamping", "none"}
+        The integrator's anti-windup (:class:`LoopSettings`).
     notches : tuple of Notch
         Notch filters on the command, designed already.
     notch_frequencies : tuple of float

@@ -72,8 +72,11 @@ class TrackingDesign:
     plant : control.TransferFunction
         Design model u [V] -> x [m].
     plant_source : str
+        Where the plant came from.
     pi : PIDesign
+        The PI, ``kp`` in V/m and ``ki`` in V/(m s).
     settings : LoopSettings
+        The discrete controller (PI, anti-windup, notches, command limits in V).
     zpetc_pi : ZPETC
         For the PI loop ``C P / (1 + C P)``.
     zpetc_ff : ZPETC
@@ -83,6 +86,7 @@ class TrackingDesign:
     hysteresis : BoucWenParameters
         Of the feedforward inverse.
     hysteresis_source : str
+        Where the hysteresis model came from.
     feedforward_scale : float
         The reference is multiplied by this before the inverse, so that the feedforward's
         static gain over the full range equals the design plant's ``K0``:
@@ -116,6 +120,7 @@ class TrackingDesign:
         feedforward is ``hysteresis_inverse`` (the model's exact analytic inverse, from its
         state at rest at ``voltage_min``), parallel structure only.
     hysteresis_inverse : PrandtlIshlinskiiInverse or None
+        The exact inverse of a Prandtl-Ishlinskii feedforward model (None for Bouc-Wen).
     hysteresis_rest_output : float
         The Prandtl-Ishlinskii model's output at rest (m): positions are measured from it.
     hysteresis_output_range : (float, float) or None
