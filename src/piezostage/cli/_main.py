@@ -87,9 +87,21 @@ def _command():
 
 
 def leaf_commands(command=None):
-    """Yield ``(path, command)`` for every leaf command of the tree (``path``: the words that
-    name it, e.g. ``("identify", "tf")``); default the guarded tree of :func:`_command`. The
-    tests that drive every command's options walk it."""
+    """Yield ``(path, command)`` for every leaf command of the tree.
+
+    ``path`` is the words that name it, e.g. ``("identify", "tf")``; the tree defaults to the
+    guarded one of :func:`_command`. The tests that drive every command's options walk it.
+
+    Parameters
+    ----------
+    command : click.Command, optional
+        The root of the tree.
+
+    Yields
+    ------
+    (tuple of str, click.Command)
+        Each leaf command and its path, depth first.
+    """
     command = _command() if command is None else command
     stack = [((), command)]
     while stack:
