@@ -131,7 +131,7 @@ def test_limit_cycle_is_warned_about(capsys):
                  "--duration", "2", "--json"]) == 0
     cap = capsys.readouterr()
     d = json.loads(cap.out)
-    assert "limit cycle" in d["warning"] and "warning:" in cap.err
+    assert any("limit cycle" in w for w in d["warnings"]) and "warning:" in cap.err
     assert d["vaf_percent"] < 0
 
 

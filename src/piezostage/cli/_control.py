@@ -26,6 +26,7 @@ from ._common import (
     progress_bar,
     renamed,
     seed_option,
+    warn,
 )
 from ._main import app
 
@@ -304,13 +305,9 @@ def zpetc_command(
         source = "--num/--den"
         if a[0] == 0:
             raise ParameterError("--den", den, "den[0] != 0 (a causal loop)")
-    try:
+    with api_flags(num="--num", den="--den", zero_radius="--zero-radius",
+                   sample_time="--sample-time-s", minus_one_margin="--minus-one-margin"):
         f = zpetc(b, a, sample_time=ts, zero_radius=zero_radius, minus_one_margin=minus_one_margin)
-    except ParameterError as exc:
-        flag = {"num": "--num", "den": "--den", "zero_radius": "--zero-radius",
-                "sample_time": "--sample-time-s", "minus_one_margin": "--minus-one-margin"}.get(exc.name,
-                                                                                     exc.name)
-        raise ParameterError(flag, exc.value, exc.valid) from None
     freq = np.logspace(-2, np.log10(0.5 / ts), 400)[:-1]
     prod = f.frequency_response(freq) * f.loop_response(freq)
     result = {
@@ -405,14 +402,16 @@ def tracking_design(stage, *, model=None, hysteresis_model=None, **options):
     or, with --design-from truth, the twin's own."""
     from ..control import design_tracking
 
+    # every file (--pi-file, --hysteresis-model, --model) is read and checked before any
+    # design work: identifying the twin takes seconds
     opts = tracking_options(**options)
-    plant, source = _plant(model, None, None, stage, design_from=opts.design_from,
-                           design_seed=opts.design_seed)
     hyst, hsource = None, None
     if hysteresis_model is not None:
         from ..identification import BoucWenModel, PrandtlIshlinskiiModel, load_model
 
-        m = load_model(hysteresis_model)
+        # the feedforward inverts it: a Bouc-Wen loop that is not invertible is refused here,
+        # naming the file and the field
+        m = load_model(hysteresis_model, invertible=True)
         if not isinstance(m, BoucWenModel | PrandtlIshlinskiiModel):
             raise ParameterError("--hysteresis-model", str(hysteresis_model),
                                  "a model file of kind bouc_wen or prandtl_ishlinskii")
@@ -421,6 +420,8 @@ def tracking_design(stage, *, model=None, hysteresis_model=None, **options):
                                  "Prandtl-Ishlinskii model (its analytic inverse acts on the "
                                  "reference; the in-loop series inverse is Bouc-Wen's)")
         hyst, hsource = m, f"model file {hysteresis_model}"
+    plant, source = _plant(model, None, None, stage, design_from=opts.design_from,
+                           design_seed=opts.design_seed)
     with api_flags(**_OPTION_FLAGS):
         design = design_tracking(stage, opts, plant=plant, plant_source=source,
                                  hysteresis=hyst, hysteresis_source=hsource)
@@ -563,12 +564,10 @@ def _divergence_warning(res) -> str | None:
             return None
         seen = (f"after settling at {float(res.t[k]):.3g} s its error still reached "
                 f"{worst * 1e6:.1f} um (VAF {vaf:.1f} %)")
-    msg = (f"warning: {res.controller} did not track: it {seen}; check the plant model's "
-           "units (y in m, u in V) and, if they are right, the gains, which are too high for "
-           "the amplifier's range and slew rate (a limit cycle): lower --kp-v-per-m/--ki-v-per-m-s or use --pi "
-           "spec")
-    typer.echo(msg, err=True)
-    return msg
+    return warn(f"{res.controller} did not track: it {seen}; check the plant model's "
+                "units (y in m, u in V) and, if they are right, the gains, which are too high "
+                "for the amplifier's range and slew rate (a limit cycle): lower "
+                "--kp-v-per-m/--ki-v-per-m-s or use --pi spec")
 
 
 # written out, not built from control.CONTROLLERS, so --help need not import python-control
@@ -750,7 +749,9 @@ def track_command(
                                      "(staircase: 9 s, scales the dwell; sine: 5 s)."),
     seed: int = seed_option(),
     out: Path | None = output_option(RECORD, None, "--out", help="Write t [s], u [V], y [m, measured], "
-                                    "r [m] to this .csv/.mat (atomically)."),
+                                    "r [m], u_ff [V, feedforward voltage] and r_loop [m, the "
+                                    "loop's reference after shaper, ZPETC and learned "
+                                    "feedforward] to this .csv/.mat (atomically)."),
     plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the tracking and error figure "
                                      "to this .png/.svg/.pdf."),
     zoom: str | None = typer.Option(None, "--zoom-s", help="Time window of the figure, "
@@ -823,13 +824,12 @@ def track_command(
             result["learned_out"] = str(learned_out)
         if ilc_plot is not None:
             result["ilc_plot"] = _save_ilc_plot([ilc], ilc_plot)
-    warning = _divergence_warning(res)
-    if warning:
-        result["warning"] = warning
+    _divergence_warning(res)  # printed now, and in --json under "warnings"
     if out is not None:
         meta = {"controller": controller, "reference": sig.name, "seed": seed,
                 "kp": design.pi.kp, "ki": design.pi.ki}
-        write_record(out, Record(t=res.t, u=res.u, y=res.y, r=res.r, meta=meta))
+        write_record(out, Record(t=res.t, u=res.u, y=res.y, r=res.r, meta=meta,
+                                 u_ff=res.u_ff, r_loop=res.r_loop))
         result["out"] = str(out)
     if plot is not None:
         from ..plotting import plot_tracking, save_figure
@@ -930,9 +930,8 @@ def compare_command(
         result.update(learning="ilc", ilc_gain=ilc_gain, ilc_cutoff_frequency=ilc_cutoff_hz)
         if ilc_plot is not None:
             result["ilc_plot"] = _save_ilc_plot(ilcs, ilc_plot)
-    warnings = [w for w in (_divergence_warning(r) for r in runs) if w]
-    if warnings:
-        result["warnings"] = warnings
+    for r in runs:
+        _divergence_warning(r)  # printed now, and in --json under "warnings"
     if plot is not None:
         from ..plotting import plot_tracking, save_figure
 

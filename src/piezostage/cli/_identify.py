@@ -534,7 +534,7 @@ def validate_command(
 
     mdl = load_model(model)
     rec = _read(data, columns, sample_time, lag)
-    with _flags(initial_state="--initial-state"):
+    with _flags(initial_state="--initial-state", record=f"--data {data}"):
         res = validate_model(mdl, rec, initial_state=initial_state)
     if plot is not None:
         from ..plotting import plot_validation, save_figure

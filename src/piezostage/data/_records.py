@@ -13,7 +13,8 @@ CSV layout::
     ...
 
 Lines starting with ``#`` are comments; the header row names the columns (any order; ``r``
-optional). ``.mat`` files hold the variables ``t``, ``u``, ``y`` and optionally ``r``.
+optional, and so are a closed-loop run's ``u_ff`` [V] and ``r_loop`` [m]). ``.mat`` files hold
+the variables ``t``, ``u``, ``y`` and optionally ``r``, ``u_ff``, ``r_loop``.
 
 Files from other rigs (other column names, plain whitespace-separated ``.dat``/``.txt`` without
 a header, other units) are read with a column map, converted to SI at this edge::
@@ -67,6 +68,11 @@ class Record:
         m, reference (closed-loop records).
     meta : dict
         Free-form description (signal parameters, seed, ...), written as CSV comments.
+    u_ff : ndarray or None
+        V, feedforward voltage of a closed-loop run (optional column ``u_ff``).
+    r_loop : ndarray or None
+        m, reference the loop received after shaper, ZPETC and learned feedforward (optional
+        column ``r_loop``).
 
     Raises
     ------
@@ -93,9 +99,12 @@ class Record:
     y: np.ndarray
     r: np.ndarray | None = None
     meta: dict = field(default_factory=dict)
+    u_ff: np.ndarray | None = None
+    r_loop: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        _check_columns({"t": self.t, "u": self.u, "y": self.y, "r": self.r}, "record")
+        _check_columns({"t": self.t, "u": self.u, "y": self.y, "r": self.r, "u_ff": self.u_ff,
+                        "r_loop": self.r_loop}, "record")
 
     @property
     def sample_time(self) -> float:
@@ -203,9 +212,8 @@ def write_record(path: str | os.PathLike[str], record: Record) -> Path:
         with atomic_path(p) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as fh:
             _write_csv(fh, record)
     elif suffix == ".mat":
-        cols = {"t": record.t, "u": record.u, "y": record.y}
-        if record.r is not None:
-            cols["r"] = record.r
+        cols = {name: getattr(record, name) for name in _COLUMNS
+                if getattr(record, name) is not None}
         with atomic_path(p) as tmp, open(tmp, "wb") as fh:
             _write_mat(fh, cols)
     else:
@@ -214,6 +222,8 @@ def write_record(path: str | os.PathLike[str], record: Record) -> Path:
 
 
 _CSV_BLOCK = 1 << 15  # rows formatted at a time
+# the columns of a record file and their units: t, u, y required, the others optional
+_COLUMNS = {"t": "s", "u": "V", "y": "m", "r": "m", "u_ff": "V", "r_loop": "m"}
 
 # MAT-file level 5 (MathWorks, "MAT-File Format", 2021): data element types and array class
 _MI_INT8, _MI_INT32, _MI_UINT32, _MI_DOUBLE, _MI_MATRIX = 1, 5, 6, 9, 14
@@ -248,11 +258,9 @@ def _write_mat(fh, cols: dict[str, np.ndarray]) -> None:
 
 
 def _write_csv(fh, record: Record) -> None:
-    cols = [("t", record.t, "%.17g"), ("u", record.u, "%.10g"), ("y", record.y, "%.10g")]
-    if record.r is not None:
-        cols.append(("r", record.r, "%.10g"))
-    units = {"t": "s", "u": "V", "y": "m", "r": "m"}
-    head = ["# piezostage record: " + ", ".join(f"{n} [{units[n]}]" for n, _, _ in cols)]
+    cols = [(n, getattr(record, n), "%.17g" if n == "t" else "%.10g") for n in _COLUMNS
+            if getattr(record, n) is not None]
+    head = ["# piezostage record: " + ", ".join(f"{n} [{_COLUMNS[n]}]" for n, _, _ in cols)]
     head += [f"# {k} = {v}" for k, v in record.meta.items()]
     head.append(",".join(n for n, _, _ in cols))
     fh.write("\n".join(head) + "\n")
@@ -352,8 +360,9 @@ def read_record(path: str | os.PathLike[str], *, columns: dict[str, str] | None 
         cols = {k: (np.asarray(v)[lag_samples:] if k == "y" else np.asarray(v)[: n - lag_samples])
                 for k, v in cols.items()}
         meta["lag_samples"] = lag_samples
-    _check_columns({k: cols.get(k) for k in ("t", "u", "y", "r")}, where)
-    return Record(t=cols["t"], u=cols["u"], y=cols["y"], r=cols.get("r"), meta=meta)
+    _check_columns({k: cols.get(k) for k in _COLUMNS}, where)
+    return Record(t=cols["t"], u=cols["u"], y=cols["y"], r=cols.get("r"), meta=meta,
+                  u_ff=cols.get("u_ff"), r_loop=cols.get("r_loop"))
 
 
 def _read_columns(path, *, columns: dict[str, str] | None = None,
@@ -387,7 +396,7 @@ def _read_columns(path, *, columns: dict[str, str] | None = None,
             raise DataFileError(f"{where}: not a readable MAT file ({exc})") from None
         cols = {}
         if columns is None:
-            for name in ("t", "u", "y", "r"):
+            for name in _COLUMNS:
                 if name in mat:
                     cols[name] = np.asarray(mat[name], dtype=float).ravel()
         else:
@@ -461,11 +470,10 @@ def _read_csv(p: Path) -> tuple[dict[str, np.ndarray], dict]:
             break
     if header is None:
         raise DataFileError(f"data file {str(p)!r}: no header row (expected e.g. 't,u,y')")
-    known = {"t", "u", "y", "r"}
     for h in header:
-        if h not in known:
+        if h not in _COLUMNS:
             raise DataFileError(f"data file {str(p)!r}: unknown column {h!r} in the header; "
-                                "valid columns are t, u, y, r")
+                                "valid columns are " + ", ".join(_COLUMNS))
     try:
         data = np.loadtxt(p, delimiter=",", skiprows=rows_start, comments="#", ndmin=2)
     except ValueError as exc:

@@ -34,7 +34,13 @@ from ._tf_fit import (
     frequency_weighting,
     select_order,
 )
-from ._validation import ValidationResult, detect_step, simulate_model, validate_model
+from ._validation import (
+    ValidationResult,
+    detect_step,
+    min_validation_samples,
+    simulate_model,
+    validate_model,
+)
 
 __all__ = [
     "INITIAL_STATES",
@@ -62,6 +68,7 @@ __all__ = [
     "identify_bouc_wen",
     "identify_prandtl_ishlinskii",
     "load_model",
+    "min_validation_samples",
     "read_frf",
     "record_initial_state",
     "save_model",

@@ -24,7 +24,8 @@ from ..metrics import StepInfo, max_abs_error, rms_error, step_info, vaf
 from ._bouc_wen_id import simulate_bouc_wen_model
 from ._model_file import BoucWenModel, PrandtlIshlinskiiModel
 
-__all__ = ["ValidationResult", "detect_step", "simulate_model", "validate_model"]
+__all__ = ["ValidationResult", "detect_step", "min_validation_samples", "simulate_model",
+           "validate_model"]
 
 
 @dataclass(frozen=True)
@@ -199,6 +200,36 @@ def detect_step(t: np.ndarray, u: np.ndarray) -> float | None:
     return float(t[k0])
 
 
+def min_validation_samples(model, *, sample_time: float) -> int:
+    """Fewest samples of a record on which :func:`validate_model` can judge ``model``.
+
+    The simulated output starts at rest at ``u[0]``; it answers the first change of the input
+    (at sample 1 at the earliest) only ``lag`` samples later: 1 for a transfer function or a
+    Bouc-Wen model (the sensor reads sample k before ``u[k]`` acts) plus the whole samples of
+    a transfer function's ``delay``, 0 for the static Prandtl-Ishlinskii operator. The samples
+    before are the initial condition, not a prediction, and a VAF (a ratio of variances)
+    needs at least two predicted samples: ``1 + lag + 2`` in all. Below it the VAF is 0 %
+    whatever the model (the 2-sample record of issue 14).
+
+    Parameters
+    ----------
+    model : control.TransferFunction, BoucWenModel or PrandtlIshlinskiiModel
+    sample_time : float
+        s.
+
+    Returns
+    -------
+    int
+        The minimum record length, samples.
+    """
+    if isinstance(model, PrandtlIshlinskiiModel):
+        lag = 0
+    else:
+        # 1e-9: a delay of a whole number of samples that is a rounding below it
+        lag = 1 + int(np.floor(float(getattr(model, "delay", 0.0) or 0.0) / sample_time + 1e-9))
+    return 1 + lag + 2
+
+
 def validate_model(model, record: Record, *, initial_state: str | None = None
                    ) -> ValidationResult:
     """Simulate ``model`` on ``record.u`` and compare with ``record.y``.
@@ -219,10 +250,20 @@ def validate_model(model, record: Record, *, initial_state: str | None = None
     -------
     ValidationResult
         The simulated output and its VAF (percent) and errors (m) against the record.
+
+    Raises
+    ------
+    ParameterError
+        ``record`` shorter than :func:`min_validation_samples`, or a constant output.
     """
     from ._initial_state import record_initial_state
 
     ts = record.sample_time
+    n_min = min_validation_samples(model, sample_time=ts)
+    if len(record) < n_min:
+        raise ParameterError("record", len(record), f">= {n_min} samples (the model answers "
+                             f"the input {n_min - 3} sample(s) late, and a VAF needs two "
+                             "samples it predicts)", unit="samples")
     y = np.asarray(record.y, dtype=float)
     if np.ptp(y) == 0:
         raise ParameterError("data", "a constant output y", "a record with a response")
