@@ -183,19 +183,6 @@ def _ids(cases):
     return [f"{' '.join(c[0])} {_flag(c[2])}" for c in cases]
 
 
-# cases that pass but do seconds of design work (identifying the twin) before they look at the
-# bad value (cli/_control.py: --pi text and a folder as --hysteresis-model are checked after the
-# design): run with --slow only, until those commands check their inputs first
-_SLOW = {("track", "--pi"), ("compare", "--pi"), ("export", "--pi"),
-         ("track", "--hysteresis-model"), ("compare", "--hysteresis-model"),
-         ("export", "--hysteresis-model")}
-
-
-def _params(cases):
-    return [pytest.param(*c, id=i, marks=[pytest.mark.slow] if (c[0][0], _flag(c[2])) in _SLOW
-                         else []) for c, i in zip(cases, _ids(cases), strict=True)]
-
-
 def test_cases_cover_the_tree():
     # every command group is reached; the counts only grow as options are added
     assert {c[0][0] for c in _NUMERIC} >= {"simulate", "identify", "fem", "design", "control",
@@ -226,7 +213,7 @@ def test_bad_number(capsys, tmp_path, inputs, path, cmd, param, ann):
 _NO_VALID_INPUT = {("rt", "run")}
 
 
-@pytest.mark.parametrize(("path", "cmd", "param"), _params(_TEXT))
+@pytest.mark.parametrize(("path", "cmd", "param"), _TEXT, ids=_ids(_TEXT))
 def test_unknown_word(capsys, tmp_path, inputs, path, cmd, param):
     # every free-text option is a choice, a list of numbers, a file or 'auto': none takes this
     flag = _flag(param)
@@ -244,7 +231,7 @@ def _suffix(flag: str) -> str:
     return ".json"
 
 
-@pytest.mark.parametrize(("path", "cmd", "param"), _params(_FILES))
+@pytest.mark.parametrize(("path", "cmd", "param"), _FILES, ids=_ids(_FILES))
 def test_bad_input_file(capsys, tmp_path, inputs, path, cmd, param):
     flag = _flag(param)
     out = tmp_path / "out"
