@@ -156,7 +156,7 @@ def test_folder_as_file_is_refused_first(capsys, tmp_path, no_design, flag):
     folder.mkdir()
     rc = main(["track", flag, str(folder), "--duration-s", "0.1"])
     err = capsys.readouterr().err.strip().splitlines()
-    assert rc == 2 and len(err) == 1 and str(folder) in err[0], err
+    assert rc == 2 and len(err) == 1 and str(folder) in err[0] and "is a folder" in err[0], err
 
 
 def test_limit_cycle_warning_in_json(capsys):

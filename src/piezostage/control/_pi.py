@@ -509,7 +509,8 @@ def read_pi(path) -> PIDesign:
     p = Path(path)
     where = f"PI file {str(p)!r}"
     if not p.is_file():
-        raise DataFileError(f"{where} does not exist")
+        raise DataFileError(f"{where} is a folder; valid range is a .json file" if p.is_dir()
+                            else f"{where} does not exist")
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:

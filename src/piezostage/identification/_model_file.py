@@ -464,7 +464,8 @@ def load_model(path: str | os.PathLike[str], *, invertible: bool = False
     p = Path(path)
     where = f"model file {str(p)!r}"
     if not p.is_file():
-        raise DataFileError(f"{where} does not exist")
+        raise DataFileError(f"{where} is a folder; valid range is a .json file" if p.is_dir()
+                            else f"{where} does not exist")
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
