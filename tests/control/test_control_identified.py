@@ -119,3 +119,30 @@ def test_ranking_spread_reports_margins():
     # the margin is the smallest gap of Table 3.4's order; the order holds iff it is > 0
     assert (s["thesis_order_seeds"] == 1) == (s["thesis_order_margin"] > 0)
     assert s["rms_ratio_min"]["pi+ff"] > 3  # the robust fact the tests assert
+
+
+def test_ranking_spread_reidentifies_an_unphysical_quick_model(monkeypatch, stage):
+    # the quick GA (60 x 10) can stop in a loop no inverse can follow (seen: resonance -10 %,
+    # seed 2: alpha 0.35, beta 0.69, gamma -0.65); the spread must then use the full
+    # experiments for that design and say so, not crash in the runtime's parameter check
+    import dataclasses
+
+    import piezostage.control as control
+
+    real = control.design_models
+    calls = []
+
+    def fake(stage_, *, seed, quick=False, cache=None, **kw):
+        calls.append(quick)
+        m = real(stage_, seed=seed, **kw)  # the session's cached default (full) models
+        if quick:
+            bad = dataclasses.replace(m.hysteresis, alpha=0.354, beta=0.693, gamma=-0.647)
+            assert bad.hysteresis.physical_problem() is not None  # the case under test
+            return dataclasses.replace(m, hysteresis=bad)
+        return m
+
+    monkeypatch.setattr(control, "design_models", fake)
+    r = ranking_spread(seeds=(0,), variations=("nominal",), references=("sine",), quick=True)
+    assert calls == [True, False]
+    assert {run["identification"] for run in r.runs} == {
+        "full (the quick GA gave an unphysical loop)"}

@@ -152,6 +152,13 @@ def _summary(runs: list[dict], variation: str, ref: str, seeds: Sequence[int]) -
     return out
 
 
+def _unphysical(model) -> bool:
+    """Tell whether a Bouc-Wen model has a loop that a feedforward cannot invert."""
+    params = getattr(model, "hysteresis", None)
+    check = getattr(params, "physical_problem", None)
+    return check is not None and check() is not None
+
+
 def ranking_spread(*, seeds: Sequence[int] = (0, 1, 2, 3, 4),
                    variations: Sequence[str] = tuple(TWIN_VARIATIONS),
                    references: Sequence[str] = _REFERENCES,
@@ -194,6 +201,13 @@ def ranking_spread(*, seeds: Sequence[int] = (0, 1, 2, 3, 4),
         stage = VirtualStage(twin_variation(name, params))
         for seed in seeds:
             m = design_models(stage, seed=seed, quick=quick, cache=cache)
+            identification = "quick" if quick else "full"
+            if quick and _unphysical(m.hysteresis):
+                # the quick GA (60 x 10) can stop in an unphysical optimum (a loop no inverse
+                # can follow, refused by the runtime): identify that design with the full
+                # experiments, as a user would after seeing it, and say so in the run
+                m = design_models(stage, seed=seed, quick=False, cache=cache)
+                identification = "full (the quick GA gave an unphysical loop)"
             design = design_tracking(stage, plant=m.plant, plant_source=m.plant_source,
                                      hysteresis=m.hysteresis,
                                      hysteresis_source=m.hysteresis_source)
@@ -201,7 +215,8 @@ def ranking_spread(*, seeds: Sequence[int] = (0, 1, 2, 3, 4),
                 for c in CONTROLLERS:
                     m = track(ref, c, design=design, stage=stage, seed=seed).metrics
                     runs.append({"variation": name, "seed": seed, "reference": ref_name,
-                                 "controller": c, "vaf_percent": m.vaf_percent,
+                                 "controller": c, "identification": identification,
+                                 "vaf_percent": m.vaf_percent,
                                  "rms_error": m.rms_error, "ringing_percent": m.ringing_percent,
                                  "settling_time": m.settling_time,
                                  "overshoot_percent": m.overshoot_percent})
