@@ -39,7 +39,7 @@ import numpy as np
 from .._atomic import atomic_path
 from .._errors import DataFileError
 
-__all__ = ["UNITS", "Record", "parse_columns", "read_record", "write_record"]
+__all__ = ["UNITS", "Record", "parse_columns", "read_csv_table", "read_record", "write_record"]
 
 #: Unit suffixes of a column map and their factor to SI (signals of other rigs: currents and
 #: angles are kept in A and rad, which piezostage then treats as the "u" and "y" units).
@@ -451,8 +451,42 @@ def _read_mapped(p: Path, columns: dict[str, str], where: str, *, csv: bool
     return out
 
 
-def _read_csv(p: Path) -> tuple[dict[str, np.ndarray], dict]:
-    meta: dict[str, str] = {}
+def read_csv_table(path: str | os.PathLike[str], known, *, what: str = "data file",
+                   example: str = "t,u,y", missing_as_nan: bool = False
+                   ) -> tuple[dict[str, np.ndarray], list[str]]:
+    """Read a CSV table with ``#`` comment lines, a header row of known column names and rows.
+
+    The shared reader of piezostage's CSV formats (records, FRF files).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    known : collection of str
+        The valid column names (lower case; the header is matched case-insensitively).
+    what : str
+        How errors name the file (``"data file"``, ``"FRF file"``).
+    example : str
+        A valid header, for the error when there is none.
+    missing_as_nan : bool
+        Read an empty field as NaN (the caller checks it) instead of refusing the file.
+
+    Returns
+    -------
+    columns : dict of str to ndarray
+        Each column by its header name.
+    comments : list of str
+        The ``#`` lines before the header, without the ``#``, stripped.
+
+    Raises
+    ------
+    DataFileError
+        No header row, an unknown column, a value that is not a number, or rows with another
+        number of columns than the header.
+    """
+    p = Path(path)
+    where = f"{what} {str(p)!r}"
+    comments: list[str] = []
     header: list[str] | None = None
     rows_start = 0
     with open(p, encoding="utf-8", errors="replace") as fh:
@@ -461,24 +495,33 @@ def _read_csv(p: Path) -> tuple[dict[str, np.ndarray], dict]:
             if not s:
                 continue
             if s.startswith("#"):
-                if " = " in s:
-                    k, v = s[1:].split(" = ", 1)
-                    meta[k.strip()] = v.strip()
+                comments.append(s[1:].strip())
                 continue
             header = [h.strip().lower() for h in s.split(",")]
             rows_start = i + 1
             break
     if header is None:
-        raise DataFileError(f"data file {str(p)!r}: no header row (expected e.g. 't,u,y')")
+        raise DataFileError(f"{where}: no header row (expected e.g. {example!r})")
     for h in header:
-        if h not in _COLUMNS:
-            raise DataFileError(f"data file {str(p)!r}: unknown column {h!r} in the header; "
-                                "valid columns are " + ", ".join(_COLUMNS))
+        if h not in known:
+            raise DataFileError(f"{where}: unknown column {h!r} in the header; valid columns "
+                                "are " + ", ".join(known))
     try:
-        data = np.loadtxt(p, delimiter=",", skiprows=rows_start, comments="#", ndmin=2)
+        if missing_as_nan:
+            data = np.genfromtxt(p, delimiter=",", skip_header=rows_start, comments="#",
+                                 ndmin=2, invalid_raise=True, filling_values=np.nan)
+        else:
+            data = np.loadtxt(p, delimiter=",", skiprows=rows_start, comments="#", ndmin=2)
     except ValueError as exc:
-        raise DataFileError(f"data file {str(p)!r}: cannot parse numbers ({exc})") from None
-    if data.shape[1] != len(header):
-        raise DataFileError(f"data file {str(p)!r}: {data.shape[1]} columns but the header "
-                            f"names {len(header)}")
-    return {h: data[:, j].copy() for j, h in enumerate(header)}, meta
+        raise DataFileError(f"{where}: cannot parse numbers ({exc})") from None
+    n = data.shape[1] if data.size else 0
+    if n != len(header):
+        raise DataFileError(f"{where}: {n} columns but the header names {len(header)}")
+    return {h: data[:, j].copy() for j, h in enumerate(header)}, comments
+
+
+def _read_csv(p: Path) -> tuple[dict[str, np.ndarray], dict]:
+    cols, comments = read_csv_table(p, _COLUMNS)
+    meta = dict((k.strip(), v.strip()) for k, v in
+                (c.split(" = ", 1) for c in comments if " = " in c))
+    return cols, meta

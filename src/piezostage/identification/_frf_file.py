@@ -27,6 +27,7 @@ import numpy as np
 
 from .._atomic import atomic_write_text
 from .._errors import DataFileError
+from ..data import read_csv_table
 from ._frf import FrequencyResponse
 
 __all__ = ["read_frf", "write_frf"]
@@ -102,44 +103,19 @@ def read_frf(path: str | os.PathLike[str]) -> FrequencyResponse:
     where = f"FRF file {str(p)!r}"
     if not p.is_file():
         raise DataFileError(f"{where} does not exist")
-    header = None
+    col, comments = read_csv_table(p, _KNOWN, what="FRF file", example="frequency_hz,re,im",
+                                   missing_as_nan=True)
     sample_time = float("nan")
-    skip = 0
-    with open(p, encoding="utf-8", errors="replace") as fh:
-        for i, line in enumerate(fh):
-            s = line.strip()
-            if not s:
-                continue
-            if s.startswith("#"):
-                key, sep, val = s[1:].partition("=")
-                if sep and key.strip() == "sample_time":
-                    try:
-                        sample_time = float(val)
-                    except ValueError:
-                        raise DataFileError(f"{where}: sample_time = {val.strip()!r}; valid "
-                                            "range is a number in s") from None
-                    if not (np.isfinite(sample_time) and sample_time > 0):
-                        raise DataFileError(f"{where}: sample_time = {sample_time}; valid "
-                                            "range is > 0 s")
-                continue
-            header = [h.strip().lower() for h in s.split(",")]
-            skip = i + 1
-            break
-    if header is None:
-        raise DataFileError(f"{where}: no header row (expected e.g. 'frequency_hz,re,im')")
-    for h in header:
-        if h not in _KNOWN:
-            raise DataFileError(f"{where}: unknown column {h!r}; valid columns are "
-                                + ", ".join(_KNOWN))
-    try:
-        data = np.genfromtxt(p, delimiter=",", skip_header=skip, comments="#", ndmin=2,
-                             invalid_raise=True, filling_values=np.nan)
-    except ValueError as exc:
-        raise DataFileError(f"{where}: cannot parse numbers ({exc})") from None
-    if data.size == 0 or data.shape[1] != len(header):
-        raise DataFileError(f"{where}: {data.shape[1] if data.size else 0} columns but the "
-                            f"header names {len(header)}")
-    col = {h: data[:, j] for j, h in enumerate(header)}
+    for c in comments:
+        key, sep, val = c.partition("=")
+        if sep and key.strip() == "sample_time":
+            try:
+                sample_time = float(val)
+            except ValueError:
+                raise DataFileError(f"{where}: sample_time = {val.strip()!r}; valid range is a "
+                                    "number in s") from None
+            if not (np.isfinite(sample_time) and sample_time > 0):
+                raise DataFileError(f"{where}: sample_time = {sample_time}; valid range is > 0 s")
     if "frequency_hz" not in col:
         raise DataFileError(f"{where}: no column 'frequency_hz'")
     f = col["frequency_hz"]
