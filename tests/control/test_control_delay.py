@@ -9,7 +9,7 @@ import pytest
 
 from piezostage.cli._main import main
 from piezostage.control import closed_loop, design_tracking, discrete_plant, discretize_pi
-from piezostage.identification import save_model
+from piezostage.identification import PlantModel, save_model
 
 TS = 1e-4
 
@@ -47,8 +47,7 @@ def test_design_uses_the_delay_and_zpetc_previews_it(stage):
 
 def test_model_file_delay_reaches_the_design(capsys, tmp_path, stage):
     g = ct.tf(stage.nominal_model.num[0][0], stage.nominal_model.den[0][0])
-    g.delay = 3 * TS
-    path = save_model(tmp_path / "tf.json", g, source="test")
+    path = save_model(tmp_path / "tf.json", PlantModel(tf=g, delay=3 * TS), source="test")
     assert json.loads(path.read_text())["delay"] == pytest.approx(3 * TS)
     assert main(["track", "--controller", "pi+zpetc", "--reference", "sine", "--duration", "1",
                  "--model", str(path), "--design-from", "truth", "--json"]) == 0

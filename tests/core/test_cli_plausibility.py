@@ -28,7 +28,7 @@ def _write(tmp_path, doc, name="m.json"):
 
 def test_valid_files_load(tmp_path):
     assert isinstance(load_model(_write(tmp_path, _BW)), BoucWenModel)
-    assert load_model(_write(tmp_path, _TF)).den[0][0][2] == pytest.approx(1.93e7)
+    assert load_model(_write(tmp_path, _TF)).den[2] == pytest.approx(1.93e7)
 
 
 @pytest.mark.parametrize(("doc", "field", "valid"), [

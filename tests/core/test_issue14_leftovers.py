@@ -92,11 +92,10 @@ def _step_record(path, n):
 def test_min_validation_samples_is_where_the_model_first_predicts_twice():
     import control as ct
 
-    from piezostage.identification import min_validation_samples, simulate_model
+    from piezostage.identification import PlantModel, min_validation_samples, simulate_model
 
     for delay in (0.0, 2e-4, 2.5e-4):
-        tf = ct.tf(_TF["num"], _TF["den"])
-        tf.delay = delay
+        tf = PlantModel(tf=ct.tf(_TF["num"], _TF["den"]), delay=delay)
         n_min = min_validation_samples(tf, sample_time=1e-4)
         # the input steps at sample 1 (the earliest): count the samples off the rest state
         ym = simulate_model(tf, np.r_[0.0, np.full(n_min - 1, 10.0)], sample_time=1e-4)

@@ -41,7 +41,7 @@ def test_frf_and_tf(files, capsys):
     assert res["models"][0]["fit_percent"] < third["fit_percent"]
     assert all(len(p) == 2 for p in third["poles"])
     model = load_model(d / "tf.json")
-    np.testing.assert_allclose(np.asarray(model.den[0][0]), third["den"], rtol=1e-12)
+    np.testing.assert_allclose(model.den, third["den"], rtol=1e-12)
 
 
 def test_mat_file(files, capsys, chirp_record):

@@ -13,6 +13,7 @@ from piezostage.cli._main import main
 from piezostage.data import Record, write_record
 from piezostage.identification import (
     FrequencyResponse,
+    PlantModel,
     discrete_plant_delayed,
     estimate_frf,
     fit_transfer_function,
@@ -92,7 +93,7 @@ def test_delay_auto_recovers_a_known_delay():
     # 0.05 sample = 5 us: the noise moves the phase by ~0.3 deg at the top frequency (300 Hz),
     # i.e. ~3 us of delay; the search's own tolerance is 1e-2 sample
     assert fit.plant_delay == pytest.approx(tau, abs=0.05 * TS)
-    assert fit.model.delay == fit.plant_delay
+    assert fit.plant.delay == fit.plant_delay and not hasattr(fit.model, "delay")
     # a fit that ignores the delay is visibly worse on the same data
     assert fit_transfer_function(frf, 3).fit_percent < fit.fit_percent - 1
 
@@ -100,7 +101,7 @@ def test_delay_auto_recovers_a_known_delay():
 def test_delay_and_phase_lag_are_stored(tmp_path):
     frf = _frf(delay=2.0 * TS + 0.5 * TS, sample_time=TS)
     fit = fit_transfer_function(frf, 3, delay="auto", fit_phase_offset=True)
-    path = save_model(tmp_path / "tf.json", fit.model)
+    path = save_model(tmp_path / "tf.json", fit.plant)
     doc = json.loads(path.read_text())
     assert doc["delay"] == pytest.approx(2.0 * TS, abs=1e-3 * TS)
     assert doc["phase_lag"] == pytest.approx(0.0, abs=np.radians(0.01))  # a linear plant
@@ -125,8 +126,7 @@ def test_discrete_plant_with_delay_is_exact():
         # (tau on the fine grid, so the interpolation only picks grid values)
         ref = np.interp(t - tau, fine, y_fine, left=0.0)
         np.testing.assert_allclose(y, ref, rtol=0, atol=1e-9 * np.max(np.abs(ref)))
-    g.delay = 3 * TS
-    assert discrete_plant_delayed(g, TS)(np.exp(1j * 0.3)) == pytest.approx(
+    assert discrete_plant_delayed(PlantModel(tf=g, delay=3 * TS), TS)(np.exp(1j * 0.3)) == pytest.approx(
         zoh(np.exp(1j * 0.3)) * np.exp(-3j * 0.3), rel=1e-9)
 
 
@@ -181,6 +181,5 @@ def test_validation_simulates_the_delay(chirp_record):
     g = ct.tf(NUM, DEN)
     u = chirp_record.u[:5000]
     y0 = simulate_model(g, u, sample_time=TS)
-    g.delay = 3 * TS
-    y3 = simulate_model(g, u, sample_time=TS)
+    y3 = simulate_model(PlantModel(tf=g, delay=3 * TS), u, sample_time=TS)
     np.testing.assert_allclose(y3[3:], y0[:-3], rtol=1e-12, atol=1e-18)

@@ -9,7 +9,7 @@ import pytest
 
 from piezostage._errors import DataFileError, ParameterError
 from piezostage.hysteresis import BoucWenParameters
-from piezostage.identification import BoucWenModel, load_model, save_model
+from piezostage.identification import BoucWenModel, PlantModel, load_model, save_model
 
 
 def test_transfer_function_round_trip(tmp_path):
@@ -23,10 +23,10 @@ def test_transfer_function_round_trip(tmp_path):
                         "source"}
     assert doc["delay"] == 0.0 and doc["phase_lag"] == 0.0
     back = load_model(path)
-    assert isinstance(back, ct.TransferFunction)
+    assert isinstance(back, PlantModel) and back.delay == 0.0
     w = np.logspace(0, 4, 50)
     # JSON floats are written with repr precision: the response must be identical to 1e-12
-    np.testing.assert_allclose(back(1j * w), g(1j * w), rtol=1e-12)
+    np.testing.assert_allclose(back.tf(1j * w), g(1j * w), rtol=1e-12)
     assert back.fit_percent == 91.5
     assert back.source == "unit test"
 

@@ -115,7 +115,7 @@ def test_virtual_stage_third_order_recovers_eq31(chirp_record, stage):
     # holds: the (off by default) constant-phase term takes it, else the real pole comes out low
     fits = fit_orders(frf, (2, 3, 4), fit_phase_offset=True)
     third = fits[1]
-    assert third.model.phase_lag == pytest.approx(-third.phase_offset) and third.model.phase_lag > 0
+    assert third.plant.phase_lag == pytest.approx(-third.phase_offset) and third.plant.phase_lag > 0
     true = stage.shape_model
     # issue 5: the 3rd-order fit recovers the stage's poles and zeros within 3 %
     _match(third.poles, true.poles(), 0.03)

@@ -108,16 +108,14 @@ def _plant(model: Path | None, num: str | None, den: str | None, stage: VirtualS
     if model is not None and (num is not None or den is not None):
         raise ParameterError("--model", str(model), "either --model or --num/--den, not both")
     if model is not None:
-        from ..identification import load_model
+        from ..identification import PlantModel, load_model
 
         m = load_model(model)
-        if not isinstance(m, ct.TransferFunction):
+        if not isinstance(m, PlantModel):
             raise ParameterError("--model", str(model), "a model file of kind transfer_function "
                                  "(a bouc_wen model goes to --hysteresis-model)")
-        from ..identification import PlantModel
-
         # the file's pure delay (s) goes with the plant into the PI, loop and ZPETC design
-        return PlantModel.of(m, tf=_checked(m, "--model")), f"model file {model}"
+        return m.of(m, tf=_checked(m.tf, "--model")), f"model file {model}"
     if (num is None) != (den is None):
         raise ParameterError("--num" if num is None else "--den", None,
                              "both --num and --den (descending powers of s)")
@@ -477,12 +475,10 @@ def loop_stage(config, plant=None, plant_hysteresis=None):
         if plant_hysteresis is not None:
             raise ParameterError("--plant-hysteresis", str(plant_hysteresis), "only with --plant")
         return VirtualStage(params)
-    import control as ct
-
     from ..identification import BoucWenModel, PlantModel, load_model
 
     m = load_model(plant)
-    if not isinstance(m, ct.TransferFunction):
+    if not isinstance(m, PlantModel):
         raise ParameterError("--plant", str(plant), "a model file of kind transfer_function")
     hyst = None
     if plant_hysteresis is not None:
@@ -492,7 +488,7 @@ def loop_stage(config, plant=None, plant_hysteresis=None):
                                  "a model file of kind bouc_wen")
     with api_flags(**{"plant": "--plant", "plant DC gain": "--plant", "plant delay": "--plant",
                       "hysteresis": "--plant-hysteresis"}):
-        return VirtualStage.from_model(PlantModel.of(m, tf=_checked(m, "--plant")),
+        return VirtualStage.from_model(m.of(m, tf=_checked(m.tf, "--plant")),
                                        hysteresis=hyst, params=params)
 
 

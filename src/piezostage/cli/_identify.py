@@ -394,6 +394,7 @@ def hysteresis_command(
     from ..identification import (
         INITIAL_STATES,
         TABLE_3_1,
+        PlantModel,
         identify_bouc_wen,
         identify_prandtl_ishlinskii,
         load_model,
@@ -418,11 +419,11 @@ def hysteresis_command(
     structure = dict(TABLE_3_1)
     if linear_model is not None:
         lin = load_model(linear_model)
-        if not hasattr(lin, "num"):
+        if not isinstance(lin, PlantModel):
             raise ParameterError("--linear-model", str(linear_model),
                                  "a transfer_function model file")
         structure = structure_from_transfer_function(
-            lin, mass=mass if mass is not None else TABLE_3_1["mass"])
+            lin.tf, mass=mass if mass is not None else TABLE_3_1["mass"])
     for key, val in (("mass", mass), ("stiffness", stiffness), ("damping", damping)):
         if val is not None:
             structure[key] = val

@@ -29,7 +29,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import control as ct
 import numpy as np
 
 from .. import __version__
@@ -315,10 +314,8 @@ def design_models(stage: VirtualStage | None = None, *, seed: int = 0, plant: bo
     if plant:
         s = _plant_settings(quick)
         path = None if folder is None else folder / f"{_key('plant', stage, seed, s)}.json"
-        cached = _cached(path, ct.TransferFunction)
-        if cached is not None:
-            tf = PlantModel.of(cached)
-        else:
+        tf = _cached(path, PlantModel)
+        if tf is None:
             ident = identify_plant_on_stage(stage, seed=seed, quick=quick)
             tf = ident.fit.plant
             if path is not None:

@@ -268,7 +268,7 @@ def design_tracking(
             plant_delay = plant.delay
         plant = plant.tf
     if plant_delay is None:
-        plant_delay = float(getattr(plant, "delay", 0.0) or 0.0)
+        plant_delay = 0.0
     delay = check_positive("plant_delay", plant_delay, unit="s", allow_zero=True)
     plant = check_plant(plant)
     ts = p.sample_time

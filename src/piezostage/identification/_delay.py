@@ -22,6 +22,7 @@ import scipy.linalg
 
 from .._errors import ParameterError
 from .._validate import check_positive
+from ._plant_model import PlantModel
 
 __all__ = ["discrete_plant_delayed"]
 
@@ -36,18 +37,18 @@ def _integrals(A: np.ndarray, B: np.ndarray, t: float) -> tuple[np.ndarray, np.n
     return E[:n, :n], E[:n, n:]
 
 
-def discrete_plant_delayed(model: ct.TransferFunction, sample_time: float, *,
+def discrete_plant_delayed(model: ct.TransferFunction | PlantModel, sample_time: float, *,
                            delay: float | None = None) -> ct.TransferFunction:
     """ZOH-discretised ``model`` with its pure delay, as a discrete transfer function.
 
     Parameters
     ----------
-    model : control.TransferFunction
+    model : control.TransferFunction or PlantModel
         Continuous-time SISO plant u [V] -> y [m] (proper).
     sample_time : float
         s.
     delay : float, optional
-        s, >= 0; default ``model.delay`` (the model file's, 0 if absent).
+        s, >= 0; default the PlantModel's ``delay`` (0 for a bare transfer function).
 
     Returns
     -------
@@ -55,10 +56,12 @@ def discrete_plant_delayed(model: ct.TransferFunction, sample_time: float, *,
         dt = ``sample_time``; the whole samples of the delay are the factor ``z^-d``.
     """
     ts = check_positive("sample_time", sample_time, unit="s")
+    if isinstance(model, PlantModel):
+        model, delay = model.tf, (model.delay if delay is None else delay)
     if not isinstance(model, ct.TransferFunction) or not model.isctime(strict=True):
         raise ParameterError("model", type(model).__name__,
                              "a continuous-time control.TransferFunction")
-    tau = float(getattr(model, "delay", 0.0)) if delay is None else float(delay)
+    tau = 0.0 if delay is None else float(delay)
     if not (math.isfinite(tau) and tau >= 0):
         raise ParameterError("delay", tau, ">= 0", unit="s")
     # work on a unit-DC-gain copy: the state-space -> transfer-function conversion of the

@@ -43,6 +43,7 @@ import numpy as np
 from .._atomic import atomic_write_text
 from .._errors import DataFileError, ParameterError
 from ..hysteresis import BoucWenParameters, PrandtlIshlinskii, PrandtlIshlinskiiInverse
+from ._plant_model import PlantModel
 
 __all__ = ["INITIAL_STATES", "BoucWenModel", "PrandtlIshlinskiiModel", "load_model", "save_model"]
 
@@ -332,9 +333,8 @@ class PrandtlIshlinskiiModel:
 
 
 def _tf_dict(model: ct.TransferFunction, fit_percent: float, source: str, *,
-             delay: float | None = None, phase_lag: float | None = None) -> dict:
-    delay = float(getattr(model, "delay", 0.0) if delay is None else delay)
-    lag = float(getattr(model, "phase_lag", 0.0) if phase_lag is None else phase_lag)
+             delay: float = 0.0, phase_lag: float = 0.0) -> dict:
+    delay, lag = float(delay), float(phase_lag)
     if not (math.isfinite(delay) and delay >= 0):
         raise ParameterError("delay", delay, ">= 0", unit="s")
     if not math.isfinite(lag):
@@ -369,13 +369,11 @@ def save_model(
         Target ``.json`` file.
     model : PlantModel, control.TransferFunction, BoucWenModel or PrandtlIshlinskiiModel
         A fitted plant (:class:`~piezostage.identification.PlantModel`: its fit, source,
-        delay and phase lag are stored), a continuous-time SISO transfer function u [V] ->
-        y [m] (its ``delay`` and ``phase_lag`` attributes, if set, are stored), or a
-        hysteresis model.
+        delay and phase lag are stored), a bare continuous-time SISO transfer function u [V]
+        -> y [m] (no delay), or a hysteresis model.
     fit_percent : float, optional
         Weighted fit of a transfer function, percent (stored as ``fit_percent``). Default: the
-        model's ``fit_percent`` attribute if it has one (set by
-        :func:`~piezostage.identification.fit_transfer_function`), else NaN.
+        PlantModel's, else NaN.
     source : str, optional
         Provenance text. Default: the model's ``source`` (Bouc-Wen) or ``""``.
 
@@ -384,19 +382,15 @@ def save_model(
     Path
         The path written.
     """
-    from ._plant_model import PlantModel
-
     if isinstance(model, BoucWenModel | PrandtlIshlinskiiModel):
         doc = model.to_dict()
         if source is not None:
             doc["source"] = str(source)
-    elif isinstance(model, PlantModel):
-        doc = _tf_dict(model.tf, model.fit_percent if fit_percent is None else fit_percent,
-                       model.source if source is None else source, delay=model.delay,
-                       phase_lag=model.phase_lag)
-    elif isinstance(model, ct.TransferFunction):
-        fit = fit_percent if fit_percent is not None else getattr(model, "fit_percent", math.nan)
-        doc = _tf_dict(model, fit, source if source is not None else getattr(model, "source", ""))
+    elif isinstance(model, PlantModel | ct.TransferFunction):
+        m = PlantModel.of(model)
+        doc = _tf_dict(m.tf, m.fit_percent if fit_percent is None else fit_percent,
+                       m.source if source is None else source, delay=m.delay,
+                       phase_lag=m.phase_lag)
     else:
         raise ParameterError("model", type(model).__name__,
                              "a control.TransferFunction, a BoucWenModel or a "
@@ -431,7 +425,7 @@ def _coefficients(doc: dict, key: str, where: str) -> list[float]:
 
 
 def load_model(path: str | os.PathLike[str], *, invertible: bool = False
-               ) -> ct.TransferFunction | BoucWenModel | PrandtlIshlinskiiModel:
+               ) -> PlantModel | BoucWenModel | PrandtlIshlinskiiModel:
     """Read a model file written by :func:`save_model` (or by hand, in the same format).
 
     The file is checked against the format above: every required field present, no unknown
@@ -451,9 +445,10 @@ def load_model(path: str | os.PathLike[str], *, invertible: bool = False
 
     Returns
     -------
-    control.TransferFunction, BoucWenModel or PrandtlIshlinskiiModel
-        A transfer function gets the attributes ``fit_percent``, ``source``, ``delay`` (s)
-        and ``phase_lag`` (rad).
+    PlantModel, BoucWenModel or PrandtlIshlinskiiModel
+        A file of kind ``transfer_function`` gives a
+        :class:`~piezostage.identification.PlantModel`: the transfer function with its
+        ``fit_percent``, ``source``, ``delay`` (s) and ``phase_lag`` (rad).
 
     Raises
     ------
@@ -495,14 +490,13 @@ def load_model(path: str | os.PathLike[str], *, invertible: bool = False
         if doc["order"] != len(den) - 1:
             raise DataFileError(f"{where}: field 'order' = {doc['order']!r}; valid range is "
                                 f"{len(den) - 1} (len(den) - 1)")
-        tf = ct.tf(num, den)
-        tf.fit_percent = _number(doc, "fit_percent", where)
-        tf.source = source
-        tf.delay = _number(doc, "delay", where) if "delay" in doc else 0.0
-        tf.phase_lag = _number(doc, "phase_lag", where) if "phase_lag" in doc else 0.0
-        if tf.delay < 0:
-            raise DataFileError(f"{where}: field 'delay' = {tf.delay!r}; valid range is >= 0 s")
-        return tf
+        delay = _number(doc, "delay", where) if "delay" in doc else 0.0
+        if delay < 0:
+            raise DataFileError(f"{where}: field 'delay' = {delay!r}; valid range is >= 0 s")
+        return PlantModel(tf=ct.tf(num, den), fit_percent=_number(doc, "fit_percent", where),
+                          source=source, delay=delay,
+                          phase_lag=_number(doc, "phase_lag", where) if "phase_lag" in doc
+                          else 0.0)
     state = doc.get("initial_state", "exercised" if kind == "bouc_wen" else "fit")
     if state not in INITIAL_STATES:
         raise DataFileError(f"{where}: field 'initial_state' = {state!r}; valid range is "

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 
 import control as ct
+import numpy as np
 
 __all__ = ["PlantModel"]
 
@@ -41,15 +42,13 @@ class PlantModel:
 
     @classmethod
     def of(cls, model, **overrides) -> PlantModel:
-        """Build a PlantModel from a PlantModel or a transfer function.
-
-        Reads the ``fit_percent``, ``source``, ``delay`` and ``phase_lag`` a model file or a fit
-        gave the transfer function, if any.
+        """Build a PlantModel from a PlantModel or a bare transfer function.
 
         Parameters
         ----------
         model : PlantModel or control.TransferFunction
-            The model, u [V] -> x [m].
+            The model, u [V] -> x [m]. A transfer function carries no figures: its fit is
+            unknown (NaN), its source empty, its delay 0 unless given in ``overrides``.
         **overrides
             Fields to set instead (``fit_percent``, ``source``, ``delay`` in s, ``phase_lag``
             in rad).
@@ -57,9 +56,30 @@ class PlantModel:
         Returns
         -------
         PlantModel
+
+        Examples
+        --------
+        >>> import control as ct
+        >>> from piezostage.identification import PlantModel
+        >>> m = PlantModel.of(ct.tf([1e-6], [1e-3, 1.0]), delay=2e-4)
+        >>> m.delay, m.dc_gain
+        (0.0002, 1e-06)
         """
         if isinstance(model, cls):
             return cls(**{**model.__dict__, **overrides})
-        fields = {k: getattr(model, k) for k in ("fit_percent", "source", "delay", "phase_lag")
-                  if getattr(model, k, None) is not None}
-        return cls(**{"tf": model, **fields, **overrides})
+        return cls(tf=model, **overrides)
+
+    @property
+    def num(self) -> np.ndarray:
+        """Numerator coefficients, descending powers of s (m/V s^k)."""
+        return np.asarray(self.tf.num[0][0], dtype=float)
+
+    @property
+    def den(self) -> np.ndarray:
+        """Denominator coefficients, descending powers of s."""
+        return np.asarray(self.tf.den[0][0], dtype=float)
+
+    @property
+    def dc_gain(self) -> float:
+        """Static gain of the transfer function, m/V."""
+        return float(self.num[-1] / self.den[-1])

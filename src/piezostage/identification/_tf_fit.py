@@ -58,8 +58,8 @@ class TransferFunctionFit:
     Attributes
     ----------
     model : control.TransferFunction
-        u -> y (m/V for a stage), descending powers of s; carries ``fit_percent`` and
-        ``source`` attributes for :func:`~piezostage.identification.save_model`.
+        u -> y (m/V for a stage), descending powers of s, without the delay (the figures are
+        this object's fields; :attr:`plant` gives them with the model as one result).
     order, n_zeros : int
         Number of poles and zeros.
     fit_percent : float
@@ -77,9 +77,11 @@ class TransferFunctionFit:
     delay : float
         Total delay of the fit, s (known or estimated; includes the ZOH's half sample).
     plant_delay : float
-        The plant's pure delay beyond the ZOH's half sample, s (``model.delay``).
+        The plant's pure delay beyond the ZOH's half sample, s (``plant.delay``).
     delay_estimated : bool
         True when ``delay="auto"`` estimated it.
+    source : str
+        Where the data came from (reported, stored in a model file).
     """
 
     model: ct.TransferFunction
@@ -97,6 +99,7 @@ class TransferFunctionFit:
     delay: float
     plant_delay: float = 0.0
     delay_estimated: bool = False
+    source: str = ""
 
     @property
     def num(self) -> np.ndarray:
@@ -117,8 +120,7 @@ class TransferFunctionFit:
         """
         from ._plant_model import PlantModel
 
-        return PlantModel(tf=self.model, fit_percent=self.fit_percent,
-                          source=str(getattr(self.model, "source", "") or ""),
+        return PlantModel(tf=self.model, fit_percent=self.fit_percent, source=self.source,
                           delay=self.plant_delay, phase_lag=-self.phase_offset)
 
     def to_dict(self) -> dict:
@@ -660,11 +662,7 @@ def _fit_fixed(frf, order, *, n_zeros, weighting, stable, min_phase, dc_gain,
     g_all = tf(2j * np.pi * f_all) * np.exp(1j * (theta - 2.0 * np.pi * f_all * delay))
     fit_percent = float(100.0 * (1.0 - np.linalg.norm(W_all * (g_all - H_all))
                                  / np.linalg.norm(W_all * H_all)))
-    tf.fit_percent = fit_percent
-    tf.source = source
     plant_delay = max(float(delay) - zoh, 0.0)
-    tf.delay = plant_delay
-    tf.phase_lag = -float(theta)
     poles = np.sort_complex(np.roots(den))
     zeros = np.sort_complex(np.roots(num)) if m > 0 else np.array([], dtype=complex)
 
@@ -679,7 +677,7 @@ def _fit_fixed(frf, order, *, n_zeros, weighting, stable, min_phase, dc_gain,
         model=tf, order=order, n_zeros=m, fit_percent=fit_percent, poles=poles, zeros=zeros,
         natural_frequencies=pw, damping_ratios=pz, zero_frequencies=zw, zero_damping_ratios=zz,
         dc_gain=float(num[-1] / den[-1]), phase_offset=float(theta), delay=float(delay),
-        plant_delay=plant_delay)
+        plant_delay=plant_delay, source=source)
 
 
 def fit_orders(

@@ -23,6 +23,7 @@ from ..data import Record
 from ..metrics import StepInfo, max_abs_error, rms_error, step_info, vaf
 from ._bouc_wen_id import simulate_bouc_wen_model
 from ._model_file import BoucWenModel, PrandtlIshlinskiiModel
+from ._plant_model import PlantModel
 
 __all__ = ["ValidationResult", "detect_step", "min_validation_samples", "simulate_model",
            "validate_model"]
@@ -87,8 +88,8 @@ def simulate_model(model, u: np.ndarray, *, sample_time: float, state=None) -> n
 
     Parameters
     ----------
-    model : control.TransferFunction, BoucWenModel or PrandtlIshlinskiiModel
-        A transfer function must be proper and stable (m/V). Its ``delay`` attribute (s,
+    model : PlantModel, control.TransferFunction, BoucWenModel or PrandtlIshlinskiiModel
+        A transfer function must be proper and stable (m/V). A PlantModel's ``delay`` (s,
         beyond the ZOH's half sample) delays its output, rounded to whole samples plus a
         linear interpolation of the fraction.
     u : array_like
@@ -125,9 +126,12 @@ def simulate_model(model, u: np.ndarray, *, sample_time: float, state=None) -> n
         return simulate_bouc_wen_model(model, u, sample_time=sample_time, h0=state)
     if isinstance(model, PrandtlIshlinskiiModel):
         return model.simulate(u, initial=state)
+    plant = model if isinstance(model, PlantModel) else None
+    if plant is not None:
+        model = plant.tf
     if not isinstance(model, ct.TransferFunction):
         raise ParameterError("model", type(model).__name__,
-                             "a control.TransferFunction, a BoucWenModel or a "
+                             "a PlantModel, a control.TransferFunction, a BoucWenModel or a "
                              "PrandtlIshlinskiiModel")
     num = np.asarray(model.num[0][0], dtype=float)
     den = np.asarray(model.den[0][0], dtype=float)
@@ -147,7 +151,7 @@ def simulate_model(model, u: np.ndarray, *, sample_time: float, state=None) -> n
     r = p.size - z.size
     if r > 0:
         y = np.concatenate([np.full(min(r, y.size), y[0]), y[:-r]])
-    delay = float(getattr(model, "delay", 0.0)) / sample_time
+    delay = (plant.delay if plant is not None else 0.0) / sample_time
     if delay > 0:
         k = np.arange(y.size) - delay
         y = np.interp(k, np.arange(y.size), y, left=y[0])
@@ -213,7 +217,7 @@ def min_validation_samples(model, *, sample_time: float) -> int:
 
     Parameters
     ----------
-    model : control.TransferFunction, BoucWenModel or PrandtlIshlinskiiModel
+    model : PlantModel, control.TransferFunction, BoucWenModel or PrandtlIshlinskiiModel
     sample_time : float
         s.
 
@@ -226,7 +230,8 @@ def min_validation_samples(model, *, sample_time: float) -> int:
         lag = 0
     else:
         # 1e-9: a delay of a whole number of samples that is a rounding below it
-        lag = 1 + int(np.floor(float(getattr(model, "delay", 0.0) or 0.0) / sample_time + 1e-9))
+        delay = model.delay if isinstance(model, PlantModel) else 0.0
+        lag = 1 + int(np.floor(delay / sample_time + 1e-9))
     return 1 + lag + 2
 
 
@@ -236,7 +241,7 @@ def validate_model(model, record: Record, *, initial_state: str | None = None
 
     Parameters
     ----------
-    model : control.TransferFunction, BoucWenModel or PrandtlIshlinskiiModel
+    model : PlantModel, control.TransferFunction, BoucWenModel or PrandtlIshlinskiiModel
         As in :func:`simulate_model`.
     record : Record
         Voltage (V) and measured output (m).

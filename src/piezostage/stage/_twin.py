@@ -373,13 +373,17 @@ class _ModelStage(VirtualStage):
     """:meth:`VirtualStage.from_model`: the twin's chain with the user's models inside."""
 
     def __init__(self, plant, hysteresis, params: StageParameters) -> None:
-        tf = getattr(plant, "tf", plant)
+        from ..identification import PlantModel
+
+        model = PlantModel.of(plant) if isinstance(plant, PlantModel | ct.TransferFunction) \
+            else None
+        tf = model.tf if model is not None else plant
         if not isinstance(tf, ct.TransferFunction) or not tf.isctime(strict=True) \
                 or tf.ninputs != 1 or tf.noutputs != 1:
             raise ParameterError("plant", type(tf).__name__,
                                  "a continuous SISO control.TransferFunction")
         ts = params.sample_time
-        delay = float(getattr(plant, "delay", 0.0) or 0.0)
+        delay = model.delay
         if not (np.isfinite(delay) and delay >= 0):
             raise ParameterError("plant delay", delay, ">= 0", unit="s")
         self._delay_steps = round(delay / ts)
