@@ -6,17 +6,13 @@ units.
 
 from __future__ import annotations
 
-import dataclasses
-import functools
-import inspect
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 import typer
 
 from .._errors import ParameterError
-from .._validate import check_positive, check_samples
+from .._validate import check_positive
 from ._common import (
     FIGURE,
     JSON_OPTION,
@@ -31,12 +27,30 @@ from ._common import (
     seed_option,
     warn,
 )
+from ._design_inputs import (
+    _CONTROLLER_HELP,
+    _DESIGN_FROM,
+    _DESIGN_SEED,
+    _choice,
+    _delay_and_tf,
+    _floats,
+    _given_pi,
+    _plant,
+    _reference,
+    _source_kind,
+    _step_dict,
+    _zoom,
+    learning_request,
+    loop_stage,
+    read_pi_file,
+    tracking_design,
+    with_design_options,
+    with_learning_options,
+    with_plant_options,
+)
 from ._main import app
 
-if TYPE_CHECKING:
-    from ..stage import VirtualStage
-
-__all__ = ["DESIGN_OPTIONS", "control_app", "design_options", "tracking_design"]
+__all__ = ["control_app"]
 
 control_app = typer.Typer(
     help="Controller design (thesis 3.5-3.6): PI tuning and ZPETC filters. SI units: gains in "
@@ -54,109 +68,6 @@ _DEN = typer.Option(None, "--den", help="Plant denominator, comma-separated, des
                     "of s.")
 _CONFIG = STAGE_CONFIG_OPTION
 _DISC = typer.Option("tustin", "--discretisation", help="PI discretisation: tustin or zoh.")
-_DESIGN_FROM = typer.Option("identified", "--design-from", help="Where the design models "
-                            "not given as files come from: identified (default: the chirp and "
-                            "triangle experiments on the virtual stage, as on hardware, cached "
-                            "on disk) or truth (the twin's own true parameters: an oracle no "
-                            "user has).")
-_DESIGN_SEED = typer.Option(0, "--design-seed", min=0, help="Seed of the identification "
-                            "experiments (noise and GA) behind --design-from identified.")
-
-
-def _source_kind(given, design_from: str) -> str:
-    return "user model" if given else design_from
-
-
-def _floats(text: str, flag: str) -> list[float]:
-    try:
-        vals = [float(v) for v in text.replace(" ", "").split(",") if v != ""]
-    except ValueError:
-        raise ParameterError(flag, text, "comma-separated numbers, e.g. 1,635.8,7.6e5") from None
-    if not vals or not all(np.isfinite(vals)):
-        raise ParameterError(flag, text, "a non-empty list of finite numbers")
-    return vals
-
-
-def _choice(flag: str, value: str, name: str) -> str:
-    """Return ``value`` if it is one of ``piezostage.control.<name>``, else refuse it.
-
-    The list is the library's, not a copy; the ParameterError names ``flag``.
-    """
-    from .. import control
-
-    choices = getattr(control, name)
-    if value not in choices:
-        raise ParameterError(flag, value, "one of: " + ", ".join(choices))
-    return value
-
-
-def _design_from(value: str) -> str:
-    return _choice("--design-from", value, "DESIGN_SOURCES")
-
-
-def _plant(model: Path | None, num: str | None, den: str | None, stage: VirtualStage, *,
-           design_from: str = "identified", design_seed: int = 0):
-    """Give (plant, source) from --model or --num/--den, else identified on the stage.
-
-    Identified by the chirp experiment (cached) or, with --design-from truth, the twin's
-    nominal model.
-    """
-    import control as ct
-
-    from ..control import TRUTH_PLANT_SOURCE, design_models
-
-    if model is not None and (num is not None or den is not None):
-        raise ParameterError("--model", str(model), "either --model or --num/--den, not both")
-    if model is not None:
-        from ..identification import PlantModel, load_model
-
-        m = load_model(model)
-        if not isinstance(m, PlantModel):
-            raise ParameterError("--model", str(model), "a model file of kind transfer_function "
-                                 "(a bouc_wen model goes to --hysteresis-model)")
-        # the file's pure delay (s) goes with the plant into the PI, loop and ZPETC design
-        return m.of(m, tf=_checked(m.tf, "--model")), f"model file {model}"
-    if (num is None) != (den is None):
-        raise ParameterError("--num" if num is None else "--den", None,
-                             "both --num and --den (descending powers of s)")
-    if num is not None:
-        n, d = _floats(num, "--num"), _floats(den, "--den")
-        if len(n) > len(d):
-            raise ParameterError("--num", num, f"at most {len(d)} coefficients (a proper, causal "
-                                 "model: deg num <= deg den)")
-        if d[0] == 0:
-            raise ParameterError("--den", den, "a non-zero leading coefficient")
-        return _checked(ct.tf(n, d), "--num/--den"), "--num/--den"
-    if _design_from(design_from) == "truth":
-        return stage.nominal_model, TRUTH_PLANT_SOURCE
-    m = design_models(stage, seed=design_seed, hysteresis=False)
-    return m.plant, m.plant_source
-
-
-def _delay_and_tf(plant):
-    """(pure delay [s], transfer function) of a PlantModel or a bare transfer function."""
-    from ..identification import PlantModel
-
-    if isinstance(plant, PlantModel):
-        return plant.delay, plant.tf
-    return 0.0, plant
-
-
-def _checked(plant, flag):
-    from ..control import check_plant
-
-    try:
-        return check_plant(plant, name=flag)
-    except ParameterError as exc:
-        raise ParameterError(flag, exc.value, exc.valid) from None
-
-
-def _step_dict(info) -> dict:
-    if info is None:
-        return {"rise_time": None, "settling_time": None, "overshoot_percent": None}
-    return {"rise_time": info.rise_time, "settling_time": info.settling_time,
-            "overshoot_percent": info.overshoot_percent}
-
 
 @control_app.command("pi")
 def pi_command(
@@ -352,185 +263,6 @@ def zpetc_command(
 
 
 # the flags of the TrackingOptions fields and of the design's own checks (errors name the flag)
-_OPTION_FLAGS = {
-    "pi_method": "--pi", "discretisation": "--discretisation", "method": "--discretisation",
-    "anti_windup": "--anti-windup", "notch_frequencies": "--notch-hz", "notch_auto": "--notch-auto",
-    "notch_damping": "--notch-damping", "notch_depth": "--notch-depth",
-    "notch frequency": "--notch-hz", "notch damping": "--notch-damping",
-    "notch depth": "--notch-depth", "zero_radius": "--zero-radius",
-    "feedforward_structure": "--ff-structure", "shaper": "--shaper",
-    "design_from": "--design-from", "design_seed": "--design-seed", "kp, ki": "--kp-v-per-m/--ki-v-per-m-s",
-    "kp": "--kp-v-per-m", "ki": "--ki-v-per-m-s",
-}
-
-
-def tracking_options(*, pi_method="spec", kp=None, ki=None, pi_file=None,
-                     discretisation="tustin", anti_windup="back-calculation", notch_hz=None,
-                     notch_damping=0.7, notch_depth=0.12, zero_radius=1.0,
-                     design_from="identified", design_seed=0, notch_auto=False, shaper="auto",
-                     ff_structure="auto", **_models):
-    """Build the :class:`~piezostage.control.TrackingOptions` of the design options, once.
-
-    The options are :data:`DESIGN_OPTIONS`; errors name the flag.
-    """
-    from ..control import TrackingOptions
-
-    with api_flags(**_OPTION_FLAGS):
-        pi = _given_pi(kp, ki, pi_file)
-        return TrackingOptions(pi=pi, pi_method=pi_method, discretisation=discretisation,
-                               anti_windup=anti_windup, notch_frequencies=tuple(notch_hz or ()),
-                               notch_auto=notch_auto, notch_damping=notch_damping,
-                               notch_depth=notch_depth, zero_radius=zero_radius,
-                               feedforward_structure=ff_structure, shaper=shaper,
-                               design_from=design_from, design_seed=design_seed)
-
-
-def read_pi_file(path):
-    """Read the PIDesign of a PI file (``control pi --out``)."""
-    from ..control import read_pi
-
-    return read_pi(path)
-
-
-def _given_pi(kp, ki, pi_file):
-    """Give the PIDesign of --kp-v-per-m/--ki-v-per-m-s or --pi-file (None: designed by --pi)."""
-    from ..control import PIDesign
-
-    if (kp is None) != (ki is None):
-        raise ParameterError("--kp-v-per-m" if kp is None else "--ki-v-per-m-s", None,
-                             "both --kp-v-per-m and --ki-v-per-m-s")
-    if pi_file is not None and kp is not None:
-        raise ParameterError("--pi-file", str(pi_file),
-                             "either --pi-file or --kp-v-per-m/--ki-v-per-m-s")
-    if pi_file is not None:
-        return read_pi_file(pi_file)
-    return None if kp is None else PIDesign(kp=kp, ki=ki, method="manual")
-
-
-def tracking_design(stage, *, model=None, hysteresis_model=None, **options):
-    """Design the TrackingDesign of the tracking commands (``track``, ``compare``, ``export``).
-
-    The design options (:data:`DESIGN_OPTIONS`) as a TrackingOptions, models from --model /
-    --hysteresis-model, the rest identified on the stage (cached, seeded by --design-seed)
-    or, with --design-from truth, the twin's own.
-    """
-    from ..control import design_tracking
-
-    # every file (--pi-file, --hysteresis-model, --model) is read and checked before any
-    # design work: identifying the twin takes seconds
-    opts = tracking_options(**options)
-    hyst, hsource = None, None
-    if hysteresis_model is not None:
-        from ..identification import BoucWenModel, PrandtlIshlinskiiModel, load_model
-
-        # the feedforward inverts it: a Bouc-Wen loop that is not invertible is refused here,
-        # naming the file and the field
-        m = load_model(hysteresis_model, invertible=True)
-        if not isinstance(m, BoucWenModel | PrandtlIshlinskiiModel):
-            raise ParameterError("--hysteresis-model", str(hysteresis_model),
-                                 "a model file of kind bouc_wen or prandtl_ishlinskii")
-        if isinstance(m, PrandtlIshlinskiiModel) and opts.feedforward_structure == "series":
-            raise ParameterError("--ff-structure", "series", "parallel or auto with a "
-                                 "Prandtl-Ishlinskii model (its analytic inverse acts on the "
-                                 "reference; the in-loop series inverse is Bouc-Wen's)")
-        hyst, hsource = m, f"model file {hysteresis_model}"
-    plant, source = _plant(model, None, None, stage, design_from=opts.design_from,
-                           design_seed=opts.design_seed)
-    with api_flags(**_OPTION_FLAGS):
-        design = design_tracking(stage, opts, plant=plant, plant_source=source,
-                                 hysteresis=hyst, hysteresis_source=hsource)
-    # the plant was resolved here (file or identified/truth): name its origin, not "user model"
-    label = {"plant": "user model" if model is not None else opts.design_from,
-             "hysteresis": "user model" if hysteresis_model is not None else opts.design_from}
-    kind = (label["plant"] if label["plant"] == label["hysteresis"]
-            else f"plant: {label['plant']}, hysteresis: {label['hysteresis']}")
-    return dataclasses.replace(design, design_from=kind)
-
-
-def plant_options():
-    """Make the options that replace the twin by the user's models as the closed loop's plant."""
-    return dict(
-        plant=typer.Option(None, "--plant", help="Run the closed loop on this identified "
-                           "linear model (JSON, kind transfer_function, with its delay) "
-                           "instead of the twin, on the twin's kernel (DAQ, amplifier, sensor "
-                           "noise of --config; no creep)."),
-        plant_hysteresis=typer.Option(None, "--plant-hysteresis", help="With --plant: the "
-                                      "actuator's Bouc-Wen model (JSON, kind bouc_wen) ahead of "
-                                      "the linear model (default: linear)."),
-    )
-
-
-_P = plant_options()
-
-
-def loop_stage(config, plant=None, plant_hysteresis=None):
-    """Build the stage the closed loop runs on.
-
-    The twin of --config, or (--plant) the user's models on the twin's kernel.
-    """
-    from ..stage import VirtualStage, load_stage_parameters
-
-    params = load_stage_parameters(config)
-    if plant is None:
-        if plant_hysteresis is not None:
-            raise ParameterError("--plant-hysteresis", str(plant_hysteresis), "only with --plant")
-        return VirtualStage(params)
-    from ..identification import BoucWenModel, PlantModel, load_model
-
-    m = load_model(plant)
-    if not isinstance(m, PlantModel):
-        raise ParameterError("--plant", str(plant), "a model file of kind transfer_function")
-    hyst = None
-    if plant_hysteresis is not None:
-        hyst = load_model(plant_hysteresis)
-        if not isinstance(hyst, BoucWenModel):
-            raise ParameterError("--plant-hysteresis", str(plant_hysteresis),
-                                 "a model file of kind bouc_wen")
-    with api_flags(**{"plant": "--plant", "plant DC gain": "--plant", "plant delay": "--plant",
-                      "hysteresis": "--plant-hysteresis"}):
-        return VirtualStage.from_model(m.of(m, tf=_checked(m.tf, "--plant")),
-                                       hysteresis=hyst, params=params)
-
-
-def _reference(reference: str, duration: float | None, stage):
-    from ..control import read_reference, stroke_limits, thesis_reference
-
-    ts = stage.params.sample_time
-    if duration is not None:
-        check_samples("--duration-s", check_positive("--duration-s", duration, unit="s"),
-                      duration / ts)
-    if reference in ("staircase", "sine"):
-        sig = thesis_reference(reference, duration=duration, sample_time=ts)
-    else:
-        path = Path(reference)
-        if not path.suffix:
-            raise ParameterError("--reference", reference, "staircase, sine or a .csv/.mat file")
-        sig = read_reference(path, sample_time=ts)
-        if duration is not None:
-            n = int(round(duration / ts))
-            if not 2 <= n <= sig.values.size:
-                raise ParameterError("--duration-s", duration,
-                                     f"2 samples to the file's {sig.values.size * ts:g} s",
-                                     unit="s")
-            sig = type(sig)(sig.t[:n], sig.values[:n], sig.name, sig.unit, sig.info)
-    lo, hi = stroke_limits(stage)
-    vals = sig.values
-    if vals.min() < lo - 1e-12 or vals.max() > hi + 1e-12:
-        bad = float(vals.min() if vals.min() < lo - 1e-12 else vals.max())
-        raise ParameterError("--reference", bad, f"[{lo:g}, {hi:g}] m (the stage's stroke, "
-                             f"{hi * 1e6:.4g} um at {stage.params.voltage_max:g} V)", unit="m")
-    return sig
-
-
-def _zoom(text: str | None) -> tuple[float, float] | None:
-    if text is None:
-        return None
-    vals = _floats(text, "--zoom-s")
-    if len(vals) != 2 or not vals[0] < vals[1]:
-        raise ParameterError("--zoom-s", text, "'t0,t1' with t0 < t1, s")
-    return vals[0], vals[1]
-
-
 def _loop_plant(plant, plant_hysteresis) -> str:
     if plant is None:
         return "the virtual stage (twin)"
@@ -591,152 +323,15 @@ def _divergence_warning(res) -> str | None:
 
 # written out, not built from control.CONTROLLERS, so --help need not import python-control
 # (tests/core/test_cli_startup.py checks it against CONTROLLERS)
-_CONTROLLER_HELP = "Architecture: pi, pi+ff, pi+zpetc, pi+ff+zpetc (Fig. 3.22-3.25)."
-
-
 def _shaper_line(sh) -> str:
     return (f"shaper: {sh.kind.upper()} at {sh.frequency:.2f} Hz, damping {sh.damping:.3f}, "
             f"preview {sh.advance_steps} samples (PI+FF, PI+ZPETC, PI+FF+ZPETC)")
-
-
-def design_options():
-    return dict(
-        model=typer.Option(None, "--model", help="Plant model (JSON, kind transfer_function) "
-                           "for the PI and ZPETC design; default identified on the virtual "
-                           "stage (see --design-from)."),
-        hysteresis_model=typer.Option(None, "--hysteresis-model", help="Hysteresis model (JSON, "
-                                      "kind bouc_wen or prandtl_ishlinskii) for the feedforward, "
-                                      "with its rest state (Prandtl-Ishlinskii: its exact "
-                                      "analytic inverse); "
-                                      "default identified on the virtual stage (see "
-                                      "--design-from)."),
-        pi_method=typer.Option("spec", "--pi", help="PI tuning: spec (0.04 s / 0.08 s / 20 %), "
-                               "ziegler-nichols, or thesis (Eq. 3.7 in SI)."),
-        kp=renamed(None, "--kp-v-per-m", "--kp", help="Proportional gain, V/m (with "
-                    "--ki-v-per-m-s, overrides --pi)."),
-        ki=renamed(None, "--ki-v-per-m-s", "--ki", help="Integral gain, V/(m s)."),
-        pi_file=typer.Option(None, "--pi-file", help="PI gains from this file (`piezostage "
-                             "control pi --out`), instead of --pi or --kp-v-per-m/--ki-v-per-m-s."),
-        discretisation=typer.Option("tustin", "--discretisation", help="PI discretisation: "
-                                    "tustin or zoh."),
-        anti_windup=typer.Option("back-calculation", "--anti-windup", help="back-calculation, "
-                                 "clamping or none."),
-        notch_hz=typer.Option(None, "--notch-hz", help="Notch filter centre on the command, Hz "
-                              "(repeat for a second one; the stage's resonance is 132 Hz)."),
-        notch_auto=typer.Option(False, "--notch-auto", help="Notches at the design model's "
-                                "lightly damped resonances (damping < 0.3), cancelling them."),
-        notch_damping=typer.Option(0.7, "--notch-damping", help="Damping ratio of the notch "
-                                   "poles (width), dimensionless."),
-        notch_depth=typer.Option(0.12, "--notch-depth", help="Notch gain at its centre, "
-                                 "dimensionless (0.12 = 0.086 / 0.7 cancels the resonance)."),
-        zero_radius=typer.Option(1.0, "--zero-radius", help="ZPETC: zeros with |z| >= R are not "
-                                 "cancelled."),
-        shaper=typer.Option("auto", "--shaper", help="Input shaper on the reference of "
-                            "PI+FF, PI+ZPETC, PI+FF+ZPETC (not PI alone): auto (zvd if the "
-                            "design model has a pole pair damped below 0.3), none, zv or zvd, "
-                            "for its least damped pole pair, with preview."),
-        ff_structure=typer.Option("auto", "--ff-structure", help="Hysteresis inverse: series "
-                                  "(between PI and amplifier, its state following the command; "
-                                  "Bouc-Wen only), parallel (its voltage for the reference "
-                                  "added to the PI output), or auto (series for Bouc-Wen, "
-                                  "parallel for Prandtl-Ishlinskii)."),
-        design_from=_DESIGN_FROM,
-        design_seed=_DESIGN_SEED,
-    )
-
-
-DESIGN_OPTIONS = design_options()
-_D = DESIGN_OPTIONS
-# the annotations of the design options (typer reads the type of each from them)
-DESIGN_OPTION_TYPES = {
-    "model": Path | None, "hysteresis_model": Path | None, "pi_method": str,
-    "kp": float | None, "ki": float | None, "pi_file": Path | None, "discretisation": str, "anti_windup": str,
-    "notch_hz": list[float] | None, "notch_auto": bool, "notch_damping": float,
-    "notch_depth": float, "zero_radius": float, "shaper": str, "ff_structure": str,
-    "design_from": str, "design_seed": int,
-}
-
-
-def with_design_options(fn):
-    """Give a command every design option of ``track`` (defined once, in :data:`_D`).
-
-    The options are added to the command's signature before its last two parameters
-    (``--config``, ``--json``); the command receives them as one dict ``design_options``
-    (the keyword arguments of :func:`tracking_design`).
-    """
-    sig = inspect.signature(fn, eval_str=True)
-    own = [p for p in sig.parameters.values() if p.name != "design_options"]
-    extra = [inspect.Parameter(name, inspect.Parameter.POSITIONAL_OR_KEYWORD, default=_D[name],
-                               annotation=t) for name, t in DESIGN_OPTION_TYPES.items()]
-
-    @functools.wraps(fn)
-    def wrapper(**kwargs):
-        opts = {name: kwargs.pop(name) for name in DESIGN_OPTION_TYPES}
-        return fn(**kwargs, design_options=opts)
-
-    params = own[:-2] + extra + own[-2:]
-    wrapper.__signature__ = sig.replace(parameters=params)
-    wrapper.__annotations__ = {p.name: p.annotation for p in params}
-    del wrapper.__wrapped__  # typer must see the new signature, not the wrapped one
-    return wrapper
-
-
-_LEARNING = ("none", "ilc")
-
-
-def _learning_options():
-    return dict(
-        learning=typer.Option("none", "--learning", help="none, or ilc: iterative learning "
-                              "control, the reference repeated trial after trial (each a fresh "
-                              "run with its own noise seed), a feedforward learned between "
-                              "trials (docs/control.md)."),
-        iterations=typer.Option(10, "--iterations", help="ILC: most trials (the first is also "
-                                "run once more for the noise floor)."),
-        ilc_gain=typer.Option(1.0, "--ilc-gain", help="ILC learning gain, dimensionless, in "
-                              "(0, 2)."),
-        ilc_cutoff_hz=typer.Option(10.0, "--ilc-cutoff-hz", help="ILC: cut-off of the "
-                                   "zero-phase Butterworth robustness filter Q, Hz."),
-        ilc_filter_order=typer.Option(2, "--ilc-filter-order", help="ILC: order of Q's "
-                                      "Butterworth prototype (1 to 8; filtfilt doubles it)."),
-        ilc_stop_factor=typer.Option(1.2, "--ilc-stop-factor", help="ILC: stop when the "
-                                     "in-band error is within this factor of the measured "
-                                     "in-band noise floor, dimensionless (>= 1)."),
-        ilc_plot=output_option(FIGURE, None, "--ilc-plot", help="ILC: write the iteration curve (error "
-                              "per trial beside the noise floor) to this .png/.svg/.pdf."),
-    )
 
 
 def _save_ilc_plot(ilcs, path):
     from ..plotting import plot_ilc, save_figure
 
     return str(save_figure(plot_ilc(ilcs), path))
-
-
-_L = _learning_options()
-
-
-def _check_learning(learning: str) -> bool:
-    if learning not in _LEARNING:
-        raise ParameterError("--learning", learning, "one of: " + ", ".join(_LEARNING))
-    return learning == "ilc"
-
-
-def _run_ilc(sig, controller, *, design, stage, seed, iterations, gain, cutoff, order,
-             stop_factor, initial=None, progress=None):
-    flags = {"iterations": "--iterations", "gain": "--ilc-gain",
-             "cutoff_frequency": "--ilc-cutoff-hz", "filter_order": "--ilc-filter-order",
-             "stop_factor": "--ilc-stop-factor"}
-    try:
-        from ..control import learn_ilc
-
-        return learn_ilc(sig, controller, design=design, stage=stage, iterations=iterations,
-                         gain=gain, cutoff_frequency=cutoff, filter_order=order,
-                         stop_factor=stop_factor, seed=seed, initial=initial,
-                         progress=progress)
-    except ParameterError as exc:
-        if exc.name in flags:
-            raise ParameterError(flags[exc.name], exc.value, exc.valid) from None
-        raise
 
 
 def _iterations_list(ilc) -> list[dict]:
@@ -757,8 +352,54 @@ def _ilc_lines(ilc) -> list[str]:
     return out
 
 
+def _track_result(res, *, controller, sig, seed, stage, design, plant_options, ilc=None,
+                  learned_in=None) -> dict:
+    """Assemble the JSON of ``track``: the run's figures, its design and every coefficient."""
+    result = {**_metrics_dict(res), "reference": sig.name, "duration": len(sig) *
+              stage.params.sample_time, "seed": seed, **design.info(),
+              "loop_plant": _loop_plant(**plant_options),
+              "coefficients": _coefficients(design, controller)}
+    if learned_in is not None:
+        result["learned_in"] = str(learned_in)
+    if ilc is not None:
+        result.update(ilc.info())
+        result["trial_seed"] = res.seed  # the noise seed of the trial reported
+        result["iterations"] = _iterations_list(ilc)
+    return result
+
+
+def _track_lines(res, result, *, design, ilc) -> list[str]:
+    """Write the text of ``track``: figures, where the design came from, the files written."""
+    m = res.metrics
+    out = [
+        f"{res.controller} on {result['reference']} ({result['duration']:g} s, seed "
+        f"{result['seed']}" + (f", ILC trial {ilc.best_trial}" if ilc is not None else "") + "), "
+        f"kp = {design.pi.kp:.4g} V/m, ki = {design.pi.ki:.4g} V/(m s)",
+        f"  VAF {m.vaf_percent:.3f} %   RMS error {m.rms_error * 1e6:.3f} um   max error "
+        f"{m.max_error * 1e6:.3f} um",
+        f"  steady-state error {m.steady_state_error * 1e6:.3f} um   settling time "
+        f"{m.settling_time * 1e3:.1f} ms   overshoot {m.overshoot_percent:.1f} %   ringing "
+        f"{m.ringing_percent:.1f} %",
+        f"  design from {design.design_from}: plant {design.plant_source}",
+        f"  closed loop on {result['loop_plant']}",
+        f"  feedforward: {design.hysteresis_source} ({design.feedforward_structure})",
+    ]
+    if design.shaper is not None:
+        out.append("  " + _shaper_line(design.shaper))
+    if ilc is not None:
+        out += _ilc_lines(ilc)
+    for key, label in (("learned_out", "learned feedforward"), ("ilc_plot", "iteration curve"),
+                       ("learned_in", "learned feedforward added"), ("out", "record"),
+                       ("plot", "figure")):
+        if key in result:
+            out.append(f"  {label}: {result[key]}")
+    return out
+
+
 @app.command("track")
 @with_design_options
+@with_learning_options
+@with_plant_options
 def track_command(
     controller: str = typer.Option("pi+ff+zpetc", "--controller", help=_CONTROLLER_HELP),
     reference: str = typer.Option("staircase", "--reference", help="staircase (0-120 um, 30 um "
@@ -775,13 +416,6 @@ def track_command(
                                      "to this .png/.svg/.pdf."),
     zoom: str | None = typer.Option(None, "--zoom-s", help="Time window of the figure, "
                                     "'t0,t1' in s (Fig. 3.27: 3.98,4.2)."),
-    learning: str = _L["learning"],
-    iterations: int = _L["iterations"],
-    ilc_gain: float = _L["ilc_gain"],
-    ilc_cutoff_hz: float = _L["ilc_cutoff_hz"],
-    ilc_filter_order: int = _L["ilc_filter_order"],
-    ilc_stop_factor: float = _L["ilc_stop_factor"],
-    ilc_plot: Path | None = _L["ilc_plot"],
     learned_out: Path | None = output_option(MODEL, None, "--learned-out", help="ILC: write the "
                                             "learned feedforward (JSON: design, reference, "
                                             "sample time, signal in m) to this file "
@@ -790,11 +424,11 @@ def track_command(
                                            "feedforward from this file (--learned-out) to the "
                                            "loop reference; with --learning ilc, start from "
                                            "it."),
-    plant: Path | None = _P["plant"],
-    plant_hysteresis: Path | None = _P["plant_hysteresis"],
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
     design_options: dict | None = None,
+    learning_options: dict | None = None,
+    plant_options: dict | None = None,
 ) -> None:
     """Track a reference in closed loop on the virtual stage at 10 kHz (thesis 3.7).
 
@@ -805,13 +439,11 @@ def track_command(
 
     if controller not in CONTROLLERS:
         raise ParameterError("--controller", controller, "one of: " + ", ".join(CONTROLLERS))
-    use_ilc = _check_learning(learning)
-    if learned_out is not None and not use_ilc:
+    learn = learning_request(learning_options)
+    if learned_out is not None and learn is None:
         raise ParameterError("--learned-out", str(learned_out), "only with --learning ilc")
-    if ilc_plot is not None and not use_ilc:
-        raise ParameterError("--ilc-plot", str(ilc_plot), "only with --learning ilc")
     window = _zoom(zoom)
-    stage = loop_stage(config, plant, plant_hysteresis)
+    stage = loop_stage(config, **plant_options)
     sig = _reference(reference, duration, stage)
     initial = None
     if learned_in is not None:
@@ -819,32 +451,24 @@ def track_command(
                                sample_time=stage.params.sample_time).learned
     design = tracking_design(stage, **design_options)
     ilc = None
-    if use_ilc:
-        with progress_bar(f"learning {sig.name} ({controller})", total=iterations + 1) as upd:
-            ilc = _run_ilc(sig, controller, design=design, stage=stage, seed=seed,
-                           iterations=iterations, gain=ilc_gain, cutoff=ilc_cutoff_hz,
-                           order=ilc_filter_order, stop_factor=ilc_stop_factor,
-                           initial=initial, progress=upd)
+    if learn is not None:
+        with progress_bar(f"learning {sig.name} ({controller})",
+                          total=learn.iterations + 1) as update:
+            ilc = learn.run(sig, controller, design=design, stage=stage, seed=seed,
+                            initial=initial, progress=update)
         res = ilc.final
     else:
         with progress_bar(f"tracking {sig.name} ({controller})", total=len(sig)) as update:
             res = track(sig, controller, design=design, stage=stage, seed=seed,
                         progress=update, learned=initial)
-    result = {**_metrics_dict(res), "reference": sig.name, "duration": len(sig) *
-              stage.params.sample_time, "seed": seed, **design.info(),
-              "loop_plant": _loop_plant(plant, plant_hysteresis)}
-    result["coefficients"] = _coefficients(design, controller)
-    if learned_in is not None:
-        result["learned_in"] = str(learned_in)
-    if ilc is not None:
-        result.update(ilc.info())
-        result["trial_seed"] = res.seed  # the noise seed of the trial reported
-        result["iterations"] = _iterations_list(ilc)
-        if learned_out is not None:
-            write_learned(learned_out, ilc, design=design, reference_name=sig.name)
-            result["learned_out"] = str(learned_out)
-        if ilc_plot is not None:
-            result["ilc_plot"] = _save_ilc_plot([ilc], ilc_plot)
+    result = _track_result(res, controller=controller, sig=sig, seed=seed, stage=stage,
+                           design=design, plant_options=plant_options, ilc=ilc,
+                           learned_in=learned_in)
+    if learned_out is not None:
+        write_learned(learned_out, ilc, design=design, reference_name=sig.name)
+        result["learned_out"] = str(learned_out)
+    if ilc is not None and learn.plot is not None:
+        result["ilc_plot"] = _save_ilc_plot([ilc], learn.plot)
     _divergence_warning(res)  # printed now, and in --json under "warnings"
     if out is not None:
         meta = {"controller": controller, "reference": sig.name, "seed": seed,
@@ -856,43 +480,40 @@ def track_command(
         from ..plotting import plot_tracking, save_figure
 
         result["plot"] = str(save_figure(plot_tracking([res], zoom=window), plot))
-    m = res.metrics
+    emit(result, as_json=as_json, lines=lambda: _track_lines(res, result, design=design, ilc=ilc))
 
-    def lines() -> list[str]:
-        out_lines = [
-            f"{controller} on {sig.name} ({result['duration']:g} s, seed {seed}"
-            + (f", ILC trial {ilc.best_trial}" if ilc is not None else "") + "), "
-            f"kp = {design.pi.kp:.4g} V/m, ki = {design.pi.ki:.4g} V/(m s)",
-            f"  VAF {m.vaf_percent:.3f} %   RMS error {m.rms_error * 1e6:.3f} um   max error "
-            f"{m.max_error * 1e6:.3f} um",
-            f"  steady-state error {m.steady_state_error * 1e6:.3f} um   settling time "
-            f"{m.settling_time * 1e3:.1f} ms   overshoot {m.overshoot_percent:.1f} %   ringing "
-            f"{m.ringing_percent:.1f} %",
-            f"  design from {design.design_from}: plant {design.plant_source}",
-            f"  closed loop on {result['loop_plant']}",
-            f"  feedforward: {design.hysteresis_source} ({design.feedforward_structure})",
-        ]
-        if design.shaper is not None:
-            out_lines.append("  " + _shaper_line(design.shaper))
-        if ilc is not None:
-            out_lines += _ilc_lines(ilc)
-            if learned_out is not None:
-                out_lines.append(f"  learned feedforward: {learned_out}")
-            if ilc_plot is not None:
-                out_lines.append(f"  iteration curve: {result['ilc_plot']}")
-        if learned_in is not None:
-            out_lines.append(f"  learned feedforward added: {learned_in}")
-        if out is not None:
-            out_lines.append(f"  record: {out}")
-        if plot is not None:
-            out_lines.append(f"  figure: {result['plot']}")
-        return out_lines
 
-    emit(result, as_json=as_json, lines=lines)
+def _compare_lines(runs, ilcs, result, *, design) -> list[str]:
+    """Write the text of ``compare``: Table 3.3 / 3.4 rows, where the design came from."""
+    out = [f"{result['reference']}, seed {result['seed']}: kp = {design.pi.kp:.4g} V/m, ki = "
+           f"{design.pi.ki:.4g} V/(m s) ({design.pi.method})"
+           + (", after ILC (each architecture's best trial)" if ilcs else ""),
+           f"{'controller':<13}{'VAF %':>9}{'RMS um':>9}{'max um':>9}{'SSE um':>9}"
+           f"{'settle ms':>11}{'overshoot %':>13}{'ringing %':>11}"]
+    for r in runs:
+        m = r.metrics
+        out.append(f"{r.controller:<13}{m.vaf_percent:>9.3f}{m.rms_error * 1e6:>9.3f}"
+                   f"{m.max_error * 1e6:>9.2f}{m.steady_state_error * 1e6:>9.3f}"
+                   f"{m.settling_time * 1e3:>11.1f}{m.overshoot_percent:>13.1f}"
+                   f"{m.ringing_percent:>11.1f}")
+    out.append(f"design from {design.design_from}: plant {design.plant_source}")
+    out.append(f"closed loop on {result['loop_plant']}")
+    out.append(f"feedforward: {design.hysteresis_source} ({design.feedforward_structure})")
+    if design.shaper is not None:
+        out.append(_shaper_line(design.shaper))
+    for x in ilcs:
+        out.append(f"ILC {x.controller}: {len(x.iterations)} trial(s), best {x.best_trial}, "
+                   f"stopped: {x.stop_reason}; true RMS per trial [nm]: "
+                   + " ".join(f"{it.rms_error_true * 1e9:.0f}" for it in x.iterations))
+    if "plot" in result:
+        out.append(f"figure: {result['plot']}")
+    return out
 
 
 @app.command("compare")
 @with_design_options
+@with_learning_options
+@with_plant_options
 def compare_command(
     reference: str = typer.Option("staircase", "--reference", help="staircase, sine, or a "
                                   "t,r file (m)."),
@@ -902,18 +523,11 @@ def compare_command(
                                      "of the four runs to this .png/.svg/.pdf."),
     zoom: str | None = typer.Option(None, "--zoom-s", help="Time window of the figure, "
                                     "'t0,t1' in s (Fig. 3.27: 3.98,4.2)."),
-    learning: str = _L["learning"],
-    iterations: int = _L["iterations"],
-    ilc_gain: float = _L["ilc_gain"],
-    ilc_cutoff_hz: float = _L["ilc_cutoff_hz"],
-    ilc_filter_order: int = _L["ilc_filter_order"],
-    ilc_stop_factor: float = _L["ilc_stop_factor"],
-    ilc_plot: Path | None = _L["ilc_plot"],
-    plant: Path | None = _P["plant"],
-    plant_hysteresis: Path | None = _P["plant_hysteresis"],
     config: Path | None = _CONFIG,
     as_json: bool = _JSON,
     design_options: dict | None = None,
+    learning_options: dict | None = None,
+    plant_options: dict | None = None,
 ) -> None:
     """Compare the four architectures on one reference, as Tables 3.3 / 3.4.
 
@@ -922,21 +536,17 @@ def compare_command(
     """
     from ..control import CONTROLLERS, track
 
-    use_ilc = _check_learning(learning)
-    if ilc_plot is not None and not use_ilc:
-        raise ParameterError("--ilc-plot", str(ilc_plot), "only with --learning ilc")
+    learn = learning_request(learning_options)
     window = _zoom(zoom)
-    stage = loop_stage(config, plant, plant_hysteresis)
+    stage = loop_stage(config, **plant_options)
     sig = _reference(reference, duration, stage)
     design = tracking_design(stage, **design_options)
     runs, ilcs = [], []
-    if use_ilc:
-        with progress_bar(f"learning on {sig.name}", total=4 * (iterations + 1)) as update:
+    if learn is not None:
+        with progress_bar(f"learning on {sig.name}", total=4 * (learn.iterations + 1)) as update:
             for i, c in enumerate(CONTROLLERS):
-                ilcs.append(_run_ilc(
-                    sig, c, design=design, stage=stage, seed=seed, iterations=iterations,
-                    gain=ilc_gain, cutoff=ilc_cutoff_hz, order=ilc_filter_order,
-                    stop_factor=ilc_stop_factor,
+                ilcs.append(learn.run(
+                    sig, c, design=design, stage=stage, seed=seed,
                     progress=lambda done, tot, i=i: update(i * tot + done, 4 * tot)))
         runs = [x.final for x in ilcs]
     else:
@@ -949,41 +559,16 @@ def compare_command(
     for row, x in zip(rows, ilcs, strict=False):
         row.update(x.info(), trial_seed=x.final.seed, iterations=_iterations_list(x))
     result = {"reference": sig.name, "seed": seed, "rows": rows, **design.info(),
-              "loop_plant": _loop_plant(plant, plant_hysteresis)}
-    if use_ilc:
-        result.update(learning="ilc", ilc_gain=ilc_gain, ilc_cutoff_frequency=ilc_cutoff_hz)
-        if ilc_plot is not None:
-            result["ilc_plot"] = _save_ilc_plot(ilcs, ilc_plot)
+              "loop_plant": _loop_plant(**plant_options)}
+    if learn is not None:
+        result.update(learning="ilc", ilc_gain=learn.gain,
+                      ilc_cutoff_frequency=learn.cutoff_frequency)
+        if learn.plot is not None:
+            result["ilc_plot"] = _save_ilc_plot(ilcs, learn.plot)
     for r in runs:
         _divergence_warning(r)  # printed now, and in --json under "warnings"
     if plot is not None:
         from ..plotting import plot_tracking, save_figure
 
         result["plot"] = str(save_figure(plot_tracking(runs, zoom=window), plot))
-
-    def lines() -> list[str]:
-        out = [f"{sig.name}, seed {seed}: kp = {design.pi.kp:.4g} V/m, ki = {design.pi.ki:.4g} "
-               f"V/(m s) ({design.pi.method})"
-               + (", after ILC (each architecture's best trial)" if use_ilc else ""),
-               f"{'controller':<13}{'VAF %':>9}{'RMS um':>9}{'max um':>9}{'SSE um':>9}"
-               f"{'settle ms':>11}{'overshoot %':>13}{'ringing %':>11}"]
-        for r in runs:
-            m = r.metrics
-            out.append(f"{r.controller:<13}{m.vaf_percent:>9.3f}{m.rms_error * 1e6:>9.3f}"
-                       f"{m.max_error * 1e6:>9.2f}{m.steady_state_error * 1e6:>9.3f}"
-                       f"{m.settling_time * 1e3:>11.1f}{m.overshoot_percent:>13.1f}"
-                       f"{m.ringing_percent:>11.1f}")
-        out.append(f"design from {design.design_from}: plant {design.plant_source}")
-        out.append(f"closed loop on {result['loop_plant']}")
-        out.append(f"feedforward: {design.hysteresis_source} ({design.feedforward_structure})")
-        if design.shaper is not None:
-            out.append(_shaper_line(design.shaper))
-        for x in ilcs:
-            out.append(f"ILC {x.controller}: {len(x.iterations)} trial(s), best {x.best_trial}, "
-                       f"stopped: {x.stop_reason}; true RMS per trial [nm]: "
-                       + " ".join(f"{it.rms_error_true * 1e9:.0f}" for it in x.iterations))
-        if plot is not None:
-            out.append(f"figure: {result['plot']}")
-        return out
-
-    emit(result, as_json=as_json, lines=lines)
+    emit(result, as_json=as_json, lines=lambda: _compare_lines(runs, ilcs, result, design=design))

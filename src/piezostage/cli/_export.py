@@ -12,7 +12,7 @@ import typer
 
 from .._errors import ParameterError
 from ._common import FOLDER, JSON_OPTION, STAGE_CONFIG_OPTION, emit, output_option, seed_option
-from ._control import _CONTROLLER_HELP, tracking_design, with_design_options
+from ._design_inputs import _CONTROLLER_HELP, tracking_design, with_design_options
 from ._main import app
 
 __all__ = ["export_command"]

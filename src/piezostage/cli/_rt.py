@@ -20,7 +20,7 @@ from ._common import (
     renamed,
     seed_option,
 )
-from ._control import _reference
+from ._design_inputs import _reference
 from ._main import app
 
 __all__ = ["rt_app"]
