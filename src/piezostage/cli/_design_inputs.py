@@ -9,8 +9,6 @@ Errors name the flag as typed.
 from __future__ import annotations
 
 import dataclasses
-import functools
-import inspect
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -20,45 +18,14 @@ import typer
 from .._errors import ParameterError
 from .._validate import check_positive, check_samples
 from ._common import FIGURE, api_flags, output_option, renamed
+from ._groups import option_group
 
 if TYPE_CHECKING:
     from ..stage import VirtualStage
 
 __all__ = ["DESIGN_OPTIONS", "LearningRequest", "design_options", "learning_request", "loop_stage",
-           "option_group", "tracking_design", "with_design_options", "with_learning_options",
+           "tracking_design", "with_design_options", "with_learning_options",
            "with_plant_options"]
-
-def option_group(group: str, options: dict, types: dict):
-    """Make a decorator that gives a command a group of options defined once.
-
-    The options (``typer.Option`` objects keyed by parameter name, annotated by ``types``)
-    are added to the command's signature before its ``config`` parameter (else before
-    ``as_json``, else at the end); the command receives them as one dict, the keyword
-    ``group``. Groups stack: each decorator takes its own dict parameter out of the signature
-    typer sees.
-    """
-    def decorate(fn):
-        sig = inspect.signature(fn, eval_str=True)
-        own = [p for p in sig.parameters.values() if p.name != group]
-        extra = [inspect.Parameter(name, inspect.Parameter.POSITIONAL_OR_KEYWORD,
-                                   default=options[name], annotation=t)
-                 for name, t in types.items()]
-        names = [p.name for p in own]
-        at = next((names.index(n) for n in ("config", "as_json") if n in names), len(own))
-
-        @functools.wraps(fn)
-        def wrapper(**kwargs):
-            values = {name: kwargs.pop(name) for name in types}
-            return fn(**kwargs, **{group: values})
-
-        params = own[:at] + extra + own[at:]
-        wrapper.__signature__ = sig.replace(parameters=params)
-        wrapper.__annotations__ = {p.name: p.annotation for p in params}
-        del wrapper.__wrapped__  # typer must see the new signature, not the wrapped one
-        return wrapper
-
-    return decorate
-
 
 _DESIGN_FROM = typer.Option("identified", "--design-from", help="Where the design models "
                             "not given as files come from: identified (default: the chirp and "

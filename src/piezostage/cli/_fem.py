@@ -23,6 +23,7 @@ from ._common import (
     steps,
 )
 from ._design import _geometry, _lookup
+from ._groups import option_group
 from ._main import app
 
 __all__ = ["fem_app"]
@@ -125,6 +126,34 @@ def _setup(r_mm, t_mm, b_mm, alpha_deg, la_mm, material, stack, materials_file, 
     return geom, mat, stk, layout, ("quarter" if quarter else "full"), msf
 
 
+_FEM_MODEL_OPTIONS = {
+    "r_mm": _R, "t_mm": _T, "b_mm": _B, "alpha_deg": _A, "la_mm": _LA, "material": _MAT,
+    "stack": _STK, "materials_file": _MATFILE, "mesh_size_factor": _MSF, "plane": _PLANE,
+    "quarter": _QUARTER, "mounting": _MOUNT, "output_half_length_mm": _OUT_L,
+    "upright_length_mm": _UP_L, "tongue_half_height_mm": _TONGUE, "land_mm": _LAND,
+    "margin_mm": _MARGIN, "gap_mm": _GAP,
+}
+_FEM_MODEL_TYPES = {
+    "r_mm": float, "t_mm": float, "b_mm": float, "alpha_deg": float, "la_mm": float,
+    "material": str, "stack": str, "materials_file": Path | None, "mesh_size_factor": float,
+    "plane": str, "quarter": bool, "mounting": str, "output_half_length_mm": float,
+    "upright_length_mm": float, "tongue_half_height_mm": float | None, "land_mm": float,
+    "margin_mm": float, "gap_mm": float,
+}
+#: the geometry, material, mesh and layout options of ``fem static|modal|harmonic``, as the
+#: dict ``fem_model``
+with_fem_model = option_group("fem_model", _FEM_MODEL_OPTIONS, _FEM_MODEL_TYPES)
+
+
+def _model_setup(o: dict):
+    """Check the ``fem_model`` options; give (geometry, material, stack, layout, model, msf)."""
+    layout = _fem_layout(o["output_half_length_mm"], o["upright_length_mm"],
+                         o["tongue_half_height_mm"], o["land_mm"], o["margin_mm"], o["gap_mm"])
+    return _setup(o["r_mm"], o["t_mm"], o["b_mm"], o["alpha_deg"], o["la_mm"], o["material"],
+                  o["stack"], o["materials_file"], o["plane"], o["mounting"], o["quarter"],
+                  o["mesh_size_factor"], layout)
+
+
 def _plot(fig, path: Path | None) -> None:
     from ..plotting import save_figure
 
@@ -141,28 +170,19 @@ def _voltage(v: float, stk) -> float:
 
 
 @fem_app.command("static")
+@with_fem_model
 def static(
-    r_mm: float = _R, t_mm: float = _T, b_mm: float = _B, alpha_deg: float = _A,
-    la_mm: float = _LA, material: str = _MAT, stack: str = _STK,
-    materials_file: Path | None = _MATFILE, voltage_v: float = _VOLT,
-    mesh_size_factor: float = _MSF, plane: str = _PLANE, quarter: bool = _QUARTER,
-    mounting: str = _MOUNT,
-    output_half_length_mm: float = _OUT_L, upright_length_mm: float = _UP_L,
-    tongue_half_height_mm: float | None = _TONGUE, land_mm: float = _LAND,
-    margin_mm: float = _MARGIN, gap_mm: float = _GAP,
+    voltage_v: float = _VOLT,
     plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the deformed shape and von "
                                      "Mises stress (Fig. 2.27, 2.29) to this .png/.svg/.pdf."),
     as_json: bool = _JSON,
+    fem_model: dict | None = None,
 ) -> None:
     """Analyse statically at --voltage-v: block motions, amplification ratio, K_in, stresses."""
     from ..fem import build_bridge_mesh, static_analysis
 
-    geom, mat, stk, layout, model, msf = _setup(r_mm, t_mm, b_mm, alpha_deg, la_mm, material,
-                                                stack, materials_file, plane, mounting, quarter,
-                                                mesh_size_factor, _fem_layout(
-                                                    output_half_length_mm, upright_length_mm,
-                                                    tongue_half_height_mm, land_mm, margin_mm,
-                                                    gap_mm))
+    geom, mat, stk, layout, model, msf = _model_setup(fem_model)
+    plane, mounting = fem_model["plane"], fem_model["mounting"]
     v = _voltage(voltage_v, stk)
     with steps("FEM static", ["mesh", "solve"]) as step:
         step("mesh")
@@ -194,31 +214,21 @@ def static(
 
 
 @fem_app.command("modal")
+@with_fem_model
 def modal(
-    r_mm: float = _R, t_mm: float = _T, b_mm: float = _B, alpha_deg: float = _A,
-    la_mm: float = _LA, material: str = _MAT, stack: str = _STK,
-    materials_file: Path | None = _MATFILE,
-    mesh_size_factor: float = _MSF, plane: str = _PLANE, quarter: bool = _QUARTER,
-    mounting: str = _MOUNT,
-    output_half_length_mm: float = _OUT_L, upright_length_mm: float = _UP_L,
-    tongue_half_height_mm: float | None = _TONGUE, land_mm: float = _LAND,
-    margin_mm: float = _MARGIN, gap_mm: float = _GAP,
     modes: int = typer.Option(6, "--modes", help="Number of modes, 1 to 50."),
     payload_kg: float = typer.Option(0.0, "--payload-kg",
                                      help="Payload mass on each free output block, kg."),
     plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the first mode shapes to this "
                                      ".png/.svg/.pdf."),
     as_json: bool = _JSON,
+    fem_model: dict | None = None,
 ) -> None:
     """Natural frequencies (Hz) and mode shapes of the bridge with its stack."""
     from ..fem import build_bridge_mesh, modal_analysis
 
-    geom, mat, stk, layout, model, msf = _setup(r_mm, t_mm, b_mm, alpha_deg, la_mm, material,
-                                                stack, materials_file, plane, mounting, quarter,
-                                                mesh_size_factor, _fem_layout(
-                                                    output_half_length_mm, upright_length_mm,
-                                                    tongue_half_height_mm, land_mm, margin_mm,
-                                                    gap_mm))
+    geom, mat, stk, layout, model, msf = _model_setup(fem_model)
+    plane, mounting = fem_model["plane"], fem_model["mounting"]
     n = check_integer("--modes", modes, low=1, high=50)
     m = check_positive("--payload-kg", payload_kg, unit="kg", allow_zero=True)
     with steps("FEM modes", ["mesh", "eigenmodes"]) as step:
@@ -246,15 +256,8 @@ def modal(
 
 
 @fem_app.command("harmonic")
+@with_fem_model
 def harmonic(
-    r_mm: float = _R, t_mm: float = _T, b_mm: float = _B, alpha_deg: float = _A,
-    la_mm: float = _LA, material: str = _MAT, stack: str = _STK,
-    materials_file: Path | None = _MATFILE,
-    mesh_size_factor: float = _MSF, plane: str = _PLANE, quarter: bool = _QUARTER,
-    mounting: str = _MOUNT,
-    output_half_length_mm: float = _OUT_L, upright_length_mm: float = _UP_L,
-    tongue_half_height_mm: float | None = _TONGUE, land_mm: float = _LAND,
-    margin_mm: float = _MARGIN, gap_mm: float = _GAP,
     f_max_hz: float = typer.Option(150.0, "--f-max-hz", help="Highest frequency, Hz "
                                    "(thesis Fig. 2.31: 150)."),
     n_frequencies: int = typer.Option(301, "--n-frequencies",
@@ -277,16 +280,13 @@ def harmonic(
     plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the FRF beside the identified "
                                      "model (Fig. 3.32) to this .png/.svg/.pdf."),
     as_json: bool = _JSON,
+    fem_model: dict | None = None,
 ) -> None:
     """FRF stack voltage -> closing of the output blocks (m/V), modal superposition."""
     from ..fem import build_bridge_mesh, harmonic_analysis, modal_analysis
 
-    geom, mat, stk, layout, model, msf = _setup(r_mm, t_mm, b_mm, alpha_deg, la_mm, material,
-                                                stack, materials_file, plane, mounting, quarter,
-                                                mesh_size_factor, _fem_layout(
-                                                    output_half_length_mm, upright_length_mm,
-                                                    tongue_half_height_mm, land_mm, margin_mm,
-                                                    gap_mm))
+    geom, mat, stk, layout, model, msf = _model_setup(fem_model)
+    plane, mounting = fem_model["plane"], fem_model["mounting"]
     n = check_integer("--modes", modes, low=1, high=50)
     nf = check_integer("--n-frequencies", n_frequencies, low=2, high=100000)
     fmax = check_positive("--f-max-hz", f_max_hz, unit="Hz")
