@@ -27,6 +27,7 @@ from ._common import (
     seed_option,
     warn,
 )
+from ._groups import option_group
 from ._main import app
 
 __all__ = ["identify_app"]
@@ -70,6 +71,13 @@ _FRF_FLAGS = dict(f_min="--f-min-hz", f_max="--f-max-hz", method="--method",
                   drop_periods="--drop-periods")
 
 
+#: the options that say how to read a record from another rig (``_read``'s keywords), as
+#: the dict ``record_format``
+with_record_format = option_group(
+    "record_format", {"columns": _COLUMNS, "sample_time": _TS, "lag": _LAG},
+    {"columns": str | None, "sample_time": float | None, "lag": int})
+
+
 def _read(data: Path, columns: str | None, sample_time: float | None, lag: int):
     from .._errors import DataFileError
     from ..data import parse_columns, read_record
@@ -95,6 +103,7 @@ def _frf(rec, method: str, f_min, f_max, detrend: str, resolution, periods=None,
 
 
 @identify_app.command("frf")
+@with_record_format
 def frf_command(
     data: Path = _DATA,
     method: str = _METHOD,
@@ -109,19 +118,17 @@ def frf_command(
                                        "the periods (replaces --method)."),
     drop_periods: int = typer.Option(0, "--drop-periods", help="Periods dropped at the start "
                                      "(the transient), with --periods."),
-    columns: str | None = _COLUMNS,
-    sample_time: float | None = _TS,
-    lag: int = _LAG,
     out: Path | None = output_option(TABLE, None, "--out", help="CSV of frequency_hz [Hz], re, im "
                                     "[m/V], magnitude [m/V], phase_rad [rad], coherence, with "
                                     "the sample time (atomic); 'identify tf --frf' reads it."),
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
+    record_format: dict | None = None,
 ) -> None:
     """Frequency response u -> y (m/V) from a chirp or multisine record (Fig. 3.4)."""
     from ..identification import write_frf
 
-    _, frf = _frf(_read(data, columns, sample_time, lag), method, f_min, f_max, detrend,
+    _, frf = _frf(_read(data, **record_format), method, f_min, f_max, detrend,
                   resolution, periods, drop_periods)
     if out is not None:
         write_frf(out, frf, title=str(data))
@@ -200,6 +207,7 @@ def _tf_plausibility(frf, fits) -> None:
 
 
 @identify_app.command("tf")
+@with_record_format
 def tf_command(
     data: Path | None = typer.Option(None, "--data", help="Record file (t [s], u [V], y [m]; "
                                      "see 'identify frf'); or --frf."),
@@ -221,9 +229,6 @@ def tf_command(
     periods: int | None = typer.Option(None, "--periods", help="Periodic record: periods "
                                        "(see 'identify frf')."),
     drop_periods: int = typer.Option(0, "--drop-periods", help="Periods dropped at the start."),
-    columns: str | None = _COLUMNS,
-    sample_time: float | None = _TS,
-    lag: int = _LAG,
     weighting: str = typer.Option("resonance", "--weighting", help="Frequency weighting: "
                                   "resonance (stresses the resonance, like Fig. 3.5), relative "
                                   "(Bode fit, equal weight per decade) or uniform."),
@@ -251,6 +256,7 @@ def tf_command(
                                     "order, read by 'identify validate' and the control commands."),
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
+    record_format: dict | None = None,
 ) -> None:
     """Fit continuous-time transfer functions u [V] -> y [m] to the FRF (Fig. 3.6, Eq. 3.1)."""
     from ..identification import fit_orders, read_frf, save_model, select_order
@@ -278,7 +284,7 @@ def tf_command(
                                 sample_time=full.sample_time)
         where = f"--frf {frf_file}"
     else:
-        _, frf = _frf(_read(data, columns, sample_time, lag), method,
+        _, frf = _frf(_read(data, **record_format), method,
                       1.0 if f_min is None else f_min, 150.0 if f_max is None else f_max,
                       "constant", None, periods, drop_periods)
         where = f"--data {data}"
@@ -342,6 +348,7 @@ _STATE_HELP = ("State of the actuator at the first sample: fit (estimated with t
 
 
 @identify_app.command("hysteresis")
+@with_record_format
 def hysteresis_command(
     data: Path = _DATA,
     model_kind: str = typer.Option("bouc-wen", "--model", help="Hysteresis model: bouc-wen "
@@ -353,9 +360,6 @@ def hysteresis_command(
     dead_zones: int = typer.Option(0, "--dead-zones", help="Prandtl-Ishlinskii: dead-zone "
                                    "operators of the saturation, 0 (classical) or 2 to 32 "
                                    "(modified, asymmetric; Kuhnen 2003)."),
-    columns: str | None = _COLUMNS,
-    sample_time: float | None = _TS,
-    lag: int = _LAG,
     seed: int = seed_option(),
     population: int = typer.Option(200, "--population", help="GA population (thesis: 200)."),
     generations: int = typer.Option(20, "--generations", help="GA generations (thesis: 20)."),
@@ -385,6 +389,7 @@ def hysteresis_command(
                                     "'identify validate/feedforward' and --hysteresis-model."),
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
+    record_format: dict | None = None,
 ) -> None:
     """Fit a hysteresis model to a triangle or sine test.
 
@@ -406,7 +411,7 @@ def hysteresis_command(
         raise ParameterError("--model", model_kind, "bouc-wen or prandtl-ishlinskii")
     if initial_state not in INITIAL_STATES:
         raise ParameterError("--initial-state", initial_state, ", ".join(INITIAL_STATES))
-    rec = _read(data, columns, sample_time, lag)
+    rec = _read(data, **record_format)
     if model_kind == "prandtl-ishlinskii":
         with _flags(n_play="--operators", n_deadzone="--dead-zones",
                     initial_state="--initial-state"):
@@ -523,6 +528,7 @@ def _pi_report(res, data, out, plot, rec, as_json) -> None:
 
 
 @identify_app.command("validate")
+@with_record_format
 def validate_command(
     model: Path = typer.Option(..., "--model", help="Model file (transfer_function, "
                                "bouc_wen or prandtl_ishlinskii JSON)."),
@@ -532,17 +538,15 @@ def validate_command(
                                              "fit, virgin, exercised or stored (default: the "
                                              "model file's initial_state; fit estimates it on "
                                              "this record with the parameters fixed)."),
-    columns: str | None = _COLUMNS,
-    sample_time: float | None = _TS,
-    lag: int = _LAG,
     plot: Path | None = _PLOT,
     as_json: bool = _JSON,
+    record_format: dict | None = None,
 ) -> None:
     """Simulate a model on a record's input and compare with its output (Fig. 3.7, 3.15)."""
     from ..identification import load_model, validate_model
 
     mdl = load_model(model)
-    rec = _read(data, columns, sample_time, lag)
+    rec = _read(data, **record_format)
     with _flags(initial_state="--initial-state", record=f"--data {data}"):
         res = validate_model(mdl, rec, initial_state=initial_state)
     if plot is not None:
