@@ -21,6 +21,7 @@ from ._common import (
     seed_option,
 )
 from ._design_inputs import _reference
+from ._groups import option_group
 from ._main import app
 
 __all__ = ["rt_app"]
@@ -52,7 +53,76 @@ def _flagged(exc: ParameterError) -> ParameterError:
     return exc
 
 
+_RUNNER_OPTIONS = {
+    "period_s": typer.Option(1e-4, "--period-s", help="Loop period, s (the design's "
+                             "sample time: 1e-4 s = 10 kHz)."),
+    "u_min": typer.Option(None, "--u-min-v", help="Lowest command written, V at "
+                          "the stack (default: the design's limit)."),
+    "u_max": typer.Option(None, "--u-max-v", help="Highest command written, V "
+                          "(default: the design's limit)."),
+    "slew": typer.Option(1e5, "--slew-v-per-s", help="Largest command change, V/s (the "
+                         "virtual stage's assumed amplifier slew rate; set your "
+                         "amplifier's)."),
+    "rest_v": typer.Option(None, "--rest-v", help="Safe output, V: the output "
+                           "starts there and is ramped there (at the slew limit) "
+                           "on any stop (default: the lowest command)."),
+    "y_min": typer.Option(-20e-6, "--y-min-m", help="Lowest acceptable measurement, m; "
+                          "below it the runner stops."),
+    "y_max": typer.Option(200e-6, "--y-max-m", help="Highest acceptable measurement, m "
+                          "(default: the thesis stage's 153 um stroke with margin)."),
+    "max_overruns": typer.Option(100, "--max-overruns", help="Stop after more than this "
+                                 "many overruns (commands written after the next "
+                                 "deadline)."),
+    "priority": typer.Option(80, "--priority", help="SCHED_FIFO priority of the loop, 1-99 "
+                             "(0: normal scheduling)."),
+    "lock_memory": typer.Option(True, "--lock-memory/--no-lock-memory", help="mlockall "
+                                "during the run."),
+}
+#: the runner's period and safety limits (the fields of RunnerSettings), as the dict ``runner``
+with_runner_options = option_group("runner", _RUNNER_OPTIONS, {
+    "period_s": float, "u_min": float | None, "u_max": float | None, "slew": float,
+    "rest_v": float | None, "y_min": float, "y_max": float, "max_overruns": int,
+    "priority": int, "lock_memory": bool})
+
+_COMEDI_OPTIONS = {
+    "device": typer.Option("/dev/comedi0", "--device", help="comedi: device file."),
+    "ao_subdevice": typer.Option(-1, "--ao-subdevice", help="comedi: analog-output "
+                                 "subdevice (-1: the first)."),
+    "ai_subdevice": typer.Option(-1, "--ai-subdevice", help="comedi: analog-input "
+                                 "subdevice (-1: the first)."),
+    "ao_channel": typer.Option(0, "--ao-channel", help="comedi: output channel (to the "
+                               "amplifier)."),
+    "ai_channel": typer.Option(0, "--ai-channel", help="comedi: input channel (from the "
+                               "sensor)."),
+    "range_index": typer.Option(0, "--range", help="comedi: range index of both channels "
+                                "(0: +/-10 V on the NI PCI-6259)."),
+    "ao_range": typer.Option(None, "--ao-range", help="comedi: output range index "
+                             "(default --range)."),
+    "ai_range": typer.Option(None, "--ai-range", help="comedi: input range index "
+                             "(default --range)."),
+    "ai_aref": typer.Option("ground", "--ai-aref", help="comedi: input reference: ground, "
+                            "common, diff or other."),
+    "amplifier_gain": typer.Option(None, "--amplifier-gain", help="comedi "
+                                   "(required): V at the stack per V of DAC "
+                                   "output (the thesis's E-413.D2: 50)."),
+    "sensor_scale": typer.Option(None, "--sensor-scale-m-per-v", help="comedi "
+                                 "(required): metres of displacement per volt at "
+                                 "the ADC (the thesis's EX-V64: 3e-4)."),
+    "sensor_offset": typer.Option(0.0, "--sensor-offset-m", help="comedi: added to the "
+                                  "scaled reading, m."),
+}
+#: the Comedi board's channels and the rig's scales (the fields of ComediSettings), as the
+#: dict ``comedi_options``
+with_comedi_options = option_group("comedi_options", _COMEDI_OPTIONS, {
+    "device": str, "ao_subdevice": int, "ai_subdevice": int, "ao_channel": int,
+    "ai_channel": int, "range_index": int, "ao_range": int | None, "ai_range": int | None,
+    "ai_aref": str, "amplifier_gain": float | None, "sensor_scale": float | None,
+    "sensor_offset": float})
+
+
 @rt_app.command("run")
+@with_runner_options
+@with_comedi_options
 def run_command(
     backend: str = typer.Option("sim", "--backend", help="sim (the virtual stage, no hardware) "
                                 "or comedi (a DAQ board through libcomedi)."),
@@ -67,57 +137,11 @@ def run_command(
     log: Path = output_option(TABLE, ..., "--log", help="Write the log t [s], r [m], y [m], u [V], "
                              "latency_us, compute_us to this .csv (atomically), with the stop "
                              "reason."),
-    period_s: float = typer.Option(1e-4, "--period-s", help="Loop period, s (the design's "
-                                   "sample time: 1e-4 s = 10 kHz)."),
-    u_min: float | None = typer.Option(None, "--u-min-v", help="Lowest command written, V at "
-                                       "the stack (default: the design's limit)."),
-    u_max: float | None = typer.Option(None, "--u-max-v", help="Highest command written, V "
-                                       "(default: the design's limit)."),
-    slew: float = typer.Option(1e5, "--slew-v-per-s", help="Largest command change, V/s (the "
-                               "virtual stage's assumed amplifier slew rate; set your "
-                               "amplifier's)."),
-    rest_v: float | None = typer.Option(None, "--rest-v", help="Safe output, V: the output "
-                                        "starts there and is ramped there (at the slew limit) "
-                                        "on any stop (default: the lowest command)."),
-    y_min: float = typer.Option(-20e-6, "--y-min-m", help="Lowest acceptable measurement, m; "
-                                "below it the runner stops."),
-    y_max: float = typer.Option(200e-6, "--y-max-m", help="Highest acceptable measurement, m "
-                                "(default: the thesis stage's 153 um stroke with margin)."),
-    max_overruns: int = typer.Option(100, "--max-overruns", help="Stop after more than this "
-                                     "many overruns (commands written after the next "
-                                     "deadline)."),
-    priority: int = typer.Option(80, "--priority", help="SCHED_FIFO priority of the loop, 1-99 "
-                                 "(0: normal scheduling)."),
-    lock_memory: bool = typer.Option(True, "--lock-memory/--no-lock-memory", help="mlockall "
-                                     "during the run."),
     seed: int = seed_option(),
     config: Path | None = STAGE_CONFIG_OPTION,
-    device: str = typer.Option("/dev/comedi0", "--device", help="comedi: device file."),
-    ao_subdevice: int = typer.Option(-1, "--ao-subdevice", help="comedi: analog-output "
-                                     "subdevice (-1: the first)."),
-    ai_subdevice: int = typer.Option(-1, "--ai-subdevice", help="comedi: analog-input "
-                                     "subdevice (-1: the first)."),
-    ao_channel: int = typer.Option(0, "--ao-channel", help="comedi: output channel (to the "
-                                   "amplifier)."),
-    ai_channel: int = typer.Option(0, "--ai-channel", help="comedi: input channel (from the "
-                                   "sensor)."),
-    range_index: int = typer.Option(0, "--range", help="comedi: range index of both channels "
-                                    "(0: +/-10 V on the NI PCI-6259)."),
-    ao_range: int | None = typer.Option(None, "--ao-range", help="comedi: output range index "
-                                        "(default --range)."),
-    ai_range: int | None = typer.Option(None, "--ai-range", help="comedi: input range index "
-                                        "(default --range)."),
-    ai_aref: str = typer.Option("ground", "--ai-aref", help="comedi: input reference: ground, "
-                                "common, diff or other."),
-    amplifier_gain: float | None = typer.Option(None, "--amplifier-gain", help="comedi "
-                                                "(required): V at the stack per V of DAC "
-                                                "output (the thesis's E-413.D2: 50)."),
-    sensor_scale: float | None = typer.Option(None, "--sensor-scale-m-per-v", help="comedi "
-                                              "(required): metres of displacement per volt at "
-                                              "the ADC (the thesis's EX-V64: 3e-4)."),
-    sensor_offset: float = typer.Option(0.0, "--sensor-offset-m", help="comedi: added to the "
-                                        "scaled reading, m."),
     as_json: bool = JSON_OPTION,
+    runner: dict | None = None,
+    comedi_options: dict | None = None,
 ) -> None:
     """Run an exported design at a fixed period, with voltage, slew and measurement limits."""
     from ..runtime import ComediSettings, RunnerSettings, run_design, write_run_log
@@ -129,11 +153,14 @@ def run_command(
         raise ParameterError("--log", str(log), "a .csv file")
     comedi = None
     try:
-        settings = RunnerSettings(period_s=period_s, u_min=u_min, u_max=u_max,
-                                  slew_v_per_s=slew, rest_v=rest_v, y_min=y_min, y_max=y_max,
-                                  max_overruns=max_overruns, priority=priority,
-                                  lock_memory=lock_memory)
+        r = runner
+        settings = RunnerSettings(period_s=r["period_s"], u_min=r["u_min"], u_max=r["u_max"],
+                                  slew_v_per_s=r["slew"], rest_v=r["rest_v"], y_min=r["y_min"],
+                                  y_max=r["y_max"], max_overruns=r["max_overruns"],
+                                  priority=r["priority"], lock_memory=r["lock_memory"])
         if backend == "comedi":
+            o = comedi_options
+            amplifier_gain, sensor_scale = o["amplifier_gain"], o["sensor_scale"]
             for flag, value in (("--amplifier-gain", amplifier_gain),
                                 ("--sensor-scale-m-per-v", sensor_scale)):
                 if value is None:
@@ -142,10 +169,12 @@ def run_command(
                                          "it; no default is safe)")
             comedi = ComediSettings(
                 amplifier_gain=amplifier_gain, sensor_scale_m_per_v=sensor_scale,
-                sensor_offset_m=sensor_offset, device=device, ao_subdevice=ao_subdevice,
-                ao_channel=ao_channel, ai_subdevice=ai_subdevice, ai_channel=ai_channel,
-                ao_range=range_index if ao_range is None else ao_range,
-                ai_range=range_index if ai_range is None else ai_range, ai_aref=ai_aref)
+                sensor_offset_m=o["sensor_offset"], device=o["device"],
+                ao_subdevice=o["ao_subdevice"], ao_channel=o["ao_channel"],
+                ai_subdevice=o["ai_subdevice"], ai_channel=o["ai_channel"],
+                ao_range=o["range_index"] if o["ao_range"] is None else o["ao_range"],
+                ai_range=o["range_index"] if o["ai_range"] is None else o["ai_range"],
+                ai_aref=o["ai_aref"])
         # the reference is sampled at the stage's (the design's) sample time; the period
         # paces the loop
         stage = VirtualStage(load_stage_parameters(config))
