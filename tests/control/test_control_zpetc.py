@@ -7,7 +7,7 @@ import pytest
 import scipy.signal
 
 from piezostage import ParameterError
-from piezostage.control import closed_loop, discretize_pi, zpetc
+from piezostage.control import zpetc
 
 TS = 1e-4
 F = np.logspace(-2, np.log10(0.5 / TS), 800)[:-1]  # 0.01 Hz to just below Nyquist
@@ -17,14 +17,38 @@ def _product(f):
     return f.frequency_response(F) * f.loop_response(F)
 
 
+def _independent_loops(design):
+    """The design's two closed loops on the unit circle at F, from python-control alone:
+    ``c2d`` of the design plant (ZOH) and of the PI (its method), combined point by point
+    (no polynomial products, so nothing shared with ``closed_loop``):
+    ``C P / (1 + C P)`` and, with the quasi-static feedforward 1/K0, ``P (C + 1/K0) / (1 + C P)``
+    (notches, if any, on the whole command)."""
+    ts = design.settings.pi.sample_time
+    z = np.exp(2j * np.pi * F * ts)
+    c = ct.c2d(ct.tf([design.pi.kp, design.pi.ki], [1, 0]), ts, design.settings.pi.method)(z)
+    assert design.plant_delay == 0.0  # (test_control_delay covers a delayed plant)
+    p = ct.c2d(design.plant, ts, "zoh")(z)
+    for nt in design.settings.notches:
+        p = p * ct.tf(nt.b, nt.a, ts)(z)  # biquads: ascending z^-1 = descending z
+    k0 = float(np.real(ct.dcgain(design.plant)))
+    return c * p / (1 + c * p), p * (c + 1 / k0) / (1 + c * p)
+
+
 def test_stage_loop_zero_phase_and_unit_dc(stage, design):
-    for filt in (design.zpetc_pi, design.zpetc_ff):
-        g = _product(filt)
-        # cancellation of A and B^a by polynomial arithmetic: phase zero to 1e-8 rad
-        assert np.max(np.abs(np.angle(g))) < 1e-8
-        # no unacceptable zeros on the stage's loop: the product is 1 at every frequency
+    loop_pi, loop_ff = _independent_loops(design)
+    for filt, loop in ((design.zpetc_pi, loop_pi), (design.zpetc_ff, loop_ff)):
+        # the filter times the loop it precedes, that loop derived independently: 1 at every
+        # frequency (no unacceptable zeros on the stage's loops). 1e-4: python-control's c2d
+        # of the plant carries ~1e-6 of round-off (poles near z = 1), measured 3.4e-6 (PI) and
+        # 6.6e-6 (FF); the filter of the other loop is off by 0.47 rad and 0.6
+        g = filt.frequency_response(F) * loop
+        assert np.max(np.abs(np.angle(g))) < 1e-4
+        assert np.max(np.abs(g - 1.0)) < 1e-4
         assert filt.unacceptable_zeros.size == 0
-        assert np.max(np.abs(g - 1.0)) < 1e-8
+        # and on the loop it records, where the cancellation is exact polynomial arithmetic
+        own = _product(filt)
+        assert np.max(np.abs(np.angle(own))) < 1e-8
+        assert np.max(np.abs(own - 1.0)) < 1e-8
         assert filt.preview_steps == filt.delay == 1
 
 
@@ -98,13 +122,18 @@ def test_time_domain_inverse_with_preview():
     y0 = scipy.signal.lfilter(num, den, r)
     # zero phase: at 5 Hz the error is |1 - |B^u|^2/B^u(1)^2| r, tiny; without ZPETC it is the
     # loop's lag (delay and a zero outside the circle)
-    err = np.max(np.abs(y - r)[:-10])
-    err0 = np.max(np.abs(y0 - r))
-    # closed form of that error: (|1 - 1.6 e^-jw|^2 / 0.36 - 1) 2e-5 m = 8.7e-10 m at 5 Hz
+    # zero phase: in steady state the error is the closed form (|B^u(e^jw)|^2 / B^u(1)^2 - 1)
+    # times the cosine's part of r, in phase with it (no lag): e = -(g - 1) 1e-5 cos(w k),
+    # g = |1 - 1.6 e^-jw|^2 / 0.36 at 5 Hz (4.4e-10 m). From sample 500 (the loop's poles,
+    # |z| <= 0.71, have decayed by 1e-70) to 10 samples before the end (the held tail);
+    # atol 1e-17 m, 2e-8 of that error: round-off of 1e-5 m signals (measured 7e-19)
     w = 2 * np.pi * 5 * TS
-    bound = (abs(1 - 1.6 * np.exp(-1j * w)) ** 2 / 0.36 - 1) * 2e-5
-    assert err < 1.01 * bound
-    assert err < 0.01 * err0
+    g = abs(1 - 1.6 * np.exp(-1j * w)) ** 2 / 0.36
+    k = slice(500, -10)
+    np.testing.assert_allclose((y - r)[k], -(g - 1) * 1e-5 * np.cos(2 * np.pi * 5 * t[k]),
+                               rtol=0, atol=1e-17)
+    # without ZPETC the error is the loop's lag (delay and the zero outside the circle)
+    assert np.max(np.abs(y - r)[:-10]) < 0.01 * np.max(np.abs(y0 - r))
 
 
 def test_bad_loops_are_refused():
@@ -118,11 +147,16 @@ def test_bad_loops_are_refused():
         zpetc([0.0, 0.0], [1.0, -0.5])
 
 
-def test_pi_loop_zpetc_is_recomputed_not_eq_3_12(stage):
-    # Eq. (3.12) as printed has a DC gain of 0.875 (its denominator sums to 0.0008); the loop
-    # we compute from the plant and a PI has unit DC gain, as a PI loop must
-    printed = np.array([0.1509, -0.2683, -0.0305, 0.2686, -0.12]).sum() / np.array(
-        [1, -3.606, 4.895, -2.965, 0.6768]).sum()
-    assert printed == pytest.approx(0.875, abs=1e-3)
-    num, den = closed_loop(stage.nominal_model, discretize_pi(5.9e5, 6.7e7))
-    assert np.sum(num) / np.sum(den) == pytest.approx(1.0, abs=1e-9)
+def test_pi_loop_zpetc_is_recomputed_not_eq_3_12(design):
+    # Eq. (3.12) as printed has the DC gain sum(num) / sum(den) = 0.875 (its denominator sums
+    # to 0.0008): a ZPETC built for it amplifies DC by 1 / 0.875. The loop we compute from
+    # the plant and the PI has an integrator, so unit DC gain, and its filter passes DC as is
+    num312 = np.array([0.1509, -0.2683, -0.0305, 0.2686, -0.12])
+    den312 = np.array([1, -3.606, 4.895, -2.965, 0.6768])
+    printed = zpetc(num312, den312, sample_time=TS)
+    # closed form; rel 1e-9: round-off of sums of O(1) coefficients over a 8e-4 sum
+    assert complex(printed.frequency_response(0.0)) == pytest.approx(
+        den312.sum() / num312.sum(), rel=1e-9)
+    for filt in (design.zpetc_pi, design.zpetc_ff):
+        # 1e-9: DC gains are sums of coefficients, round-off only
+        assert complex(filt.frequency_response(0.0)) == pytest.approx(1.0, abs=1e-9)
