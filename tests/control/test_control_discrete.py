@@ -9,7 +9,6 @@ from piezostage.control import (
     closed_loop,
     discrete_plant,
     discretize_pi,
-    loop_poles,
     notch,
     resonance_notches,
 )
@@ -69,17 +68,28 @@ def test_closed_loop_matches_python_control_feedback(stage):
     # an integrator in the loop: unit DC gain; the ZOH plant gives one sample of delay
     assert np.sum(num) / np.sum(den) == pytest.approx(1.0, abs=1e-9)
     assert num[0] == 0.0
+    # the zero-order hold keeps the continuous static gain (python-control's dcgain)
     pn, pd = discrete_plant(g, 1e-4)
-    assert np.sum(pn) / np.sum(pd) == pytest.approx(153e-6 / 150, rel=1e-9)
+    assert np.sum(pn) / np.sum(pd) == pytest.approx(float(np.real(ct.dcgain(g))), rel=1e-9)
 
 
-def test_feedforward_loop_has_unit_dc_gain(stage):
+def test_feedforward_loop_matches_its_closed_form(stage):
     g = stage.nominal_model
-    k0 = 153e-6 / 150
+    ts = 1e-4
+    k0 = float(np.real(ct.dcgain(g)))
     num, den = closed_loop(g, discretize_pi(5.9e5, 6.7e7), feedforward_gain=k0)
+    # independent: P (C + 1/K0) / (1 + C P) evaluated point by point from python-control's
+    # c2d of the plant (ZOH) and of the PI (Tustin); 1e-5 as above (c2d's round-off near z = 1)
+    f = np.array([0.1, 1.0, 10.0, 100.0, 132.0, 1000.0, 4000.0])
+    z = np.exp(2j * np.pi * f * ts)
+    c = ct.c2d(ct.tf([5.9e5, 6.7e7], [1, 0]), ts, "tustin")(z)
+    p = ct.c2d(g, ts, "zoh")(z)
+    ours = np.polyval(num[::-1], 1 / z) / np.polyval(den[::-1], 1 / z)
+    np.testing.assert_allclose(ours, p * (c + 1 / k0) / (1 + c * p), rtol=1e-5)
+    # the integrator makes the DC gain 1 whatever the feedforward; the poles are the PI loop's
     assert np.sum(num) / np.sum(den) == pytest.approx(1.0, abs=1e-9)
-    # at high frequency the feedforward path P/K0 dominates the loop
-    assert np.all(np.abs(loop_poles(den)) < 1)
+    np.testing.assert_allclose(den, closed_loop(g, discretize_pi(5.9e5, 6.7e7))[1], rtol=0,
+                               atol=1e-12)
 
 
 def test_unstable_loop_is_refused(stage):
@@ -96,12 +106,19 @@ def test_bad_gains_are_refused():
 
 def test_resonance_notch_cancels_the_stage_resonance(stage):
     (nt,) = resonance_notches(stage.nominal_model)
-    poles = stage.nominal_model.poles()
-    p = poles[np.argmax(poles.imag)]
+    # centre at the resonance of Eq. (3.1) as printed (denominator s^3 + 635.8 s^2 + 7.6e5 s
+    # + 3.4e8, the stage model's up to a factor): 132.17 Hz, damping 0.0860; zeros with the
+    # pole's damping, so depth = 0.0860 / 0.7. rel 1e-9: the same roots, round-off only
+    r = np.roots([1.0, 635.8, 7.6e5, 3.4e8])
+    p = r[np.argmax(r.imag)]
     wn, zeta = abs(p), -p.real / abs(p)
-    # centre at the resonance (Eq. 3.1's poles: 132.17 Hz, damping 0.0860)
-    assert nt.frequency == pytest.approx(wn / (2 * np.pi), rel=1e-12)
-    assert nt.depth == pytest.approx(zeta / 0.7, rel=1e-12)
+    assert wn / (2 * np.pi) == pytest.approx(132.17, abs=0.005)
+    assert nt.frequency == pytest.approx(wn / (2 * np.pi), rel=1e-9)
+    assert nt.depth == pytest.approx(zeta / 0.7, rel=1e-9)
+    # the notch's own gain at its centre is that depth (evaluated here on the unit circle)
+    zc = np.exp(-2j * np.pi * nt.frequency * 1e-4)
+    assert abs(np.polyval(nt.b[::-1], zc) / np.polyval(nt.a[::-1], zc)) == pytest.approx(
+        nt.depth, rel=1e-9)
     # plant x notch: the resonant pair is replaced by one with damping 0.7, so the plant's
     # resonance peak (1.52 x DC, +3.6 dB) is gone: the product never exceeds its DC gain
     zinv = np.exp(-2j * np.pi * np.linspace(1, 1000, 3000) * 1e-4)
