@@ -62,12 +62,38 @@ def test_ziegler_nichols_rule():
     assert d.step is not None and d.step.overshoot_percent > 10
 
 
+def _ct_step_info(g, kp, ki, duration, ts=1e-4):
+    """Step figures of the discrete PI loop (ZOH plant, Tustin PI) by python-control alone."""
+    loop = ct.feedback(ct.c2d(ct.tf([kp, ki], [1, 0]), ts, "tustin") * ct.c2d(g, ts, "zoh"), 1)
+    t = np.arange(round(duration / ts) + 1) * ts
+    return ct.step_info(ct.step_response(loop, T=t).outputs, T=t, SettlingTimeThreshold=0.02)
+
+
 def test_ziegler_nichols_on_the_stage_model(stage):
-    d = ziegler_nichols_pi(stage.nominal_model)
-    # the tangent sees the first rise of the resonant step response: L and T well below 10 ms
-    assert 0 < d.process.dead_time < d.process.time_constant < 10e-3
-    assert d.process.gain == pytest.approx(153e-6 / 150, rel=1e-9)
-    assert d.step is not None  # the discrete loop at 10 kHz is stable
+    g = stage.nominal_model
+    d = ziegler_nichols_pi(g)
+    # independent tangent: python-control's step response on a 0.1 us grid, differentiated
+    # numerically (central differences: O(dt^2) error, measured 1e-8 relative); the steepest
+    # point of the first rise (before 5 ms, the first peak of the resonant response)
+    dt = 1e-7
+    t = np.arange(0.0, 5e-3, dt)
+    y = ct.step_response(g, T=t).outputs
+    dy = np.gradient(y, t)
+    k = int(np.argmax(dy))
+    K = float(np.real(ct.dcgain(g)))
+    # rel 1e-6 on values (grid and differences), abs dt on the time (the grid)
+    assert d.process.gain == pytest.approx(K, rel=1e-9)
+    assert d.process.inflection_time == pytest.approx(t[k], abs=dt)
+    assert d.process.max_slope == pytest.approx(dy[k], rel=1e-6)
+    assert d.process.dead_time == pytest.approx(t[k] - y[k] / dy[k], rel=1e-4, abs=2 * dt)
+    assert d.process.time_constant == pytest.approx(K / dy[k], rel=1e-6)
+    # the reported step figures are the discrete loop's (python-control's simulation):
+    # one sample of grid difference allowed on the times; rel 1e-4 on the overshoot (c2d's
+    # round-off, measured 1e-6)
+    info = _ct_step_info(g, d.kp, d.ki, 0.2)
+    assert d.step.rise_time == pytest.approx(info["RiseTime"], abs=1.5e-4)
+    assert d.step.settling_time == pytest.approx(info["SettlingTime"], abs=1.5e-4)
+    assert d.step.overshoot_percent == pytest.approx(info["Overshoot"], rel=1e-4)
 
 
 def test_spec_design_reports_figures_an_independent_simulation_confirms(stage):
@@ -75,23 +101,25 @@ def test_spec_design_reports_figures_an_independent_simulation_confirms(stage):
     d = spec_pi(g)
     # independent check: python-control's discrete loop (ZOH plant, Tustin PI) and step_info
     ts = 1e-4
-    loop = ct.feedback(ct.c2d(d.transfer_function(), ts, "tustin") * ct.c2d(g, ts, "zoh"), 1)
-    t = np.arange(20001) * ts
-    y = ct.step_response(loop, T=t).outputs
-    info = ct.step_info(y, T=t, SettlingTimeThreshold=0.02)
+    info = _ct_step_info(g, d.kp, d.ki, 2.0)
     # same definitions (10-90 %, 2 % band); one sample of grid difference allowed
     assert d.step.rise_time == pytest.approx(info["RiseTime"], abs=2 * ts)
     assert d.step.settling_time == pytest.approx(info["SettlingTime"], abs=2 * ts)
     # the thesis's rise-time target is met within 5 %; 20 % overshoot with 0.08 s settling is
     # not reachable by a PI on this plant: the search trades overshoot for settling
-    assert d.step.rise_time == pytest.approx(0.04, rel=0.05)
-    assert d.step.settling_time == pytest.approx(0.08, rel=0.1)
+    assert info["RiseTime"] == pytest.approx(0.04, rel=0.05)
+    assert info["SettlingTime"] == pytest.approx(0.08, rel=0.1)
 
 
 def test_spec_design_follows_a_slower_request(stage):
     fast = spec_pi(stage.nominal_model, rise_time=0.04, settling_time=0.08)
     slow = spec_pi(stage.nominal_model, rise_time=0.2, settling_time=0.4, overshoot_percent=0)
-    assert slow.step.rise_time == pytest.approx(0.2, rel=0.05)
+    # the slower request's figures, by python-control's simulation of the loop (5 %: the
+    # search's tolerance; measured: both targets met to the sample)
+    info = _ct_step_info(stage.nominal_model, slow.kp, slow.ki, 2.0)
+    assert info["RiseTime"] == pytest.approx(0.2, rel=0.05)
+    assert info["SettlingTime"] == pytest.approx(0.4, rel=0.05)
+    assert info["Overshoot"] < 1.0  # asked for 0 %
     assert slow.ki < fast.ki
 
 
