@@ -32,14 +32,32 @@ def test_design_uses_the_delay_and_zpetc_previews_it(stage):
     delayed = design_tracking(stage, plant=g, hysteresis=stage.hysteresis, shaper="none",
                               plant_delay=2 * TS)
     assert delayed.plant_delay == pytest.approx(2 * TS)
-    # the spec PI sees the delay (a slower loop)
-    assert delayed.pi.kp != base.pi.kp
-    # ZPETC cancels the delay with two more samples of preview, still zero phase, unit DC
-    for z0, z in ((base.zpetc_pi, delayed.zpetc_pi), (base.zpetc_ff, delayed.zpetc_ff)):
-        assert z.preview_steps == z0.preview_steps + 2
-        f = np.geomspace(0.1, 0.45 / TS, 300)
-        prod = z.frequency_response(f) * z.loop_response(f)
-        assert np.max(np.abs(np.angle(prod))) < 1e-6
+    # independent: python-control's loop with the delay as z^-2 (exact for a whole-sample delay
+    # after a ZOH), point by point on the unit circle and simulated for a step
+    f = np.geomspace(0.1, 0.45 / TS, 300)
+    z = np.exp(2j * np.pi * f * TS)
+    c_tf = ct.c2d(ct.tf([delayed.pi.kp, delayed.pi.ki], [1, 0]), TS, "tustin")
+    c, p = c_tf(z), ct.c2d(g, TS, "zoh")(z) * z**-2
+    k0 = float(np.real(ct.dcgain(g)))
+    loops = (c * p / (1 + c * p), p * (c + 1 / k0) / (1 + c * p))
+    # the spec PI is searched on the delayed loop: its reported overshoot is that loop's
+    # (0.730 %); the same gains without the delay give 0.174 %. abs 0.01 %-pt: the two
+    # simulations agree to 3e-5 %-pt (c2d's round-off)
+    t = np.arange(20001) * TS
+    step = ct.step_response(ct.feedback(c_tf * ct.c2d(g, TS, "zoh") * ct.tf([1], [1, 0, 0], TS)),
+                            T=t).outputs
+    info = ct.step_info(step, T=t, SettlingTimeThreshold=0.02)
+    assert delayed.pi.step.overshoot_percent == pytest.approx(info["Overshoot"], abs=0.01)
+    assert delayed.pi.step.rise_time == pytest.approx(info["RiseTime"], abs=1.5 * TS)
+    # ZPETC cancels the delay with two more samples of preview: zero phase and unit gain
+    # against the independent delayed loops (1e-4: c2d's round-off, see test_control_zpetc;
+    # a filter without the two samples is off by up to 2 * 2 pi * 4.5 kHz * Ts = 5.7 rad)
+    for z0, zf, loop in ((base.zpetc_pi, delayed.zpetc_pi, loops[0]),
+                         (base.zpetc_ff, delayed.zpetc_ff, loops[1])):
+        assert zf.preview_steps == z0.preview_steps + 2
+        prod = zf.frequency_response(f) * loop
+        assert np.max(np.abs(np.angle(prod))) < 1e-4
+        assert np.max(np.abs(prod - 1)) < 1e-4
     num, den = closed_loop(g, discretize_pi(delayed.pi.kp, delayed.pi.ki, sample_time=TS),
                            delay=2 * TS)
     assert np.sum(num) / np.sum(den) == pytest.approx(1.0, rel=1e-9)  # integral action
