@@ -4,6 +4,7 @@ function, determinism, saturation without windup."""
 import dataclasses
 from types import SimpleNamespace
 
+import control as ct
 import numpy as np
 import pytest
 import scipy.signal
@@ -16,7 +17,7 @@ from piezostage.control import (
     run_closed_loop,
     track,
 )
-from piezostage.runtime import controller_params
+from piezostage.runtime import Controller, controller_params
 from piezostage.stage import StageParameters, VirtualStage
 from piezostage.stage._kernel import (
     P_ADC_LSB,
@@ -76,11 +77,20 @@ def test_loop_is_the_discrete_closed_loop_when_linear(method, with_notch):
     design = SimpleNamespace(settings=settings, shaper=None, plant_source="test",
                              hysteresis_source="none", pi=SimpleNamespace(method="manual"))
     y_true = run_closed_loop(lin, r, controller_params(design, "pi")).y_true
+    # independent: python-control's discrete loop (c2d of the plant by ZOH and of the PI by
+    # the same method, the notch biquad on the command) simulated by forced_response
+    ts = 1e-4
+    loop = ct.c2d(ct.tf([pi.kp, pi.ki], [1, 0]), ts, method) * ct.c2d(lin.plant(), ts, "zoh")
+    for nt in notches:
+        loop = loop * ct.tf(nt.b, nt.a, ts)  # biquad: ascending z^-1 = descending z
+    y_ref = ct.forced_response(ct.feedback(loop, 1), T=t, U=r).outputs
+    # C runtime + modal-form kernel vs python-control's transfer functions: measured 1.6e-7
+    # of the 70 um signals (c2d round-off, see test_control_discrete); 1e-6 allowed
+    np.testing.assert_allclose(y_true, y_ref, rtol=0, atol=1e-6 * 70e-6)
+    # the route also agrees with closed_loop (lfilter of its polynomials)
     num, den = closed_loop(lin.plant(), pi, notches=notches)
-    y_ref = scipy.signal.lfilter(num, den, r)
-    # modal-form kernel vs transfer-function route: ~1e-5 relative (c2d round-off, see
-    # test_control_discrete), against signals of 70 um
-    np.testing.assert_allclose(y_true, y_ref, atol=1e-5 * 70e-6)
+    np.testing.assert_allclose(y_true, scipy.signal.lfilter(num, den, r), rtol=0,
+                               atol=1e-6 * 70e-6)
 
 
 def test_same_seed_same_numbers(stage, design):
@@ -118,3 +128,44 @@ def test_saturation_without_windup(stage, design):
     # without anti-windup the integrator has wound up for 0.5 s: recovery takes > 0.2 s
     _, rec_none = _recovery(stage, design, "none")
     assert rec_none > 0.2
+
+
+@pytest.mark.parametrize("tracking_time", [5e-3, None])
+def test_integrator_stays_bounded_at_the_rail(tracking_time):
+    # the C controller alone, held at a constant error e = 100 um with its command on the
+    # 150 V rail: closed forms of the unlimited output v = kp e + integrator
+    kp, ki, ts, e = 5.9e5, 6.7e7, 1e-4, 100e-6
+    pi = discretize_pi(kp, ki, sample_time=ts)
+
+    def unlimited(anti_windup, n=3000):
+        settings = LoopSettings(pi=pi, anti_windup=anti_windup, tracking_time=tracking_time)
+        design = SimpleNamespace(settings=settings, shaper=None, plant_source="test",
+                                 hysteresis_source="none", pi=SimpleNamespace(method="manual"))
+        ctl = Controller(controller_params(design, "pi"))
+        u, v = np.empty(n), np.empty(n)
+        for k in range(n):
+            u[k] = ctl.step(200e-6, 100e-6)
+            v[k] = ctl.signals()["u_unlimited"]
+        assert np.all(u[200:] == 150.0)  # on the rail after 135 samples of integration
+        return v
+
+    step = ki * ts * e  # one sample of integration at constant e: 0.67 V
+    # back-calculation, i += (Ts / Tt) (u_sat - v): the fixed point is v = u_max + ki Tt e
+    # (Tt = kp / ki by default: u_max + kp e = 209 V), reached as (1 - Ts/Tt)^k: after 3000
+    # samples to round-off (rel 1e-12)
+    tt = tracking_time if tracking_time is not None else kp / ki
+    v = unlimited("back-calculation")
+    assert v[-1] == pytest.approx(150.0 + ki * tt * e, rel=1e-12)
+    # clamping: the integrator stops at the first sample whose output leaves the rail, so v
+    # stays there, within one integration step above 150 V (the Tustin integrator holds
+    # ki Ts e (k - 1/2) after k samples: v crosses at the first such value above 150 - kp e)
+    v = unlimited("clamping")
+    k = np.ceil((150.0 - kp * e) / step + 0.5)
+    assert np.all(v[200:] == v[-1])
+    assert v[-1] == pytest.approx(kp * e + step * (k - 0.5), rel=1e-12)
+    assert 150.0 < v[-1] <= 150.0 + step
+    # none: the integrator winds up without bound, one step per sample (rel 1e-9: sums of
+    # 3000 terms)
+    v = unlimited("none")
+    np.testing.assert_allclose(np.diff(v[1:]), step, rtol=1e-9)
+    assert v[-1] > 2000.0
