@@ -15,7 +15,7 @@ from piezostage.control import (
     thesis_reference,
     track,
 )
-from piezostage.hysteresis import invert_bouc_wen
+from piezostage.hysteresis import bouc_wen_response, invert_bouc_wen
 from piezostage.runtime import controller_params
 
 
@@ -25,9 +25,10 @@ def _x_target(design, stage, r):
 
 
 def test_in_loop_inverse_is_the_offline_inverse(stage, design):
-    # with the PI switched off the C runtime's series inverse commands exactly the offline
-    # numba inverse (a second implementation of the same solve, in another language): equal to
-    # round-off, play and clamping included
+    # with the PI switched off the C runtime's series inverse commands the voltage whose
+    # forward response is the target, and (a second implementation of the same solve, in
+    # another language) exactly the offline numba inverse: equal to round-off, play and
+    # clamping included
     p = stage.params
     r = thesis_reference("sine", duration=1.0).values
     x_ff = _x_target(design, stage, r)
@@ -35,7 +36,24 @@ def test_in_loop_inverse_is_the_offline_inverse(stage, design):
     settings = LoopSettings(pi=off, anti_windup="none", tracking_time=1.0,
                             u_min=p.voltage_min, u_max=p.voltage_max)
     bare = dataclasses.replace(design, settings=settings, shaper=None)
-    u_series = run_closed_loop(stage, r, controller_params(bare, "pi+ff"), seed=0).u
+    run = run_closed_loop(stage, r, controller_params(bare, "pi+ff"), seed=0)
+    u_series = run.u
+    # independent of both inverses: the forward Bouc-Wen operator driven by the C runtime's
+    # commands gives back the target wherever the command is inside the amplifier's range
+    # (84 % of the sine; measured 5e-20 m: the Newton solve to round-off; atol 1e-15 m,
+    # 1e-11 of the 150 um target), and the command sits on a rail only where the target is
+    # beyond what the rail's voltage gives (the sine's foot under the rest position, its top
+    # above the identified model's reach at 150 V)
+    uc = run.u_command
+    x_fwd, _ = bouc_wen_response(uc, design.hysteresis, h0=design.hysteresis_rest_state,
+                                 u0=p.voltage_min, play=design.hysteresis_play,
+                                 du_max=controller_params(bare, "pi+ff").struct.bw_du_max)
+    inside = (uc > p.voltage_min) & (uc < p.voltage_max)
+    assert inside.mean() > 0.8
+    np.testing.assert_allclose(x_fwd[inside], x_ff[inside], rtol=0, atol=1e-15)
+    low, high = uc == p.voltage_min, uc == p.voltage_max
+    assert np.all(low | high | inside)
+    assert np.all(x_ff[low] < x_fwd[low] + 1e-15) and np.all(x_ff[high] > x_fwd[high] - 1e-15)
     u_offline = invert_bouc_wen(x_ff, design.hysteresis, h0=design.hysteresis_rest_state,
                                 u0=p.voltage_min, play=design.hysteresis_play,
                                 u_min=p.voltage_min, u_max=p.voltage_max)
