@@ -4,6 +4,7 @@ virtual stage (chirp -> 3rd-order fit, triangle -> Bouc-Wen GA, seed 0), and the
 literal structure (no shaper, the inverse's voltage added in parallel); built once per
 session (the identification and the PI search take seconds)."""
 
+import numpy as np
 import pytest
 
 from piezostage.control import TrackingOptions, design_tracking
@@ -38,3 +39,14 @@ def identified_design(stage):
     hyst, source = identified_hysteresis(stage, seed=0)
     return design_tracking(stage, plant=fit.model, plant_source="identified 3rd-order fit "
                            "(30 s chirp)", hysteresis=hyst, hysteresis_source=source)
+
+
+def assert_settles_at(t, y, settling_time, band=0.02):
+    """The settling time as its definition, on an independent response: inside the band from
+    ``settling_time`` on, outside it one sample before. Not compared as a number: the spec
+    search ends where a ripple peak of the approach touches the band's edge (measured 1e-8
+    inside it), so a response 6e-7 away (python-control's against ours) can read a settling
+    time one ripple period (6 ms) later; 1e-6 on the response is that agreement."""
+    k = int(round(settling_time / (t[1] - t[0])))
+    assert np.max(np.abs(1.0 - y[k:])) <= band + 1e-6
+    assert abs(1.0 - y[k - 1]) > band - 1e-6

@@ -8,6 +8,8 @@ import pytest
 from piezostage.cli._main import main
 from piezostage.data import read_record
 
+from .conftest import assert_settles_at
+
 
 def _json(capsys, argv):
     assert main(argv) == 0
@@ -34,11 +36,32 @@ def test_pi_ziegler_nichols_json(capsys):
     assert d["ki"] == pytest.approx(0.3 * d["kp"] / d["dead_time"], rel=1e-9)
 
 
-def test_pi_spec_json_for_the_stage(capsys):
+def _identified_plant(stage):
+    # the plant every default uses (the session's cache, seed 0)
+    from piezostage.control import design_models
+
+    return design_models(stage, seed=0).plant.tf
+
+
+def test_pi_spec_json_for_the_stage(capsys, stage):
+    import control as ct
+
     d = _json(capsys, ["control", "pi", "--method", "spec", "--json"])
-    assert d["rise_time"] == pytest.approx(0.04, rel=0.05)
-    assert d["kp"] > 0 and d["ki"] > 0
-    assert d["thesis_kp"] == pytest.approx(8.721e6)
+    # independent: the printed gains on the identified plant, simulated by python-control
+    # (ZOH plant, Tustin PI), give the printed figures (one sample of grid difference)
+    g, ts = _identified_plant(stage), d["sample_time"]
+    loop = ct.feedback(ct.c2d(ct.tf([d["kp"], d["ki"]], [1, 0]), ts, "tustin")
+                       * ct.c2d(g, ts, "zoh"), 1)
+    t = np.arange(20001) * ts
+    y = ct.step_response(loop, T=t).outputs
+    info = ct.step_info(y, T=t, SettlingTimeThreshold=0.02)
+    assert d["rise_time"] == pytest.approx(info["RiseTime"], abs=1.5 * ts)
+    # the settling time by its definition, not as a number (a near-tie: see
+    # conftest.assert_settles_at; python-control's step_info reads 0.0882 s here)
+    assert_settles_at(t, y, d["settling_time"])
+    assert info["RiseTime"] == pytest.approx(0.04, rel=0.05)  # the thesis's target, within 5 %
+    # Eq. (3.7) as printed, 8721 V/mm, in SI
+    assert d["thesis_kp"] == pytest.approx(8.721e6, rel=1e-12)
 
 
 def test_zpetc_json_with_a_zero_outside(capsys):
@@ -54,10 +77,27 @@ def test_zpetc_json_with_a_zero_outside(capsys):
     assert d["dc_gain"] == pytest.approx(1.0, abs=1e-12)
 
 
-def test_zpetc_default_loop_and_plot(capsys, tmp_path):
+def test_zpetc_default_loop_and_plot(capsys, tmp_path, stage):
+    import control as ct
+
+    from piezostage.control import spec_pi
+
     d = _json(capsys, ["control", "zpetc", "--plot", str(tmp_path / "bode.png"), "--json"])
     assert d["max_phase_error"] < 1e-8
     assert (tmp_path / "bode.png").stat().st_size > 1000
+    # independent: the printed filter times the spec PI loop on the identified plant, built
+    # point by point from python-control's c2d, is 1 (zero phase, unit gain) up to Nyquist.
+    # 1e-4: c2d's round-off near z = 1 (see test_control_zpetc); a wrong loop is off by > 0.1
+    g, ts = _identified_plant(stage), d["sample_time"]
+    pi = spec_pi(g, sample_time=ts)
+    f = np.geomspace(0.1, 0.45 / ts, 200)
+    z = np.exp(2j * np.pi * f * ts)
+    c = ct.c2d(ct.tf([pi.kp, pi.ki], [1, 0]), ts, "tustin")(z)
+    p = ct.c2d(g, ts, "zoh")(z)
+    filt = (np.polyval(d["num"][::-1], 1 / z) / np.polyval(d["den"][::-1], 1 / z)
+            * z ** d["preview_steps"])
+    prod = filt * c * p / (1 + c * p)
+    assert np.max(np.abs(prod - 1)) < 1e-4
 
 
 def test_track_json_and_record(capsys, tmp_path):

@@ -15,6 +15,8 @@ from piezostage.control import (
     ziegler_nichols_pi,
 )
 
+from .conftest import assert_settles_at
+
 
 def _lag_chain_truth(n: int, tau: float = 1.0, gain: float = 1.0):
     """Inflection point of K / (tau s + 1)^n: t = (n-1) tau, slope K m^m e^-m / (m! tau)."""
@@ -62,11 +64,17 @@ def test_ziegler_nichols_rule():
     assert d.step is not None and d.step.overshoot_percent > 10
 
 
-def _ct_step_info(g, kp, ki, duration, ts=1e-4):
-    """Step figures of the discrete PI loop (ZOH plant, Tustin PI) by python-control alone."""
+def _ct_step(g, kp, ki, duration, ts=1e-4):
+    """Unit-step response of the discrete PI loop (ZOH plant, Tustin PI) by python-control."""
     loop = ct.feedback(ct.c2d(ct.tf([kp, ki], [1, 0]), ts, "tustin") * ct.c2d(g, ts, "zoh"), 1)
     t = np.arange(round(duration / ts) + 1) * ts
-    return ct.step_info(ct.step_response(loop, T=t).outputs, T=t, SettlingTimeThreshold=0.02)
+    return t, ct.step_response(loop, T=t).outputs
+
+
+def _ct_step_info(g, kp, ki, duration, ts=1e-4):
+    """Step figures of that response by python-control's step_info (2 % band)."""
+    t, y = _ct_step(g, kp, ki, duration, ts)
+    return ct.step_info(y, T=t, SettlingTimeThreshold=0.02)
 
 
 def test_ziegler_nichols_on_the_stage_model(stage):
@@ -88,8 +96,9 @@ def test_ziegler_nichols_on_the_stage_model(stage):
     assert d.process.dead_time == pytest.approx(t[k] - y[k] / dy[k], rel=1e-4, abs=2 * dt)
     assert d.process.time_constant == pytest.approx(K / dy[k], rel=1e-6)
     # the reported step figures are the discrete loop's (python-control's simulation):
-    # one sample of grid difference allowed on the times; rel 1e-4 on the overshoot (c2d's
-    # round-off, measured 1e-6)
+    # one sample of grid difference allowed on the times (no near-tie: the last exit from
+    # the 2 % band is 2.5e-5 outside it, 40 x the simulations' agreement); rel 1e-4 on the
+    # overshoot (c2d's round-off, measured 1e-6)
     info = _ct_step_info(g, d.kp, d.ki, 0.2)
     assert d.step.rise_time == pytest.approx(info["RiseTime"], abs=1.5e-4)
     assert d.step.settling_time == pytest.approx(info["SettlingTime"], abs=1.5e-4)
@@ -101,14 +110,15 @@ def test_spec_design_reports_figures_an_independent_simulation_confirms(stage):
     d = spec_pi(g)
     # independent check: python-control's discrete loop (ZOH plant, Tustin PI) and step_info
     ts = 1e-4
-    info = _ct_step_info(g, d.kp, d.ki, 2.0)
-    # same definitions (10-90 %, 2 % band); one sample of grid difference allowed
-    assert d.step.rise_time == pytest.approx(info["RiseTime"], abs=2 * ts)
-    assert d.step.settling_time == pytest.approx(info["SettlingTime"], abs=2 * ts)
+    t, y = _ct_step(g, d.kp, d.ki, 2.0)
+    info = ct.step_info(y, T=t, SettlingTimeThreshold=0.02)
+    # same definition of the rise time (10-90 %); one sample of grid difference allowed
+    assert d.step.rise_time == pytest.approx(info["RiseTime"], abs=1.5 * ts)
+    assert_settles_at(t, y, d.step.settling_time)
     # the thesis's rise-time target is met within 5 %; 20 % overshoot with 0.08 s settling is
     # not reachable by a PI on this plant: the search trades overshoot for settling
     assert info["RiseTime"] == pytest.approx(0.04, rel=0.05)
-    assert info["SettlingTime"] == pytest.approx(0.08, rel=0.1)
+    assert d.step.settling_time == pytest.approx(0.08, rel=0.1)
 
 
 def test_spec_design_follows_a_slower_request(stage):
@@ -116,9 +126,11 @@ def test_spec_design_follows_a_slower_request(stage):
     slow = spec_pi(stage.nominal_model, rise_time=0.2, settling_time=0.4, overshoot_percent=0)
     # the slower request's figures, by python-control's simulation of the loop (5 %: the
     # search's tolerance; measured: both targets met to the sample)
-    info = _ct_step_info(stage.nominal_model, slow.kp, slow.ki, 2.0)
+    t, y = _ct_step(stage.nominal_model, slow.kp, slow.ki, 2.0)
+    info = ct.step_info(y, T=t, SettlingTimeThreshold=0.02)
     assert info["RiseTime"] == pytest.approx(0.2, rel=0.05)
-    assert info["SettlingTime"] == pytest.approx(0.4, rel=0.05)
+    assert slow.step.settling_time == pytest.approx(0.4, rel=0.05)
+    assert_settles_at(t, y, slow.step.settling_time)
     assert info["Overshoot"] < 1.0  # asked for 0 %
     assert slow.ki < fast.ki
 
