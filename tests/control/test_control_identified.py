@@ -2,6 +2,7 @@
 seed, stage parameters and version, atomic, relocatable, disabled on request), the sources
 every design states, and the twin variations of the ranking report."""
 
+import itertools
 import json
 import os
 
@@ -116,9 +117,19 @@ def test_ranking_spread_reports_margins():
     r = ranking_spread(seeds=(0,), variations=("nominal",), references=("sine",))
     (s,) = r.summary
     assert s["seeds"] == 1 and len(r.runs) == 4
-    # the margin is the smallest gap of Table 3.4's order; the order holds iff it is > 0
-    assert (s["thesis_order_seeds"] == 1) == (s["thesis_order_margin"] > 0)
-    assert s["rms_ratio_min"]["pi+ff"] > 3  # the robust fact the tests assert
+    # recomputed here from the runs: the margin is the smallest VAF gap along Table 3.4's
+    # order (worst to best: PI, PI+ZPETC, PI+FF, PI+FF+ZPETC), the ratios PI's RMS error
+    # over each other's (exact: the same floats)
+    vaf = {run["controller"]: run["vaf_percent"] for run in r.runs}
+    rms = {run["controller"]: run["rms_error"] for run in r.runs}
+    table_3_4 = ("pi", "pi+zpetc", "pi+ff", "pi+ff+zpetc")
+    margin = min(vaf[b] - vaf[a] for a, b in itertools.pairwise(table_3_4))
+    assert s["thesis_order_margin"] == margin
+    assert s["thesis_order_seeds"] == int(margin > 0)
+    assert s["best"] == [max(vaf, key=vaf.get)]
+    for c in ("pi+ff", "pi+zpetc", "pi+ff+zpetc"):
+        assert s["rms_ratio_min"][c] == rms["pi"] / rms[c]
+        assert s["rms_ratio_min"][c] > 3  # the robust fact the tests assert
 
 
 def test_ranking_spread_reidentifies_an_unphysical_quick_model(monkeypatch, stage):
