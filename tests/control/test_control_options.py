@@ -76,12 +76,26 @@ def test_chain_pi_file_to_zpetc_and_track(tmp_path, capsys):
     save_model(model, g, fit_percent=99.0, source="test")
     pi_file = tmp_path / "pi.json"
     assert main(["control", "pi", "--model", str(model), "--out", str(pi_file), "--json"]) == 0
-    capsys.readouterr()
-    pi = read_pi(pi_file)
+    spec = json.loads(capsys.readouterr().out)
+    assert (read_pi(pi_file).kp, read_pi(pi_file).ki) == (spec["kp"], spec["ki"])
+    # the chain must use the file, not redesign from the model: a hand-edited file whose
+    # gains the spec search would not give (70 % and 80 % of its gains)
+    pi = PIDesign(kp=0.7 * spec["kp"], ki=0.8 * spec["ki"], method="manual")
+    write_pi(pi_file, pi, sample_time=TS)
     assert main(["control", "zpetc", "--model", str(model), "--pi-file", str(pi_file),
                  "--json"]) == 0
     z = json.loads(capsys.readouterr().out)
-    # independent: the ZPETC of the discrete PI loop built here from the same gains
+    # independent: the printed filter times python-control's loop for the file's gains (c2d
+    # point by point) is 1 up to Nyquist; 1e-4: c2d's round-off (see test_control_zpetc);
+    # the filter for the spec gains is off by 0.53 here
+    f = np.geomspace(0.1, 0.45 / TS, 200)
+    zz = np.exp(2j * np.pi * f * TS)
+    c = ct.c2d(ct.tf([pi.kp, pi.ki], [1, 0]), TS, "tustin")(zz)
+    p = ct.c2d(g, TS, "zoh")(zz)
+    filt = (np.polyval(z["num"][::-1], 1 / zz) / np.polyval(z["den"][::-1], 1 / zz)
+            * zz ** z["preview_steps"])
+    assert np.max(np.abs(filt * c * p / (1 + c * p) - 1)) < 1e-4
+    # and it is the library's filter for that loop (the CLI adds nothing)
     b, a = closed_loop(g, discretize_pi(pi.kp, pi.ki, sample_time=TS))
     ref = zpetc(b, a, sample_time=TS)
     np.testing.assert_allclose(z["num"], ref.num, rtol=1e-12)
