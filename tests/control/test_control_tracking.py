@@ -41,9 +41,9 @@ def test_staircase_corners(stage, design, seed):
     ref = thesis_reference("staircase")
     m = {c: track(ref, c, design=design, stage=stage, seed=seed).metrics for c in CONTROLLERS}
     # PI alone: each corner rings at the resonance while the integrator converges (measured
-    # seed 1 with the identified design: 11.7 % of the 30 um step peak to peak) but barely
-    # overshoots. The robust finding: PI+FF, whose reference is ZVD-shaped, rings less than
-    # half as much (2.9 %). Whether ZPETC rings less than PI depends on how well the
+    # seed 1 with the identified design: 17.0 % of the 30 um step peak to peak) but barely
+    # overshoots (0.9 %). The robust finding: PI+FF, whose reference is ZVD-shaped, rings
+    # less than half as much (4.2 %; overshoot of the three: 2.7-9.1 %). Whether ZPETC rings less than PI depends on how well the
     # identified plant's pole pair matches (8.8-16 % with the default fit, 4-10 % with the
     # phase-lag fit): reported in docs/control.md, not asserted.
     assert m["pi"].ringing_percent > 8
