@@ -181,7 +181,10 @@ def test_model_files(capsys, tmp_path, stage):
     tf_path = save_model(tmp_path / "tf.json", stage.nominal_model, source="test")
     d = _json(capsys, ["control", "pi", "--method", "ziegler-nichols", "--model", str(tf_path),
                        "--json"])
-    assert d["gain"] == pytest.approx(153e-6 / 150, rel=1e-9)
+    # the tangent's gain is the file's model's static gain (python-control's dcgain)
+    import control as ct
+
+    assert d["gain"] == pytest.approx(float(np.real(ct.dcgain(stage.nominal_model))), rel=1e-9)
     assert d["plant_source"].startswith("model file")
     bw = BoucWenModel(mass=0.1, stiffness=7.67e4, damping=470.0, d=1.06e-6, alpha=0.6,
                       beta=0.02, gamma=0.05)

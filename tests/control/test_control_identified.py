@@ -28,8 +28,9 @@ def test_default_design_is_identified_and_says_so(stage, design):
     assert info["hysteresis_source"].startswith("identified on the virtual stage: triangle")
     # the design plant is the fit, not the twin's nominal model (which no user has)
     assert not np.allclose(ct.poles(design.plant), ct.poles(stage.nominal_model), rtol=1e-6)
-    # but it is a good one: its DC gain within 20 % of the large-signal 153 um / 150 V
-    assert float(ct.dcgain(design.plant)) == pytest.approx(153e-6 / 150, rel=0.2)
+    # but it is a good one: its DC gain within 10 % of the large-signal 153 um / 150 V
+    # (measured -6.7 %: the chirp's small-signal slope, which the hysteresis lowers)
+    assert float(ct.dcgain(design.plant)) == pytest.approx(153e-6 / 150, rel=0.1)
     truth = design_tracking(stage, design_from="truth", shaper="none")
     assert truth.info()["design_from"] == "truth"
     assert "true parameters" in truth.plant_source and "true parameters" in truth.hysteresis_source
