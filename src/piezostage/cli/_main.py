@@ -83,7 +83,25 @@ def _command():
     command = typer.main.get_command(app)
     hide_aliases(command)
     guard_outputs(command)
+    _help_flags_default_false(command)
     return command
+
+
+def _help_flags_default_false(command, names=("-h", "--help")) -> None:
+    """Give every command's ``--help`` flag the default False instead of None.
+
+    typer coerces an option's value through a pydantic adapter unless it is already a bool; the
+    help flag's default is None, so parsing any sub-command (``piezostage simulate chirp
+    --help``) built an adapter for the parent's help flag and imported pydantic (0.1 s of the
+    start-up) for nothing. With a bool default the coercion is skipped; the flag's meaning is
+    unchanged (False = not given).
+    """
+    ctx = typer.Context(command, help_option_names=list(names))
+    option = command.get_help_option(ctx)
+    if option is not None and option.default is None:
+        option.default = False
+    for sub in getattr(command, "commands", {}).values():
+        _help_flags_default_false(sub, names)
 
 
 def leaf_commands(command=None):
