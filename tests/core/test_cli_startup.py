@@ -1,7 +1,6 @@
 """`piezostage --help` and every command's --help import no heavy library (python-control, scipy,
 numba, matplotlib, scikit-fem, gmsh, pymoo, pydantic): they are imported where a command uses
-them. Not a
-timing test (benchmarks/cli_startup.py measures the times); it checks sys.modules."""
+them. Not a timing test (benchmarks/cli_startup.py measures the times); it checks sys.modules."""
 
 import json
 import subprocess
