@@ -1,5 +1,5 @@
 """`piezostage --help` and every command's --help import no heavy library (python-control, scipy,
-numba, matplotlib, scikit-fem, gmsh, pymoo, pydantic): they are imported where a command uses
+numba, matplotlib, scikit-fem, gmsh, pymoo, pydantic, polars): imported where a command uses
 them. Not a timing test (benchmarks/cli_startup.py measures the times); it checks sys.modules."""
 
 import json
@@ -12,7 +12,7 @@ from piezostage.cli._main import main
 
 # pydantic: typer imports it to coerce option values; parsing --help must not (0.1 s: the help
 # flag's None default was coerced, see cli._main._help_flags_default_false)
-HEAVY = ("control", "scipy", "numba", "matplotlib", "skfem", "gmsh", "pymoo", "pydantic")
+HEAVY = ("control", "scipy", "numba", "matplotlib", "skfem", "gmsh", "pymoo", "pydantic", "polars")
 
 _PROBE = """
 import contextlib, io, json, sys

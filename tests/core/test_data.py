@@ -19,11 +19,22 @@ def test_round_trip(tmp_path, suffix):
     rec = _record()
     p = write_record(tmp_path / f"a{suffix}", rec)
     back = read_record(p)
-    np.testing.assert_array_equal(back.t, rec.t)  # 17 digits: exact
-    np.testing.assert_allclose(back.u, rec.u, rtol=1e-9)  # 10 significant digits
-    np.testing.assert_allclose(back.y, rec.y, rtol=1e-9)
-    np.testing.assert_allclose(back.r, rec.r, rtol=1e-9)
+    # both formats are exact: MAT holds the float64 bytes, CSV the shortest round-trip decimal
+    for name in ("t", "u", "y", "r"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(rec, name))
     assert back.sample_time == pytest.approx(1e-4)
+
+
+def test_csv_round_trip_is_exact_over_the_float64_range(tmp_path):
+    """Shortest round-trip decimals: every float64 magnitude (subnormal to 1e308, signed
+    zeros) reads back bit for bit."""
+    rng = np.random.default_rng(3)
+    n = 2000
+    vals = rng.choice([-1.0, 1.0], n) * 10.0 ** rng.uniform(-320, 308, n)
+    vals[:4] = [0.0, -0.0, 5e-324, np.finfo(float).max]
+    rec = Record(t=np.arange(n) * 1e-4, u=vals, y=vals[::-1].copy(), meta={})
+    back = read_record(write_record(tmp_path / "w.csv", rec))
+    assert back.u.tobytes() == rec.u.tobytes() and back.y.tobytes() == rec.y.tobytes()
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".mat"])

@@ -9,7 +9,7 @@ CSV layout::
 
     # piezostage record: t [s], u [V], y [m], r [m]
     t,u,y,r
-    0,0,1.2e-08,0
+    0.0,0.0,1.2e-8,0.0
     ...
 
 Lines starting with ``#`` are comments; the header row names the columns (any order; ``r``
@@ -168,11 +168,11 @@ def _check_columns(cols: dict[str, np.ndarray | None], source: str) -> None:
 def write_record(path: str | os.PathLike[str], record: Record) -> Path:
     """Write ``record`` to ``path`` (``.csv`` or ``.mat``) atomically.
 
-    CSV numbers are written with 17 significant digits for t and 10 for the signals, so a
-    write/read round trip keeps the sampling exact and the values to 1e-10 relative. The same
-    record gives the same bytes (the MAT header carries no date). Both writers stream: CSV in blocks
-    of rows, MAT column by column into the file, so the memory a write takes beyond the record
-    is one block (CSV) or one column (MAT).
+    CSV numbers are written as the shortest decimal that reads back to the same float64
+    (polars' ``write_csv``, the Ryu algorithm), so a write/read round trip is exact. The same
+    record gives the same bytes (the MAT header carries no date). Both writers stream: CSV in
+    batches of rows, MAT column by column into the file, so the memory a write takes beyond the
+    record is a batch (CSV) or nothing (MAT: the bytes go straight from the arrays).
 
     Parameters
     ----------
@@ -200,16 +200,16 @@ def write_record(path: str | os.PathLike[str], record: Record) -> Path:
     >>> print(p.read_text())  # doctest: +NORMALIZE_WHITESPACE
     # piezostage record: t [s], u [V], y [m]
     t,u,y
-    0,0,0
-    0.0001,1.5,0
-    0.00020000000000000001,3,0
+    0.0,0.0,0.0
+    0.0001,1.5,0.0
+    0.0002,3.0,0.0
     >>> read_record(p).u.tolist()
     [0.0, 1.5, 3.0]
     """
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix == ".csv":
-        with atomic_path(p) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+        with atomic_path(p) as tmp, open(tmp, "wb") as fh:
             _write_csv(fh, record)
     elif suffix == ".mat":
         cols = {name: getattr(record, name) for name in _COLUMNS
@@ -221,7 +221,6 @@ def write_record(path: str | os.PathLike[str], record: Record) -> Path:
     return p
 
 
-_CSV_BLOCK = 1 << 15  # rows formatted at a time
 # the columns of a record file and their units: t, u, y required, the others optional
 _COLUMNS = {"t": "s", "u": "V", "y": "m", "r": "m", "u_ff": "V", "r_loop": "m"}
 
@@ -258,20 +257,22 @@ def _write_mat(fh, cols: dict[str, np.ndarray]) -> None:
 
 
 def _write_csv(fh, record: Record) -> None:
-    cols = [(n, getattr(record, n), "%.17g" if n == "t" else "%.10g") for n in _COLUMNS
-            if getattr(record, n) is not None]
-    head = ["# piezostage record: " + ", ".join(f"{n} [{_COLUMNS[n]}]" for n, _, _ in cols)]
+    """Write the comment lines and header row, then the numbers (polars, batch by batch).
+
+    np.savetxt or Python's ``%`` formatting cost about 1 us a value (a 300 s record has 9e6);
+    polars formats the shortest round-trip decimal in compiled code, several times faster.
+    """
+    import polars as pl  # only where a CSV record is written (0.2 s of import)
+
+    names = [n for n in _COLUMNS if getattr(record, n) is not None]
+    head = ["# piezostage record: " + ", ".join(f"{n} [{_COLUMNS[n]}]" for n in names)]
     head += [f"# {k} = {v}" for k, v in record.meta.items()]
-    head.append(",".join(n for n, _, _ in cols))
-    fh.write("\n".join(head) + "\n")
-    row = ",".join(f for _, _, f in cols) + "\n"
-    arrays = [c for _, c, _ in cols]
-    n = arrays[0].size
-    for k0 in range(0, n, _CSV_BLOCK):
-        k1 = min(n, k0 + _CSV_BLOCK)
-        block = np.column_stack([a[k0:k1] for a in arrays])
-        # one C-level format call per block (np.savetxt formats row by row in Python)
-        fh.write((row * (k1 - k0)) % tuple(block.ravel().tolist()))
+    head.append(",".join(names))
+    fh.write(("\n".join(head) + "\n").encode("utf-8"))
+    fh.flush()
+    frame = pl.DataFrame({n: np.ascontiguousarray(getattr(record, n), dtype=np.float64)
+                          for n in names})
+    frame.write_csv(fh, include_header=False, line_terminator="\n")
 
 
 def parse_columns(text: str) -> dict[str, str]:
