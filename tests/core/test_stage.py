@@ -79,6 +79,22 @@ def test_same_seed_same_numbers_different_seed_different_noise(stage):
     assert np.std(a.y - a.y_true) == pytest.approx(0.5e-6, rel=0.05)
 
 
+def test_noise_drawn_in_chunks_beside_the_kernel_is_the_one_stream(stage):
+    """A record of several noise chunks (drawn in a helper thread, the last one partial) gives
+    bit for bit what the kernel gives in one call on noise(n, seed) drawn at once."""
+    from piezostage.stage import run_open_loop
+
+    u = signals.log_chirp(f0=10.0, f1=150.0, duration=17.00013).values  # 170 001 samples
+    r = stage.simulate(u, seed=11)
+    A, B, C, band, pv = stage.kernel_arrays()
+    x, st = stage.initial_state()
+    outs = [np.empty(u.size) for _ in range(3)]
+    run_open_loop(stage.check_command(u), stage.noise(u.size, 11), A, B, C, band, pv, x, st,
+                  *outs)
+    for got, want in zip((r.u, r.y_true, r.y), outs, strict=True):
+        np.testing.assert_array_equal(got, want)
+
+
 def test_amplifier_limits_and_dac_quantisation(stage):
     p = stage.params
     sig = signals.step(amplitude=150.0, duration=0.05, step_time=0.01)

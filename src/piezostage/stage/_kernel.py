@@ -203,7 +203,9 @@ def stage_step(x, h, p, u_prev, u_cmd, A, B, band, pv, work):
     return u, h, pn
 
 
-@numba.njit(cache=True, error_model="numpy")
+# nogil: VirtualStage.simulate draws the next block's noise (and a caller may write the last
+# block) in another thread while this runs
+@numba.njit(cache=True, error_model="numpy", nogil=True)
 def run_open_loop(u_cmd, noise, A, B, C, band, pv, x, st, u_out, y_true, y_meas):
     """Run the stage open loop over a block of samples; ``x`` and ``st`` carry the state.
 

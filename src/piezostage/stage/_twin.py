@@ -21,6 +21,8 @@ to data scaled by the sensor gain once too often; see docs/virtual_stage.md.
 
 from __future__ import annotations
 
+import concurrent.futures
+import contextlib
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -36,6 +38,31 @@ from ._parameters import StageParameters
 __all__ = ["StageResponse", "VirtualStage"]
 
 _BLOCK = 10_000  # samples per compiled call, so that long runs can report progress
+_NOISE_CHUNK = 8 * _BLOCK  # noise drawn at a time (0.64 MB): few hand-offs to the helper thread
+
+
+class _Done:
+    """A finished call's result, with the ``result()`` of a future."""
+
+    def __init__(self, value) -> None:
+        self._value = value
+
+    def result(self):
+        return self._value
+
+
+@contextlib.contextmanager
+def _prefetcher(threaded: bool):
+    """Yield ``submit(f, *args)``, returning an object with ``result()``.
+
+    A one-thread pool (calls run in order, beside the caller), or a plain call when there is
+    nothing to overlap (a single chunk).
+    """
+    if not threaded:
+        yield lambda f, *args: _Done(f(*args))
+        return
+    with concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="piezostage-noise") as pool:
+        yield pool.submit
 
 
 @dataclass(frozen=True)
@@ -321,20 +348,34 @@ class VirtualStage:
         A, B, C, band, pv = self.kernel_arrays()
         x, st = self.initial_state()
         rng = np.random.default_rng(seed)
-        noise = np.empty(min(n, _BLOCK))
+        rms = self.params.noise_rms
         u_out = np.empty(n)
         y_true = np.empty(n)
         y_meas = np.empty(n)
-        for k0 in range(0, n, _BLOCK):
-            k1 = min(n, k0 + _BLOCK)
-            # drawn block by block: the same stream as noise(n, seed), without a full-length copy
-            w = noise[: k1 - k0]
+        # the noise is drawn chunk by chunk (the same stream as noise(n, seed), without a
+        # full-length copy), the next chunk in a helper thread while the kernel (nogil) runs
+        # over this one: two buffers, each refilled only after the kernel has used it
+        chunks = range(0, n, _NOISE_CHUNK)
+        buffers = [np.empty(min(n, _NOISE_CHUNK)) for _ in range(min(2, len(chunks)))]
+
+        def draw(i):
+            w = buffers[i % 2][: min(n, chunks[i] + _NOISE_CHUNK) - chunks[i]]
             rng.standard_normal(out=w)
-            w *= self.params.noise_rms
-            run_open_loop(cmd[k0:k1], w, A, B, C, band, pv, x, st,
-                          u_out[k0:k1], y_true[k0:k1], y_meas[k0:k1])
-            if progress is not None:
-                progress(k1, n)
+            w *= rms
+            return w
+
+        with _prefetcher(len(chunks) > 1) as submit:
+            pending = submit(draw, 0)
+            for i, c0 in enumerate(chunks):
+                w = pending.result()
+                if i + 1 < len(chunks):
+                    pending = submit(draw, i + 1)
+                for k0 in range(c0, c0 + w.size, _BLOCK):
+                    k1 = min(c0 + w.size, k0 + _BLOCK)
+                    run_open_loop(cmd[k0:k1], w[k0 - c0:k1 - c0], A, B, C, band, pv, x, st,
+                                  u_out[k0:k1], y_true[k0:k1], y_meas[k0:k1])
+                    if progress is not None:
+                        progress(k1, n)
         if t is None:
             t = np.arange(n) * self.params.sample_time
         return StageResponse(t=t, command=cmd, u=u_out, y=y_meas, y_true=y_true, seed=int(seed))
