@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from piezostage import DataFileError
-from piezostage.data import Record, read_record, write_record
+from piezostage.data import Record, RecordWriter, read_record, write_record
 
 
 def _record(n=1000, with_r=True):
@@ -103,3 +103,50 @@ def test_mat_writer_bytes_equal_scipy_savemat(tmp_path):
     expected = bytearray(ref.read_bytes())
     expected[:116] = _MAT_HEADER.ljust(116, b" ")
     assert (tmp_path / "a.mat").read_bytes() == bytes(expected)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".mat"])
+def test_streamed_record_is_the_whole_record_byte_for_byte(tmp_path, suffix):
+    """RecordWriter fed by the stage's sink (blocks from its helper thread, the last chunk
+    partial) writes the bytes write_record writes for the finished record."""
+    from piezostage import signals
+    from piezostage.stage import VirtualStage
+
+    sig = signals.log_chirp(f0=10.0, duration=17.00013)  # 170 001 samples: 3 noise chunks
+    stage = VirtualStage()
+    with RecordWriter(tmp_path / f"s{suffix}", sig.t, meta={"seed": 4}) as w:
+        resp = stage.simulate(sig.values, seed=4, t=sig.t, sink=w.write)
+    whole = write_record(tmp_path / f"w{suffix}", Record(t=sig.t, u=resp.u, y=resp.y,
+                                                          meta={"seed": 4}))
+    assert (tmp_path / f"s{suffix}").read_bytes() == whole.read_bytes()
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".mat"])
+def test_stream_missing_rows_out_of_order_or_nan_leaves_no_file(tmp_path, suffix):
+    t = np.arange(6) * 1e-4
+    p = tmp_path / f"x{suffix}"
+    with pytest.raises(DataFileError, match="4 of 6 rows"):
+        with RecordWriter(p, t) as w:
+            w.write(0, 4, u=np.zeros(4), y=np.zeros(4))
+    with pytest.raises(DataFileError, match="rows 2:4"):
+        with RecordWriter(p, t) as w:
+            w.write(2, 4, u=np.zeros(2), y=np.zeros(2))
+    with pytest.raises(DataFileError, match="column y has a NaN or inf at sample 4"):
+        with RecordWriter(p, t) as w:
+            w.write(0, 3, u=np.zeros(3), y=np.zeros(3))
+            w.write(3, 6, u=np.zeros(3), y=np.array([0.0, np.nan, 0.0]))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_failing_sink_fails_the_run_with_its_error(tmp_path):
+    from piezostage.stage import VirtualStage
+
+    calls = []
+
+    def sink(k0, k1, **cols):
+        calls.append(k0)
+        raise OSError(28, "No space left on device")
+
+    with pytest.raises(OSError, match="No space left"):
+        VirtualStage().simulate(np.full(300_000, 75.0), sink=sink)
+    assert calls[0] == 0

@@ -52,7 +52,7 @@ def _offset(default: float, what: str = "Mean voltage"):
 
 
 def _run(sig, *, seed: int, config: Path | None, out: Path, as_json: bool, extra) -> None:
-    from ..data import Record, write_record
+    from ..data import RecordWriter
     from ..stage import VirtualStage, load_stage_parameters
 
     stage = VirtualStage(load_stage_parameters(config))
@@ -65,11 +65,13 @@ def _run(sig, *, seed: int, config: Path | None, out: Path, as_json: bool, extra
             which = "--offset-v" if lo < p.voltage_min else "--offset-v + --amplitude-v"
         raise ParameterError(which, bad, f"[{p.voltage_min:g}, {p.voltage_max:g}] V "
                              "(the stack's voltage range)", unit="V")
-    with progress_bar(f"simulating {sig.name}", total=len(sig)) as update:
-        resp = stage.simulate(sig.values, seed=seed, progress=update, t=sig.t)
     meta = {"signal": sig.name, "seed": seed,
             **{k: v for k, v in sig.info.items() if k != "lines"}}
-    write_record(out, Record(t=resp.t, u=resp.u, y=resp.y, meta=meta))
+    # the record is written while the stage runs (the writer in the stage's helper thread)
+    with progress_bar(f"simulating {sig.name}", total=len(sig)) as update, \
+            RecordWriter(out, sig.t, columns=("u", "y"), meta=meta) as writer:
+        resp = stage.simulate(sig.values, seed=seed, progress=update, t=sig.t,
+                              sink=writer.write)
     result = {
         "signal": sig.name,
         "out": str(out),

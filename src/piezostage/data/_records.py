@@ -30,7 +30,9 @@ more samples late).
 
 from __future__ import annotations
 
+import contextlib
 import os
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -39,7 +41,8 @@ import numpy as np
 from .._atomic import atomic_path
 from .._errors import DataFileError
 
-__all__ = ["UNITS", "Record", "parse_columns", "read_csv_table", "read_record", "write_record"]
+__all__ = ["UNITS", "Record", "RecordWriter", "parse_columns", "read_csv_table", "read_record",
+           "write_record"]
 
 #: Unit suffixes of a column map and their factor to SI (signals of other rigs: currents and
 #: angles are kept in A and rad, which piezostage then treats as the "u" and "y" units).
@@ -206,19 +209,10 @@ def write_record(path: str | os.PathLike[str], record: Record) -> Path:
     >>> read_record(p).u.tolist()
     [0.0, 1.5, 3.0]
     """
-    p = Path(path)
-    suffix = p.suffix.lower()
-    if suffix == ".csv":
-        with atomic_path(p) as tmp, open(tmp, "wb") as fh:
-            _write_csv(fh, record)
-    elif suffix == ".mat":
-        cols = {name: getattr(record, name) for name in _COLUMNS
-                if getattr(record, name) is not None}
-        with atomic_path(p) as tmp, open(tmp, "wb") as fh:
-            _write_mat(fh, cols)
-    else:
-        raise DataFileError(f"output file {str(p)!r}: suffix {p.suffix!r}; valid range is .csv or .mat")
-    return p
+    names = [n for n in _COLUMNS if n != "t" and getattr(record, n) is not None]
+    with RecordWriter(path, record.t, columns=names, meta=record.meta, checked=True) as w:
+        w.write(0, len(record), **{n: getattr(record, n) for n in names})
+    return Path(path)
 
 
 # the columns of a record file and their units: t, u, y required, the others optional
@@ -227,52 +221,191 @@ _COLUMNS = {"t": "s", "u": "V", "y": "m", "r": "m", "u_ff": "V", "r_loop": "m"}
 # MAT-file level 5 (MathWorks, "MAT-File Format", 2021): data element types and array class
 _MI_INT8, _MI_INT32, _MI_UINT32, _MI_DOUBLE, _MI_MATRIX = 1, 5, 6, 9, 14
 _MX_DOUBLE_CLASS = 6
+_CSV_ROWS = 1 << 16  # rows formatted per polars call (each call costs ~0.5 ms)
 
 
-def _write_mat(fh, cols: dict[str, np.ndarray]) -> None:
-    """Write 1-D float64 columns as n x 1 double matrices of a level-5 MAT file.
+def _mat_element_head(name: str, n: int) -> bytes:
+    """Tag and header of an n x 1 double matrix of a level-5 MAT file, up to its data."""
+    raw = name.encode("ascii")
+    if len(raw) <= 4:  # small data element: tag and name in 8 bytes
+        name_el = np.array([(len(raw) << 16) | _MI_INT8], "<u4").tobytes() + raw.ljust(4, b"\0")
+    else:
+        pad = -len(raw) % 8
+        name_el = np.array([_MI_INT8, len(raw)], "<u4").tobytes() + raw + bytes(pad)
+    head = (np.array([_MI_UINT32, 8, _MX_DOUBLE_CLASS, 0], "<u4").tobytes()
+            + np.array([_MI_INT32, 8], "<u4").tobytes() + np.array([n, 1], "<i4").tobytes()
+            + name_el + np.array([_MI_DOUBLE, 8 * n], "<u4").tobytes())
+    return np.array([_MI_MATRIX, len(head) + 8 * n], "<u4").tobytes() + head
 
-    Each column's bytes are streamed from the array (no copy). The same bytes as ``scipy.io.savemat(...,
-    format="5", oned_as="column")`` apart from the header text, which is fixed here so that
-    same-seed files are identical (savemat writes the creation time).
+
+class RecordWriter:
+    """Write a record file (``.csv`` or ``.mat``) block by block, as its samples are computed.
+
+    The time column is given whole at the start (a simulation knows its sample times); the
+    other columns come in blocks of consecutive rows, in order, so a long simulation can stream
+    its record to disk while it runs (``VirtualStage.simulate(..., sink=writer.write)``). The
+    file is the one :func:`write_record` writes for the whole record, byte for byte (a MAT
+    file's columns are written at their offsets, streamed from the arrays without a copy; a
+    CSV file's rows as the shortest decimals that read back to the same float64), and it is
+    written atomically: it appears under ``path`` only when the ``with`` block ends with every
+    row written.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Output file; its suffix, ``.csv`` or ``.mat``, picks the format.
+    t : ndarray
+        Sample times, s: strictly increasing and uniform (checked here).
+    columns : sequence of str
+        The other columns, among ``u``, ``y`` (required), ``r``, ``u_ff``, ``r_loop``.
+    meta : dict, optional
+        Description written as CSV comments.
+    checked : bool
+        The columns were checked already (a :class:`Record`'s): skip the checks of the values.
+
+    Raises
+    ------
+    DataFileError
+        Another suffix, unknown or missing columns, a time column that is not uniform, a block
+        out of order, of another length, or with a NaN or inf, or rows missing at the end.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from piezostage.data import RecordWriter, read_record
+    >>> t = np.arange(4) * 1e-4
+    >>> with RecordWriter("blocks.mat", t, columns=("u", "y")) as w:
+    ...     w.write(0, 2, u=np.array([1.0, 2.0]), y=np.zeros(2))
+    ...     w.write(2, 4, u=np.array([3.0, 4.0]), y=np.zeros(2))
+    >>> read_record("blocks.mat").u.tolist()
+    [1.0, 2.0, 3.0, 4.0]
     """
-    fh.write(_MAT_HEADER.ljust(116, b" ") + bytes(8) + np.array([0x0100], "<u2").tobytes()
-             + b"IM")
-    for name, col in cols.items():
-        a = np.ascontiguousarray(col, dtype="<f8")
-        if 8 * a.size + 64 >= 2**31:
-            raise DataFileError(f"record of {a.size} samples: above the 2 GB per variable of a "
-                                "level-5 MAT file; valid range is < 2.7e8 samples (or write .csv)")
-        raw = name.encode("ascii")
-        if len(raw) <= 4:  # small data element: tag and name in 8 bytes
-            name_el = np.array([(len(raw) << 16) | _MI_INT8], "<u4").tobytes() + raw.ljust(4, b"\0")
+
+    def __init__(self, path: str | os.PathLike[str], t: np.ndarray, *,
+                 columns=("u", "y"), meta: dict | None = None, checked: bool = False) -> None:
+        self.path = Path(path)
+        self._suffix = self.path.suffix.lower()
+        where = f"output file {str(self.path)!r}"
+        if self._suffix not in (".csv", ".mat"):
+            raise DataFileError(f"{where}: suffix {self.path.suffix!r}; valid range is .csv or "
+                                ".mat")
+        unknown = [c for c in columns if c not in _COLUMNS or c == "t"]
+        if unknown or not {"u", "y"} <= set(columns):
+            raise DataFileError(f"{where}: columns {list(columns)}; valid range is u, y and "
+                                "optionally r, u_ff, r_loop")
+        self._t = np.ascontiguousarray(t, dtype="<f8")
+        if not checked:
+            _check_columns({"t": self._t}, where)
+        self._where = where
+        self._names = ["t", *(n for n in _COLUMNS if n in columns)]
+        self._meta = dict(meta or {})
+        self._checked = checked
+        self._n = self._t.size
+        self._done = 0
+        self._fh = None
+        self._stack: contextlib.ExitStack | None = None
+        self._offsets: dict[str, int] = {}
+
+    def __enter__(self) -> RecordWriter:
+        self._stack = contextlib.ExitStack()
+        tmp = self._stack.enter_context(atomic_path(self.path))
+        try:
+            self._fh = self._stack.enter_context(open(tmp, "wb"))
+            if self._suffix == ".mat":
+                self._start_mat()
+            else:
+                self._start_csv()
+        except BaseException:
+            self._close(*sys.exc_info())
+            raise
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None and self._done != self._n:
+            missing = DataFileError(f"{self._where}: {self._done} of {self._n} rows written; "
+                                    "valid range is all of them")
+            self._close(DataFileError, missing, None)
+            raise missing
+        self._close(exc_type, exc, tb)
+
+    def _close(self, exc_type, exc, tb) -> None:
+        """Close the file, then rename it onto the path (or remove it after an error)."""
+        self._fh = None
+        stack, self._stack = self._stack, None
+        if stack is not None:
+            stack.__exit__(exc_type, exc, tb)
+
+    def write(self, k0: int, k1: int, **cols: np.ndarray) -> None:
+        """Write rows ``k0:k1`` of every column (after rows ``0:k0``).
+
+        Parameters
+        ----------
+        k0, k1 : int
+            First and one-past-last row.
+        **cols : ndarray
+            Each column named at construction, ``k1 - k0`` values (in its unit).
+        """
+        if self._fh is None:
+            raise DataFileError(f"{self._where}: written outside its with block")
+        if k0 != self._done or not k0 < k1 <= self._n or set(cols) != set(self._names[1:]):
+            raise DataFileError(f"{self._where}: rows {k0}:{k1} of columns {sorted(cols)}; "
+                                f"valid range is rows {self._done}:<= {self._n} of columns "
+                                f"{self._names[1:]}")
+        block = {}
+        for name in self._names[1:]:
+            a = np.ascontiguousarray(cols[name], dtype="<f8")
+            if a.shape != (k1 - k0,):
+                raise DataFileError(f"{self._where}: column {name} block of shape {a.shape}; "
+                                    f"valid range is ({k1 - k0},)")
+            if not self._checked and not np.isfinite(a).all():
+                i = k0 + int(np.flatnonzero(~np.isfinite(a))[0])
+                raise DataFileError(f"{self._where}: column {name} has a NaN or inf at sample "
+                                    f"{i}; valid range is finite numbers")
+            block[name] = a
+        if self._suffix == ".mat":
+            fd = self._fh.fileno()
+            for name, a in block.items():
+                os.pwrite(fd, memoryview(a).cast("B"), self._offsets[name] + 8 * k0)
         else:
-            pad = -len(raw) % 8
-            name_el = np.array([_MI_INT8, len(raw)], "<u4").tobytes() + raw + bytes(pad)
-        head = (np.array([_MI_UINT32, 8, _MX_DOUBLE_CLASS, 0], "<u4").tobytes()
-                + np.array([_MI_INT32, 8], "<u4").tobytes() + np.array([a.size, 1], "<i4").tobytes()
-                + name_el + np.array([_MI_DOUBLE, 8 * a.size], "<u4").tobytes())
-        fh.write(np.array([_MI_MATRIX, len(head) + 8 * a.size], "<u4").tobytes() + head)
-        fh.write(memoryview(a).cast("B"))
+            self._csv_rows(k0, k1, block)
+        self._done = k1
 
+    # MAT: the file header and every column's head now, the data at its offset as it comes
+    def _start_mat(self) -> None:
+        if 8 * self._n + 64 >= 2**31:
+            raise DataFileError(f"record of {self._n} samples: above the 2 GB per variable of a "
+                                "level-5 MAT file; valid range is < 2.7e8 samples (or write .csv)")
+        fd = self._fh.fileno()
+        header = (_MAT_HEADER.ljust(116, b" ") + bytes(8) + np.array([0x0100], "<u2").tobytes()
+                  + b"IM")
+        os.pwrite(fd, header, 0)
+        pos = len(header)
+        for name in self._names:
+            head = _mat_element_head(name, self._n)
+            os.pwrite(fd, head, pos)
+            self._offsets[name] = pos + len(head)
+            pos += len(head) + 8 * self._n
+        os.pwrite(fd, memoryview(self._t).cast("B"), self._offsets["t"])
+        os.truncate(fd, pos)
 
-def _write_csv(fh, record: Record) -> None:
-    """Write the comment lines and header row, then the numbers (polars, batch by batch).
+    # CSV: the comments and the header row now, the rows as they come
+    def _start_csv(self) -> None:
+        head = ["# piezostage record: " + ", ".join(f"{n} [{_COLUMNS[n]}]" for n in self._names)]
+        head += [f"# {k} = {v}" for k, v in self._meta.items()]
+        head.append(",".join(self._names))
+        self._fh.write(("\n".join(head) + "\n").encode("utf-8"))
+        self._fh.flush()
 
-    np.savetxt or Python's ``%`` formatting cost about 1 us a value (a 300 s record has 9e6);
-    polars formats the shortest round-trip decimal in compiled code, several times faster.
-    """
-    import polars as pl  # only where a CSV record is written (0.2 s of import)
+    def _csv_rows(self, k0: int, k1: int, block: dict[str, np.ndarray]) -> None:
+        # polars formats the shortest round-trip decimals (Ryu) in compiled code; np.savetxt
+        # or Python's % formatting cost about 1 us a value (a 300 s record has 9e6)
+        import polars as pl  # only where a CSV record is written (0.2 s of import)
 
-    names = [n for n in _COLUMNS if getattr(record, n) is not None]
-    head = ["# piezostage record: " + ", ".join(f"{n} [{_COLUMNS[n]}]" for n in names)]
-    head += [f"# {k} = {v}" for k, v in record.meta.items()]
-    head.append(",".join(names))
-    fh.write(("\n".join(head) + "\n").encode("utf-8"))
-    fh.flush()
-    frame = pl.DataFrame({n: np.ascontiguousarray(getattr(record, n), dtype=np.float64)
-                          for n in names})
-    frame.write_csv(fh, include_header=False, line_terminator="\n")
+        for r0 in range(k0, k1, _CSV_ROWS):
+            r1 = min(k1, r0 + _CSV_ROWS)
+            frame = pl.DataFrame({"t": self._t[r0:r1],
+                                  **{n: a[r0 - k0:r1 - k0] for n, a in block.items()}})
+            frame.write_csv(self._fh, include_header=False, line_terminator="\n")
 
 
 def parse_columns(text: str) -> dict[str, str]:

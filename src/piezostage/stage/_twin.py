@@ -21,6 +21,7 @@ to data scaled by the sensor gain once too often; see docs/virtual_stage.md.
 
 from __future__ import annotations
 
+import collections
 import concurrent.futures
 import contextlib
 from dataclasses import dataclass
@@ -42,13 +43,16 @@ _NOISE_CHUNK = 8 * _BLOCK  # noise drawn at a time (0.64 MB): few hand-offs to t
 
 
 class _Done:
-    """A finished call's result, with the ``result()`` of a future."""
+    """A finished call's result, with the ``result()`` and ``done()`` of a future."""
 
     def __init__(self, value) -> None:
         self._value = value
 
     def result(self):
         return self._value
+
+    def done(self) -> bool:
+        return True
 
 
 @contextlib.contextmanager
@@ -320,7 +324,7 @@ class VirtualStage:
         return a
 
     def simulate(self, u: np.ndarray, *, seed: int = 0, progress=None,
-                 t: np.ndarray | None = None) -> StageResponse:
+                 t: np.ndarray | None = None, sink=None) -> StageResponse:
         """Run the stage open loop on a stack-voltage command.
 
         Parameters
@@ -334,6 +338,12 @@ class VirtualStage:
         t : ndarray, optional
             The command's sample times, s, to share with the response instead of a new
             ``arange(n) * sample_time`` (a long record's signal already has them).
+        sink : callable, optional
+            Called as ``sink(k0, k1, u=..., y=...)`` with the stack voltage (V) and measured
+            displacement (m) of samples ``k0:k1`` as soon as they are computed, in order, from a
+            helper thread while the next samples are computed -- e.g.
+            :meth:`piezostage.data.RecordWriter.write`, to write the record during the run.
+            Its first exception is raised here.
 
         Returns
         -------
@@ -364,6 +374,10 @@ class VirtualStage:
             w *= rms
             return w
 
+        def emit(k0, k1):
+            sink(k0, k1, u=u_out[k0:k1], y=y_meas[k0:k1])
+
+        sent = collections.deque()  # the sink's calls not yet seen to succeed
         with _prefetcher(len(chunks) > 1) as submit:
             pending = submit(draw, 0)
             for i, c0 in enumerate(chunks):
@@ -376,6 +390,10 @@ class VirtualStage:
                                   u_out[k0:k1], y_true[k0:k1], y_meas[k0:k1])
                     if progress is not None:
                         progress(k1, n)
+                if sink is not None:
+                    sent.append(submit(emit, c0, c0 + w.size))
+                    while sent and (sent[0].done() or i + 1 == len(chunks)):
+                        sent.popleft().result()  # stops the run at the sink's first error
         if t is None:
             t = np.arange(n) * self.params.sample_time
         return StageResponse(t=t, command=cmd, u=u_out, y=y_meas, y_true=y_true, seed=int(seed))
