@@ -14,7 +14,9 @@ Measured in the same run (so the ratios hold on a loaded machine):
 so start-up and compilation cancel. Goal (issue 14): command / kernel <= 1.5 at the margin and
 >= 1000x real time. Peak memory: the peak of the Python and numpy allocations (tracemalloc)
 while the long command runs, after a warm-up run (imports and compiled kernels not counted),
-against the record's size (t, u, y float64). Goal: <= 2x the data.
+against the record's size (t, u, y float64); and the growth of the peak resident set of a fresh
+process from a warm 1 s run to the long one (every allocator: polars formats CSV in its own
+buffers, which tracemalloc does not see). Goal: <= 2x the data.
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ import contextlib
 import io
 import json
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 import tracemalloc
@@ -78,6 +82,32 @@ def _peak_alloc(duration: float, out: Path) -> int:
         tracemalloc.stop()
 
 
+_RSS_PROBE = """
+import contextlib, io, sys
+from piezostage.cli._main import main
+def run(d):
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(["--quiet", "simulate", "chirp", "--duration-s", d, "--out", sys.argv[1]]) == 0
+def status(key):
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) * 1024 for line in f if line.startswith(key + ":"))
+run("1")  # imports (polars too), compiled kernels
+with open("/proc/self/clear_refs", "w") as f:
+    f.write("5")  # resets the peak resident set (VmHWM) to the current one
+before = status("VmRSS")
+run(sys.argv[2])
+print(status("VmHWM") - before)
+"""
+
+
+def _peak_rss_growth(duration: float, out: Path) -> int:
+    """Growth of the process's peak resident set (bytes, every allocator: numpy, polars' Rust
+    buffers) over the resident set after a warm 1 s run (Linux: VmHWM reset by clear_refs)."""
+    res = subprocess.run([sys.executable, "-c", _RSS_PROBE, str(out), f"{duration:g}"],
+                         capture_output=True, text=True, check=True)
+    return int(res.stdout.split()[-1])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--duration", type=float, default=300.0, help="long chirp, s")
@@ -130,6 +160,10 @@ def main() -> None:
                 print(f"  peak allocation --out x{suffix}: {peak / 1e6:.0f} MB = "
                       f"{peak / data:.2f}x the data ({data / 1e6:.0f} MB: t, u, y)")
                 results[f"peak_over_data_{suffix[1:]}"] = peak / data
+                rss = _peak_rss_growth(long_, Path(tmp) / f"q{suffix}")
+                print(f"  peak RSS growth --out x{suffix} (all allocators, fresh process): "
+                      f"{rss / 1e6:.0f} MB = {rss / data:.2f}x the data")
+                results[f"peak_rss_over_data_{suffix[1:]}"] = rss / data
     print(json.dumps(results))
 
 
