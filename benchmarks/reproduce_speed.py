@@ -7,8 +7,10 @@ the new way (``plotting.render_figure``: laid out once, "best" legends placed on
 lines, then PNG and SVG; and PNG only, as ``--quick`` does), and the total of
 ``reproduce(quick=True)`` with the figures rendered here (``workers=0``, the command's choice)
 and in a worker process beside the computation (``workers=1``: the figures are pickled to it, and
-on two cores it competes with the steps). Goal (issue 14): reproduce --quick <= 5 s on an
-idle machine; the ratios hold under load.
+on two cores it competes with the steps), each in a fresh process. First, the computation of
+every step in fresh processes with the BLAS library's default threads and with one thread (what
+reproduce() uses: the matrices are small, extra BLAS threads only spin). Goal (issue 14):
+reproduce --quick <= 5 s on an idle machine; the ratios hold under load.
 """
 
 from __future__ import annotations
@@ -16,12 +18,14 @@ from __future__ import annotations
 import argparse
 import io
 import json
-import os
-import tempfile
+import subprocess
+import sys
 import time
 import warnings
 
-from piezostage.experiments import STEPS, Context, reproduce
+import threadpoolctl
+
+from piezostage.experiments import STEPS, Context
 from piezostage.plotting import render_figure
 from piezostage.stage import VirtualStage
 
@@ -31,13 +35,59 @@ def _old(fig) -> None:
         fig.savefig(io.BytesIO(), format=fmt, dpi=120)
 
 
+_COMPUTE = """
+import sys, time, threadpoolctl
+from piezostage.experiments import STEPS, Context
+from piezostage.stage import VirtualStage
+limit = None if sys.argv[1] == "default" else 1
+with threadpoolctl.threadpool_limits(limits=limit, user_api="blas"):
+    ctx = Context(seed=0, quick=True, stage=VirtualStage())
+    t0 = time.perf_counter()
+    for _ in STEPS.sections(ctx):
+        pass
+print(time.perf_counter() - t0)
+"""
+
+_TOTAL = """
+import sys, tempfile, time
+from piezostage.experiments import reproduce
+if __name__ == "__main__":
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        reproduce(tmp, quick=True, workers=int(sys.argv[1]))
+        print(time.perf_counter() - t0)
+"""
+
+
+def _fresh(code: str, arg: str) -> float:
+    res = subprocess.run([sys.executable, "-c", code, arg], capture_output=True, text=True,
+                         check=True)
+    return float(res.stdout.split()[-1])
+
+
+def _fresh_compute(label: str) -> float:
+    return _fresh(_COMPUTE, label)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--no-total", action="store_true", help="skip the two full reproduce runs")
+    ap.add_argument("--no-blas", action="store_true", help="skip the BLAS-threads comparison")
     args = ap.parse_args()
     warnings.simplefilter("ignore")  # matplotlib's "best legend is slow" on the old path
     import pickle
 
+    if not args.no_blas:
+        # the steps' computation with the BLAS library's default threads against one thread
+        # (what reproduce() uses), each in a fresh process (the in-process caches cold, the disk
+        # caches warm for both: a first run warms them), alternated, best of two each
+        times = {"default": [], "one": []}
+        for label in ("default", "default", "one", "default", "one"):
+            times[label].append(_fresh_compute(label))
+        dflt, one = min(times["default"][1:]), min(times["one"])
+        print(f"computation of every step (fresh process): {dflt:.2f} s with the default BLAS "
+              f"threads, {one:.2f} s with one ({one / dflt:.2f}x)")
+    blas = threadpoolctl.threadpool_limits(limits=1, user_api="blas")  # as reproduce() does
     ctx = Context(seed=0, quick=True, stage=VirtualStage())
     compute = old = new = quick = 0.0
     print(f"{'step':<22}{'compute s':>10}{'2x savefig s':>14}{'render PNG+SVG':>17}"
@@ -67,14 +117,12 @@ def main() -> None:
           f"rendering / compute: old {old / compute:.2f}, PNG+SVG {new / compute:.2f}, "
           f"PNG only {quick / compute:.2f}")
     out = {"compute": compute, "render_old": old, "render_new": new, "render_quick": quick}
+    blas.restore_original_limits()
     if not args.no_total:
-        with tempfile.TemporaryDirectory() as tmp:
-            for w in (0, 1):
-                t0 = time.perf_counter()
-                reproduce(os.path.join(tmp, f"r{w}"), quick=True, workers=w)
-                out[f"total_workers_{w}"] = time.perf_counter() - t0
-                print(f"reproduce(quick=True, workers={w}): {out[f'total_workers_{w}']:.2f} s "
-                      f"= {out[f'total_workers_{w}'] / compute:.2f}x the computation")
+        for w in (0, 1):
+            out[f"total_workers_{w}"] = t = _fresh(_TOTAL, str(w))
+            print(f"reproduce(quick=True, workers={w}) in a fresh process (imports not "
+                  f"counted): {t:.2f} s = {t / compute:.2f}x the computation")
     print(json.dumps(out))
 
 

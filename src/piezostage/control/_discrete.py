@@ -278,6 +278,23 @@ def discrete_plant(plant: ct.TransferFunction, sample_time: float, *,
     """
     check_positive("sample_time", sample_time, unit="s")
     check_positive("delay", delay, unit="s", allow_zero=True)
+    # a PI design evaluates its cost ~200 times per plant: discretise each plant once
+    key = (tuple(np.atleast_1d(np.squeeze(plant.num[0][0])).astype(float).tolist()),
+           tuple(np.atleast_1d(np.squeeze(plant.den[0][0])).astype(float).tolist()),
+           plant.dt, float(sample_time), float(delay))
+    hit = _DISCRETE_PLANTS.get(key)
+    if hit is None:
+        hit = _discretise(plant, sample_time, delay)
+        if len(_DISCRETE_PLANTS) >= 64:
+            _DISCRETE_PLANTS.pop(next(iter(_DISCRETE_PLANTS)))
+        _DISCRETE_PLANTS[key] = hit
+    return hit[0].copy(), hit[1].copy()
+
+
+_DISCRETE_PLANTS: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}  # the last 64 discretised
+
+
+def _discretise(plant, sample_time: float, delay: float) -> tuple[np.ndarray, np.ndarray]:
     if delay > 0:
         from ..identification import discrete_plant_delayed
 

@@ -27,6 +27,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import threadpoolctl
+
 from .. import __version__
 from .._atomic import atomic_write_bytes, atomic_write_text
 from .._json import jsonable
@@ -445,7 +447,12 @@ def reproduce(
     # processes while the next steps compute (matplotlib rendering is most of a quick run)
     # a quick run renders PNG only (embedded in the page); a full run adds the SVG files
     formats = ("png",) if ctx.quick else ("png", "svg")
-    with _figure_pool(workers, formats) as pool:
+    # one BLAS thread: the pipeline's linear algebra is on small matrices (4x4 expm in every
+    # PI-design cost evaluation, tall skinny SVDs in the fits), where OpenBLAS's extra threads
+    # only spin between calls and take the core the steps or the figure worker need
+    # (benchmarks/reproduce_speed.py measures both)
+    with threadpoolctl.threadpool_limits(limits=1, user_api="blas"), \
+            _figure_pool(workers, formats) as pool:
         pending = []
         run = todo.sections(ctx)
         for i, step in enumerate(todo):
