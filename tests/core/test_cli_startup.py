@@ -71,3 +71,30 @@ def test_progress_bar_on_a_terminal_only_without_json_or_quiet(monkeypatch, caps
                *tail])
     assert rc == 0
     assert ("simulating step" in capsys.readouterr().err) == bar
+
+
+def test_a_command_runs_with_one_blas_thread(monkeypatch, tmp_path):
+    """Every command runs with the BLAS library limited to one thread (small matrices: more
+    threads only spin); the limit ends with the command."""
+    import threadpoolctl
+
+    from piezostage.stage import VirtualStage
+
+    def blas_threads():
+        return {i["num_threads"] for i in threadpoolctl.threadpool_info()
+                if i["user_api"] == "blas"}
+
+    seen = []
+    simulate = VirtualStage.simulate
+
+    def spy(self, *args, **kwargs):
+        seen.append(blas_threads())
+        return simulate(self, *args, **kwargs)
+
+    monkeypatch.setattr(VirtualStage, "simulate", spy)
+    with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):
+        outside = blas_threads()
+        assert main(["--quiet", "simulate", "step", "--duration-s", "0.2", "--out",
+                     str(tmp_path / "s.csv")]) == 0
+        assert blas_threads() == outside
+    assert seen == [{1}]

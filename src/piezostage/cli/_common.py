@@ -483,6 +483,20 @@ def check_inputs(inputs: list[tuple[str, Any]]) -> None:
                 raise ParameterError(flag, str(v), "a non-empty file (this one is empty)")
 
 
+def _one_blas_thread():
+    """Limit the BLAS library to one thread while a command runs.
+
+    The commands' dense linear algebra is on small matrices (expm of 4x4 in a PI design, SVDs
+    of a few columns in the fits), too small for BLAS threads to share; OpenBLAS's extra
+    threads then only spin between calls and take a core from the command's own helper thread
+    or figure worker (reproduce --quick: 16.2 s of computation with the default threads, 9.2 s
+    with one, benchmarks/reproduce_speed.py). 2 ms per command.
+    """
+    import threadpoolctl
+
+    return threadpoolctl.threadpool_limits(limits=1, user_api="blas")
+
+
 def guard_outputs(command) -> None:
     """Wrap every command of the click tree ``command`` to guard its outputs.
 
@@ -521,7 +535,7 @@ def guard_outputs(command) -> None:
         warnings_token = _WARNINGS.set([])
         deliberate = None
         try:
-            with staged():
+            with staged(), _one_blas_thread():
                 try:
                     return invoke(ctx)
                 except typer.Exit as exc:
