@@ -67,9 +67,10 @@ def _run(sig, *, seed: int, config: Path | None, out: Path, as_json: bool, extra
                              "(the stack's voltage range)", unit="V")
     meta = {"signal": sig.name, "seed": seed,
             **{k: v for k, v in sig.info.items() if k != "lines"}}
-    # the record is written while the stage runs (the writer in the stage's helper thread)
+    # the record is written while the stage runs (the writer in the stage's helper thread);
+    # checked: a signal's time grid is uniform and the stage's outputs finite by construction
     with progress_bar(f"simulating {sig.name}", total=len(sig)) as update, \
-            RecordWriter(out, sig.t, columns=("u", "y"), meta=meta) as writer:
+            RecordWriter(out, sig.t, columns=("u", "y"), meta=meta, checked=True) as writer:
         resp = stage.simulate(sig.values, seed=seed, progress=update, t=sig.t,
                               sink=writer.write)
     result = {
