@@ -489,8 +489,9 @@ def _one_blas_thread():
     The commands' dense linear algebra is on small matrices (expm of 4x4 in a PI design, SVDs
     of a few columns in the fits), too small for BLAS threads to share; OpenBLAS's extra
     threads then only spin between calls and take a core from the command's own helper thread
-    or figure worker (reproduce --quick: 16.2 s of computation with the default threads, 9.2 s
-    with one, benchmarks/reproduce_speed.py). 2 ms per command.
+    or figure worker (reproduce --quick's steps: 20.9 s with the default threads, 9.8 s with
+    one, fresh processes on a loaded 2-core machine, benchmarks/reproduce_speed.py). 2 ms per
+    command.
     """
     import threadpoolctl
 
