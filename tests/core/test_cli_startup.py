@@ -1,6 +1,6 @@
 """`piezostage --help` and every command's --help import no heavy library (python-control, scipy,
-numba, matplotlib, scikit-fem, gmsh, pymoo): they are imported where a command uses them. Not a
-timing test (benchmarks/cli_startup.py measures the times); it checks sys.modules."""
+numba, matplotlib, scikit-fem, gmsh, pymoo, pydantic, polars): imported where a command uses
+them. Not a timing test (benchmarks/cli_startup.py measures the times); it checks sys.modules."""
 
 import json
 import subprocess
@@ -10,7 +10,9 @@ import pytest
 
 from piezostage.cli._main import main
 
-HEAVY = ("control", "scipy", "numba", "matplotlib", "skfem", "gmsh", "pymoo")
+# pydantic: typer imports it to coerce option values; parsing --help must not (0.1 s: the help
+# flag's None default was coerced, see cli._main._help_flags_default_false)
+HEAVY = ("control", "scipy", "numba", "matplotlib", "skfem", "gmsh", "pymoo", "pydantic", "polars")
 
 _PROBE = """
 import contextlib, io, json, sys
@@ -69,3 +71,30 @@ def test_progress_bar_on_a_terminal_only_without_json_or_quiet(monkeypatch, caps
                *tail])
     assert rc == 0
     assert ("simulating step" in capsys.readouterr().err) == bar
+
+
+def test_a_command_runs_with_one_blas_thread(monkeypatch, tmp_path):
+    """Every command runs with the BLAS library limited to one thread (small matrices: more
+    threads only spin); the limit ends with the command."""
+    import threadpoolctl
+
+    from piezostage.stage import VirtualStage
+
+    def blas_threads():
+        return {i["num_threads"] for i in threadpoolctl.threadpool_info()
+                if i["user_api"] == "blas"}
+
+    seen = []
+    simulate = VirtualStage.simulate
+
+    def spy(self, *args, **kwargs):
+        seen.append(blas_threads())
+        return simulate(self, *args, **kwargs)
+
+    monkeypatch.setattr(VirtualStage, "simulate", spy)
+    with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):
+        outside = blas_threads()
+        assert main(["--quiet", "simulate", "step", "--duration-s", "0.2", "--out",
+                     str(tmp_path / "s.csv")]) == 0
+        assert blas_threads() == outside
+    assert seen == [{1}]
