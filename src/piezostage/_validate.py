@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 from collections.abc import Callable, Iterable
-
-import numpy as np
 
 from ._errors import ParameterError
 
@@ -257,7 +256,9 @@ def check_integer(name: str, value: int, *, low: int | None = None, high: int | 
     int
         ``int(value)``.
     """
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+    np = sys.modules.get("numpy")  # a numpy integer exists only if numpy was imported
+    integer = int if np is None else int | np.integer
+    if isinstance(value, bool) or not isinstance(value, integer):
         if isinstance(value, float) and value.is_integer():
             value = int(value)
         else:

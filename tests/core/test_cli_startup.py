@@ -1,6 +1,6 @@
-"""`piezostage --help` and every command's --help import no heavy library (python-control, scipy,
-numba, matplotlib, scikit-fem, gmsh, pymoo, pydantic, polars): imported where a command uses
-them. Not a timing test (benchmarks/cli_startup.py measures the times); it checks sys.modules."""
+"""`piezostage --help` and every command's --help import no heavy library (numpy, python-control,
+scipy, numba, matplotlib, scikit-fem, gmsh, pymoo, pydantic, polars, nor piezostage.design):
+imported where a command uses them. Not a timing test (benchmarks/cli_startup.py measures the times); it checks sys.modules."""
 
 import json
 import subprocess
@@ -12,7 +12,10 @@ from piezostage.cli._main import main
 
 # pydantic: typer imports it to coerce option values; parsing --help must not (0.1 s: the help
 # flag's None default was coerced, see cli._main._help_flags_default_false)
-HEAVY = ("control", "scipy", "numba", "matplotlib", "skfem", "gmsh", "pymoo", "pydantic", "polars")
+# numpy: 0.13 s of import, half of a --help (the design defaults --help shows are written out in
+# cli/_design_defaults.py, checked below)
+HEAVY = ("numpy", "control", "scipy", "numba", "matplotlib", "skfem", "gmsh", "pymoo", "pydantic",
+         "polars")
 
 _PROBE = """
 import contextlib, io, json, sys
@@ -31,6 +34,7 @@ for path in paths:
     with contextlib.redirect_stdout(io.StringIO()):
         codes.append(main(path + ["--help"]))
 heavy = sorted({m.split(".")[0] for m in sys.modules} & set(json.loads(sys.argv[1])))
+heavy += [m for m in ("piezostage.design",) if m in sys.modules]
 print(json.dumps({"commands": [" ".join(p) for p in paths], "codes": codes, "heavy": heavy}))
 """
 
@@ -42,6 +46,24 @@ def test_every_help_imports_no_heavy_library():
     assert len(out["commands"]) > 20  # the whole tree was walked, groups and leaves
     assert set(out["codes"]) == {0}
     assert out["heavy"] == []
+
+
+def test_design_defaults_shown_by_help_are_the_librarys():
+    import math
+
+    from piezostage import design
+    from piezostage.cli import _design_defaults as d
+
+    g = design.THESIS_DESIGN
+    assert d.THESIS_DESIGN_CLI == pytest.approx({
+        "r_mm": g.notch_radius * 1e3, "t_mm": g.neck_thickness * 1e3, "b_mm": g.width * 1e3,
+        "alpha_deg": math.degrees(g.alpha), "la_mm": g.arm_length * 1e3}, rel=1e-12)
+    assert d.MATERIAL_NAMES == tuple(design.MATERIALS)
+    assert d.STACK_NAMES == tuple(design.STACKS)
+    assert d.ROTATION_MODELS == tuple(design.ROTATION_MODELS)
+    assert d.AXIAL_MODELS == tuple(design.AXIAL_MODELS)
+    assert (d.DEFAULT_ROTATION_MODEL, d.DEFAULT_AXIAL_MODEL, d.DEFAULT_SAFETY_FACTOR) == (
+        design.DEFAULT_ROTATION_MODEL, design.DEFAULT_AXIAL_MODEL, design.DEFAULT_SAFETY_FACTOR)
 
 
 def test_controller_help_lists_every_architecture(capsys):

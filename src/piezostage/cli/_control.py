@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import typer
 
 from .._errors import ParameterError
@@ -190,6 +189,8 @@ def zpetc_command(
 
     The loop defaults to the spec PI loop of the plant identified on the virtual stage.
     """
+    import numpy as np
+
     from ..control import closed_loop, design_pi, discretize_pi, zpetc
     from ..stage import VirtualStage, load_stage_parameters
 
@@ -298,6 +299,8 @@ def _divergence_warning(res) -> str | None:
     within 5 % of the reference's scale (its span, or its largest value for a constant one);
     after that the loop must keep its error below half that scale and its VAF above 90 %.
     """
+    import numpy as np
+
     e = np.asarray(res.r - res.y_true, dtype=float)
     r = np.asarray(res.r, dtype=float)
     scale = max(float(r.max() - r.min()), float(np.max(np.abs(r))), 1e-12)

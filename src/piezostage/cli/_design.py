@@ -10,25 +10,17 @@ import typer
 
 from .._errors import ParameterError
 from .._validate import check_choice, check_finite, check_positive
-from ..design import (
+from ._common import FIGURE, JSON_OPTION, emit, output_option, progress_bar, seed_option
+from ._design_defaults import (
     AXIAL_MODELS,
     DEFAULT_AXIAL_MODEL,
     DEFAULT_ROTATION_MODEL,
     DEFAULT_SAFETY_FACTOR,
-    MATERIALS,
+    MATERIAL_NAMES,
     ROTATION_MODELS,
-    STACKS,
-    THESIS_DECISION,
-    THESIS_DESIGN,
-    BridgeGeometry,
-    HingeValidityWarning,
-    analyze_bridge,
-    load_decision_toml,
-    load_materials_toml,
-    max_output_stroke,
-    optimize_bridge,
+    STACK_NAMES,
+    THESIS_DESIGN_CLI,
 )
-from ._common import FIGURE, JSON_OPTION, emit, output_option, progress_bar, seed_option
 from ._main import app
 
 __all__ = ["design_app"]
@@ -42,10 +34,10 @@ app.add_typer(design_app, name="design")
 
 _JSON = JSON_OPTION
 _MATERIAL = typer.Option("al5083", "--material",
-                         help="Mechanism material: " + ", ".join(MATERIALS) + " (or one from "
+                         help="Mechanism material: " + ", ".join(MATERIAL_NAMES) + " (or one from "
                          "--materials-file).")
 _STACK = typer.Option("pst150-10x10-20", "--stack",
-                      help="Piezo stack: " + ", ".join(STACKS) + " (or one from --materials-file).")
+                      help="Piezo stack: " + ", ".join(STACK_NAMES) + " (or one from --materials-file).")
 _MATFILE = typer.Option(None, "--materials-file",
                         help="TOML with [material.NAME] / [stack.NAME] tables (SI units).")
 _ROT = typer.Option(DEFAULT_ROTATION_MODEL, "--rotation-model",
@@ -57,6 +49,8 @@ _SF = typer.Option(DEFAULT_SAFETY_FACTOR, "--safety-factor",
 
 
 def _lookup(material: str, stack: str, materials_file: Path | None):
+    from ..design import MATERIALS, STACKS, load_materials_toml
+
     mats, stacks = dict(MATERIALS), dict(STACKS)
     if materials_file is not None:
         if not Path(materials_file).is_file():
@@ -70,6 +64,8 @@ def _lookup(material: str, stack: str, materials_file: Path | None):
 
 
 def _geometry(r_mm: float, t_mm: float, b_mm: float, alpha_deg: float, la_mm: float):
+    from ..design import BridgeGeometry
+
     check_positive("--r-mm", r_mm, unit="mm")
     check_positive("--t-mm", t_mm, unit="mm")
     check_positive("--b-mm", b_mm, unit="mm")
@@ -94,16 +90,16 @@ def _warn(msgs) -> None:
 
 @design_app.command("analyze")
 def analyze(
-    r_mm: float = typer.Option(round(THESIS_DESIGN.notch_radius * 1e3, 9), "--r-mm",
+    r_mm: float = typer.Option(THESIS_DESIGN_CLI["r_mm"], "--r-mm",
                                help="Notch radius R, mm (thesis: 3.97)."),
-    t_mm: float = typer.Option(round(THESIS_DESIGN.neck_thickness * 1e3, 9), "--t-mm",
+    t_mm: float = typer.Option(THESIS_DESIGN_CLI["t_mm"], "--t-mm",
                                help="Hinge neck thickness t, mm, 0 < t < 2R (thesis: 0.8)."),
-    b_mm: float = typer.Option(round(THESIS_DESIGN.width * 1e3, 9), "--b-mm",
+    b_mm: float = typer.Option(THESIS_DESIGN_CLI["b_mm"], "--b-mm",
                                help="Out-of-plane width b, mm (thesis: 6.6)."),
-    alpha_deg: float = typer.Option(round(math.degrees(THESIS_DESIGN.alpha), 9), "--alpha-deg",
+    alpha_deg: float = typer.Option(THESIS_DESIGN_CLI["alpha_deg"], "--alpha-deg",
                                     help="Arm angle to the stack axis, deg, in (0, 90) "
                                     "(thesis: 5.2)."),
-    la_mm: float = typer.Option(round(THESIS_DESIGN.arm_length * 1e3, 9), "--la-mm",
+    la_mm: float = typer.Option(THESIS_DESIGN_CLI["la_mm"], "--la-mm",
                                 help="Arm length between hinge centres l_a, mm (thesis: 30)."),
     material: str = _MATERIAL,
     stack: str = _STACK,
@@ -123,6 +119,8 @@ def analyze(
     as_json: bool = _JSON,
 ) -> None:
     """PRBM analysis of a bridge design: ratio, input stiffness, stresses, load line."""
+    from ..design import HingeValidityWarning, analyze_bridge
+
     geom = _geometry(r_mm, t_mm, b_mm, alpha_deg, la_mm)
     check_choice("--rotation-model", rotation_model, ROTATION_MODELS)
     check_choice("--axial-model", axial_model, AXIAL_MODELS)
@@ -197,6 +195,8 @@ def optimize(
     as_json: bool = _JSON,
 ) -> None:
     """GA maximisation of the amplification ratio under Eq. (2.22)-(2.27) (thesis 2.6)."""
+    from ..design import max_output_stroke, optimize_bridge
+
     check_choice("--rotation-model", rotation_model, ROTATION_MODELS)
     check_choice("--axial-model", axial_model, AXIAL_MODELS)
     if population < 4:
@@ -264,6 +264,8 @@ def compare(
     as_json: bool = _JSON,
 ) -> None:
     """Weighted decision matrix of amplifier alternatives (thesis 2.1, Table 2.1)."""
+    from ..design import THESIS_DECISION, load_decision_toml
+
     dm = THESIS_DECISION if config is None else load_decision_toml(config)
     res = dm.evaluate()
     out = {"criteria": list(dm.criteria), "weights": list(dm.weights),

@@ -12,7 +12,6 @@ import dataclasses
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
 import typer
 
 from .._errors import ParameterError
@@ -41,6 +40,8 @@ def _source_kind(given, design_from: str) -> str:
 
 
 def _floats(text: str, flag: str) -> list[float]:
+    import numpy as np
+
     try:
         vals = [float(v) for v in text.replace(" ", "").split(",") if v != ""]
     except ValueError:

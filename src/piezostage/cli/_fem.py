@@ -5,12 +5,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import numpy as np
 import typer
 
 from .._errors import ParameterError
 from .._validate import check_choice, check_finite, check_integer, check_positive
-from ..design import THESIS_DESIGN
 from ._common import (
     FIGURE,
     JSON_OPTION,
@@ -23,6 +21,7 @@ from ._common import (
     steps,
 )
 from ._design import _geometry, _lookup
+from ._design_defaults import THESIS_DESIGN_CLI
 from ._groups import option_group
 from ._main import app
 
@@ -37,13 +36,13 @@ fem_app = typer.Typer(
 app.add_typer(fem_app, name="fem")
 
 _JSON = JSON_OPTION
-_R = typer.Option(round(THESIS_DESIGN.notch_radius * 1e3, 9), "--r-mm", help="Notch radius R, mm (thesis: 3.97).")
-_T = typer.Option(round(THESIS_DESIGN.neck_thickness * 1e3, 9), "--t-mm",
+_R = typer.Option(THESIS_DESIGN_CLI["r_mm"], "--r-mm", help="Notch radius R, mm (thesis: 3.97).")
+_T = typer.Option(THESIS_DESIGN_CLI["t_mm"], "--t-mm",
                   help="Hinge neck thickness t, mm, 0 < t < 2R (thesis: 0.8).")
-_B = typer.Option(round(THESIS_DESIGN.width * 1e3, 9), "--b-mm", help="Out-of-plane width b, mm (thesis: 6.6).")
-_A = typer.Option(round(math.degrees(THESIS_DESIGN.alpha), 9), "--alpha-deg",
+_B = typer.Option(THESIS_DESIGN_CLI["b_mm"], "--b-mm", help="Out-of-plane width b, mm (thesis: 6.6).")
+_A = typer.Option(THESIS_DESIGN_CLI["alpha_deg"], "--alpha-deg",
                   help="Arm angle to the stack axis, deg, in (0, 90) (thesis: 5.2).")
-_LA = typer.Option(round(THESIS_DESIGN.arm_length * 1e3, 9), "--la-mm",
+_LA = typer.Option(THESIS_DESIGN_CLI["la_mm"], "--la-mm",
                    help="Arm length between hinge centres l_a, mm (thesis: 30).")
 _MAT = typer.Option("al5083", "--material", help="Mechanism material name (see design analyze).")
 _STK = typer.Option("pst150-10x10-20", "--stack", help="Piezo stack name (see design analyze).")
@@ -283,6 +282,8 @@ def harmonic(
     fem_model: dict | None = None,
 ) -> None:
     """FRF stack voltage -> closing of the output blocks (m/V), modal superposition."""
+    import numpy as np
+
     from ..fem import build_bridge_mesh, harmonic_analysis, modal_analysis
 
     geom, mat, stk, layout, model, msf = _model_setup(fem_model)
@@ -479,6 +480,8 @@ def compare(
     as_json: bool = _JSON,
 ) -> None:
     """FEM vs PRBM (exact, Paros-Weisbord, Schotborgh hinges) over designs in the GA bounds."""
+    import numpy as np
+
     from ..fem import prbm_comparison, sample_designs
 
     n = check_integer("--designs", designs, low=1, high=500)

@@ -9,7 +9,6 @@ from __future__ import annotations
 import contextlib
 from pathlib import Path
 
-import numpy as np
 import typer
 
 from .._errors import ParameterError
@@ -126,6 +125,8 @@ def frf_command(
     record_format: dict | None = None,
 ) -> None:
     """Frequency response u -> y (m/V) from a chirp or multisine record (Fig. 3.4)."""
+    import numpy as np
+
     from ..identification import write_frf
 
     _, frf = _frf(_read(data, **record_format), method, f_min, f_max, detrend,
@@ -176,6 +177,8 @@ def _orders(text: str) -> list[int]:
 
 
 def _delay_option(text: str | None):
+    import numpy as np
+
     if text is None or text == "auto":
         return text
     try:
@@ -193,6 +196,8 @@ def _tf_plausibility(frf, fits) -> None:
     A pole above the data's Nyquist frequency (the data cannot show it, so its "fit %" says
     nothing about it). Too few points for the parameters is refused by the fit itself.
     """
+    import numpy as np
+
     ts = float(frf.sample_time)
     if not (np.isfinite(ts) and ts > 0):
         return
@@ -259,6 +264,8 @@ def tf_command(
     record_format: dict | None = None,
 ) -> None:
     """Fit continuous-time transfer functions u [V] -> y [m] to the FRF (Fig. 3.6, Eq. 3.1)."""
+    import numpy as np
+
     from ..identification import fit_orders, read_frf, save_model, select_order
 
     order_list = _orders(orders)
@@ -396,6 +403,8 @@ def hysteresis_command(
     Bouc-Wen (Eq. 3.2, 3.3) with the GA (thesis 3.4), or Prandtl-Ishlinskii (classical or
     modified) by least squares.
     """
+    import numpy as np
+
     from ..identification import (
         INITIAL_STATES,
         TABLE_3_1,
@@ -492,6 +501,8 @@ def hysteresis_command(
 
 
 def _pi_report(res, data, out, plot, rec, as_json) -> None:
+    import numpy as np
+
     from ..identification import save_model
 
     model = res.model
