@@ -19,6 +19,7 @@ from .._validate import check_choice, check_positive, check_range
 from ._discrete import Notch
 from ._loop import ANTI_WINDUP
 from ._pi import DISCRETISATIONS, PI_METHODS, PIDesign
+from ._shaper import SHAPER_PHASES
 
 __all__ = [
     "DESIGN_SOURCES",
@@ -71,6 +72,10 @@ class TrackingOptions:
         ``"auto"``: series for Bouc-Wen, parallel for Prandtl-Ishlinskii.
     shaper : {"auto", "none", "zv", "zvd"}
         Input shaper on the reference of PI+FF, PI+ZPETC and PI+FF+ZPETC.
+    shaper_phase : {"centroid", "zero"}
+        The shaper's placement (:func:`~piezostage.control.input_shaper`): Singer & Seering's
+        causal impulses advanced by their centroid, or the time-symmetric (zero-phase)
+        impulse train smoothed by a Hann window; both use preview.
     design_from : {"identified", "truth"}
         Where the models not given come from.
     design_seed : int
@@ -102,6 +107,7 @@ class TrackingOptions:
     hysteresis_play: float | None = None
     feedforward_structure: str = "series"
     shaper: str = "auto"
+    shaper_phase: str = "centroid"
     design_from: str = "identified"
     design_seed: int = 0
     cache: bool | str | os.PathLike[str] | None = None
@@ -115,6 +121,7 @@ class TrackingOptions:
         check_choice("feedforward_structure", self.feedforward_structure,
                      ("auto", *FEEDFORWARD_STRUCTURES))
         check_choice("shaper", self.shaper, SHAPER_CHOICES)
+        check_choice("shaper_phase", self.shaper_phase, SHAPER_PHASES)
         check_choice("design_from", self.design_from, DESIGN_SOURCES)
         if self.pi is not None and not isinstance(self.pi, PIDesign):
             raise ParameterError("pi", type(self.pi).__name__, "a PIDesign or None")

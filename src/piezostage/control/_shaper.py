@@ -19,6 +19,21 @@ reference by about ``(2 pi f)^2 var(t) / 2`` (1e-5 relative for ZVD at 132 Hz).
 
 Delays that are not a whole number of samples are split linearly between the two neighbouring
 samples (the shaper's discrete realisation).
+
+Zero-phase shapers (``phase="zero"``). The centroid-advanced ZVD still moves a step in three
+sub-steps spread over ``[-3.3, +4.3]`` ms around the corner (its impulses are not symmetric),
+and a sub-step is a corner that the ZPETC and the feedforward inverse must follow. A previewed
+reference needs neither: the shaper may be any time-symmetric impulse train that cancels the
+mode. ``A(s) = a e^{s T/2} + b + a e^{-s T/2} = 2 a cosh(s T/2) + b`` vanishes at the mode's
+pole ``s = -zeta omega_n + j omega_d`` for ``T = T_d`` and ``b = 2 a cosh(zeta pi / sqrt(1 -
+zeta^2))`` (ZV, zero phase; for ``zeta = 0`` it is ``(1/4, 1/2, 1/4)``), and its square (five
+impulses over ``+-T_d``) is the zero-phase ZVD (double zero: robust to a shifted resonance).
+The impulse train is then smoothed by a Hann window of ``T_d / 4`` (symmetric, unit sum): the
+reference becomes continuous, so the inverses get a bounded voltage at the corners (the window
+is short beside the resonance period, so the cancellation is kept exactly: the Hann only
+multiplies ``A(s)``). The shaped reference is symmetric about each corner; for the staircase of
+Fig. 3.21 its deviation from the sharp staircase costs 0.027 % of VAF with ZV instead of the
+centroid ZVD's 0.036 % (``tests/control/test_control_shaper.py``).
 """
 
 from __future__ import annotations
@@ -31,9 +46,11 @@ import numpy as np
 from .._errors import ParameterError
 from .._validate import check_choice, check_positive, check_range
 
-__all__ = ["SHAPERS", "InputShaper", "input_shaper", "lightly_damped_pair", "residual_vibration"]
+__all__ = ["SHAPERS", "SHAPER_PHASES", "InputShaper", "input_shaper", "lightly_damped_pair", "residual_vibration"]
 
 SHAPERS = ("none", "zv", "zvd")
+SHAPER_PHASES = ("centroid", "zero")
+_SMOOTHING_FRACTION = 0.25  # Hann window of the zero-phase shaper: T_d / 4
 
 
 @dataclass(frozen=True)
@@ -51,13 +68,19 @@ class InputShaper:
     amplitudes : ndarray
         ``A_i``, summing to 1 (unit DC gain).
     times : ndarray
-        ``t_i``, s.
+        ``t_i``, s (from 0 for ``phase="centroid"``; centred on 0 for ``"zero"``).
     sample_time : float
         s.
     taps : ndarray
         The discrete FIR (impulses split between neighbouring samples), summing to 1.
     advance_steps : int
-        Preview applied, samples: the rounded centroid ``sum A_i t_i / Ts``.
+        Preview applied, samples: the rounded centroid ``sum A_i t_i / Ts`` (``"centroid"``),
+        the centre tap (``"zero"``).
+    phase : {"centroid", "zero"}
+        Singer & Seering's causal impulses advanced by their centroid, or a time-symmetric
+        impulse train smoothed by a Hann window (module docstring).
+    smoothing : float
+        Length of the Hann window, s (0 for ``"centroid"``).
     """
 
     kind: str
@@ -68,6 +91,8 @@ class InputShaper:
     sample_time: float
     taps: np.ndarray
     advance_steps: int
+    phase: str = "centroid"
+    smoothing: float = 0.0
 
     def apply(self, r: np.ndarray) -> np.ndarray:
         """Shape a reference, advanced by ``advance_steps`` samples (preview).
@@ -95,11 +120,12 @@ class InputShaper:
         Returns
         -------
         dict
-            ``kind``, ``frequency`` (Hz), ``damping``, ``amplitudes``, ``times`` (s) and
-            ``advance_steps`` (samples).
+            ``kind``, ``phase``, ``frequency`` (Hz), ``damping``, ``amplitudes``, ``times``
+            (s), ``smoothing`` (s) and ``advance_steps`` (samples).
         """
-        return {"kind": self.kind, "frequency": self.frequency, "damping": self.damping,
-                "amplitudes": self.amplitudes.tolist(), "times": self.times.tolist(),
+        return {"kind": self.kind, "phase": self.phase, "frequency": self.frequency,
+                "damping": self.damping, "amplitudes": self.amplitudes.tolist(),
+                "times": self.times.tolist(), "smoothing": self.smoothing,
                 "advance_steps": self.advance_steps}
 
 
@@ -133,7 +159,7 @@ def lightly_damped_pair(plant: ct.TransferFunction) -> tuple[float, float]:
 
 
 def input_shaper(kind: str, omega_n: float, zeta: float, *,
-                 sample_time: float = 1e-4) -> InputShaper:
+                 sample_time: float = 1e-4, phase: str = "centroid") -> InputShaper:
     """Design a ZV or ZVD shaper for a mode (see the module docstring).
 
     Parameters
@@ -146,6 +172,11 @@ def input_shaper(kind: str, omega_n: float, zeta: float, *,
         Damping ratio of the mode, in [0, 1).
     sample_time : float
         s (> 0).
+    phase : {"centroid", "zero"}
+        ``"centroid"``: Singer & Seering's impulses, advanced by their centroid.
+        ``"zero"``: the time-symmetric impulse train that cancels the mode (ZV: three
+        impulses at ``-T_d/2, 0, T_d/2``; ZVD: its square), smoothed by a Hann window of
+        ``T_d / 4``, advanced by its half-length (module docstring).
 
     Returns
     -------
@@ -167,6 +198,7 @@ def input_shaper(kind: str, omega_n: float, zeta: float, *,
     (0.0, 1.0)
     """
     check_choice("shaper", kind, ("zv", "zvd"))
+    check_choice("shaper_phase", phase, SHAPER_PHASES)
     check_positive("omega_n", omega_n, unit="rad/s")
     check_range("zeta", zeta, 0.0, 1.0, high_open=True)
     check_positive("sample_time", sample_time, unit="s")
@@ -176,23 +208,54 @@ def input_shaper(kind: str, omega_n: float, zeta: float, *,
     root = np.sqrt(1.0 - zeta * zeta)
     k = float(np.exp(-zeta * np.pi / root))
     half = np.pi / (omega_n * root)
+    if phase == "zero":
+        return _zero_phase_shaper(kind, omega_n, zeta, half, sample_time)
     if kind == "zv":
         amps = np.array([1.0, k]) / (1.0 + k)
         times = np.array([0.0, half])
     else:
         amps = np.array([1.0, 2.0 * k, k * k]) / (1.0 + k) ** 2
         times = np.array([0.0, half, 2.0 * half])
-    pos = times / sample_time
+    taps = _fir(amps, times / sample_time)
+    advance = int(round(float(np.dot(amps, times)) / sample_time))
+    return InputShaper(kind=kind, frequency=omega_n / (2 * np.pi), damping=zeta,
+                       amplitudes=amps, times=times, sample_time=sample_time, taps=taps,
+                       advance_steps=advance)
+
+
+def _fir(amps: np.ndarray, pos: np.ndarray) -> np.ndarray:
+    """Realise impulses at ``pos`` samples (>= 0), splitting each between its neighbours."""
     taps = np.zeros(int(np.floor(pos[-1])) + 2)
     for a, x in zip(amps, pos, strict=True):
         i = int(np.floor(x))
         taps[i] += a * (1.0 + i - x)
         taps[i + 1] += a * (x - i)
-    taps = np.trim_zeros(taps, "b")
-    advance = int(round(float(np.dot(amps, times)) / sample_time))
+    return np.trim_zeros(taps, "b")
+
+
+def _zero_phase_shaper(kind: str, omega_n: float, zeta: float, half: float,
+                       sample_time: float) -> InputShaper:
+    """The time-symmetric shaper of the module docstring, smoothed by a Hann window."""
+    c = float(np.cosh(zeta * omega_n * half))  # cosh(zeta pi / sqrt(1 - zeta^2))
+    zv = np.array([1.0, 2.0 * c, 1.0]) / (2.0 + 2.0 * c)
+    if kind == "zv":
+        amps, times = zv, np.array([-half, 0.0, half])
+    else:
+        amps, times = np.convolve(zv, zv), np.array([-2.0, -1.0, 0.0, 1.0, 2.0]) * half
+    # the impulses split symmetrically about the centre sample, so the FIR stays symmetric
+    span = times[-1] / sample_time
+    centre = int(np.ceil(span))
+    taps = _fir(amps, times / sample_time + centre)
+    taps = np.concatenate([taps, np.zeros(2 * centre + 1 - taps.size)])
+    taps = 0.5 * (taps + taps[::-1])
+    n = max(1, int(round(_SMOOTHING_FRACTION * 2.0 * half / sample_time)))
+    n += 1 - n % 2  # odd: a centre sample
+    window = np.hanning(n + 2)[1:-1]
+    taps = np.convolve(taps, window / window.sum())
     return InputShaper(kind=kind, frequency=omega_n / (2 * np.pi), damping=zeta,
-                       amplitudes=amps, times=times, sample_time=sample_time, taps=taps,
-                       advance_steps=advance)
+                       amplitudes=amps, times=times, sample_time=sample_time,
+                       taps=taps / taps.sum(), advance_steps=(taps.size - 1) // 2,
+                       phase="zero", smoothing=n * sample_time)
 
 
 def residual_vibration(amplitudes, times, omega_n: float, zeta: float) -> float:

@@ -247,6 +247,7 @@ def design_tracking(
         options = options.replace(**option_changes)
     o = options
     shaper, design_from, design_seed, cache = o.shaper, o.design_from, o.design_seed, o.cache
+    shaper_phase = o.shaper_phase
     feedforward_structure = o.feedforward_structure
     hysteresis_play, hysteresis_rest_state = o.hysteresis_play, o.hysteresis_rest_state
     plant_given, hysteresis_given = plant is not None, hysteresis is not None
@@ -307,7 +308,7 @@ def design_tracking(
         return _design_with_pi_model(
             hysteresis, hysteresis_source or hysteresis.source or "user model", plant=plant,
             plant_source=plant_source, pi=pi, settings=settings, k0=k0, z_pi=z_pi, z_ff=z_ff,
-            shaper=shaper, pair=pair, stage=stage,
+            shaper=shaper, shaper_phase=shaper_phase, pair=pair, stage=stage,
             design_from=_design_label(design_from, plant_given, hysteresis_given),
             delay=delay)
     if isinstance(hysteresis, BoucWenModel):  # a model (file) carries its rest state
@@ -333,7 +334,7 @@ def design_tracking(
     ramp = np.linspace(p.voltage_min, p.voltage_max, 2001)
     xh, _ = bouc_wen_response(ramp, hysteresis, h0=h0, u0=p.voltage_min, play=play)
     ff_scale = float((xh[-1] - xh[0]) / (k0 * (p.voltage_max - p.voltage_min)))
-    shp = _shaper(shaper, pair, p.sample_time)
+    shp = _shaper(shaper, pair, p.sample_time, shaper_phase)
     return TrackingDesign(plant=plant, plant_source=plant_source or "user model", pi=pi,
                           settings=settings, zpetc_pi=z_pi, zpetc_ff=z_ff,
                           feedforward_gain=k0, hysteresis=hysteresis,
@@ -355,7 +356,8 @@ def _resonance(plant) -> tuple[float, float] | None:
     return lightly_damped_pair(plant) if np.any(poles.imag > 0) else None
 
 
-def _shaper(shaper: str, pair, sample_time: float) -> InputShaper | None:
+def _shaper(shaper: str, pair, sample_time: float,
+            phase: str = "centroid") -> InputShaper | None:
     """Build the input shaper for the design plant's pole pair ``pair`` (None: off)."""
     if shaper == "auto":
         shaper = "zvd" if pair is not None and pair[1] < _AUTO_SHAPER_DAMPING else "none"
@@ -364,7 +366,7 @@ def _shaper(shaper: str, pair, sample_time: float) -> InputShaper | None:
     if pair is None:
         raise ParameterError("shaper", shaper, "'none' for a plant without a complex pole "
                              "pair (nothing to shape for)")
-    return input_shaper(shaper, *pair, sample_time=sample_time)
+    return input_shaper(shaper, *pair, sample_time=sample_time, phase=phase)
 
 
 def _pi_model_at_rest(model: PrandtlIshlinskiiModel, u0: float) -> PrandtlIshlinskiiModel:
@@ -382,7 +384,8 @@ def _pi_model_at_rest(model: PrandtlIshlinskiiModel, u0: float) -> PrandtlIshlin
 
 
 def _design_with_pi_model(model, source, *, plant, plant_source, pi, settings, k0, z_pi, z_ff,
-                          shaper, pair, stage, design_from, delay) -> TrackingDesign:
+                          shaper, shaper_phase, pair, stage, design_from,
+                          delay) -> TrackingDesign:
     p = stage.params
     model = _pi_model_at_rest(model, p.voltage_min)
     ramp = np.linspace(p.voltage_min, p.voltage_max, 2001)
@@ -392,7 +395,7 @@ def _design_with_pi_model(model, source, *, plant, plant_source, pi, settings, k
     # can move sits at v -/+ r there): the range the inverse's target is held to, so that
     # the inverse's state stays the state of a voltage the amplifier can give
     out_range = (float(y[-1]), float(y[ramp.size - 1]))
-    shp = _shaper(shaper, pair, p.sample_time)
+    shp = _shaper(shaper, pair, p.sample_time, shaper_phase)
     return TrackingDesign(plant=plant, plant_source=plant_source or "user model", pi=pi,
                           settings=settings, zpetc_pi=z_pi, zpetc_ff=z_ff,
                           feedforward_gain=k0, hysteresis=None, hysteresis_source=source,
