@@ -62,7 +62,14 @@ from ._pi import (
     write_pi,
     ziegler_nichols_pi,
 )
-from ._shaper import SHAPER_PHASES, SHAPERS, InputShaper, input_shaper, lightly_damped_pair, residual_vibration
+from ._shaper import (
+    SHAPER_PHASES,
+    SHAPERS,
+    InputShaper,
+    input_shaper,
+    lightly_damped_pair,
+    residual_vibration,
+)
 from ._tracking import (
     CONTROLLERS,
     TRUTH_HYSTERESIS_SOURCE,
@@ -88,8 +95,8 @@ __all__ = [
     "PI_FILE_KIND",
     "PI_METHODS",
     "SHAPERS",
-    "SHAPER_PHASES",
     "SHAPER_CHOICES",
+    "SHAPER_PHASES",
     "TRUTH_HYSTERESIS_SOURCE",
     "TRUTH_PLANT_SOURCE",
     "ZPETC",

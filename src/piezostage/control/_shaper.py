@@ -235,7 +235,7 @@ def _fir(amps: np.ndarray, pos: np.ndarray) -> np.ndarray:
 
 def _zero_phase_shaper(kind: str, omega_n: float, zeta: float, half: float,
                        sample_time: float) -> InputShaper:
-    """The time-symmetric shaper of the module docstring, smoothed by a Hann window."""
+    """Build the time-symmetric shaper of the module docstring, smoothed by a Hann window."""
     c = float(np.cosh(zeta * omega_n * half))  # cosh(zeta pi / sqrt(1 - zeta^2))
     zv = np.array([1.0, 2.0 * c, 1.0]) / (2.0 + 2.0 * c)
     if kind == "zv":
