@@ -10,6 +10,7 @@ The tracking references (:func:`thesis_reference`, :func:`read_reference`) live 
 
 from ..data import read_reference, thesis_reference
 from ..metrics import TrackingMetrics, tracking_metrics
+from ._band import SineBand, sine_band
 from ._discrete import (
     DiscretePI,
     Notch,
@@ -112,6 +113,7 @@ __all__ = [
     "Notch",
     "PIDesign",
     "PlantIdentification",
+    "SineBand",
     "TrackingDesign",
     "TrackingMetrics",
     "TrackingOptions",
@@ -143,6 +145,7 @@ __all__ = [
     "residual_vibration",
     "resonance_notches",
     "run_closed_loop",
+    "sine_band",
     "spec_pi",
     "stroke_limits",
     "thesis_pi",

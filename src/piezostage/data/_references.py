@@ -2,6 +2,10 @@
 
 The thesis's (staircase of Fig. 3.21, 1 Hz sine of Fig. 3.29) and a user's ``t, r`` file, read
 by the same reader as the records (:func:`~piezostage.data.read_record`).
+
+The sine may be placed elsewhere in the stroke (``offset``): the thesis's 0-150 um sine asks
+for 0 um at every trough, below what a 0-150 V amplifier reaches once creep has lifted the
+stage's lowest position (docs/control.md, "Where a 150 um sine fits").
 """
 
 from __future__ import annotations
@@ -10,7 +14,7 @@ import os
 
 import numpy as np
 
-from .._errors import DataFileError
+from .._errors import DataFileError, ParameterError
 from .._validate import check_choice, check_positive
 from ..signals import Signal, sine, staircase
 from ._records import _check_columns, _read_columns
@@ -19,10 +23,11 @@ __all__ = ["REFERENCES", "read_reference", "thesis_reference"]
 
 #: the thesis's named references (:func:`thesis_reference`)
 REFERENCES = ("staircase", "sine")
+_SINE_AMPLITUDE = 75e-6  # m: the thesis's 150 um peak to peak
 
 
 def thesis_reference(name: str, *, duration: float | None = None,
-                     sample_time: float = 1e-4) -> Signal:
+                     sample_time: float = 1e-4, offset: float | None = None) -> Signal:
     """Give one of the thesis's tracking references, in m.
 
     Parameters
@@ -34,6 +39,9 @@ def thesis_reference(name: str, *, duration: float | None = None,
         Length, s. For the staircase a duration other than 9 s scales the dwell.
     sample_time : float
         s.
+    offset : float, optional
+        Centre of the sine, m (default 75 um: 0 to 150 um, the thesis's); it starts at its
+        trough, ``offset - 75 um``. Not for the staircase.
 
     Returns
     -------
@@ -41,12 +49,20 @@ def thesis_reference(name: str, *, duration: float | None = None,
         Values in m.
     """
     check_choice("reference", name, REFERENCES)
+    if offset is not None and name != "sine":
+        raise ParameterError("offset", offset, "None for the staircase (the sine only)",
+                             unit="m")
+    if offset is not None and not (np.isfinite(offset) and offset >= _SINE_AMPLITUDE):
+        # below 75 um the troughs would be negative, below the stage's rest position
+        raise ParameterError("offset", offset, f">= {_SINE_AMPLITUDE:g} (troughs >= 0)",
+                             unit="m")
     if name == "staircase":
         dwell = 1.0 if duration is None else check_positive("duration", duration, unit="s") / 9.0
         sig = staircase(amplitude=120e-6, offset=0.0, steps=4, dwell=dwell,
                         sample_time=sample_time)
     else:
-        sig = sine(frequency=1.0, amplitude=75e-6, offset=75e-6,
+        sig = sine(frequency=1.0, amplitude=_SINE_AMPLITUDE,
+                   offset=_SINE_AMPLITUDE if offset is None else float(offset),
                    duration=5.0 if duration is None else duration, sample_time=sample_time)
     return Signal(sig.t, sig.values, sig.name, unit="m", info=sig.info)
 
