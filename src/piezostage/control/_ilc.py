@@ -82,11 +82,12 @@ from ..stage import VirtualStage
 from ._pi import PIDesign
 from ._tracking import CONTROLLERS, TrackingDesign, TrackingResult, design_tracking, track
 
-__all__ = ["ILC_FEEDBACK", "LEARNED_FORMAT", "ILCIteration", "ILCResult", "LearnedFeedforward",
+__all__ = ["ILC_FEEDBACK", "ILC_GAIN_SCHEDULES", "LEARNED_FORMAT", "ILCIteration", "ILCResult", "LearnedFeedforward",
            "ilc_learning_design", "ilc_noise_floor", "ilc_trial_seed", "learn_ilc",
            "noise_rms_estimate", "read_learned", "write_learned"]
 
 ILC_FEEDBACK = ("design", "integral")
+ILC_GAIN_SCHEDULES = ("constant", "harmonic")
 
 LEARNED_FORMAT = "piezostage-learned-feedforward"
 _LEARNED_VERSION = 1
@@ -181,6 +182,8 @@ class ILCResult:
         Whether the error at the amplifier's limits was left out of the learning.
     design : TrackingDesign
         The design the trials ran with (the learned signal belongs to its loop).
+    gain_schedule : {"constant", "harmonic"}
+        ``gain`` at every update, or ``gain / j`` after trial j (module docstring).
     """
 
     controller: str
@@ -201,6 +204,7 @@ class ILCResult:
     feedback: str = "design"
     mask_saturation: bool = True
     design: TrackingDesign | None = None
+    gain_schedule: str = "constant"
 
     def info(self) -> dict:
         """Summarise the learning for a JSON report.
@@ -216,6 +220,7 @@ class ILCResult:
                 "ilc_trials": len(self.iterations), "ilc_best_trial": self.best_trial,
                 "ilc_stop_reason": self.stop_reason, "ilc_feedback": self.feedback,
                 "ilc_mask_saturation": self.mask_saturation,
+                "ilc_gain_schedule": self.gain_schedule,
                 "noise_rms_estimate": self.noise_rms,
                 "inband_noise_floor": self.inband_noise_floor,
                 "white_noise_floor": self.white_noise_floor, "ilc_repeat_seed": self.repeat_seed}
@@ -372,6 +377,7 @@ def learn_ilc(
     progress=None,
     feedback: str = "design",
     mask_saturation: bool = True,
+    gain_schedule: str = "constant",
 ) -> ILCResult:
     """Learn a feedforward for ``reference`` repeated trial after trial (see the module).
 
@@ -412,6 +418,11 @@ def learn_ilc(
     mask_saturation : bool
         Leave the error out of the learning where the amplifier sits at a limit and the error
         asks to go further (see the module).
+    gain_schedule : {"constant", "harmonic"}
+        ``"constant"``: every update uses ``gain``. ``"harmonic"``: the update after trial j
+        uses ``gain / j``, so that the learned signal becomes the running mean of the trials'
+        corrections and the noise learned into it averages out (module docstring); the
+        noise-floor stop is then not applied (all ``iterations`` trials run).
 
     Returns
     -------
@@ -420,6 +431,7 @@ def learn_ilc(
     """
     check_choice("controller", controller, CONTROLLERS)
     check_choice("feedback", feedback, ILC_FEEDBACK)
+    check_choice("gain_schedule", gain_schedule, ILC_GAIN_SCHEDULES)
     iterations = check_integer("iterations", iterations, low=1, high=1000)
     check_range("gain", gain, 0.0, 2.0, low_open=True, high_open=True)
     filter_order = check_integer("filter_order", filter_order, low=1, high=8)
@@ -477,11 +489,12 @@ def learn_ilc(
             noise_rms=noise[-1], learned_rms=float(np.sqrt(np.mean(ell**2)))))
         if best is None or rows[-1].inband_error < best[0]:
             best = (rows[-1].inband_error, res, ell)
-        if rows[-1].inband_error <= stop_factor * floor:
+        if gain_schedule == "constant" and rows[-1].inband_error <= stop_factor * floor:
             stop_reason = "noise floor"
             break
         if j < iterations:
-            ell = scipy.signal.sosfiltfilt(sos, ell) + gain * inverse.apply(eq)
+            gj = gain if gain_schedule == "constant" else gain / j
+            ell = scipy.signal.sosfiltfilt(sos, ell) + gj * inverse.apply(eq)
     if progress is not None:
         progress(total, total)
     sigma = float(np.median(noise))
@@ -495,7 +508,8 @@ def learn_ilc(
                      repeat_seed=repeat_seed, stop_reason=stop_reason, gain=float(gain),
                      cutoff_frequency=float(cutoff_frequency), stop_factor=float(stop_factor),
                      filter_order=filter_order, sample_time=float(ts), feedback=feedback,
-                     mask_saturation=bool(mask_saturation), design=design)
+                     mask_saturation=bool(mask_saturation), design=design,
+                     gain_schedule=gain_schedule)
 
 
 @dataclass(frozen=True)
