@@ -135,3 +135,14 @@ def test_zero_phase_shaper_tracks_the_staircase(stage, zero_design):
     m = track(thesis_reference("staircase"), "pi+ff+zpetc", design=zero_design, stage=stage,
               seed=0).metrics
     assert m.vaf_percent > 99.94  # 0.01 % below the measured value: noise from seed to seed
+
+
+def test_cli_shaper_phase(capsys):
+    from piezostage.cli._main import main
+
+    assert main(["track", "--reference", "staircase", "--duration-s", "0.9", "--shaper", "zv",
+                 "--shaper-phase", "zero"]) == 0
+    assert "ZV zero-phase at 132" in capsys.readouterr().out
+    assert main(["track", "--shaper-phase", "causal"]) == 2
+    err = capsys.readouterr().err
+    assert "--shaper-phase" in err and "centroid, zero" in err

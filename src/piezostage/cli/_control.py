@@ -361,6 +361,7 @@ _OPTION_FLAGS = {
     "notch frequency": "--notch-hz", "notch damping": "--notch-damping",
     "notch depth": "--notch-depth", "zero_radius": "--zero-radius",
     "feedforward_structure": "--ff-structure", "shaper": "--shaper",
+    "shaper_phase": "--shaper-phase",
     "design_from": "--design-from", "design_seed": "--design-seed", "kp, ki": "--kp-v-per-m/--ki-v-per-m-s",
     "kp": "--kp-v-per-m", "ki": "--ki-v-per-m-s",
 }
@@ -370,7 +371,7 @@ def tracking_options(*, pi_method="spec", kp=None, ki=None, pi_file=None,
                      discretisation="tustin", anti_windup="back-calculation", notch_hz=None,
                      notch_damping=0.7, notch_depth=0.12, zero_radius=1.0,
                      design_from="identified", design_seed=0, notch_auto=False, shaper="auto",
-                     ff_structure="auto", **_models):
+                     ff_structure="auto", shaper_phase="centroid", **_models):
     """Build the :class:`~piezostage.control.TrackingOptions` of the design options, once.
 
     The options are :data:`DESIGN_OPTIONS`; errors name the flag.
@@ -384,7 +385,7 @@ def tracking_options(*, pi_method="spec", kp=None, ki=None, pi_file=None,
                                notch_auto=notch_auto, notch_damping=notch_damping,
                                notch_depth=notch_depth, zero_radius=zero_radius,
                                feedforward_structure=ff_structure, shaper=shaper,
-                               design_from=design_from, design_seed=design_seed)
+                               shaper_phase=shaper_phase, design_from=design_from, design_seed=design_seed)
 
 
 def read_pi_file(path):
@@ -599,7 +600,9 @@ _CONTROLLER_HELP = "Architecture: pi, pi+ff, pi+zpetc, pi+ff+zpetc (Fig. 3.22-3.
 
 
 def _shaper_line(sh) -> str:
-    return (f"shaper: {sh.kind.upper()} at {sh.frequency:.2f} Hz, damping {sh.damping:.3f}, "
+    phase = " zero-phase" if sh.phase == "zero" else ""
+    return (f"shaper: {sh.kind.upper()}{phase} at {sh.frequency:.2f} Hz, damping "
+            f"{sh.damping:.3f}, "
             f"preview {sh.advance_steps} samples (PI+FF, PI+ZPETC, PI+FF+ZPETC)")
 
 
@@ -639,6 +642,10 @@ def design_options():
                             "PI+FF, PI+ZPETC, PI+FF+ZPETC (not PI alone): auto (zvd if the "
                             "design model has a pole pair damped below 0.3), none, zv or zvd, "
                             "for its least damped pole pair, with preview."),
+        shaper_phase=typer.Option("centroid", "--shaper-phase", help="Shaper placement: "
+                                  "centroid (Singer-Seering impulses advanced by their "
+                                  "centroid) or zero (time-symmetric impulses cancelling the "
+                                  "mode, Hann-smoothed over a quarter period; zero phase)."),
         ff_structure=typer.Option("auto", "--ff-structure", help="Hysteresis inverse: series "
                                   "(between PI and amplifier, its state following the command; "
                                   "Bouc-Wen only), parallel (its voltage for the reference "
@@ -656,7 +663,8 @@ DESIGN_OPTION_TYPES = {
     "model": Path | None, "hysteresis_model": Path | None, "pi_method": str,
     "kp": float | None, "ki": float | None, "pi_file": Path | None, "discretisation": str, "anti_windup": str,
     "notch_hz": list[float] | None, "notch_auto": bool, "notch_damping": float,
-    "notch_depth": float, "zero_radius": float, "shaper": str, "ff_structure": str,
+    "notch_depth": float, "zero_radius": float, "shaper": str, "shaper_phase": str,
+    "ff_structure": str,
     "design_from": str, "design_seed": int,
 }
 
