@@ -14,6 +14,7 @@ from piezostage.control import (
     ilc_learning_design,
     ilc_noise_floor,
     ilc_trial_seed,
+    input_shaper,
     learn_ilc,
     noise_rms_estimate,
     read_learned,
@@ -249,7 +250,12 @@ def test_zvd_shaper_caps_the_staircase_vaf(design, stage):
     # a stage following the shaped reference exactly, seen through the 0.5 um sensor noise,
     # scores VAF = 1 - (var(r - S r) + sigma^2) / var(r): 99.948 % (measured), below the
     # issue's 99.95 % before any tracking error. The ZV shaper does worse (99.936 %).
+    # The zero-phase ZV shaper (shaper_phase="zero") leaves room: 99.957 %.
     r = thesis_reference("staircase").values
     e = r - design.shaper.apply(r)
     cap = 100.0 * (1.0 - (np.var(e) + stage.params.noise_rms**2) / np.var(r))
     assert 99.94 < cap < 99.95
+    zero = input_shaper("zv", 2 * np.pi * design.shaper.frequency, design.shaper.damping,
+                        phase="zero")
+    e = r - zero.apply(r)
+    assert 100.0 * (1.0 - (np.var(e) + stage.params.noise_rms**2) / np.var(r)) > 99.955

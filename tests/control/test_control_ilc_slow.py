@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from piezostage.control import learn_ilc, thesis_reference
+from piezostage.control import design_tracking, learn_ilc, sine_band, thesis_reference
 from piezostage.stage import StageParameters, VirtualStage
 
 pytestmark = pytest.mark.slow
@@ -129,13 +129,58 @@ def test_staircase(stage, design):
     res = learn_ilc(thesis_reference("staircase"), "pi+ff", design=design, stage=stage,
                     iterations=10, seed=0)
     its = res.iterations
-    # target VAF >= 99.95 % with overshoot <= 1 %: NOT met. Measured: 99.938 % / 5.8 %
-    # without learning, 99.938-99.941 % / 5.9-6.7 % with it (PI+FF+ZPETC: 99.89 -> 99.91 %,
-    # 3.7 -> 7.5 %). The VAF cannot reach 99.95 % behind the design's ZVD shaper at all
-    # (test_control_ilc.py::test_zvd_shaper_caps_the_staircase_vaf); the overshoot comes
-    # 7-8 ms after each corner, near the resonance, above any Q the model supports.
+    # behind the default (centroid-advanced ZVD) shaper the VAF cannot reach 99.95 %
+    # (test_control_ilc.py::test_zvd_shaper_caps_the_staircase_vaf). Measured: 99.938 % /
+    # 5.8 % without learning, 99.938-99.941 % / 5.9-6.7 % with it
     assert max(it.vaf_percent for it in its) >= its[0].vaf_percent - 0.002
     assert max(it.overshoot_percent for it in its) < 8.0
+
+
+@pytest.fixture(scope="module")
+def zero_phase_design(stage, design):
+    # the same identified models, the zero-phase ZV shaper (docs/control.md, "Input shaping")
+    return design_tracking(stage, plant=design.plant, hysteresis=design.hysteresis,
+                           hysteresis_rest_state=design.hysteresis_rest_state, shaper="zv",
+                           shaper_phase="zero")
+
+
+def test_staircase_behind_the_zero_phase_shaper(stage, zero_phase_design):
+    # target VAF >= 99.95 % with overshoot <= 1 %: the VAF is met, the overshoot NOT.
+    # PI+FF+ZPETC, Q at 120 Hz (the shaped corner's content reaches the resonance; at 30 Hz
+    # 99.951 %, 200 Hz grows the overshoot). Measured (seeds 0, 1, 2): without learning
+    # 99.950 / 99.949 / 99.950 %, overshoot 4.6-5.0 %; learned 99.9536 / 99.9528 / 99.9541 %
+    # (the best trial), overshoot 2.8-2.9 %: 0.4-0.8 um of ringing at the resonance 5-15 ms
+    # after each corner, from the identified Bouc-Wen model's error where the ZPETC's
+    # voltage swings (with the twin's own models 0.3 %, noise-free; docs/control.md)
+    res = learn_ilc(thesis_reference("staircase"), "pi+ff+zpetc", design=zero_phase_design,
+                    stage=stage, iterations=10, seed=0, cutoff_frequency=120.0)
+    m = res.final.metrics
+    assert m.vaf_percent >= 99.95
+    assert res.iterations[0].vaf_percent < m.vaf_percent
+    assert 1.0 < m.overshoot_percent < 4.0
+
+
+def test_sine_centred_in_the_reachable_band(stage, design):
+    # target: true RMS <= 50 nm within 10 trials. The 150 um p-p sine centred in the band a
+    # full-range 1 Hz sine reaches (sine_band: 1.35-152.01 um over 5 s, centre 76.68 um):
+    # the command never sits at a rail. Learnt with the integral feedback and the harmonic
+    # gain (the learned noise averages out); Q at 60 Hz. Measured (seeds 0, 1, 2): best
+    # trial 46.6 / 48.3 / 46.5 nm over the whole record (the first 0.1 s holds the 1.68 um
+    # start from rest: 350-410 nm there), 34-35 nm after the first second; VAF 99.991 %.
+    # The constant gain stays at 57-62 nm (trial to trial 58-101 nm)
+    band = sine_band(stage, periods=5, seed=0)
+    ref = thesis_reference("sine", offset=band.centre)
+    res = learn_ilc(ref, "pi+ff+zpetc", design=design, stage=stage, iterations=10, seed=0,
+                    feedback="integral", cutoff_frequency=60.0, gain_schedule="harmonic")
+    f = res.final
+    p = stage.params
+    assert np.all((f.u_command > p.voltage_min) & (f.u_command < p.voltage_max))
+    assert len(res.iterations) <= 10
+    assert f.metrics.rms_error_true <= 50e-9
+    assert f.metrics.vaf_percent >= 99.988
+    # the harmonic gain settles: every trial from the fourth on at most 51 nm (measured);
+    # 57 nm leaves 6 nm (two standard deviations of seed-to-seed spread, about 3 nm)
+    assert max(it.rms_error_true for it in res.iterations[3:]) < 57e-9
 
 
 @pytest.mark.parametrize("change", ["resonance+20%", "resonance-20%", "hysteresis+30%",
