@@ -259,3 +259,31 @@ def test_zvd_shaper_caps_the_staircase_vaf(design, stage):
                         phase="zero")
     e = r - zero.apply(r)
     assert 100.0 * (1.0 - (np.var(e) + stage.params.noise_rms**2) / np.var(r)) > 99.955
+
+
+def test_harmonic_gain_schedule(stage, design):
+    # the third trial's learned signal recomputed independently: l_2 = L Q e_1 (gain / 1),
+    # l_3 = Q l_2 + (gain / 2) L Q e_2 (PI alone: r_d = r, L = the PI loop's ZPETC)
+    ref = thesis_reference("sine", duration=1.0)
+    res = learn_ilc(ref, "pi", design=design, stage=stage, iterations=3, seed=7,
+                    gain_schedule="harmonic", stop_factor=1e6, mask_saturation=False)
+    # no stop at the noise floor with the harmonic gain (stop_factor 1e6 stops at trial 1)
+    assert res.stop_reason == "iterations" and len(res.iterations) == 3
+    assert res.info()["ilc_gain_schedule"] == "harmonic"
+    sos = scipy.signal.butter(2, 10.0 * 2 * stage.params.sample_time, output="sos")
+    r = ref.values
+    y1 = track(ref, "pi", design=design, stage=stage, seed=ilc_trial_seed(7, 1)).y
+    l2 = design.zpetc_pi.apply(scipy.signal.sosfiltfilt(sos, r - y1))
+    y2 = track(ref, "pi", design=design, stage=stage, seed=ilc_trial_seed(7, 2), learned=l2).y
+    l3 = scipy.signal.sosfiltfilt(sos, l2) + 0.5 * design.zpetc_pi.apply(
+        scipy.signal.sosfiltfilt(sos, r - y2))
+    its = res.iterations
+    # the same runs to rounding (the C loop with a zero table against none): 1e-12 m of RMS
+    assert its[1].learned_rms == pytest.approx(np.sqrt(np.mean(l2**2)), abs=1e-12)
+    assert its[2].learned_rms == pytest.approx(np.sqrt(np.mean(l3**2)), abs=1e-12)
+    # the constant gain's third update differs (gain 1 on e_2)
+    l3c = scipy.signal.sosfiltfilt(sos, l2) + design.zpetc_pi.apply(
+        scipy.signal.sosfiltfilt(sos, r - y2))
+    assert abs(np.sqrt(np.mean(l3c**2)) - its[2].learned_rms) > 1e-9
+    with pytest.raises(ParameterError, match="gain_schedule"):
+        learn_ilc(ref, "pi", design=design, stage=stage, gain_schedule="1/j")
