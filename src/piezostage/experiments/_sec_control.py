@@ -121,19 +121,59 @@ def _ilc_runs(ctx: Context, design, ref_name: str):
 
     Fewer trials in quick mode.
     """
-    from ..control import CONTROLLERS, learn_ilc, thesis_reference
+    from ..control import CONTROLLERS, design_tracking, learn_ilc, sine_band, thesis_reference
 
     ref = thesis_reference(ref_name)
     trials = 4 if ctx.quick else 10
     runs = [learn_ilc(ref, c, design=design, stage=ctx.stage, iterations=trials,
                       seed=ctx.seed + 100 + i) for i, c in enumerate(CONTROLLERS)]
+    seed = ctx.seed + 100 + len(CONTROLLERS)
     if ref_name == "sine":
         # the smooth periodic reference: learnt with the servo's proportional path off and Q
         # at 20 Hz (docs/control.md, "Iterative learning control")
         runs.append(learn_ilc(ref, "pi+ff+zpetc", design=design, stage=ctx.stage,
-                              iterations=trials, seed=ctx.seed + 100 + len(CONTROLLERS),
-                              feedback="integral", cutoff_frequency=20.0))
+                              iterations=trials, seed=seed, feedback="integral",
+                              cutoff_frequency=20.0))
+        # the same sine centred in the band a full-range 1 Hz sine reaches (off the rails),
+        # with the harmonic gain and Q at 60 Hz ("Where a 150 um sine fits")
+        band = sine_band(ctx.stage, periods=5, seed=seed)
+        runs.append(learn_ilc(thesis_reference("sine", offset=band.centre), "pi+ff+zpetc",
+                              design=design, stage=ctx.stage, iterations=trials, seed=seed + 1,
+                              feedback="integral", cutoff_frequency=60.0,
+                              gain_schedule="harmonic"))
+    elif design.hysteresis_kind == "bouc-wen" and design.hysteresis is not None:
+        # behind the zero-phase ZV shaper (the same models), Q at 120 Hz ("Input shaping")
+        st = design.settings
+        zero = design_tracking(
+            ctx.stage, plant=design.plant, plant_source=design.plant_source, pi=design.pi,
+            method=st.pi.method, anti_windup=st.anti_windup, notches=st.notches,
+            hysteresis=design.hysteresis, hysteresis_source=design.hysteresis_source,
+            hysteresis_play=design.hysteresis_play,
+            hysteresis_rest_state=design.hysteresis_rest_state,
+            feedforward_structure=design.feedforward_structure, plant_delay=design.plant_delay,
+            shaper="zv", shaper_phase="zero")
+        runs.append(learn_ilc(ref, "pi+ff+zpetc", design=zero, stage=ctx.stage,
+                              iterations=trials, seed=seed, cutoff_frequency=120.0))
     return runs
+
+
+def _ilc_label(x) -> tuple[str, str]:
+    """Give the table label and the values key of an ILC run."""
+    label = f"{x.controller.upper()}+ILC"
+    key = x.controller
+    extra = []
+    if x.feedback != "design":
+        extra.append(f"{x.feedback} feedback")
+        key += f"/{x.feedback}"
+    if x.design is not None and x.design.shaper is not None and x.design.shaper.phase == "zero":
+        extra.append("zero-phase ZV shaper")
+        key += "/zero-phase"
+    if float(np.min(x.final.r)) > 0.0:
+        extra.append(f"sine {np.min(x.final.r) * 1e6:.2f}-{np.max(x.final.r) * 1e6:.2f} um")
+        key += "/centred"
+    if x.gain_schedule != "constant":
+        extra.append(f"{x.gain_schedule} gain")
+    return label + (f" ({', '.join(extra)})" if extra else ""), key
 
 
 def tracking_section(ctx: Context, *, tracking_design: TrackingDesign,
@@ -151,8 +191,9 @@ def tracking_section(ctx: Context, *, tracking_design: TrackingDesign,
         values[ref_name] = {r.controller: r.metrics.__dict__ for r in runs}
         ilcs = _ilc_runs(ctx, design, ref_name)
         values[f"{ref_name}_ilc"] = {
-            x.controller + ("" if x.feedback == "design" else f"/{x.feedback}"): {**x.final.metrics.__dict__, **x.info(),
-                           "iterations": [it.as_dict() for it in x.iterations]} for x in ilcs}
+            _ilc_label(x)[1]: {**x.final.metrics.__dict__, **x.info(),
+                               "iterations": [it.as_dict() for it in x.iterations]}
+            for x in ilcs}
         rows = []
         for r in runs:
             m = r.metrics
@@ -167,14 +208,15 @@ def tracking_section(ctx: Context, *, tracking_design: TrackingDesign,
             rows.append(row)
         for x in ilcs:
             m = x.final.metrics
-            label = f"{x.controller.upper()}+ILC" + ("" if x.feedback == "design"
-                                                    else f" ({x.feedback} feedback)")
+            label = _ilc_label(x)[0]
             row = [label, m.vaf_percent, None, m.rms_error,
                    m.max_error, m.steady_state_error]
             if ref_name == "staircase":
                 row += [m.settling_time, m.overshoot_percent, m.ringing_percent]
             rows.append(row)
-        best_ilc = max(ilcs, key=lambda x: x.final.metrics.vaf_percent)
+        # the best on the thesis's own reference (the centred sine is another reference)
+        best_ilc = max((x for x in ilcs if "/centred" not in _ilc_label(x)[1]),
+                       key=lambda x: x.final.metrics.vaf_percent)
         bm = best_ilc.final.metrics
         ilc_notes.append(
             f"ILC on the {ref_name} ({len(best_ilc.iterations)} trials of at most "
@@ -189,6 +231,17 @@ def tracking_section(ctx: Context, *, tracking_design: TrackingDesign,
             f"{best_ilc.noise_rms * 1e9:.0f} nm, measured in-band noise floor "
             f"{best_ilc.inband_noise_floor * 1e9:.0f} nm (white noise alone "
             f"{best_ilc.white_noise_floor * 1e9:.1f} nm); stopped: {best_ilc.stop_reason}.")
+        for x in ilcs:
+            label, key = _ilc_label(x)
+            if "/centred" in key or "/zero-phase" in key:
+                xm = x.final.metrics
+                step = (f", overshoot {xm.overshoot_percent:.1f} % (target 1 %)"
+                        if ref_name == "staircase" else "")
+                ilc_notes.append(
+                    f"{label}, Q at {x.cutoff_frequency:g} Hz: VAF {xm.vaf_percent:.4f} % "
+                    f"(trial {x.best_trial}; without learning "
+                    f"{x.iterations[0].vaf_percent:.4f} %), true RMS error "
+                    f"{xm.rms_error_true * 1e9:.1f} nm{step}.")
         figures.append((f"ilc_{ref_name}", f"{ref_name}: iterative learning control, error "
                         "per trial beside the noise floor", plot_ilc(ilcs)))
         columns = ["controller", "VAF [%]", "thesis VAF [%]", "RMS error [um]",
