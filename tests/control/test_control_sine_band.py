@@ -64,3 +64,23 @@ def test_sine_placement_option(band):
         thesis_reference("staircase", offset=80e-6)
     with pytest.raises(ParameterError, match="window"):
         sine_band(periods=1, window=0.3)
+
+
+def test_cli_sine_offset_and_ilc_options(capsys):
+    import json
+
+    from piezostage.cli._main import main
+
+    assert main(["track", "--reference", "sine", "--duration-s", "1", "--sine-offset-um",
+                 "76.68", "--controller", "pi", "--learning", "ilc", "--iterations", "2",
+                 "--ilc-feedback", "integral", "--ilc-gain-schedule", "harmonic",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["ilc_feedback"] == "integral" and out["ilc_gain_schedule"] == "harmonic"
+    assert len(out["iterations"]) == 2  # the harmonic gain runs every trial
+    for argv, needle in ((["--reference", "staircase", "--sine-offset-um", "80"],
+                          "--sine-offset-um"),
+                         (["--reference", "sine", "--sine-offset-um", "10"], "--sine-offset-um"),
+                         (["--learning", "ilc", "--ilc-feedback", "p"], "--ilc-feedback")):
+        assert main(["track", *argv]) == 2
+        assert needle in capsys.readouterr().err

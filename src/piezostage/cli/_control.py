@@ -497,15 +497,19 @@ def loop_stage(config, plant=None, plant_hysteresis=None):
                                        hysteresis=hyst, params=params)
 
 
-def _reference(reference: str, duration: float | None, stage):
+def _reference(reference: str, duration: float | None, stage, offset_um=None):
     from ..control import read_reference, stroke_limits, thesis_reference
 
     ts = stage.params.sample_time
     if duration is not None:
         check_samples("--duration-s", check_positive("--duration-s", duration, unit="s"),
                       duration / ts)
+    if offset_um is not None and (reference != "sine" or not offset_um >= 75.0):
+        raise ParameterError("--sine-offset-um", offset_um, ">= 75 (troughs >= 0 um), with "
+                             "--reference sine", unit="um")
     if reference in ("staircase", "sine"):
-        sig = thesis_reference(reference, duration=duration, sample_time=ts)
+        sig = thesis_reference(reference, duration=duration, sample_time=ts,
+                               offset=None if offset_um is None else offset_um * 1e-6)
     else:
         path = Path(reference)
         if not path.suffix:
@@ -713,6 +717,13 @@ def _learning_options():
         ilc_stop_factor=typer.Option(1.2, "--ilc-stop-factor", help="ILC: stop when the "
                                      "in-band error is within this factor of the measured "
                                      "in-band noise floor, dimensionless (>= 1)."),
+        ilc_feedback=typer.Option("design", "--ilc-feedback", help="ILC: feedback during the "
+                                  "trials: design (the design's PI) or integral (its integral "
+                                  "part alone: less sensor noise on the stack; smooth "
+                                  "periodic references)."),
+        ilc_gain_schedule=typer.Option("constant", "--ilc-gain-schedule", help="ILC: constant "
+                                       "gain, or harmonic (gain / j after trial j: the learned "
+                                       "noise averages out; no noise-floor stop)."),
         ilc_plot=output_option(FIGURE, None, "--ilc-plot", help="ILC: write the iteration curve (error "
                               "per trial beside the noise floor) to this .png/.svg/.pdf."),
     )
@@ -725,6 +736,9 @@ def _save_ilc_plot(ilcs, path):
 
 
 _L = _learning_options()
+_SINE_OFFSET = typer.Option(None, "--sine-offset-um", help="Centre of the sine, um (default 75: "
+                            "0-150 um, the thesis's; 76.68 centres it in the band a full-range "
+                            "1 Hz sine reaches on the built-in stage, docs/control.md).")
 
 
 def _check_learning(learning: str) -> bool:
@@ -734,17 +748,19 @@ def _check_learning(learning: str) -> bool:
 
 
 def _run_ilc(sig, controller, *, design, stage, seed, iterations, gain, cutoff, order,
-             stop_factor, initial=None, progress=None):
+             stop_factor, initial=None, progress=None, feedback="design",
+             gain_schedule="constant"):
     flags = {"iterations": "--iterations", "gain": "--ilc-gain",
              "cutoff_frequency": "--ilc-cutoff-hz", "filter_order": "--ilc-filter-order",
-             "stop_factor": "--ilc-stop-factor"}
+             "stop_factor": "--ilc-stop-factor", "feedback": "--ilc-feedback",
+             "gain_schedule": "--ilc-gain-schedule"}
     try:
         from ..control import learn_ilc
 
         return learn_ilc(sig, controller, design=design, stage=stage, iterations=iterations,
                          gain=gain, cutoff_frequency=cutoff, filter_order=order,
                          stop_factor=stop_factor, seed=seed, initial=initial,
-                         progress=progress)
+                         progress=progress, feedback=feedback, gain_schedule=gain_schedule)
     except ParameterError as exc:
         if exc.name in flags:
             raise ParameterError(flags[exc.name], exc.value, exc.valid) from None
@@ -756,7 +772,8 @@ def _iterations_list(ilc) -> list[dict]:
 
 
 def _ilc_lines(ilc) -> list[str]:
-    out = [f"  ILC: {len(ilc.iterations)} trial(s), gain {ilc.gain:g}, Q cut-off "
+    out = [f"  ILC: {len(ilc.iterations)} trial(s), {ilc.gain_schedule} gain {ilc.gain:g}, "
+           f"{ilc.feedback} feedback, Q cut-off "
            f"{ilc.cutoff_frequency:g} Hz; stopped: {ilc.stop_reason}; best trial "
            f"{ilc.best_trial}",
            f"  noise: {ilc.noise_rms * 1e9:.0f} nm RMS (estimated from the error); in-band floor "
@@ -778,6 +795,7 @@ def track_command(
                                   "columns t [s], r [m] (.csv) or a record with r."),
     duration: float | None = renamed(None, "--duration-s", "--duration", help="Length, s "
                                      "(staircase: 9 s, scales the dwell; sine: 5 s)."),
+    sine_offset_um: float | None = _SINE_OFFSET,
     seed: int = seed_option(),
     out: Path | None = output_option(RECORD, None, "--out", help="Write t [s], u [V], y [m, measured], "
                                     "r [m], u_ff [V, feedforward voltage] and r_loop [m, the "
@@ -793,6 +811,8 @@ def track_command(
     ilc_cutoff_hz: float = _L["ilc_cutoff_hz"],
     ilc_filter_order: int = _L["ilc_filter_order"],
     ilc_stop_factor: float = _L["ilc_stop_factor"],
+    ilc_feedback: str = _L["ilc_feedback"],
+    ilc_gain_schedule: str = _L["ilc_gain_schedule"],
     ilc_plot: Path | None = _L["ilc_plot"],
     learned_out: Path | None = output_option(MODEL, None, "--learned-out", help="ILC: write the "
                                             "learned feedforward (JSON: design, reference, "
@@ -824,7 +844,7 @@ def track_command(
         raise ParameterError("--ilc-plot", str(ilc_plot), "only with --learning ilc")
     window = _zoom(zoom)
     stage = loop_stage(config, plant, plant_hysteresis)
-    sig = _reference(reference, duration, stage)
+    sig = _reference(reference, duration, stage, sine_offset_um)
     initial = None
     if learned_in is not None:
         initial = read_learned(learned_in, length=len(sig),
@@ -836,7 +856,8 @@ def track_command(
             ilc = _run_ilc(sig, controller, design=design, stage=stage, seed=seed,
                            iterations=iterations, gain=ilc_gain, cutoff=ilc_cutoff_hz,
                            order=ilc_filter_order, stop_factor=ilc_stop_factor,
-                           initial=initial, progress=upd)
+                           initial=initial, progress=upd, feedback=ilc_feedback,
+                           gain_schedule=ilc_gain_schedule)
         res = ilc.final
     else:
         with progress_bar(f"tracking {sig.name} ({controller})", total=len(sig)) as update:
@@ -909,6 +930,7 @@ def compare_command(
     reference: str = typer.Option("staircase", "--reference", help="staircase, sine, or a "
                                   "t,r file (m)."),
     duration: float | None = renamed(None, "--duration-s", "--duration", help="Length, s."),
+    sine_offset_um: float | None = _SINE_OFFSET,
     seed: int = seed_option(),
     plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the tracking and error figure "
                                      "of the four runs to this .png/.svg/.pdf."),
@@ -920,6 +942,8 @@ def compare_command(
     ilc_cutoff_hz: float = _L["ilc_cutoff_hz"],
     ilc_filter_order: int = _L["ilc_filter_order"],
     ilc_stop_factor: float = _L["ilc_stop_factor"],
+    ilc_feedback: str = _L["ilc_feedback"],
+    ilc_gain_schedule: str = _L["ilc_gain_schedule"],
     ilc_plot: Path | None = _L["ilc_plot"],
     plant: Path | None = _P["plant"],
     plant_hysteresis: Path | None = _P["plant_hysteresis"],
@@ -939,7 +963,7 @@ def compare_command(
         raise ParameterError("--ilc-plot", str(ilc_plot), "only with --learning ilc")
     window = _zoom(zoom)
     stage = loop_stage(config, plant, plant_hysteresis)
-    sig = _reference(reference, duration, stage)
+    sig = _reference(reference, duration, stage, sine_offset_um)
     design = tracking_design(stage, **design_options)
     runs, ilcs = [], []
     if use_ilc:
@@ -948,7 +972,8 @@ def compare_command(
                 ilcs.append(_run_ilc(
                     sig, c, design=design, stage=stage, seed=seed, iterations=iterations,
                     gain=ilc_gain, cutoff=ilc_cutoff_hz, order=ilc_filter_order,
-                    stop_factor=ilc_stop_factor,
+                    stop_factor=ilc_stop_factor, feedback=ilc_feedback,
+                    gain_schedule=ilc_gain_schedule,
                     progress=lambda done, tot, i=i: update(i * tot + done, 4 * tot)))
         runs = [x.final for x in ilcs]
     else:
