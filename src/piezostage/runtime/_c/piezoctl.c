@@ -221,6 +221,7 @@ static int poly_stable(const double *a, int n)
 static int shaper_on(const piezoctl_params_t *p) { return p->n_shaper_taps > 0; }
 static int zpetc_on(const piezoctl_params_t *p) { return p->n_zpetc_num > 0; }
 
+/* the shaper's advance (its half-length for a zero-phase shaper) plus the ZPETC's preview */
 int piezoctl_preview(const piezoctl_params_t *p)
 {
     if (p == 0) {

@@ -99,7 +99,9 @@ typedef struct piezoctl_params {
     double notch_a[PIEZOCTL_MAX_NOTCHES][2];   /* a1, a2 of each notch (a0 = 1) */
     /* input shaper: FIR taps over r_ahead, summing to 1 (0 taps: off) */
     int n_shaper_taps;       /* number of FIR taps, 0 .. PIEZOCTL_MAX_SHAPER_TAPS */
-    int shaper_advance;      /* samples of preview the shaper uses, 0 <= a < n_shaper_taps */
+    int shaper_advance;      /* samples of preview the shaper uses, 0 <= a < n_shaper_taps:
+                                the rounded centroid of a Singer-Seering shaper, the centre
+                                tap (half-length) of a zero-phase one */
     double shaper_taps[PIEZOCTL_MAX_SHAPER_TAPS];   /* tap i weighs r_ahead of i samples ago */
     /* ZPETC: z^p num(z^-1) / den(z^-1), ascending powers of z^-1 (n_zpetc_num = 0: off) */
     int n_zpetc_num;         /* numerator length, 0 .. PIEZOCTL_MAX_ZPETC */
@@ -184,7 +186,7 @@ typedef struct piezoctl {
 int piezoctl_init(piezoctl_t *c, const piezoctl_params_t *p);  /* 0, or an error code */
 double piezoctl_step(piezoctl_t *c, double r_ahead, double y);  /* command, V */
 void piezoctl_reset(piezoctl_t *c);                             /* back to the state after init */
-int piezoctl_preview(const piezoctl_params_t *p);               /* samples of preview */
+int piezoctl_preview(const piezoctl_params_t *p);               /* shaper advance + ZPETC preview */
 const char *piezoctl_strerror(int code);
 /* extra API */
 void piezoctl_signals(const piezoctl_t *c, piezoctl_signals_t *out);
