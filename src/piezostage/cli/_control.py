@@ -741,9 +741,16 @@ _SINE_OFFSET = typer.Option(None, "--sine-offset-um", help="Centre of the sine, 
                             "1 Hz sine reaches on the built-in stage, docs/control.md).")
 
 
-def _check_learning(learning: str) -> bool:
+def _check_learning(learning: str, feedback: str = "design",
+                    gain_schedule: str = "constant") -> bool:
+    from ..control import ILC_FEEDBACK, ILC_GAIN_SCHEDULES
+
     if learning not in _LEARNING:
         raise ParameterError("--learning", learning, "one of: " + ", ".join(_LEARNING))
+    for flag, value, valid in (("--ilc-feedback", feedback, ILC_FEEDBACK),
+                               ("--ilc-gain-schedule", gain_schedule, ILC_GAIN_SCHEDULES)):
+        if value not in valid:
+            raise ParameterError(flag, value, "one of: " + ", ".join(valid))
     return learning == "ilc"
 
 
@@ -837,7 +844,7 @@ def track_command(
 
     if controller not in CONTROLLERS:
         raise ParameterError("--controller", controller, "one of: " + ", ".join(CONTROLLERS))
-    use_ilc = _check_learning(learning)
+    use_ilc = _check_learning(learning, ilc_feedback, ilc_gain_schedule)
     if learned_out is not None and not use_ilc:
         raise ParameterError("--learned-out", str(learned_out), "only with --learning ilc")
     if ilc_plot is not None and not use_ilc:
@@ -958,7 +965,7 @@ def compare_command(
     """
     from ..control import CONTROLLERS, track
 
-    use_ilc = _check_learning(learning)
+    use_ilc = _check_learning(learning, ilc_feedback, ilc_gain_schedule)
     if ilc_plot is not None and not use_ilc:
         raise ParameterError("--ilc-plot", str(ilc_plot), "only with --learning ilc")
     window = _zoom(zoom)

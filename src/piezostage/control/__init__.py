@@ -34,6 +34,7 @@ from ._identified import (
 )
 from ._ilc import (
     ILC_FEEDBACK,
+    ILC_GAIN_SCHEDULES,
     LEARNED_FORMAT,
     ILCIteration,
     ILCResult,
@@ -92,6 +93,7 @@ __all__ = [
     "FEEDFORWARD_STRUCTURES",
     "FOPDT",
     "ILC_FEEDBACK",
+    "ILC_GAIN_SCHEDULES",
     "LEARNED_FORMAT",
     "PI_FILE_KIND",
     "PI_METHODS",
