@@ -40,6 +40,14 @@ voltage reversal into a position change that differs from trial to trial; the in
 low-passes the noise (``ki / s``). The loop is slower, so it suits smooth periodic references;
 on steps its overshoot is larger (docs/control.md).
 
+Gain schedule (``gain_schedule``). ``"constant"``: ``gain`` at every update. ``"harmonic"``:
+``gain / j`` for the update after trial j. Near the floor each trial's correction
+``L[Q[e_j]]`` is the repeating error plus that trial's in-band noise; with ``gain / j`` the
+learned signal is their running mean (stochastic approximation), so the noise learned into it
+falls as ``1 / sqrt(j)`` instead of staying at one trial's worth. The noise-floor stop is not
+applied then. Measured on the 150 um sine centred in the reachable band (integral feedback, Q
+60 Hz): true RMS 46-51 nm from trial 4 on, against 58-101 nm with the constant gain.
+
 Convergence (Norrlof & Gunnarsson 2002): for a linear loop the error contracts where
 ``|Q (1 - gain L G_cl)| < 1``; with ``L G_cl`` real and close to 1 below the cut-off, any
 ``0 < gain < 2`` converges there; model error up to ``|1 - L G_cl| < 1`` is tolerated.
