@@ -46,7 +46,8 @@ Gain schedule (``gain_schedule``). ``"constant"``: ``gain`` at every update. ``"
 learned signal is their running mean (stochastic approximation), so the noise learned into it
 falls as ``1 / sqrt(j)`` instead of staying at one trial's worth. The noise-floor stop is not
 applied then. Measured on the 150 um sine centred in the reachable band (integral feedback, Q
-60 Hz): true RMS 46-51 nm from trial 4 on, against 58-101 nm with the constant gain.
+60 Hz, seeds 0-2): true RMS 46-53 nm from trial 4 on, against 57-101 nm with the constant gain
+(Q 20 Hz) and 61-69 nm (Q 40 Hz).
 
 Convergence (Norrlof & Gunnarsson 2002): for a linear loop the error contracts where
 ``|Q (1 - gain L G_cl)| < 1``; with ``L G_cl`` real and close to 1 below the cut-off, any
