@@ -165,9 +165,10 @@ def test_sine_centred_in_the_reachable_band(stage, design):
     # full-range 1 Hz sine reaches (sine_band: 1.35-152.01 um over 5 s, centre 76.68 um):
     # the command never sits at a rail. Learnt with the integral feedback and the harmonic
     # gain (the learned noise averages out); Q at 60 Hz. Measured (seeds 0, 1, 2): best
-    # trial 46.6 / 48.3 / 46.5 nm over the whole record (the first 0.1 s holds the 1.68 um
-    # start from rest: 350-410 nm there), 34-35 nm after the first second; VAF 99.991 %.
-    # The constant gain stays at 57-62 nm (trial to trial 58-101 nm)
+    # trial 46.6 / 48.3 / 46.5 nm over the whole record, 34-35 nm after the first second (the
+    # first 0.1 s holds the 1.68 um start from rest: 350-410 nm there with the constant gain);
+    # VAF 99.991 %. The constant gain (Q 20 Hz): 65-72 nm at the trial it picks (57-101 nm
+    # trial to trial)
     band = sine_band(stage, periods=5, seed=0)
     ref = thesis_reference("sine", offset=band.centre)
     res = learn_ilc(ref, "pi+ff+zpetc", design=design, stage=stage, iterations=10, seed=0,
