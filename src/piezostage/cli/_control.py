@@ -30,6 +30,7 @@ from ._design_inputs import (
     _CONTROLLER_HELP,
     _DESIGN_FROM,
     _DESIGN_SEED,
+    SINE_OFFSET_OPTION,
     _choice,
     _delay_and_tf,
     _floats,
@@ -327,8 +328,9 @@ def _divergence_warning(res) -> str | None:
 # written out, not built from control.CONTROLLERS, so --help need not import python-control
 # (tests/core/test_cli_startup.py checks it against CONTROLLERS)
 def _shaper_line(sh) -> str:
-    return (f"shaper: {sh.kind.upper()} at {sh.frequency:.2f} Hz, damping {sh.damping:.3f}, "
-            f"preview {sh.advance_steps} samples (PI+FF, PI+ZPETC, PI+FF+ZPETC)")
+    phase = " zero-phase" if sh.phase == "zero" else ""
+    return (f"shaper: {sh.kind.upper()}{phase} at {sh.frequency:.2f} Hz, damping "
+            f"{sh.damping:.3f}, preview {sh.advance_steps} samples (PI+FF, PI+ZPETC, PI+FF+ZPETC)")
 
 
 def _save_ilc_plot(ilcs, path):
@@ -342,7 +344,8 @@ def _iterations_list(ilc) -> list[dict]:
 
 
 def _ilc_lines(ilc) -> list[str]:
-    out = [f"  ILC: {len(ilc.iterations)} trial(s), gain {ilc.gain:g}, Q cut-off "
+    out = [f"  ILC: {len(ilc.iterations)} trial(s), {ilc.gain_schedule} gain {ilc.gain:g}, "
+           f"{ilc.feedback} feedback, Q cut-off "
            f"{ilc.cutoff_frequency:g} Hz; stopped: {ilc.stop_reason}; best trial "
            f"{ilc.best_trial}",
            f"  noise: {ilc.noise_rms * 1e9:.0f} nm RMS (estimated from the error); in-band floor "
@@ -410,6 +413,7 @@ def track_command(
                                   "columns t [s], r [m] (.csv) or a record with r."),
     duration: float | None = renamed(None, "--duration-s", "--duration", help="Length, s "
                                      "(staircase: 9 s, scales the dwell; sine: 5 s)."),
+    sine_offset_um: float | None = SINE_OFFSET_OPTION,
     seed: int = seed_option(),
     out: Path | None = output_option(RECORD, None, "--out", help="Write t [s], u [V], y [m, measured], "
                                     "r [m], u_ff [V, feedforward voltage] and r_loop [m, the "
@@ -447,7 +451,7 @@ def track_command(
         raise ParameterError("--learned-out", str(learned_out), "only with --learning ilc")
     window = _zoom(zoom)
     stage = loop_stage(config, **plant_options)
-    sig = _reference(reference, duration, stage)
+    sig = _reference(reference, duration, stage, sine_offset_um)
     initial = None
     if learned_in is not None:
         initial = read_learned(learned_in, length=len(sig),
@@ -521,6 +525,7 @@ def compare_command(
     reference: str = typer.Option("staircase", "--reference", help="staircase, sine, or a "
                                   "t,r file (m)."),
     duration: float | None = renamed(None, "--duration-s", "--duration", help="Length, s."),
+    sine_offset_um: float | None = SINE_OFFSET_OPTION,
     seed: int = seed_option(),
     plot: Path | None = output_option(FIGURE, None, "--plot", help="Write the tracking and error figure "
                                      "of the four runs to this .png/.svg/.pdf."),
@@ -542,7 +547,7 @@ def compare_command(
     learn = learning_request(learning_options)
     window = _zoom(zoom)
     stage = loop_stage(config, **plant_options)
-    sig = _reference(reference, duration, stage)
+    sig = _reference(reference, duration, stage, sine_offset_um)
     design = tracking_design(stage, **design_options)
     runs, ilcs = [], []
     if learn is not None:

@@ -138,6 +138,7 @@ _OPTION_FLAGS = {
     "notch frequency": "--notch-hz", "notch damping": "--notch-damping",
     "notch depth": "--notch-depth", "zero_radius": "--zero-radius",
     "feedforward_structure": "--ff-structure", "shaper": "--shaper",
+    "shaper_phase": "--shaper-phase",
     "design_from": "--design-from", "design_seed": "--design-seed", "kp, ki": "--kp-v-per-m/--ki-v-per-m-s",
     "kp": "--kp-v-per-m", "ki": "--ki-v-per-m-s",
 }
@@ -147,7 +148,7 @@ def tracking_options(*, pi_method="spec", kp=None, ki=None, pi_file=None,
                      discretisation="tustin", anti_windup="back-calculation", notch_hz=None,
                      notch_damping=0.7, notch_depth=0.12, zero_radius=1.0,
                      design_from="identified", design_seed=0, notch_auto=False, shaper="auto",
-                     ff_structure="auto", **_models):
+                     ff_structure="auto", shaper_phase="centroid", **_models):
     """Build the :class:`~piezostage.control.TrackingOptions` of the design options, once.
 
     The options are :data:`DESIGN_OPTIONS`; errors name the flag.
@@ -161,7 +162,8 @@ def tracking_options(*, pi_method="spec", kp=None, ki=None, pi_file=None,
                                notch_auto=notch_auto, notch_damping=notch_damping,
                                notch_depth=notch_depth, zero_radius=zero_radius,
                                feedforward_structure=ff_structure, shaper=shaper,
-                               design_from=design_from, design_seed=design_seed)
+                               shaper_phase=shaper_phase, design_from=design_from,
+                               design_seed=design_seed)
 
 
 def read_pi_file(path):
@@ -274,15 +276,25 @@ def loop_stage(config, plant=None, plant_hysteresis=None):
                                        hysteresis=hyst, params=params)
 
 
-def _reference(reference: str, duration: float | None, stage):
+SINE_OFFSET_OPTION = typer.Option(
+    None, "--sine-offset-um", help="Centre of the sine, um (default 75: 0-150 um, the "
+    "thesis's; 76.68 centres it in the band a full-range 1 Hz sine reaches on the built-in "
+    "stage, docs/control.md).")
+
+
+def _reference(reference: str, duration: float | None, stage, offset_um=None):
     from ..control import read_reference, stroke_limits, thesis_reference
 
     ts = stage.params.sample_time
     if duration is not None:
         check_samples("--duration-s", check_positive("--duration-s", duration, unit="s"),
                       duration / ts)
+    if offset_um is not None and (reference != "sine" or not offset_um >= 75.0):
+        raise ParameterError("--sine-offset-um", offset_um, ">= 75 (troughs >= 0 um), with "
+                             "--reference sine", unit="um")
     if reference in ("staircase", "sine"):
-        sig = thesis_reference(reference, duration=duration, sample_time=ts)
+        sig = thesis_reference(reference, duration=duration, sample_time=ts,
+                               offset=None if offset_um is None else offset_um * 1e-6)
     else:
         path = Path(reference)
         if not path.suffix:
@@ -353,6 +365,10 @@ def design_options():
                             "PI+FF, PI+ZPETC, PI+FF+ZPETC (not PI alone): auto (zvd if the "
                             "design model has a pole pair damped below 0.3), none, zv or zvd, "
                             "for its least damped pole pair, with preview."),
+        shaper_phase=typer.Option("centroid", "--shaper-phase", help="Shaper placement: "
+                                  "centroid (Singer-Seering impulses advanced by their "
+                                  "centroid) or zero (time-symmetric impulses cancelling the "
+                                  "mode, Hann-smoothed over a quarter period; zero phase)."),
         ff_structure=typer.Option("auto", "--ff-structure", help="Hysteresis inverse: series "
                                   "(between PI and amplifier, its state following the command; "
                                   "Bouc-Wen only), parallel (its voltage for the reference "
@@ -370,7 +386,8 @@ DESIGN_OPTION_TYPES = {
     "model": Path | None, "hysteresis_model": Path | None, "pi_method": str,
     "kp": float | None, "ki": float | None, "pi_file": Path | None, "discretisation": str, "anti_windup": str,
     "notch_hz": list[float] | None, "notch_auto": bool, "notch_damping": float,
-    "notch_depth": float, "zero_radius": float, "shaper": str, "ff_structure": str,
+    "notch_depth": float, "zero_radius": float, "shaper": str, "shaper_phase": str,
+    "ff_structure": str,
     "design_from": str, "design_seed": int,
 }
 
@@ -400,6 +417,13 @@ def _learning_options():
         ilc_stop_factor=typer.Option(1.2, "--ilc-stop-factor", help="ILC: stop when the "
                                      "in-band error is within this factor of the measured "
                                      "in-band noise floor, dimensionless (>= 1)."),
+        ilc_feedback=typer.Option("design", "--ilc-feedback", help="ILC: feedback during the "
+                                  "trials: design (the design's PI) or integral (its integral "
+                                  "part alone: less sensor noise on the stack; smooth "
+                                  "periodic references)."),
+        ilc_gain_schedule=typer.Option("constant", "--ilc-gain-schedule", help="ILC: constant "
+                                       "gain, or harmonic (gain / j after trial j: the learned "
+                                       "noise averages out; no noise-floor stop)."),
         ilc_plot=output_option(FIGURE, None, "--ilc-plot", help="ILC: write the iteration curve (error "
                               "per trial beside the noise floor) to this .png/.svg/.pdf."),
     )
@@ -407,7 +431,8 @@ def _learning_options():
 
 LEARNING_OPTION_TYPES = {
     "learning": str, "iterations": int, "ilc_gain": float, "ilc_cutoff_hz": float,
-    "ilc_filter_order": int, "ilc_stop_factor": float, "ilc_plot": Path | None,
+    "ilc_filter_order": int, "ilc_stop_factor": float, "ilc_feedback": str,
+    "ilc_gain_schedule": str, "ilc_plot": Path | None,
 }
 #: the ILC options of ``track`` and ``compare``, as the dict ``learning_options``
 with_learning_options = option_group("learning_options", _learning_options(),
@@ -417,7 +442,8 @@ with_learning_options = option_group("learning_options", _learning_options(),
 # learn_ilc's argument -> the flag that sets it
 _ILC_FLAGS = {"iterations": "--iterations", "gain": "--ilc-gain",
               "cutoff_frequency": "--ilc-cutoff-hz", "filter_order": "--ilc-filter-order",
-              "stop_factor": "--ilc-stop-factor"}
+              "stop_factor": "--ilc-stop-factor", "feedback": "--ilc-feedback",
+              "gain_schedule": "--ilc-gain-schedule"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -429,6 +455,8 @@ class LearningRequest:
     cutoff_frequency: float
     filter_order: int
     stop_factor: float
+    feedback: str
+    gain_schedule: str
     plot: Path | None
 
     def run(self, sig, controller, *, design, stage, seed, initial=None, progress=None):
@@ -440,6 +468,7 @@ class LearningRequest:
                              iterations=self.iterations, gain=self.gain,
                              cutoff_frequency=self.cutoff_frequency,
                              filter_order=self.filter_order, stop_factor=self.stop_factor,
+                             feedback=self.feedback, gain_schedule=self.gain_schedule,
                              seed=seed, initial=initial, progress=progress)
         except ParameterError as exc:
             if exc.name in _ILC_FLAGS:
@@ -452,9 +481,15 @@ def learning_request(options: dict) -> LearningRequest | None:
 
     ILC-only options given without ``--learning ilc`` are refused, naming the flag.
     """
+    from ..control import ILC_FEEDBACK, ILC_GAIN_SCHEDULES
+
     learning = options["learning"]
     if learning not in _LEARNING:
         raise ParameterError("--learning", learning, "one of: " + ", ".join(_LEARNING))
+    for flag, key, valid in (("--ilc-feedback", "ilc_feedback", ILC_FEEDBACK),
+                             ("--ilc-gain-schedule", "ilc_gain_schedule", ILC_GAIN_SCHEDULES)):
+        if options[key] not in valid:
+            raise ParameterError(flag, options[key], "one of: " + ", ".join(valid))
     if learning != "ilc":
         if options["ilc_plot"] is not None:
             raise ParameterError("--ilc-plot", str(options["ilc_plot"]),
@@ -463,4 +498,6 @@ def learning_request(options: dict) -> LearningRequest | None:
     return LearningRequest(iterations=options["iterations"], gain=options["ilc_gain"],
                            cutoff_frequency=options["ilc_cutoff_hz"],
                            filter_order=options["ilc_filter_order"],
-                           stop_factor=options["ilc_stop_factor"], plot=options["ilc_plot"])
+                           stop_factor=options["ilc_stop_factor"],
+                           feedback=options["ilc_feedback"],
+                           gain_schedule=options["ilc_gain_schedule"], plot=options["ilc_plot"])

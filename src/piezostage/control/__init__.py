@@ -10,6 +10,7 @@ The tracking references (:func:`thesis_reference`, :func:`read_reference`) live 
 
 from ..data import read_reference, thesis_reference
 from ..metrics import TrackingMetrics, tracking_metrics
+from ._band import SineBand, sine_band
 from ._discrete import (
     DiscretePI,
     Notch,
@@ -33,6 +34,7 @@ from ._identified import (
 )
 from ._ilc import (
     ILC_FEEDBACK,
+    ILC_GAIN_SCHEDULES,
     LEARNED_FORMAT,
     ILCIteration,
     ILCResult,
@@ -62,7 +64,14 @@ from ._pi import (
     write_pi,
     ziegler_nichols_pi,
 )
-from ._shaper import SHAPERS, InputShaper, input_shaper, lightly_damped_pair, residual_vibration
+from ._shaper import (
+    SHAPER_PHASES,
+    SHAPERS,
+    InputShaper,
+    input_shaper,
+    lightly_damped_pair,
+    residual_vibration,
+)
 from ._tracking import (
     CONTROLLERS,
     TRUTH_HYSTERESIS_SOURCE,
@@ -84,11 +93,13 @@ __all__ = [
     "FEEDFORWARD_STRUCTURES",
     "FOPDT",
     "ILC_FEEDBACK",
+    "ILC_GAIN_SCHEDULES",
     "LEARNED_FORMAT",
     "PI_FILE_KIND",
     "PI_METHODS",
     "SHAPERS",
     "SHAPER_CHOICES",
+    "SHAPER_PHASES",
     "TRUTH_HYSTERESIS_SOURCE",
     "TRUTH_PLANT_SOURCE",
     "ZPETC",
@@ -104,6 +115,7 @@ __all__ = [
     "Notch",
     "PIDesign",
     "PlantIdentification",
+    "SineBand",
     "TrackingDesign",
     "TrackingMetrics",
     "TrackingOptions",
@@ -135,6 +147,7 @@ __all__ = [
     "residual_vibration",
     "resonance_notches",
     "run_closed_loop",
+    "sine_band",
     "spec_pi",
     "stroke_limits",
     "thesis_pi",
