@@ -300,34 +300,191 @@ def _batch(u, P, u0, du_max):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
+def _substep_count(du, inv_du_max):
+    # ceil(|du| / du_max) as piezoctl.c's bw_substep_count (inv_du_max = 1 / du_max)
+    t = abs(du) * inv_du_max
+    m = int(t)
+    return m + 1 if float(m) < t else m
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _substeps(h, du, m, inv_m, d, alpha, beta, gamma):
+    """Advance h by ``m`` Heun sub-steps of ``du / m`` (n = 1), with its derivatives in ``du``.
+
+    The arithmetic of :func:`bw_increment` to round-off (piezoctl.c's ``bw_substeps``, one
+    arithmetic). While the sign ``sg`` of h holds along the move, ``k(h) = a - c h``
+    (``a = alpha d``, ``c = beta s + gamma sg``) and every sub-step of size ``st`` is the
+    affine map ``h -> h + st k(h) (1 - x / 2)``, ``x = c st``, of slope
+    ``A = 1 - x + x^2 / 2``: the first ``m - 1`` compose to
+    ``h + st k(h) (1 - x / 2) (1 + A + ... + A^(m-2))`` (O(log m) by squaring, no division by
+    c) and the last is taken as in :func:`bw_increment`; then
+    ``dh/du = (1 - x) A^(m-1) k(h)`` and
+    ``d2h/du2 = -(c k(h) / m) (A^(m-1) + (m - 1) (1 - x)^2 A^(m-2))`` at fixed m. Where h
+    crosses 0 within the move (or ``x > 1``) the sub-steps are taken one by one with their
+    first derivative.
+
+    Returns
+    -------
+    (bool, float, float, float)
+        ``(closed, h_m, dh/du, d2h/du2)``: closed form or not (then ``d2h/du2 = 0``: not
+        known), in m, m/V and m/V^2.
+    """
+    a = alpha * d
+    s = 1.0 if du > 0.0 else -1.0
+    st = du * inv_m
+    sg = 1.0 if h > 0.0 else (-1.0 if h < 0.0 else s)  # at h = 0 the predictor has sign s
+    c = beta * s + gamma * sg
+    x = c * st
+    k1 = a - c * h
+    if x <= 1.0:
+        an = 1.0 - x + 0.5 * x * x
+        p = 1.0  # A^(m-2) and 1 + A + ... + A^(m-3), by squaring
+        g = 0.0
+        dd = 0.0
+        if m >= 2:
+            base = an
+            gbase = 1.0
+            k = m - 2
+            while k > 0:
+                if k & 1:
+                    g += p * gbase
+                    p *= base
+                gbase *= 1.0 + base
+                base *= base
+                k >>= 1
+            g += p
+            dd = float(m - 1) * (1.0 - x) * (1.0 - x) * p
+            p *= an
+        h1 = h + st * k1 * (1.0 - 0.5 * x) * g
+        k2 = a - c * h1
+        hp = h1 + st * k2
+        hm = h1 + 0.5 * st * (k2 + (a - c * hp))
+        # states and predictors move monotonically (x <= 1): the farthest are hp and hm
+        if sg * hp >= 0.0 and sg * hm >= 0.0:
+            return True, hm, (1.0 - x) * p * k1, -c * k1 * inv_m * (p + dd)
+    dv = 0.0  # one by one: dv = dh_j/du, k' = -(beta s + gamma sign h)
+    for _ in range(m):
+        k1 = _rate(h, s, d, alpha, beta, gamma, 1.0)
+        dk1 = -(beta * s + gamma * (1.0 if h >= 0.0 else -1.0))
+        hp = h + st * k1
+        k2 = _rate(hp, s, d, alpha, beta, gamma, 1.0)
+        dk2 = -(beta * s + gamma * (1.0 if hp >= 0.0 else -1.0))
+        dp = dv + k1 * inv_m + st * dk1 * dv
+        dv = dv + 0.5 * ((k1 + k2) * inv_m + st * (dk1 * dv + dk2 * dp))
+        h = h + 0.5 * st * (k1 + k2)
+    return False, h, dv, 0.0
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _model_step(h, q, u, d, alpha, beta, gamma, n, du_max, r):
+    # the inverse's own model following the voltage u: hysteresis_step, with the n = 1
+    # increment in closed form (_substeps; piezoctl.c's bw_step)
+    qn = play(q, u, r)
+    du = qn - q
+    if n == 1.0 and du != 0.0:
+        m = _substep_count(du, 1.0 / du_max)
+        return _substeps(h, du, m, 1.0 / float(m), d, alpha, beta, gamma)[1], qn
+    return bw_increment(h, du, d, alpha, beta, gamma, n, du_max), qn
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
     """Solve ``d u - h' = xd`` for the voltage u, h' being the state after u.
 
-    h' is :func:`hysteresis_step` from ``(h, q)``. Inside the play band the state holds and x_h is linear in u. Outside it u = q + s r + dq
-    with the state moving by dq: Newton on the exact (sub-stepped) increment from a first-order
-    guess on the local branch slope; x_h is monotonic in u, so the root is unique. The state
-    is integrated no further than ``[u_lo, u_hi]`` (the amplifier's range): a target beyond
-    the bound gives ``bound + (x_d - x_h(bound)) / d``, a voltage past the bound for the caller
-    to limit and for its anti-windup to see.
+    h' is :func:`hysteresis_step` from ``(h, q)`` (piezoctl.c's ``bw_inverse``: one
+    arithmetic). Inside the play band the state holds and x_h is linear in u. Outside it
+    ``u = q + s r + dq`` with the state moving by dq. For n = 1 one Heun sub-step makes
+    x_h(edge + dq) a quadratic in dq (for a given sign of the predictor): within one sub-step
+    its root is the answer; beyond, m sub-steps add ``c^2 k1 (1 - 1/m^2) dq^3 / 6`` to the
+    increment, one Newton step on that cubic from the root starts Halley's method on the exact
+    m-sub-step increment (:func:`_substeps`, exact derivatives, fixed m; Newton where the sign
+    of h changes within the move), stopped when the step, or the bound of the next one, is
+    below ``1e-12 (1 + |edge|)`` V. For n != 1, Newton on :func:`bw_increment` from a
+    first-order guess. x_h is monotonic in u. The state is integrated no further than
+    ``[u_lo, u_hi]`` (the amplifier's range): a target beyond the bound gives
+    ``bound + (x_d - x_h(bound)) / d``, a voltage past the bound for the caller to limit and
+    for its anti-windup to see.
     """
-    uk = (xd + h) / d
-    if uk <= q + r and uk >= q - r:
-        return uk
-    s = 1.0 if uk > q + r else -1.0
+    if xd + h <= d * (q + r) and xd + h >= d * (q - r):
+        return (xd + h) / d  # inside the play band the state holds
+    s = 1.0 if xd + h > d * (q + r) else -1.0
     edge = q + s * r
     bound = u_hi if s > 0.0 else u_lo
     span = bound - edge  # the largest state move, signed like s
     if s * span <= 0.0:
-        return uk
+        return (xd + h) / d
     e = xd - (d * edge - h)
-    slope = d - _rate(h, s, d, alpha, beta, gamma, n)
-    dq = e / slope if slope > 1e-3 * d else e / d
-    if s * dq > s * span:
-        hb = bw_increment(h, span, d, alpha, beta, gamma, n, du_max)
-        res = d * bound - hb - xd
-        if s * res <= 0.0:  # the bound does not reach the target
-            return bound - res / d
-        dq = 0.5 * span
+    dq = 0.0
+    inv_du_max = 1.0 / du_max
+    inv_m = 1.0
+    m = 0
+    if n == 1.0:
+        k1 = _rate(h, s, d, alpha, beta, gamma, n)
+        sg = 1.0 if (d - k1) * (h * (d - k1) + e * k1) >= 0.0 else -1.0
+        cc = beta * s + gamma * sg
+        qa = 0.5 * cc * k1
+        qb = d - 0.5 * (k1 + (alpha * d - cc * h))
+        disc = qb * qb + 4.0 * qa * e
+        if qb > 0.0 and disc >= 0.0:
+            sq = math.sqrt(disc)
+            root = 2.0 * e / (qb + sq)
+            if (s * root >= 0.0 and s * root <= s * span
+                    and (h + root * k1 >= 0.0) == (sg > 0.0)):
+                if abs(root) <= du_max:
+                    return edge + root
+                m = _substep_count(root, inv_du_max)
+                inv_m = 1.0 / float(m)
+                dq = root + cc * cc * k1 * (1.0 - inv_m * inv_m) / 6.0 * root * root * root / sq
+                if s * dq > s * span:
+                    dq = span
+    if dq == 0.0:
+        slope = d - _rate(h, s, d, alpha, beta, gamma, n)
+        dq = e / slope if slope > 1e-3 * d else e / d
+        if s * dq > s * span:
+            hb = bw_increment(h, span, d, alpha, beta, gamma, n, du_max)
+            res = d * bound - hb - xd
+            if s * res <= 0.0:  # the bound does not reach the target
+                return bound - res / d
+            dq = 0.5 * span
+        m = 0
+    tol = 1e-12 * (1.0 + abs(edge))
+    if n == 1.0:
+        cmax = abs(beta) + abs(gamma)
+        if _substep_count(dq, inv_du_max) != m:
+            m = _substep_count(dq, inv_du_max)
+            m = 1 if m < 1 else m
+            inv_m = 1.0 / float(m)
+        for _ in range(8):
+            closed, hn, jac, f2 = _substeps(h, dq, m, inv_m, d, alpha, beta, gamma)
+            res = d * (edge + dq) - hn - xd
+            jac = d - jac
+            f2 = -f2  # f = d (edge + dq) - h_m - xd: f' = jac, f'' = f2
+            if jac < 1e-3 * d:
+                jac = 1e-3 * d
+                closed = False
+            if closed and res * f2 <= jac * jac:
+                step = 2.0 * res * jac / (2.0 * jac * jac - res * f2)
+            else:
+                closed = False
+                step = res / jac
+            dq_new = dq - step
+            if s * dq_new > s * span:
+                dq_new = span
+            elif s * dq_new <= 0.0:
+                dq_new = 0.5 * dq
+            # stop when this step is below the tolerance or, after a Halley step, when the
+            # next would be: |next| <= (|f''| / f') (|f''| / f' + |c|) |step|^3 bounds the
+            # cubic convergence constant f''^2 / (4 f'^2) - f''' / (6 f') (|f'''| <~ |c f''|)
+            step = abs(dq_new - dq)
+            dq = dq_new
+            if step <= tol or (closed and abs(f2) * (abs(f2) + cmax * jac) * step * step * step
+                               <= 0.1 * tol * jac * jac):
+                m_end = _substep_count(dq, inv_du_max)
+                if m_end == m or m_end == 0:
+                    return edge + dq
+                m = m_end  # the root lies beyond a sub-step boundary
+                inv_m = 1.0 / float(m)
+        return edge + dq
     for _ in range(8):
         hn = bw_increment(h, dq, d, alpha, beta, gamma, n, du_max)
         res = d * (edge + dq) - hn - xd
@@ -340,7 +497,7 @@ def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
             dq_new = span
         elif s * dq_new < 0.0:
             dq_new = 0.0
-        if abs(dq_new - dq) <= 1e-12 * (1.0 + abs(edge)):
+        if abs(dq_new - dq) <= tol:
             return edge + dq_new
         dq = dq_new
     return edge + dq
@@ -355,7 +512,7 @@ def _inverse(xd, p, h0, u0, du_max, u_min, u_max, r, q0):
     for k in range(xd.shape[0]):
         uk = inverse_voltage(xd[k], h, q, d, alpha, beta, gamma, n, du_max, r, u_min, u_max)
         uk = min(max(uk, u_min), u_max)
-        h, q = hysteresis_step(h, q, uk, d, alpha, beta, gamma, n, du_max, r)
+        h, q = _model_step(h, q, uk, d, alpha, beta, gamma, n, du_max, r)
         u[k] = uk
     return u
 

@@ -2,8 +2,9 @@
  * piezoctl: the piezostage tracking controller, C99 (see piezoctl.h for the equations).
  *
  * The Bouc-Wen functions below are the per-sample arithmetic of
- * piezostage.hysteresis (_rate, bw_increment, play, hysteresis_step, inverse_voltage):
- * Heun sub-steps in the input variable, Newton on the exact sub-stepped increment.
+ * piezostage.hysteresis (_rate, bw_increment, _branch_increment, play, hysteresis_step,
+ * inverse_voltage): Heun sub-steps in the input variable, Newton on the exact sub-stepped
+ * increment (in closed form for n = 1 while the sign of h holds).
  */
 #include "piezoctl.h"
 
@@ -12,7 +13,7 @@
 /* ---------------------------------------------------------------- Bouc-Wen ------------ */
 
 typedef struct {
-    double d, alpha, beta, gamma, n, du_max, r;
+    double d, alpha, beta, gamma, n, du_max, inv_du_max, r;
 } bw_t;
 
 /* dh/du on a branch of direction s = sign(du) */
@@ -50,6 +51,85 @@ static double bw_increment(const bw_t *b, double h, double du)
     return h;
 }
 
+/* ceil(|du| / du_max) (with inv_du_max = 1 / du_max, |du| / du_max < 2^62), no libm call */
+static long bw_substep_count(double du, double inv_du_max)
+{
+    double t = fabs(du) * inv_du_max;
+    long m = (long)t;
+    return (double)m < t ? m + 1 : m;
+}
+
+/* n = 1: h after m >= 1 Heun sub-steps of size st = du inv_m (inv_m = 1 / m) on the branch
+   s = sign(du), the arithmetic of bw_increment to round-off, with *dh and *d2h the first and
+   second derivatives of h_m in du at fixed m. While the sign sg of h holds, k(h) = a - c h
+   (a = alpha d, c = beta s + gamma sg) and every sub-step is the affine map
+   h -> h + st k(h) (1 - x / 2), x = c st, of slope A = 1 - x + x^2 / 2: the first m - 1
+   compose to h + st k(h) (1 - x / 2) (1 + A + ... + A^(m - 2)) (O(log m), no division by c)
+   and the last is taken as in bw_increment; then dh = (1 - x) A^(m - 1) k(h) and
+   d2h = -(c k(h) / m) (A^(m - 1) + (m - 1) (1 - x)^2 A^(m - 2)). Where h crosses 0 within the
+   move (or x > 1) the sub-steps are taken one by one with their first derivative. Returns 1
+   for the closed form, 0 for the sub-steps one by one (then *d2h = 0: not known). */
+static int bw_substeps(const bw_t *b, double h, double du, long m, double inv_m, double *hm,
+                       double *dh, double *d2h)
+{
+    const double a = b->alpha * b->d;
+    const double s = du > 0.0 ? 1.0 : -1.0;
+    const double st = du * inv_m;
+    double sg = h > 0.0 ? 1.0 : (h < 0.0 ? -1.0 : s);  /* at h = 0 the predictor has sign s */
+    double c = b->beta * s + b->gamma * sg;
+    double x = c * st;
+    double k1 = a - c * h;
+    double k2, hp, h1, g, p, dd, base, gbase, an, dk1, dk2, dp, dv;
+    long k;
+    if (x <= 1.0) {
+        an = 1.0 - x + 0.5 * x * x;
+        p = 1.0;  /* A^(m - 2) and 1 + A + ... + A^(m - 3), by squaring */
+        g = 0.0;
+        dd = 0.0;
+        if (m >= 2) {
+            base = an;
+            gbase = 1.0;
+            for (k = m - 2; k > 0; k >>= 1) {
+                if (k & 1) {
+                    g += p * gbase;
+                    p *= base;
+                }
+                gbase *= 1.0 + base;
+                base *= base;
+            }
+            g += p;
+            dd = (double)(m - 1) * (1.0 - x) * (1.0 - x) * p;
+            p *= an;
+        }
+        h1 = h + st * k1 * (1.0 - 0.5 * x) * g;
+        k2 = a - c * h1;
+        hp = h1 + st * k2;
+        *hm = h1 + 0.5 * st * (k2 + (a - c * hp));
+        /* states and predictors move monotonically (x <= 1): the farthest are hp and hm */
+        if (sg * hp >= 0.0 && sg * *hm >= 0.0) {
+            *dh = (1.0 - x) * p * k1;
+            *d2h = -c * k1 * inv_m * (p + dd);
+            return 1;
+        }
+    }
+    /* one by one: dv = d h_j / d du, k' = -(beta s + gamma sign h) */
+    dv = 0.0;
+    for (k = 0; k < m; ++k) {
+        k1 = bw_rate(b, h, s);
+        dk1 = -(b->beta * s + b->gamma * (h >= 0.0 ? 1.0 : -1.0));
+        hp = h + st * k1;
+        k2 = bw_rate(b, hp, s);
+        dk2 = -(b->beta * s + b->gamma * (hp >= 0.0 ? 1.0 : -1.0));
+        dp = dv + k1 * inv_m + st * dk1 * dv;
+        dv = dv + 0.5 * ((k1 + k2) * inv_m + st * (dk1 * dv + dk2 * dp));
+        h = h + 0.5 * st * (k1 + k2);
+    }
+    *hm = h;
+    *dh = dv;
+    *d2h = 0.0;
+    return 0;
+}
+
 /* play (backlash) operator of half-width r */
 static double play_op(double prev, double u, double r)
 {
@@ -62,10 +142,19 @@ static double play_op(double prev, double u, double r)
     return prev;
 }
 
+/* the model state follows the voltage u (see hysteresis_step); for n = 1 the increment in
+   closed form (bw_substeps, equal to bw_increment to round-off) */
 static void bw_step(const bw_t *b, double *h, double *q, double u)
 {
     double qn = play_op(*q, u, b->r);
-    *h = bw_increment(b, *h, qn - *q);
+    double du = qn - *q;
+    if (b->n == 1.0 && du != 0.0) {
+        long m = bw_substep_count(du, b->inv_du_max);
+        double dh, d2h;
+        (void)bw_substeps(b, *h, du, m, 1.0 / (double)m, h, &dh, &d2h);
+    } else {
+        *h = bw_increment(b, *h, du);
+    }
     *q = qn;
 }
 
@@ -73,48 +162,116 @@ static void bw_step(const bw_t *b, double *h, double *q, double u)
 static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_lo, double u_hi)
 {
     const double d = b->d, r = b->r;
-    double uk = (xd + h) / d;
-    double s, edge, bound, span, e, slope, dq, hb, res, hn, s2, jac, dq_new;
+    double s, edge, bound, span, e, dq, hb, res, hn, s2, jac, dq_new, tol, slope;
+    double inv_m = 1.0;
+    long m = 0;
     int it;
-    if (uk <= q + r && uk >= q - r) {
-        return uk;
+    if (xd + h <= d * (q + r) && xd + h >= d * (q - r)) {
+        return (xd + h) / d;  /* inside the play band the state holds */
     }
-    s = uk > q + r ? 1.0 : -1.0;
+    s = xd + h > d * (q + r) ? 1.0 : -1.0;
     edge = q + s * r;
     bound = s > 0.0 ? u_hi : u_lo;
     span = bound - edge;
     if (s * span <= 0.0) {
-        return uk;
+        return (xd + h) / d;
     }
     e = xd - (d * edge - h);
+    dq = 0.0;
     if (b->n == 1.0) {
-        /* n = 1 and a move within one Heun sub-step: x_h(edge + dq) is a quadratic in dq
-           (for a given sign of the predictor h + dq k1), so the root is closed-form; it is the
-           root Newton converges to, found without iterating (the usual case at 10 kHz) */
+        /* one Heun sub-step makes x_h(edge + dq) a quadratic in dq for a given sign sg of the
+           predictor h + dq k1 (taken at the first-order root e / (d - k1)): within one
+           sub-step its root is the answer. Beyond, m sub-steps add
+           c^2 k1 (1 - 1 / m^2) dq^3 / 6 to the increment (third order in dq); one Newton step
+           on that cubic from the root starts Halley below */
         double k1 = bw_rate(b, h, s);
-        double g0 = e / (d - k1);
-        double sg = h + g0 * k1 >= 0.0 ? 1.0 : -1.0;
+        double sg = (d - k1) * (h * (d - k1) + e * k1) >= 0.0 ? 1.0 : -1.0;
         double cc = b->beta * s + b->gamma * sg;
         double qa = 0.5 * cc * k1;
         double qb = d - 0.5 * (k1 + (b->alpha * d - cc * h));
         double disc = qb * qb + 4.0 * qa * e;
         if (qb > 0.0 && disc >= 0.0) {
-            double root = 2.0 * e / (qb + sqrt(disc));
-            if (s * root >= 0.0 && fabs(root) <= b->du_max && s * root <= s * span
+            double sq = sqrt(disc);
+            double root = 2.0 * e / (qb + sq);
+            if (s * root >= 0.0 && s * root <= s * span
                 && (h + root * k1 >= 0.0) == (sg > 0.0)) {
-                return edge + root;
+                if (fabs(root) <= b->du_max) {
+                    return edge + root;
+                }
+                m = bw_substep_count(root, b->inv_du_max);
+                inv_m = 1.0 / (double)m;
+                dq = root + cc * cc * k1 * (1.0 - inv_m * inv_m) / 6.0 * root * root * root / sq;
+                if (s * dq > s * span) {
+                    dq = span;
+                }
             }
         }
     }
-    slope = d - bw_rate(b, h, s);
-    dq = slope > 1e-3 * d ? e / slope : e / d;
-    if (s * dq > s * span) {
-        hb = bw_increment(b, h, span);
-        res = d * bound - hb - xd;
-        if (s * res <= 0.0) {
-            return bound - res / d;
+    if (dq == 0.0) {
+        slope = d - bw_rate(b, h, s);
+        dq = slope > 1e-3 * d ? e / slope : e / d;
+        if (s * dq > s * span) {
+            hb = bw_increment(b, h, span);
+            res = d * bound - hb - xd;
+            if (s * res <= 0.0) {
+                return bound - res / d;
+            }
+            dq = 0.5 * span;
         }
-        dq = 0.5 * span;
+        m = 0;
+    }
+    tol = 1e-12 * (1.0 + fabs(edge));
+    if (b->n == 1.0) {
+        /* Halley (Newton where the second derivative is not known) on the exact m-sub-step
+           increment with its exact derivatives, at fixed m; m is checked against
+           bw_increment's at the end (the root may lie beyond a sub-step boundary) */
+        const double cmax = fabs(b->beta) + fabs(b->gamma);
+        double f2, step;
+        long m_end;
+        int closed;
+        if (bw_substep_count(dq, b->inv_du_max) != m) {
+            m = bw_substep_count(dq, b->inv_du_max);
+            m = m < 1 ? 1 : m;
+            inv_m = 1.0 / (double)m;
+        }
+        for (it = 0; it < 8; ++it) {
+            closed = bw_substeps(b, h, dq, m, inv_m, &hn, &jac, &f2);
+            res = d * (edge + dq) - hn - xd;
+            jac = d - jac;
+            f2 = -f2;  /* f = d (edge + dq) - h_m - xd: f' = jac, f'' = f2 */
+            if (jac < 1e-3 * d) {
+                jac = 1e-3 * d;
+                closed = 0;
+            }
+            if (closed && res * f2 <= jac * jac) {
+                step = 2.0 * res * jac / (2.0 * jac * jac - res * f2);
+            } else {
+                closed = 0;
+                step = res / jac;
+            }
+            dq_new = dq - step;
+            if (s * dq_new > s * span) {
+                dq_new = span;
+            } else if (s * dq_new <= 0.0) {
+                dq_new = 0.5 * dq;
+            }
+            /* stop when this step is below the tolerance or, after a Halley step, when the
+               next would be: |next| <= (|f''| / f') (|f''| / f' + |c|) |step|^3 bounds the
+               cubic convergence constant f''^2 / (4 f'^2) - f''' / (6 f') (|f'''| <~ |c f''|) */
+            step = fabs(dq_new - dq);
+            dq = dq_new;
+            if (step <= tol
+                || (closed && fabs(f2) * (fabs(f2) + cmax * jac) * step * step * step
+                                  <= 0.1 * tol * jac * jac)) {
+                m_end = bw_substep_count(dq, b->inv_du_max);
+                if (m_end == m || m_end == 0) {
+                    return edge + dq;
+                }
+                m = m_end;  /* the root lies beyond a sub-step boundary */
+                inv_m = 1.0 / (double)m;
+            }
+        }
+        return edge + dq;
     }
     for (it = 0; it < 8; ++it) {
         hn = bw_increment(b, h, dq);
@@ -130,7 +287,7 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
         } else if (s * dq_new < 0.0) {
             dq_new = 0.0;
         }
-        if (fabs(dq_new - dq) <= 1e-12 * (1.0 + fabs(edge))) {
+        if (fabs(dq_new - dq) <= tol) {
             return edge + dq_new;
         }
         dq = dq_new;
@@ -147,6 +304,7 @@ static bw_t bw_of(const piezoctl_params_t *p)
     b.gamma = p->bw_gamma;
     b.n = p->bw_n;
     b.du_max = p->bw_du_max;
+    b.inv_du_max = 1.0 / p->bw_du_max;
     b.r = p->bw_play;
     return b;
 }
