@@ -391,6 +391,8 @@ def _model_step(h, q, u, d, alpha, beta, gamma, n, du_max, r):
 def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
     """Solve ``d u - h' = xd`` for the voltage u, h' being the state after u.
 
+    Returns ``(u, h')``, h' where the solution gives it (to the solver's precision), else NaN.
+
     h' is :func:`hysteresis_step` from ``(h, q)`` (piezoctl.c's ``bw_inverse``: one
     arithmetic). Inside the play band the state holds and x_h is linear in u. Outside it
     ``u = q + s r + dq`` with the state moving by dq. For n = 1 one Heun sub-step makes
@@ -406,13 +408,13 @@ def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
     for its anti-windup to see.
     """
     if xd + h <= d * (q + r) and xd + h >= d * (q - r):
-        return (xd + h) / d  # inside the play band the state holds
+        return (xd + h) / d, h  # inside the play band the state holds
     s = 1.0 if xd + h > d * (q + r) else -1.0
     edge = q + s * r
     bound = u_hi if s > 0.0 else u_lo
     span = bound - edge  # the largest state move, signed like s
     if s * span <= 0.0:
-        return (xd + h) / d
+        return (xd + h) / d, math.nan
     e = xd - (d * edge - h)
     dq = 0.0
     inv_du_max = 1.0 / du_max
@@ -430,8 +432,9 @@ def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
             root = 2.0 * e / (qb + sq)
             if (s * root >= 0.0 and s * root <= s * span
                     and (h + root * k1 >= 0.0) == (sg > 0.0)):
-                if abs(root) <= du_max:
-                    return edge + root
+                if abs(root) <= du_max:  # h' as bw_increment's single sub-step
+                    return edge + root, h + 0.5 * root * (
+                        k1 + _rate(h + root * k1, s, d, alpha, beta, gamma, n))
                 m = _substep_count(root, inv_du_max)
                 inv_m = 1.0 / float(m)
                 dq = root + cc * cc * k1 * (1.0 - inv_m * inv_m) / 6.0 * root * root * root / sq
@@ -444,7 +447,7 @@ def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
             hb = bw_increment(h, span, d, alpha, beta, gamma, n, du_max)
             res = d * bound - hb - xd
             if s * res <= 0.0:  # the bound does not reach the target
-                return bound - res / d
+                return bound - res / d, math.nan
             dq = 0.5 * span
         m = 0
     tol = 1e-12 * (1.0 + abs(edge))
@@ -455,9 +458,9 @@ def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
             m = 1 if m < 1 else m
             inv_m = 1.0 / float(m)
         for _ in range(8):
-            closed, hn, jac, f2 = _substeps(h, dq, m, inv_m, d, alpha, beta, gamma)
+            closed, hn, dh, f2 = _substeps(h, dq, m, inv_m, d, alpha, beta, gamma)
             res = d * (edge + dq) - hn - xd
-            jac = d - jac
+            jac = d - dh
             f2 = -f2  # f = d (edge + dq) - h_m - xd: f' = jac, f'' = f2
             if jac < 1e-3 * d:
                 jac = 1e-3 * d
@@ -475,16 +478,18 @@ def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
             # stop when this step is below the tolerance or, after a Halley step, when the
             # next would be: |next| <= (|f''| / f') (|f''| / f' + |c|) |step|^3 bounds the
             # cubic convergence constant f''^2 / (4 f'^2) - f''' / (6 f') (|f'''| <~ |c f''|)
-            step = abs(dq_new - dq)
+            step = dq_new - dq
             dq = dq_new
-            if step <= tol or (closed and abs(f2) * (abs(f2) + cmax * jac) * step * step * step
-                               <= 0.1 * tol * jac * jac):
+            if abs(step) <= tol or (closed and abs(f2) * (abs(f2) + cmax * jac)
+                                    * abs(step * step * step) <= 0.1 * tol * jac * jac):
                 m_end = _substep_count(dq, inv_du_max)
                 if m_end == m or m_end == 0:
-                    return edge + dq
+                    # h' from the last evaluation's Taylor expansion (f2 = 0 where unknown):
+                    # the neglected terms are below the stop's own bound times f'
+                    return edge + dq, hn + step * (dh - 0.5 * step * f2)
                 m = m_end  # the root lies beyond a sub-step boundary
                 inv_m = 1.0 / float(m)
-        return edge + dq
+        return edge + dq, math.nan
     for _ in range(8):
         hn = bw_increment(h, dq, d, alpha, beta, gamma, n, du_max)
         res = d * (edge + dq) - hn - xd
@@ -498,9 +503,9 @@ def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
         elif s * dq_new < 0.0:
             dq_new = 0.0
         if abs(dq_new - dq) <= tol:
-            return edge + dq_new
+            return edge + dq_new, math.nan
         dq = dq_new
-    return edge + dq
+    return edge + dq, math.nan
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -510,9 +515,14 @@ def _inverse(xd, p, h0, u0, du_max, u_min, u_max, r, q0):
     h = h0
     q = q0  # play output: the voltage the state has seen
     for k in range(xd.shape[0]):
-        uk = inverse_voltage(xd[k], h, q, d, alpha, beta, gamma, n, du_max, r, u_min, u_max)
-        uk = min(max(uk, u_min), u_max)
-        h, q = _model_step(h, q, uk, d, alpha, beta, gamma, n, du_max, r)
+        ui, h_after = inverse_voltage(xd[k], h, q, d, alpha, beta, gamma, n, du_max, r,
+                                      u_min, u_max)
+        uk = min(max(ui, u_min), u_max)
+        if uk == ui and h_after == h_after:  # the state the inverse found (piezoctl's bw_follow)
+            q = play(q, uk, r)
+            h = h_after
+        else:
+            h, q = _model_step(h, q, uk, d, alpha, beta, gamma, n, du_max, r)
         u[k] = uk
     return u
 

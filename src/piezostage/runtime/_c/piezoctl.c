@@ -158,17 +158,34 @@ static void bw_step(const bw_t *b, double *h, double *q, double u)
     *q = qn;
 }
 
-/* the voltage u with d u - h' = xd, h' the state after u from (h, q); see inverse_voltage */
-static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_lo, double u_hi)
+/* the model state follows the voltage u the inverse gave (u_inv, with its h_inv) or, where the
+   limiter changed it or h_inv is unknown (NaN), as bw_step */
+static void bw_follow(const bw_t *b, double *h, double *q, double u, double u_inv,
+                      double h_inv)
+{
+    if (u == u_inv && h_inv == h_inv) {
+        *q = play_op(*q, u, b->r);
+        *h = h_inv;
+    } else {
+        bw_step(b, h, q, u);
+    }
+}
+
+/* the voltage u with d u - h' = xd, h' the state after u from (h, q); see inverse_voltage.
+   *h_after: h' where the solution gives it (to the solver's precision), else NaN */
+static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_lo, double u_hi,
+                         double *h_after)
 {
     const double d = b->d, r = b->r;
     double s, edge, bound, span, e, dq, hb, res, hn, s2, jac, dq_new, tol, slope;
     double inv_m = 1.0;
     long m = 0;
     int it;
+    *h_after = h;
     if (xd + h <= d * (q + r) && xd + h >= d * (q - r)) {
         return (xd + h) / d;  /* inside the play band the state holds */
     }
+    *h_after = NAN;
     s = xd + h > d * (q + r) ? 1.0 : -1.0;
     edge = q + s * r;
     bound = s > 0.0 ? u_hi : u_lo;
@@ -195,7 +212,8 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
             double root = 2.0 * e / (qb + sq);
             if (s * root >= 0.0 && s * root <= s * span
                 && (h + root * k1 >= 0.0) == (sg > 0.0)) {
-                if (fabs(root) <= b->du_max) {
+                if (fabs(root) <= b->du_max) {  /* h' as bw_increment's single sub-step */
+                    *h_after = h + 0.5 * root * (k1 + bw_rate(b, h + root * k1, s));
                     return edge + root;
                 }
                 m = bw_substep_count(root, b->inv_du_max);
@@ -226,7 +244,7 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
            increment with its exact derivatives, at fixed m; m is checked against
            bw_increment's at the end (the root may lie beyond a sub-step boundary) */
         const double cmax = fabs(b->beta) + fabs(b->gamma);
-        double f2, step;
+        double f2, step, dh;
         long m_end;
         int closed;
         if (bw_substep_count(dq, b->inv_du_max) != m) {
@@ -235,9 +253,9 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
             inv_m = 1.0 / (double)m;
         }
         for (it = 0; it < 8; ++it) {
-            closed = bw_substeps(b, h, dq, m, inv_m, &hn, &jac, &f2);
+            closed = bw_substeps(b, h, dq, m, inv_m, &hn, &dh, &f2);
             res = d * (edge + dq) - hn - xd;
-            jac = d - jac;
+            jac = d - dh;
             f2 = -f2;  /* f = d (edge + dq) - h_m - xd: f' = jac, f'' = f2 */
             if (jac < 1e-3 * d) {
                 jac = 1e-3 * d;
@@ -258,13 +276,16 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
             /* stop when this step is below the tolerance or, after a Halley step, when the
                next would be: |next| <= (|f''| / f') (|f''| / f' + |c|) |step|^3 bounds the
                cubic convergence constant f''^2 / (4 f'^2) - f''' / (6 f') (|f'''| <~ |c f''|) */
-            step = fabs(dq_new - dq);
+            step = dq_new - dq;
             dq = dq_new;
-            if (step <= tol
-                || (closed && fabs(f2) * (fabs(f2) + cmax * jac) * step * step * step
+            if (fabs(step) <= tol
+                || (closed && fabs(f2) * (fabs(f2) + cmax * jac) * fabs(step * step * step)
                                   <= 0.1 * tol * jac * jac)) {
                 m_end = bw_substep_count(dq, b->inv_du_max);
                 if (m_end == m || m_end == 0) {
+                    /* h' from the last evaluation's Taylor expansion (f2 = 0 where unknown):
+                       the neglected terms are below the stop's own bound times f' */
+                    *h_after = hn + step * (dh - 0.5 * step * f2);
                     return edge + dq;
                 }
                 m = m_end;  /* the root lies beyond a sub-step boundary */
@@ -664,6 +685,7 @@ double piezoctl_step(piezoctl_t *c, double r_ahead, double y)
 {
     const piezoctl_params_t *p = &c->p;
     double s, r_loop, e, i_new, u_pi, v, uc, x_ff = 0.0, u_ff = 0.0;
+    double h_after = NAN;  /* the Bouc-Wen state after the inverse's voltage */
     int i, j, nxt;
     if (c->k == 0) {
         prime(c, r_ahead);
@@ -727,13 +749,13 @@ double piezoctl_step(piezoctl_t *c, double r_ahead, double y)
         if (p->inverse_kind == PIEZOCTL_INV_BOUC_WEN) {
             bw_t b = bw_of(p);
             if (p->feedforward == PIEZOCTL_FF_PARALLEL) {
-                u_ff = bw_inverse(&b, x_ff, c->h, c->q, p->u_min, p->u_max);
-                u_ff = u_ff < p->u_min ? p->u_min : (u_ff > p->u_max ? p->u_max : u_ff);
-                bw_step(&b, &c->h, &c->q, u_ff);
+                v = bw_inverse(&b, x_ff, c->h, c->q, p->u_min, p->u_max, &h_after);
+                u_ff = v < p->u_min ? p->u_min : (v > p->u_max ? p->u_max : v);
+                bw_follow(&b, &c->h, &c->q, u_ff, v, h_after);
                 v = u_pi + u_ff;
             } else {
                 v = bw_inverse(&b, x_ff + p->series_gain * u_pi, c->h, c->q, p->u_min,
-                               p->u_max);
+                               p->u_max, &h_after);
             }
         } else {
             if (p->feedforward == PIEZOCTL_FF_PARALLEL) {
@@ -756,7 +778,7 @@ double piezoctl_step(piezoctl_t *c, double r_ahead, double y)
     }
     if (p->feedforward == PIEZOCTL_FF_SERIES && p->inverse_kind == PIEZOCTL_INV_BOUC_WEN) {
         bw_t b = bw_of(p);
-        bw_step(&b, &c->h, &c->q, uc);  /* the model follows the voltage actually commanded */
+        bw_follow(&b, &c->h, &c->q, uc, v, h_after);  /* the voltage actually commanded */
     }
     c->sig.u_unlimited = v;
     /* notches after the limiter (transposed direct form II) */
@@ -787,7 +809,8 @@ double piezoctl_series_feedforward(const piezoctl_t *c)
        state before the last sample */
     if (p->inverse_kind == PIEZOCTL_INV_BOUC_WEN) {
         bw_t b = bw_of(p);
-        u = bw_inverse(&b, c->sig.x_ff, c->h_prev, c->q_prev, p->u_min, p->u_max);
+        double h_after;
+        u = bw_inverse(&b, c->sig.x_ff, c->h_prev, c->q_prev, p->u_min, p->u_max, &h_after);
     } else {
         double plays[PIEZOCTL_MAX_PI_TERMS];
         int j;
