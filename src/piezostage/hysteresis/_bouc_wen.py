@@ -308,6 +308,43 @@ def _substep_count(du, inv_du_max):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
+def _block(a, c, sg, h, st, n):
+    # piezoctl.c's bw_block: n >= 1 Heun sub-steps of st on one branch while the sign sg of h
+    # holds (k(h) = a - c h): each is h -> h + st k(h) (1 - x / 2), x = c st, of slope
+    # A = 1 - x + x^2 / 2; the first n - 1 compose to
+    # h + st k(h) (1 - x / 2) (1 + A + ... + A^(n-2)) (O(log n), no division by c), the last is
+    # bw_increment's. Returns (False, ...) where x > 1 or the last predictor (the farthest
+    # point the rates see) has left the sign sg, else (True, h_n, A^(n-1), A^(n-2) or 0).
+    x = c * st
+    if not x <= 1.0:
+        return False, h, 0.0, 0.0
+    an = 1.0 - x + 0.5 * x * x
+    p = 1.0
+    g = 0.0
+    q = 0.0
+    if n >= 2:  # A^(n-2) and 1 + A + ... + A^(n-3), by squaring
+        base = an
+        gbase = 1.0
+        k = n - 2
+        while k > 0:
+            if k & 1:
+                g += p * gbase
+                p *= base
+            gbase *= 1.0 + base
+            base *= base
+            k >>= 1
+        g += p
+        q = p
+        p *= an
+    h1 = h + st * (a - c * h) * (1.0 - 0.5 * x) * g
+    k2 = a - c * h1
+    hp = h1 + st * k2
+    if sg * hp < 0.0:
+        return False, h, 0.0, 0.0
+    return True, h1 + 0.5 * st * (k2 + (a - c * hp)), p, q
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _substeps(h, du, m, inv_m, d, alpha, beta, gamma):
     """Advance h by ``m`` Heun sub-steps of ``du / m`` (n = 1), with its derivatives in ``du``.
 
@@ -320,14 +357,15 @@ def _substeps(h, du, m, inv_m, d, alpha, beta, gamma):
     c) and the last is taken as in :func:`bw_increment`; then
     ``dh/du = (1 - x) A^(m-1) k(h)`` and
     ``d2h/du2 = -(c k(h) / m) (A^(m-1) + (m - 1) (1 - x)^2 A^(m-2))`` at fixed m. Where h
-    crosses 0 within the move (or ``x > 1``) the sub-steps are taken one by one with their
-    first derivative.
+    crosses 0 within the move: the sub-steps before it one by one in the affine form (while
+    the predictor keeps the sign of h), those across it as in :func:`bw_increment`, the rest in
+    closed form with the new sign, with the first derivative only.
 
     Returns
     -------
     (bool, float, float, float)
-        ``(closed, h_m, dh/du, d2h/du2)``: closed form or not (then ``d2h/du2 = 0``: not
-        known), in m, m/V and m/V^2.
+        ``(one_branch, h_m, dh/du, d2h/du2)`` (``d2h/du2 = 0``, not known, across h = 0), in
+        m, m/V and m/V^2.
     """
     a = alpha * d
     s = 1.0 if du > 0.0 else -1.0
@@ -336,34 +374,30 @@ def _substeps(h, du, m, inv_m, d, alpha, beta, gamma):
     c = beta * s + gamma * sg
     x = c * st
     k1 = a - c * h
+    ok, hm, p, q = _block(a, c, sg, h, st, m)
+    if ok:
+        return (True, hm, (1.0 - x) * p * k1,
+                -c * k1 * inv_m * (p + float(m - 1) * (1.0 - x) * (1.0 - x) * q))
+    dv = 0.0  # dh_j / du
+    j = 0
     if x <= 1.0:
         an = 1.0 - x + 0.5 * x * x
-        p = 1.0  # A^(m-2) and 1 + A + ... + A^(m-3), by squaring
-        g = 0.0
-        dd = 0.0
-        if m >= 2:
-            base = an
-            gbase = 1.0
-            k = m - 2
-            while k > 0:
-                if k & 1:
-                    g += p * gbase
-                    p *= base
-                gbase *= 1.0 + base
-                base *= base
-                k >>= 1
-            g += p
-            dd = float(m - 1) * (1.0 - x) * (1.0 - x) * p
-            p *= an
-        h1 = h + st * k1 * (1.0 - 0.5 * x) * g
-        k2 = a - c * h1
-        hp = h1 + st * k2
-        hm = h1 + 0.5 * st * (k2 + (a - c * hp))
-        # states and predictors move monotonically (x <= 1): the farthest are hp and hm
-        if sg * hp >= 0.0 and sg * hm >= 0.0:
-            return True, hm, (1.0 - x) * p * k1, -c * k1 * inv_m * (p + dd)
-    dv = 0.0  # one by one: dv = dh_j/du, k' = -(beta s + gamma sign h)
-    for _ in range(m):
+        while j < m and sg * (h + st * (a - c * h)) >= 0.0:
+            k1 = a - c * h
+            dv = an * dv + (1.0 - x) * k1 * inv_m
+            h = h + st * k1 * (1.0 - 0.5 * x)
+            j += 1
+    while j < m:
+        sg = 1.0 if h > 0.0 else (-1.0 if h < 0.0 else s)
+        c = beta * s + gamma * sg
+        x = c * st
+        k1 = a - c * h
+        if sg * (h + st * k1) >= 0.0:
+            ok, hm, p, q = _block(a, c, sg, h, st, m - j)
+            if ok:
+                return (False, hm, (1.0 - x + 0.5 * x * x) * p * dv
+                        + float(m - j) * inv_m * (1.0 - x) * p * k1, 0.0)
+        # a sub-step across 0, as in bw_increment; k' = -(beta s + gamma sign h)
         k1 = _rate(h, s, d, alpha, beta, gamma, 1.0)
         dk1 = -(beta * s + gamma * (1.0 if h >= 0.0 else -1.0))
         hp = h + st * k1
@@ -372,6 +406,7 @@ def _substeps(h, du, m, inv_m, d, alpha, beta, gamma):
         dp = dv + k1 * inv_m + st * dk1 * dv
         dv = dv + 0.5 * ((k1 + k2) * inv_m + st * (dk1 * dv + dk2 * dp))
         h = h + 0.5 * st * (k1 + k2)
+        j += 1
     return False, h, dv, 0.0
 
 

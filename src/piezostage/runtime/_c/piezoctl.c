@@ -59,16 +59,58 @@ static long bw_substep_count(double du, double inv_du_max)
     return (double)m < t ? m + 1 : m;
 }
 
+/* n >= 1 Heun sub-steps of size st from h on one branch while the sign sg of h holds
+   (k(h) = a - c h, c = beta s + gamma sg): each is the affine map h -> h + st k(h) (1 - x / 2),
+   x = c st, of slope A = 1 - x + x^2 / 2, so the first n - 1 compose to
+   h + st k(h) (1 - x / 2) (1 + A + ... + A^(n - 2)) (O(log n) by squaring, no division by c)
+   and the last is taken as in bw_increment. Returns 0 (nothing written) where x > 1 or the
+   last predictor, the farthest point the rates see (they move monotonically), has left the
+   sign sg; else 1 with *hn, *pn = A^(n - 1) and *qn = A^(n - 2) (0 for n = 1). */
+static int bw_block(double a, double c, double sg, double h, double st, long n, double *hn,
+                    double *pn, double *qn)
+{
+    const double x = c * st;
+    double an, p = 1.0, g = 0.0, q = 0.0, base, gbase, h1, k2, hp;
+    long k;
+    if (!(x <= 1.0)) {
+        return 0;
+    }
+    an = 1.0 - x + 0.5 * x * x;
+    if (n >= 2) {  /* A^(n - 2) and 1 + A + ... + A^(n - 3), by squaring */
+        base = an;
+        gbase = 1.0;
+        for (k = n - 2; k > 0; k >>= 1) {
+            if (k & 1) {
+                g += p * gbase;
+                p *= base;
+            }
+            gbase *= 1.0 + base;
+            base *= base;
+        }
+        g += p;
+        q = p;
+        p *= an;
+    }
+    h1 = h + st * (a - c * h) * (1.0 - 0.5 * x) * g;
+    k2 = a - c * h1;
+    hp = h1 + st * k2;
+    if (sg * hp < 0.0) {
+        return 0;
+    }
+    *hn = h1 + 0.5 * st * (k2 + (a - c * hp));
+    *pn = p;
+    *qn = q;
+    return 1;
+}
+
 /* n = 1: h after m >= 1 Heun sub-steps of size st = du inv_m (inv_m = 1 / m) on the branch
    s = sign(du), the arithmetic of bw_increment to round-off, with *dh and *d2h the first and
-   second derivatives of h_m in du at fixed m. While the sign sg of h holds, k(h) = a - c h
-   (a = alpha d, c = beta s + gamma sg) and every sub-step is the affine map
-   h -> h + st k(h) (1 - x / 2), x = c st, of slope A = 1 - x + x^2 / 2: the first m - 1
-   compose to h + st k(h) (1 - x / 2) (1 + A + ... + A^(m - 2)) (O(log m), no division by c)
-   and the last is taken as in bw_increment; then dh = (1 - x) A^(m - 1) k(h) and
-   d2h = -(c k(h) / m) (A^(m - 1) + (m - 1) (1 - x)^2 A^(m - 2)). Where h crosses 0 within the
-   move (or x > 1) the sub-steps are taken one by one with their first derivative. Returns 1
-   for the closed form, 0 for the sub-steps one by one (then *d2h = 0: not known). */
+   second derivatives of h_m in du at fixed m. On one branch (bw_block)
+   dh = (1 - x) A^(m - 1) k(h) and d2h = -(c k(h) / m) (A^(m - 1) + (m - 1) (1 - x)^2 A^(m - 2)).
+   Where h crosses 0 within the move: the sub-steps before it one by one in the affine form
+   (while the predictor keeps the sign of h), those across it as in bw_increment, the rest in
+   closed form with the new sign, with the first derivative only. Returns 1 for one branch, 0
+   across 0 (then *d2h = 0: not known). */
 static int bw_substeps(const bw_t *b, double h, double du, long m, double inv_m, double *hm,
                        double *dh, double *d2h)
 {
@@ -79,42 +121,36 @@ static int bw_substeps(const bw_t *b, double h, double du, long m, double inv_m,
     double c = b->beta * s + b->gamma * sg;
     double x = c * st;
     double k1 = a - c * h;
-    double k2, hp, h1, g, p, dd, base, gbase, an, dk1, dk2, dp, dv;
-    long k;
+    double p, q, an, dv, k2, hp, dk1, dk2, dp;
+    long j;
+    if (bw_block(a, c, sg, h, st, m, hm, &p, &q)) {
+        *dh = (1.0 - x) * p * k1;
+        *d2h = -c * k1 * inv_m * (p + (double)(m - 1) * (1.0 - x) * (1.0 - x) * q);
+        return 1;
+    }
+    dv = 0.0;  /* d h_j / d du */
+    j = 0;
     if (x <= 1.0) {
         an = 1.0 - x + 0.5 * x * x;
-        p = 1.0;  /* A^(m - 2) and 1 + A + ... + A^(m - 3), by squaring */
-        g = 0.0;
-        dd = 0.0;
-        if (m >= 2) {
-            base = an;
-            gbase = 1.0;
-            for (k = m - 2; k > 0; k >>= 1) {
-                if (k & 1) {
-                    g += p * gbase;
-                    p *= base;
-                }
-                gbase *= 1.0 + base;
-                base *= base;
-            }
-            g += p;
-            dd = (double)(m - 1) * (1.0 - x) * (1.0 - x) * p;
-            p *= an;
-        }
-        h1 = h + st * k1 * (1.0 - 0.5 * x) * g;
-        k2 = a - c * h1;
-        hp = h1 + st * k2;
-        *hm = h1 + 0.5 * st * (k2 + (a - c * hp));
-        /* states and predictors move monotonically (x <= 1): the farthest are hp and hm */
-        if (sg * hp >= 0.0 && sg * *hm >= 0.0) {
-            *dh = (1.0 - x) * p * k1;
-            *d2h = -c * k1 * inv_m * (p + dd);
-            return 1;
+        while (j < m && sg * (h + st * (a - c * h)) >= 0.0) {
+            k1 = a - c * h;
+            dv = an * dv + (1.0 - x) * k1 * inv_m;
+            h = h + st * k1 * (1.0 - 0.5 * x);
+            ++j;
         }
     }
-    /* one by one: dv = d h_j / d du, k' = -(beta s + gamma sign h) */
-    dv = 0.0;
-    for (k = 0; k < m; ++k) {
+    while (j < m) {
+        sg = h > 0.0 ? 1.0 : (h < 0.0 ? -1.0 : s);
+        c = b->beta * s + b->gamma * sg;
+        x = c * st;
+        k1 = a - c * h;
+        if (sg * (h + st * k1) >= 0.0 && bw_block(a, c, sg, h, st, m - j, hm, &p, &q)) {
+            *dh = (1.0 - x + 0.5 * x * x) * p * dv
+                  + (double)(m - j) * inv_m * (1.0 - x) * p * k1;
+            *d2h = 0.0;
+            return 0;
+        }
+        /* a sub-step across 0, as in bw_increment; k' = -(beta s + gamma sign h) */
         k1 = bw_rate(b, h, s);
         dk1 = -(b->beta * s + b->gamma * (h >= 0.0 ? 1.0 : -1.0));
         hp = h + st * k1;
@@ -123,6 +159,7 @@ static int bw_substeps(const bw_t *b, double h, double du, long m, double inv_m,
         dp = dv + k1 * inv_m + st * dk1 * dv;
         dv = dv + 0.5 * ((k1 + k2) * inv_m + st * (dk1 * dv + dk2 * dp));
         h = h + 0.5 * st * (k1 + k2);
+        ++j;
     }
     *hm = h;
     *dh = dv;
