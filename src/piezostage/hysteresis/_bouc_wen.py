@@ -462,9 +462,10 @@ def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
         qa = 0.5 * cc * k1
         qb = d - 0.5 * (k1 + (alpha * d - cc * h))
         disc = qb * qb + 4.0 * qa * e
-        if qb > 0.0 and disc >= 0.0:
+        if qb > 0.0 and disc > 0.0:
             sq = math.sqrt(disc)
-            root = 2.0 * e / (qb + sq)
+            w = 2.0 * e / ((qb + sq) * sq)  # root / sq: one division for both
+            root = w * sq
             if (s * root >= 0.0 and s * root <= s * span
                     and (h + root * k1 >= 0.0) == (sg > 0.0)):
                 if abs(root) <= du_max:  # h' as bw_increment's single sub-step
@@ -472,7 +473,7 @@ def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
                         k1 + _rate(h + root * k1, s, d, alpha, beta, gamma, n))
                 m = _substep_count(root, inv_du_max)
                 inv_m = 1.0 / float(m)
-                dq = root + cc * cc * k1 * (1.0 - inv_m * inv_m) / 6.0 * root * root * root / sq
+                dq = root + cc * cc * k1 * (1.0 - inv_m * inv_m) * (1.0 / 6.0) * root * root * w
                 if s * dq > s * span:
                     dq = span
     if dq == 0.0:

@@ -244,9 +244,10 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
         double qa = 0.5 * cc * k1;
         double qb = d - 0.5 * (k1 + (b->alpha * d - cc * h));
         double disc = qb * qb + 4.0 * qa * e;
-        if (qb > 0.0 && disc >= 0.0) {
+        if (qb > 0.0 && disc > 0.0) {
             double sq = sqrt(disc);
-            double root = 2.0 * e / (qb + sq);
+            double w = 2.0 * e / ((qb + sq) * sq);  /* root / sq: one division for both */
+            double root = w * sq;
             if (s * root >= 0.0 && s * root <= s * span
                 && (h + root * k1 >= 0.0) == (sg > 0.0)) {
                 if (fabs(root) <= b->du_max) {  /* h' as bw_increment's single sub-step */
@@ -255,7 +256,7 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
                 }
                 m = bw_substep_count(root, b->inv_du_max);
                 inv_m = 1.0 / (double)m;
-                dq = root + cc * cc * k1 * (1.0 - inv_m * inv_m) / 6.0 * root * root * root / sq;
+                dq = root + cc * cc * k1 * (1.0 - inv_m * inv_m) * (1.0 / 6.0) * root * root * w;
                 if (s * dq > s * span) {
                     dq = span;
                 }
