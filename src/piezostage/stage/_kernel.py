@@ -153,13 +153,38 @@ def linear_step(x, v, A, B, band, work):
         ``x`` is updated in place.
     """
     n = x.shape[0]
-    for i in range(n):
+    start = _blocks_step(x, v, A, B) if band == 1 else 0
+    for i in range(start, n):
         acc = B[i] * v
         for j in range(max(0, i - band), min(n, i + band + 1)):
             acc += A[i, j] * x[j]
         work[i] = acc
-    for i in range(n):
+    for i in range(start, n):
         x[i] = work[i]
+
+
+@_jit
+def _blocks_step(x, v, A, B):
+    # x <- A x + B v over the leading 1x1 and 2x2 diagonal blocks of a tridiagonal A (all of
+    # the real modal form), block by block with the states in registers: the same sums in the
+    # same order as linear_step's banded loop (the terms it adds beyond a block are exact
+    # zeros). Returns the first row not done (n for a block-diagonal A); from there the
+    # banded loop goes on (its one term on a row done here has a zero coefficient).
+    n = x.shape[0]
+    i = 0
+    while i < n:
+        if i + 1 < n and (A[i, i + 1] != 0.0 or A[i + 1, i] != 0.0):
+            if i + 2 < n and (A[i + 1, i + 2] != 0.0 or A[i + 2, i + 1] != 0.0):
+                return i  # three coupled states: not a 2x2 block
+            s0 = x[i]
+            s1 = x[i + 1]
+            x[i] = B[i] * v + A[i, i] * s0 + A[i, i + 1] * s1
+            x[i + 1] = B[i + 1] * v + A[i + 1, i] * s0 + A[i + 1, i + 1] * s1
+            i += 2
+        else:
+            x[i] = B[i] * v + A[i, i] * x[i]
+            i += 1
+    return n
 
 
 @_jit
