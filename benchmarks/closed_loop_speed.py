@@ -12,7 +12,8 @@ Prints simulated seconds per wall-clock second of the 1 Hz sine (thesis Fig. 3.2
   length (the twin alone, no controller).
 
 Wall time varies with the machine's load; CPU time (``time.process_time``, the children's
-``getrusage``) much less, and is printed beside it.
+``getrusage``) much less, and is printed beside it; the goal is judged on CPU time (on a loaded
+machine the wall-clock difference of the two runs can even come out negative: printed as nan).
 
 Before the C runtime (numba controller, offline shaper/ZPETC/inverse passes), the same
 machine gave for ``track()`` 304-322 ns CPU per sample (the issue's 339 x) and for the loop
@@ -78,7 +79,9 @@ def main() -> None:
     command_time(SHORT, 1)  # warm the on-disk caches
     (w_long, c_long), (w_short, c_short) = command_time(LONG), command_time(SHORT)
     span = LONG - SHORT
-    rt_wall, rt_cpu = span / (w_long - w_short), span / (c_long - c_short)
+    # under load the two wall times can come out in the wrong order: no factor then
+    rt_wall = span / (w_long - w_short) if w_long > w_short else float("nan")
+    rt_cpu = span / (c_long - c_short)
 
     n = ref.values.size
     per = 1e9 / n
@@ -94,8 +97,9 @@ def main() -> None:
     print(f"  baseline, open-loop VirtualStage.simulate: wall {DURATION / t_open:5.0f} x, CPU "
           f"{DURATION / c_open:5.0f} x ({per * c_open:.0f} ns CPU per sample)")
     print(f"  ratio closed loop (loop only) / open loop, CPU: {c_loop / c_open:.2f}")
+    # judged on CPU time, which the other processes on the machine disturb least
     print(f"  goal >= 500 x real time for the command's marginal cost: "
-          f"{'met' if max(rt_wall, rt_cpu) >= 500 else 'NOT met'} (CPU {rt_cpu:.0f} x)")
+          f"{'met' if rt_cpu >= 500 else 'NOT met'} (CPU {rt_cpu:.0f} x)")
 
 
 if __name__ == "__main__":
