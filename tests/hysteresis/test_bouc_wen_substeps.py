@@ -101,3 +101,30 @@ def test_inverse_then_forward_returns_the_target_under_dither():
         assert m in (round(abs(du[k]) / DU_MAX), round(abs(du[k]) / DU_MAX) + 1)
         # the residual: the jump, plus the slope (< d) times the distance from the boundary
         assert res[k] <= abs(above - below) + abs(du[k] - edge) * p.d
+
+
+@pytest.mark.parametrize("h0_frac", [-0.5, 0.0, 0.5])
+def test_target_beyond_the_bound_gives_a_voltage_past_it(h0_frac):
+    # the anti-windup must see by how much the amplifier's range falls short: a target beyond
+    # what the bound reaches gives bound + (x_d - x_h(bound)) / d, whether the first guess of
+    # the solve (the one-sub-step root, corrected to third order) lies past the bound or not
+    from piezostage.hysteresis._bouc_wen import inverse_voltage
+
+    p = MODELS[0]
+    h0 = h0_frac * p.saturation
+    q, hi = 100.0, 103.0  # 3 V to the bound: 12 sub-steps
+    x_bound = p.d * hi - bw_increment(h0, hi - q, p.d, p.alpha, p.beta, p.gamma, 1.0, DU_MAX)
+    for extra in (1e-9, 1e-7, 1e-6):  # m beyond x_h(bound)
+        u, h_after = inverse_voltage(x_bound + extra, h0, q, p.d, p.alpha, p.beta, p.gamma,
+                                     1.0, DU_MAX, 0.0, 0.0, hi)
+        # the same sums as the bound's own evaluation: round-off of 103 V
+        assert u == pytest.approx(hi + extra / p.d, rel=0, abs=1e-12)
+        assert np.isnan(h_after)  # past the bound: the caller limits it and steps the model
+    # just inside the bound: a root, and the state after it
+    u, h_after = inverse_voltage(x_bound - 1e-9, h0, q, p.d, p.alpha, p.beta, p.gamma, 1.0,
+                                 DU_MAX, 0.0, 0.0, hi)
+    assert q < u < hi
+    h_fwd = bw_increment(h0, u - q, p.d, p.alpha, p.beta, p.gamma, 1.0, DU_MAX)
+    assert abs(p.d * u - h_fwd - (x_bound - 1e-9)) <= 1e-12 * (1 + hi) * p.d
+    # the inverse's state after its voltage: the solver's precision, not round-off
+    assert h_after == pytest.approx(h_fwd, rel=0, abs=1e-12 * (1 + hi) * p.d)

@@ -474,18 +474,16 @@ def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
                 m = _substep_count(root, inv_du_max)
                 inv_m = 1.0 / float(m)
                 dq = root + cc * cc * k1 * (1.0 - inv_m * inv_m) * (1.0 / 6.0) * root * root * w
-                if s * dq > s * span:
-                    dq = span
     if dq == 0.0:
         slope = d - _rate(h, s, d, alpha, beta, gamma, n)
         dq = e / slope if slope > 1e-3 * d else e / d
-        if s * dq > s * span:
-            hb = bw_increment(h, span, d, alpha, beta, gamma, n, du_max)
-            res = d * bound - hb - xd
-            if s * res <= 0.0:  # the bound does not reach the target
-                return bound - res / d, math.nan
-            dq = 0.5 * span
         m = 0
+    if s * dq > s * span:
+        hb = bw_increment(h, span, d, alpha, beta, gamma, n, du_max)
+        res = d * bound - hb - xd
+        if s * res <= 0.0:  # the bound does not reach the target: a voltage past it
+            return bound - res / d, math.nan
+        dq = 0.5 * span
     tol = 1e-12 * (1.0 + abs(edge))
     if n == 1.0:
         cmax = abs(beta) + abs(gamma)
@@ -508,8 +506,15 @@ def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
                 step = res / jac
             dq_new = dq - step
             if s * dq_new > s * span:
-                dq_new = span
-            elif s * dq_new <= 0.0:
+                # past the bound: a voltage past it if the bound does not reach the target,
+                # else go on from halfway to it
+                hb = bw_increment(h, span, d, alpha, beta, gamma, n, du_max)
+                res = d * bound - hb - xd
+                if s * res <= 0.0:
+                    return bound - res / d, math.nan
+                dq = 0.5 * (dq + span)
+                continue
+            if s * dq_new <= 0.0:
                 dq_new = 0.5 * dq
             # stop when this step is below the tolerance or, after a Halley step, when the
             # next would be: |next| <= (|f''| / f') (|f''| / f' + |c|) |step|^3 bounds the
@@ -534,9 +539,14 @@ def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
         if jac < 1e-3 * d:
             jac = 1e-3 * d
         dq_new = dq - res / jac
-        if s * dq_new > s * span:
-            dq_new = span
-        elif s * dq_new < 0.0:
+        if s * dq_new > s * span:  # past the bound: as above
+            hb = bw_increment(h, span, d, alpha, beta, gamma, n, du_max)
+            res = d * bound - hb - xd
+            if s * res <= 0.0:
+                return bound - res / d, math.nan
+            dq = 0.5 * (dq + span)
+            continue
+        if s * dq_new < 0.0:
             dq_new = 0.0
         if abs(dq_new - dq) <= tol:
             return edge + dq_new, math.nan

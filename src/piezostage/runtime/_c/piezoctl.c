@@ -1,10 +1,10 @@
 /*
  * piezoctl: the piezostage tracking controller, C99 (see piezoctl.h for the equations).
  *
- * The Bouc-Wen functions below are the per-sample arithmetic of
- * piezostage.hysteresis (_rate, bw_increment, _branch_increment, play, hysteresis_step,
- * inverse_voltage): Heun sub-steps in the input variable, Newton on the exact sub-stepped
- * increment (in closed form for n = 1 while the sign of h holds).
+ * The Bouc-Wen functions below are the per-sample arithmetic of piezostage.hysteresis
+ * (_rate, bw_increment, _substep_count, _block, _substeps, play, _model_step,
+ * inverse_voltage): Heun sub-steps in the input variable; for n = 1 the sub-steps of a move in
+ * closed form with exact derivatives and Halley's method on them, else Newton.
  */
 #include "piezoctl.h"
 
@@ -257,24 +257,21 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
                 m = bw_substep_count(root, b->inv_du_max);
                 inv_m = 1.0 / (double)m;
                 dq = root + cc * cc * k1 * (1.0 - inv_m * inv_m) * (1.0 / 6.0) * root * root * w;
-                if (s * dq > s * span) {
-                    dq = span;
-                }
             }
         }
     }
     if (dq == 0.0) {
         slope = d - bw_rate(b, h, s);
         dq = slope > 1e-3 * d ? e / slope : e / d;
-        if (s * dq > s * span) {
-            hb = bw_increment(b, h, span);
-            res = d * bound - hb - xd;
-            if (s * res <= 0.0) {
-                return bound - res / d;
-            }
-            dq = 0.5 * span;
-        }
         m = 0;
+    }
+    if (s * dq > s * span) {
+        hb = bw_increment(b, h, span);
+        res = d * bound - hb - xd;
+        if (s * res <= 0.0) {  /* the bound does not reach the target: a voltage past it */
+            return bound - res / d;
+        }
+        dq = 0.5 * span;
     }
     tol = 1e-12 * (1.0 + fabs(edge));
     if (b->n == 1.0) {
@@ -307,8 +304,17 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
             }
             dq_new = dq - step;
             if (s * dq_new > s * span) {
-                dq_new = span;
-            } else if (s * dq_new <= 0.0) {
+                /* past the bound: a voltage past it if the bound does not reach the target,
+                   else go on from halfway to it */
+                hb = bw_increment(b, h, span);
+                res = d * bound - hb - xd;
+                if (s * res <= 0.0) {
+                    return bound - res / d;
+                }
+                dq = 0.5 * (dq + span);
+                continue;
+            }
+            if (s * dq_new <= 0.0) {
                 dq_new = 0.5 * dq;
             }
             /* stop when this step is below the tolerance or, after a Halley step, when the
@@ -341,9 +347,16 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
             jac = 1e-3 * d;
         }
         dq_new = dq - res / jac;
-        if (s * dq_new > s * span) {
-            dq_new = span;
-        } else if (s * dq_new < 0.0) {
+        if (s * dq_new > s * span) {  /* past the bound: as above */
+            hb = bw_increment(b, h, span);
+            res = d * bound - hb - xd;
+            if (s * res <= 0.0) {
+                return bound - res / d;
+            }
+            dq = 0.5 * (dq + span);
+            continue;
+        }
+        if (s * dq_new < 0.0) {
             dq_new = 0.0;
         }
         if (fabs(dq_new - dq) <= tol) {

@@ -6,7 +6,7 @@
  * anti-windup (back-calculation, clamping, none), the command limiter, up to two notches on the
  * command, a ZV/ZVD input shaper and a ZPETC filter with preview on the reference, a learned
  * feedforward table added to the loop reference, and a hysteresis inverse (Bouc-Wen with play,
- * Newton per sample, or a Prandtl-Ishlinskii inverse) in series with the PI or in parallel.
+ * solved per sample, or a Prandtl-Ishlinskii inverse) in series with the PI or in parallel.
  *
  * Fixed-size state, no heap, no globals, re-entrant, double precision, only <math.h>.
  * SI units: m, V, s.
