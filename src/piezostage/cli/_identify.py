@@ -313,7 +313,7 @@ def tf_command(
         raise ParameterError("--select", chosen, "one of --orders " + orders)
     best = next(f for f in fits if f.order == chosen)
     if out is not None:
-        save_model(out, best.model)
+        save_model(out, best.plant)
     if plot is not None:
         from ..plotting import plot_bode, save_figure
 

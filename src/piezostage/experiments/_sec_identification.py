@@ -62,7 +62,7 @@ def identification_section(ctx: Context) -> tuple[Section, IdentificationOutputs
     third = ident.fit
     step = _record(ctx.stage, signals.step(amplitude=120.0, step_time=0.1, duration=1.0),
                    ctx.seed + 10)
-    val = validate_model(third.model, step)
+    val = validate_model(third.plant, step)
     # Eq. (3.1)'s modes (the thesis's identified model) beside ours
     p = StageParameters()
     eq31 = ct.tf(list(p.plant_num), list(p.plant_den))
