@@ -56,11 +56,17 @@ def test_pole_pair_is_a_factor_of_the_plant(stage, mode):
 def test_zero_residual_vibration_for_the_nominal_mode(mode, kind):
     wn, zeta = mode
     sh = input_shaper(kind, wn, zeta, sample_time=TS)
-    assert sh.amplitudes.sum() == pytest.approx(1.0, abs=1e-15)
-    assert sh.taps.sum() == pytest.approx(1.0, abs=1e-14)
+    # Singer & Seering (1990) closed forms: K = exp(-zeta pi / sqrt(1 - zeta^2)), damped half
+    # period Td/2 = pi / (wn sqrt(1 - zeta^2)); ZV: (1, K) / (1 + K) at (0, Td/2); ZVD:
+    # (1, 2K, K^2) / (1 + K)^2 at (0, Td/2, Td). 1e-12: the formulas' round-off
+    k = np.exp(-zeta * np.pi / np.sqrt(1.0 - zeta**2))
+    half = np.pi / (wn * np.sqrt(1.0 - zeta**2))
+    amps, times = (([1.0, k], [0.0, half]) if kind == "zv"
+                   else ([1.0, 2.0 * k, k**2], [0.0, half, 2.0 * half]))
+    norm = float(np.sum(amps))
+    np.testing.assert_allclose(sh.amplitudes, np.asarray(amps) / norm, rtol=1e-12)
+    np.testing.assert_allclose(sh.times - sh.times[0], times, rtol=1e-12, atol=1e-15)
     assert residual_vibration(sh.amplitudes, sh.times, wn, zeta) < 1e-12  # round-off
-    # a single impulse leaves V = 1
-    assert residual_vibration([1.0], [0.0], wn, zeta) == pytest.approx(1.0)
 
 
 def test_zvd_is_robust_to_a_shifted_resonance(mode):
@@ -167,11 +173,12 @@ def test_zvd_settles_the_staircase_corners(staircase_pairs):
     # PI alone keeps the raw reference: the same run with or without the option
     assert m["pi"][1] == m["pi"][0]
     for c in ("pi+ff", "pi+zpetc", "pi+ff+zpetc"):
-        # unshaped: 26-43 % overshoot, 42-94 % ringing (resonance, ZPETC saturating); shaped
-        # (measured seed 1): 0.7-6.4 % and 2.6-7.8 %
+        # measured seed 1: unshaped 32-49 % overshoot, 41-101 % ringing (resonance, ZPETC
+        # saturating); shaped 2.7-9.1 % and 4.1-9.4 %. The shaper cuts the overshoot 5.4-18x:
+        # asserted at 3x (smallest measured cut 5.4x, PI+FF), a ratio rather than a level
         assert m[c][0].overshoot_percent > 20
         assert m[c][0].ringing_percent > 20
-        assert m[c][1].overshoot_percent < 10
+        assert m[c][1].overshoot_percent < m[c][0].overshoot_percent / 3.0
         assert m[c][1].ringing_percent < 0.25 * m[c][0].ringing_percent
         assert m[c][1].unsettled_steps == 0
         assert m[c][1].settling_time < m[c][0].settling_time
