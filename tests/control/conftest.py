@@ -11,6 +11,14 @@ from piezostage.control import TrackingOptions, design_tracking
 
 
 @pytest.fixture(scope="session")
+def mode(stage):
+    """The twin's lightly damped pole pair (omega_n [rad/s], zeta): the shapers' test mode."""
+    from piezostage.control import lightly_damped_pair
+
+    return lightly_damped_pair(stage.nominal_model)
+
+
+@pytest.fixture(scope="session")
 def design(stage):
     d = design_tracking(stage)
     assert d.design_from == "identified"

@@ -13,7 +13,6 @@ from piezostage.control import (
     CONTROLLERS,
     design_tracking,
     input_shaper,
-    lightly_damped_pair,
     residual_vibration,
     thesis_reference,
     track,
@@ -21,11 +20,6 @@ from piezostage.control import (
 )
 
 TS = 1e-4
-
-
-@pytest.fixture(scope="module")
-def mode(stage):
-    return lightly_damped_pair(stage.nominal_model)
 
 
 @pytest.fixture(scope="module")

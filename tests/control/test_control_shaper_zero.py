@@ -10,7 +10,6 @@ from piezostage import ParameterError
 from piezostage.control import (
     design_tracking,
     input_shaper,
-    lightly_damped_pair,
     residual_vibration,
     thesis_reference,
     track,
@@ -19,11 +18,6 @@ from piezostage.metrics import vaf
 from piezostage.runtime import Controller, controller_params, export_controller
 
 TS = 1e-4
-
-
-@pytest.fixture(scope="module")
-def mode(stage):
-    return lightly_damped_pair(stage.nominal_model)
 
 
 @pytest.mark.parametrize("kind", ["zv", "zvd"])

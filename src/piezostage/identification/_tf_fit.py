@@ -104,12 +104,12 @@ class TransferFunctionFit:
     @property
     def num(self) -> np.ndarray:
         """Numerator coefficients, descending powers of s (SI: m/V s^k)."""
-        return np.asarray(self.model.num[0][0], dtype=float)
+        return self.plant.num
 
     @property
     def den(self) -> np.ndarray:
         """Denominator coefficients, descending powers of s."""
-        return np.asarray(self.model.den[0][0], dtype=float)
+        return self.plant.den
 
     @property
     def plant(self):
