@@ -120,3 +120,14 @@ def test_a_command_runs_with_one_blas_thread(monkeypatch, tmp_path):
                      str(tmp_path / "s.csv")]) == 0
         assert blas_threads() == outside
     assert seen == [{1}]
+
+
+@pytest.mark.parametrize("group", [[], ["simulate"], ["identify"], ["rt"]])
+def test_a_group_alone_prints_its_help(capsys, group):
+    """`piezostage` or a command group with no command: the help, as with --help, exit 0."""
+    assert main(group) == 0
+    out = capsys.readouterr()
+    assert out.out.startswith("Usage: piezostage") and "Commands:" in out.out
+    assert "error" not in out.err
+    assert main([*group, "--help"]) == 0
+    assert capsys.readouterr().out == out.out

@@ -141,6 +141,10 @@ def main(argv: list[str] | None = None) -> int:
         typer.echo(f"error: {exc}", err=True)
         return 2
     except _UsageError as exc:
+        if type(exc).__name__ == "NoArgsIsHelpError":
+            # a group called alone (`piezostage`, `piezostage simulate`): its help, as --help
+            typer.echo(exc.format_message())
+            return 0
         ctx = getattr(exc, "ctx", None)
         where = f" (in '{ctx.command_path}'; see --help)" if ctx is not None else ""
         typer.echo(f"error: {exc.format_message()}{where}", err=True)
