@@ -150,3 +150,29 @@ def test_a_failing_sink_fails_the_run_with_its_error(tmp_path):
     with pytest.raises(OSError, match="No space left"):
         VirtualStage().simulate(np.full(300_000, 75.0), sink=sink)
     assert calls[0] == 0
+
+
+def test_simulate_with_the_chirp_made_during_the_run_is_the_plain_run(tmp_path):
+    """simulate(fill=LogChirp.fill), the command chunk by chunk in the helper thread, gives the
+    run on log_chirp's whole record, byte for byte, and a chunk outside the stack's range stops
+    the run with the command's error."""
+    from piezostage import ParameterError, signals
+    from piezostage.stage import VirtualStage
+
+    kw = dict(f0=10.0, duration=17.00013)  # 170 001 samples: 3 chunks, the last partial
+    sig = signals.log_chirp(**kw)
+    chirp = signals.LogChirp(**kw)
+    stage = VirtualStage()
+    plain = stage.simulate(sig.values, seed=4)
+    u = np.empty(chirp.samples)
+    with RecordWriter(tmp_path / "s.mat", sig.t) as w:
+        made = stage.simulate(u, seed=4, t=sig.t, sink=w.write, fill=chirp.fill)
+    for name in ("command", "u", "y", "y_true"):
+        np.testing.assert_array_equal(getattr(made, name), getattr(plain, name))
+    whole = write_record(tmp_path / "w.mat", Record(t=sig.t, u=plain.u, y=plain.y))
+    assert (tmp_path / "s.mat").read_bytes() == whole.read_bytes()
+    high = signals.LogChirp(**kw, offset=120.0)  # up to 170 V: past the stack's 150 V
+    with pytest.raises(ParameterError, match="150"):
+        stage.simulate(np.empty(high.samples), fill=high.fill)
+    with pytest.raises(ParameterError, match="writable"):
+        stage.simulate(np.empty(high.samples, dtype=np.float32), fill=high.fill)

@@ -1,5 +1,7 @@
 """Signals: shapes, parameters and errors."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -87,3 +89,34 @@ def test_log_chirp_equals_scipy_chirp():
                                            method="logarithmic", phi=-90.0)
     # both evaluate the same phase in float64: equal to a few ulp of the 2 pi f0 T phase scale
     np.testing.assert_allclose(sig.values, ref, rtol=0, atol=1e-9)
+
+
+def test_log_chirp_blocks_are_the_whole_records_samples():
+    # LogChirp.fill is elementwise: any split gives log_chirp's samples bit for bit (the
+    # simulate command makes the chirp chunk by chunk; its files must not depend on that)
+    kw = dict(f0=2.0, f1=700.0, duration=3.3, amplitude=3.0, offset=1.0, sample_time=1e-5)
+    whole = signals.log_chirp(**kw)
+    c = signals.LogChirp(**kw)
+    assert c.samples == len(whole) and c.info == whole.info
+    np.testing.assert_array_equal(c.times(), whole.t)
+    cuts = [0, 1, 7, 80_000, 80_001, 250_000, c.samples]
+    for t in (None, c.times()):
+        out = np.full(c.samples, np.nan)
+        for k0, k1 in itertools.pairwise(cuts):
+            c.fill(k0, k1, out[k0:k1], t=t)
+        np.testing.assert_array_equal(out, whole.values)
+    lo, hi = c.bounds
+    # the sweep reaches both extremes to within the sampling: amplitude (1 - cos(pi f1 Ts))
+    tol = 3.0 * (1 - np.cos(np.pi * 700.0 * 1e-5))
+    assert whole.values.min() == pytest.approx(lo, abs=tol)
+    assert whole.values.max() == pytest.approx(hi, abs=tol)
+
+
+def test_log_chirp_fill_bad_block():
+    c = signals.LogChirp(duration=1.0)
+    with pytest.raises(ParameterError, match="k0:k1"):
+        c.fill(0, 10, np.empty(9))
+    with pytest.raises(ParameterError, match="k0:k1"):
+        c.fill(0, c.samples + 1, np.empty(c.samples + 1))
+    with pytest.raises(ParameterError, match="duration"):
+        signals.LogChirp(duration=-1.0)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import typer
@@ -52,32 +53,43 @@ def _offset(default: float, what: str = "Mean voltage"):
 
 
 def _run(sig, *, seed: int, config: Path | None, out: Path, as_json: bool, extra) -> None:
+    """Simulate ``sig`` (a Signal, or a LogChirp made block by block during the run)."""
+    import numpy as np
+
     from ..data import RecordWriter
+    from ..signals import LogChirp
     from ..stage import VirtualStage, load_stage_parameters
 
     stage = VirtualStage(load_stage_parameters(config))
     p = stage.params
-    lo, hi = float(sig.values.min()), float(sig.values.max())
+    if isinstance(sig, LogChirp):
+        # the chirp's samples are made chunk by chunk in the stage's helper thread while the
+        # kernel runs (3e6 exp and sin for 300 s); its range is the one it sweeps
+        name, info, t, n = "chirp", sig.info, sig.times(), sig.samples
+        lo, hi = sig.bounds
+        u, fill = np.empty(n), functools.partial(sig.fill, t=t)
+    else:
+        name, info, t, n = sig.name, sig.info, sig.t, len(sig)
+        lo, hi = float(sig.values.min()), float(sig.values.max())
+        u, fill = sig.values, None
     if lo < p.voltage_min or hi > p.voltage_max:
         bad, which = ((lo, "--offset-v - --amplitude-v") if lo < p.voltage_min
                       else (hi, "--offset-v + --amplitude-v"))
-        if sig.name == "step":
+        if name == "step":
             which = "--offset-v" if lo < p.voltage_min else "--offset-v + --amplitude-v"
         raise ParameterError(which, bad, f"[{p.voltage_min:g}, {p.voltage_max:g}] V "
                              "(the stack's voltage range)", unit="V")
-    meta = {"signal": sig.name, "seed": seed,
-            **{k: v for k, v in sig.info.items() if k != "lines"}}
+    meta = {"signal": name, "seed": seed, **{k: v for k, v in info.items() if k != "lines"}}
     # the record is written while the stage runs (the writer in the stage's helper thread);
     # checked: a signal's time grid is uniform and the stage's outputs finite by construction
-    with progress_bar(f"simulating {sig.name}", total=len(sig)) as update, \
-            RecordWriter(out, sig.t, columns=("u", "y"), meta=meta, checked=True) as writer:
-        resp = stage.simulate(sig.values, seed=seed, progress=update, t=sig.t,
-                              sink=writer.write)
+    with progress_bar(f"simulating {name}", total=n) as update, \
+            RecordWriter(out, t, columns=("u", "y"), meta=meta, checked=True) as writer:
+        resp = stage.simulate(u, seed=seed, progress=update, t=t, sink=writer.write, fill=fill)
     result = {
-        "signal": sig.name,
+        "signal": name,
         "out": str(out),
-        "samples": len(sig),
-        "duration": len(sig) * p.sample_time,
+        "samples": n,
+        "duration": n * p.sample_time,
         "sample_time": p.sample_time,
         "seed": seed,
         "u_min": float(resp.u.min()),
@@ -89,7 +101,7 @@ def _run(sig, *, seed: int, config: Path | None, out: Path, as_json: bool, extra
 
     def lines() -> list[str]:
         out_lines = [
-            f"{sig.name}: {result['samples']} samples, {result['duration']:g} s at "
+            f"{name}: {result['samples']} samples, {result['duration']:g} s at "
             f"{1 / p.sample_time:g} Hz, seed {seed} -> {out}",
             f"  u: {result['u_min']:.4g} to {result['u_max']:.4g} V;  "
             f"y: {result['y_min'] * 1e6:.4g} to {result['y_max'] * 1e6:.4g} um",
@@ -132,8 +144,8 @@ def chirp(
     from .. import signals
 
     with api_flags(**_SIGNAL_FLAGS):
-        sig = signals.log_chirp(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset,
-                            sample_time=_sample_time(config))
+        sig = signals.LogChirp(f0=f0, f1=f1, duration=duration, amplitude=amplitude,
+                               offset=offset, sample_time=_sample_time(config))
     _run(sig, seed=seed, config=config, out=out, as_json=as_json, extra=_no_extra)
 
 

@@ -364,7 +364,8 @@ class RecordWriter:
             block[name] = a
         if self._suffix == ".mat":
             fd = self._fh.fileno()
-            for name, a in block.items():
+            # the time column's rows with the others' (in the writer's thread, not up front)
+            for name, a in (("t", self._t[k0:k1]), *block.items()):
                 os.pwrite(fd, memoryview(a).cast("B"), self._offsets[name] + 8 * k0)
         else:
             self._csv_rows(k0, k1, block)
@@ -385,7 +386,6 @@ class RecordWriter:
             os.pwrite(fd, head, pos)
             self._offsets[name] = pos + len(head)
             pos += len(head) + 8 * self._n
-        os.pwrite(fd, memoryview(self._t).cast("B"), self._offsets["t"])
         os.truncate(fd, pos)
 
     # CSV: the comments and the header row now, the rows as they come

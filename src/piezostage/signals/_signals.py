@@ -1,6 +1,7 @@
 """Test and reference signals of the thesis, sampled on a uniform grid.
 
-- :func:`log_chirp`: logarithmic chirp for identification, 1 to 150 Hz over 300 s (thesis 3.2).
+- :func:`log_chirp`: logarithmic chirp for identification, 1 to 150 Hz over 300 s (thesis 3.2);
+  :class:`LogChirp` makes it block by block.
 - :func:`triangle`: the triangle test of Fig. 3.10 for Bouc-Wen identification (thesis 3.4).
 - :func:`staircase`: the staircase with sharp corners of Fig. 3.21 (thesis 3.7).
 - :func:`sine`: the 1 Hz sine, 0 to 150 um (thesis 3.7; 150 um peak to peak, see the spec).
@@ -21,7 +22,7 @@ import numpy as np
 from .._errors import ParameterError
 from .._validate import check_finite, check_integer, check_positive, check_range, check_samples
 
-__all__ = ["Signal", "log_chirp", "multisine", "sine", "staircase", "step", "triangle"]
+__all__ = ["LogChirp", "Signal", "log_chirp", "multisine", "sine", "staircase", "step", "triangle"]
 
 DEFAULT_SAMPLE_TIME = 1e-4
 
@@ -73,6 +74,15 @@ def _grid(duration: float, sample_time: float, *, name: str = "duration",
     ``name``/``value`` are what the user set (the duration, or a dwell it is made of), blamed
     when it is too short or too long.
     """
+    n = _samples(duration, sample_time, name=name, value=value)
+    t = np.arange(n, dtype=np.float64)
+    t *= sample_time
+    return t
+
+
+def _samples(duration: float, sample_time: float, *, name: str = "duration",
+             value: float | None = None) -> int:
+    """Return the number of samples of a signal of ``duration`` s (checked as in :func:`_grid`)."""
     value = duration if value is None else value
     check_positive(name, value, unit="s")
     check_positive("sample_time", sample_time, unit="s")
@@ -80,9 +90,7 @@ def _grid(duration: float, sample_time: float, *, name: str = "duration",
     if n < 2:
         raise ParameterError(name, value, f">= 2 samples of {sample_time:g} s in all", unit="s")
     check_samples(name, value, n)
-    t = np.arange(n, dtype=np.float64)
-    t *= sample_time
-    return t
+    return n
 
 
 def _check_band(f0: float, f1: float, sample_time: float, duration: float) -> None:
@@ -131,24 +139,113 @@ def log_chirp(
     >>> float(s.values[0]), float(s.values.min()) >= 25.0, float(s.values.max()) <= 125.0
     (75.0, True, True)
     """
-    t = _grid(duration, sample_time)
-    _check_band(f0, f1, sample_time, duration)
-    check_positive("amplitude", amplitude)
-    check_finite("offset", offset)
-    # scipy.signal.chirp(t, f0, t[-1], f1, "logarithmic", phi=-90) evaluated in place (one
-    # array instead of five temporaries: a 300 s record is 3e6 samples):
-    # phase = 2 pi f0 T / ln(f1/f0) * ((f1/f0)^(t/T) - 1); cos(phase - 90 deg) = sin(phase),
-    # starting at the offset with zero slope
-    k = np.log(f1 / f0)
-    x = t * (k / t[-1])
-    np.exp(x, out=x)
-    x -= 1.0
-    x *= 2.0 * np.pi * f0 * t[-1] / k
-    np.sin(x, out=x)
-    x *= amplitude
-    x += offset
-    return Signal(t, x, "chirp",
-                  info=dict(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset))
+    chirp = LogChirp(f0=f0, f1=f1, duration=duration, amplitude=amplitude, offset=offset,
+                     sample_time=sample_time)
+    t = chirp.times()
+    x = np.empty_like(t)
+    chirp.fill(0, t.size, x, t=t)
+    return Signal(t, x, "chirp", info=chirp.info)
+
+
+@dataclass(frozen=True)
+class LogChirp:
+    """The logarithmic chirp of :func:`log_chirp`, made block by block on demand.
+
+    A 300 s record is 3e6 samples of ``exp`` and ``sin``: a consumer that runs block by block
+    (``VirtualStage.simulate(..., fill=chirp.fill)``) can make each block just ahead of its use,
+    beside the computation, instead of the whole record first. The samples are those of
+    :func:`log_chirp` with the same parameters, bit for bit, however the record is split.
+
+    Parameters
+    ----------
+    f0, f1, duration, amplitude, offset, sample_time : float
+        As in :func:`log_chirp` (Hz, s, the signal's unit, s); checked here.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from piezostage.signals import LogChirp, log_chirp
+    >>> c = LogChirp(f0=1.0, f1=100.0, duration=10.0)
+    >>> out = np.empty(c.samples)
+    >>> c.fill(0, 40_000, out[:40_000]); c.fill(40_000, c.samples, out[40_000:])
+    >>> bool(np.array_equal(out, log_chirp(f0=1.0, f1=100.0, duration=10.0).values))
+    True
+    """
+
+    f0: float = 1.0
+    f1: float = 150.0
+    duration: float = 300.0
+    amplitude: float = 50.0
+    offset: float = 75.0
+    sample_time: float = DEFAULT_SAMPLE_TIME
+
+    def __post_init__(self) -> None:
+        n = _samples(self.duration, self.sample_time)
+        _check_band(self.f0, self.f1, self.sample_time, self.duration)
+        check_positive("amplitude", self.amplitude)
+        check_finite("offset", self.offset)
+        object.__setattr__(self, "_n", n)
+
+    @property
+    def samples(self) -> int:
+        """Number of samples."""
+        return self._n
+
+    @property
+    def info(self) -> dict:
+        """The parameters (a :class:`Signal`'s ``info``)."""
+        return dict(f0=self.f0, f1=self.f1, duration=self.duration, amplitude=self.amplitude,
+                    offset=self.offset)
+
+    @property
+    def bounds(self) -> tuple[float, float]:
+        """``(offset - amplitude, offset + amplitude)``: the range the samples sweep.
+
+        The phase runs over at least ``2 pi f0 duration >= 2 pi`` (``f0 >= 1 / duration``), so
+        the sine reaches both extremes to within the sampling (``amplitude (1 - cos(pi f1 Ts))``).
+        """
+        return (self.offset - self.amplitude, self.offset + self.amplitude)
+
+    def times(self) -> np.ndarray:
+        """Sample times, s (those of :func:`log_chirp`)."""
+        t = np.arange(self._n, dtype=np.float64)
+        t *= self.sample_time
+        return t
+
+    def fill(self, k0: int, k1: int, out: np.ndarray, *, t: np.ndarray | None = None) -> None:
+        """Write samples ``k0:k1`` into ``out``.
+
+        Parameters
+        ----------
+        k0, k1 : int
+            First and one-past-last sample, ``0 <= k0 < k1 <= samples``.
+        out : ndarray
+            float64, shape ``(k1 - k0,)``: receives the samples.
+        t : ndarray, optional
+            The record's sample times, s (:meth:`times`), if already made.
+        """
+        if not (0 <= k0 < k1 <= self._n) or np.shape(out) != (k1 - k0,):
+            raise ParameterError("k0:k1", f"{k0}:{k1} into shape {np.shape(out)}",
+                                 f"0 <= k0 < k1 <= {self._n} and out of shape (k1 - k0,)")
+        # scipy.signal.chirp(t, f0, t[-1], f1, "logarithmic", phi=-90) evaluated in place (one
+        # array instead of five temporaries): phase = 2 pi f0 T / ln(f1/f0) * ((f1/f0)^(t/T) - 1);
+        # cos(phase - 90 deg) = sin(phase), starting at the offset with zero slope. Every step
+        # is elementwise, so a block's samples are the whole record's.
+        x = out
+        if t is None:
+            x[:] = np.arange(k0, k1, dtype=np.float64)
+            x *= self.sample_time
+        else:
+            x[:] = t[k0:k1]
+        t_end = float(self._n - 1) * self.sample_time
+        k = np.log(self.f1 / self.f0)
+        x *= k / t_end
+        np.exp(x, out=x)
+        x -= 1.0
+        x *= 2.0 * np.pi * self.f0 * t_end / k
+        np.sin(x, out=x)
+        x *= self.amplitude
+        x += self.offset
 
 
 def triangle(

@@ -324,13 +324,14 @@ class VirtualStage:
         return a
 
     def simulate(self, u: np.ndarray, *, seed: int = 0, progress=None,
-                 t: np.ndarray | None = None, sink=None) -> StageResponse:
+                 t: np.ndarray | None = None, sink=None, fill=None) -> StageResponse:
         """Run the stage open loop on a stack-voltage command.
 
         Parameters
         ----------
         u : array_like
             Stack voltage command, V, one value per sample; must lie in the stack's range.
+            With ``fill``: a float64 array of the command's length that receives it.
         seed : int
             Seed of the measurement noise: the same seed gives the same numbers.
         progress : callable, optional
@@ -344,13 +345,25 @@ class VirtualStage:
             helper thread while the next samples are computed -- e.g.
             :meth:`piezostage.data.RecordWriter.write`, to write the record during the run.
             Its first exception is raised here.
+        fill : callable, optional
+            Called as ``fill(k0, k1, out)`` to write the command's samples ``k0:k1`` (V) into
+            ``out`` (a view of ``u``), chunk by chunk, from the helper thread a chunk ahead of
+            the kernel -- e.g. :meth:`piezostage.signals.LogChirp.fill`, so that a long command
+            is made beside the run instead of before it. Each chunk is checked as ``u`` is.
 
         Returns
         -------
         StageResponse
             Command, stack voltage (V), measured and true displacement (m).
         """
-        cmd = self.check_command(u)
+        if fill is None:
+            cmd = self.check_command(u)
+        else:
+            cmd = u
+            if not (isinstance(cmd, np.ndarray) and cmd.dtype == np.float64 and cmd.ndim == 1
+                    and cmd.size > 0 and cmd.flags.c_contiguous and cmd.flags.writeable):
+                raise ParameterError("u", f"{type(u).__name__} of shape {np.shape(u)}",
+                                     "a writable, non-empty 1-D float64 array (fill's output)")
         n = cmd.size
         if t is not None and np.shape(t) != (n,):
             raise ParameterError("t", f"array of shape {np.shape(t)}", f"shape ({n},), the "
@@ -369,7 +382,12 @@ class VirtualStage:
         buffers = [np.empty(min(n, _NOISE_CHUNK)) for _ in range(min(2, len(chunks)))]
 
         def draw(i):
-            w = buffers[i % 2][: min(n, chunks[i] + _NOISE_CHUNK) - chunks[i]]
+            c0 = chunks[i]
+            c1 = min(n, c0 + _NOISE_CHUNK)
+            if fill is not None:
+                fill(c0, c1, cmd[c0:c1])
+                self.check_command(cmd[c0:c1])
+            w = buffers[i % 2][: c1 - c0]
             rng.standard_normal(out=w)
             w *= rms
             return w
