@@ -6,7 +6,9 @@ Measured in the same run (so the ratios hold on a loaded machine):
   ``VirtualStage.simulate`` uses, the noise drawn beforehand (its pure compute);
 * twin: ``VirtualStage.simulate`` (kernel plus the noise it draws, block by block);
 * command: ``piezostage simulate chirp --out x.mat`` and ``--out x.csv``, in-process, parse to
-  file written.
+  file written (wall time, and the process's CPU time: the chirp is made, the noise drawn and
+  the file written in the stage's helper thread beside the kernel, so the wall time approaches
+  the kernel's only when a second core is free; on a loaded machine wall = CPU).
 
 ``--json`` prints the figures as one JSON object at the end.
 
@@ -60,12 +62,16 @@ def _median(f, repeat: int) -> float:
     return statistics.median(f() for _ in range(repeat))
 
 
+_CPU: dict[float, list[float]] = {}  # the command's process CPU time per duration
+
+
 def _command(duration: float, out: Path) -> float:
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     with contextlib.redirect_stdout(io.StringIO()):
         rc = cli(["--quiet", "simulate", "chirp", "--duration-s", f"{duration:g}", "--out",
                   str(out)])
     dt = time.perf_counter() - t0
+    _CPU.setdefault(duration, []).append(time.process_time() - c0)
     if rc != 0:
         raise SystemExit(f"simulate failed with status {rc}")
     return dt
@@ -114,6 +120,9 @@ def main() -> None:
     ap.add_argument("--short", type=float, default=30.0, help="short chirp, s")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-memory", action="store_true", help="skip the peak-memory runs")
+    ap.add_argument("--dir", default=None,
+                    help="folder for the files written (default a temporary folder under "
+                    "$TMPDIR; /dev/shm: memory, without the disk's write-back)")
     args = ap.parse_args()
     stage = VirtualStage()
     ts = stage.params.sample_time
@@ -141,16 +150,22 @@ def main() -> None:
     print(f"  twin (VirtualStage.simulate, with noise): {tw[long_]:.3f} s, margin "
           f"{1 / tw_margin:7.0f}x real time, {tw_margin / k_margin:.2f}x the kernel")
     results = {"kernel_margin_rt": 1 / k_margin, "twin_margin_rt": 1 / tw_margin}
-    with tempfile.TemporaryDirectory() as tmp:
+    print("  (command: the chirp, its noise and the file are made in the stage's helper thread "
+          "beside the kernel; wall < CPU only when a core is free)")
+    with tempfile.TemporaryDirectory(dir=args.dir) as tmp:
         for suffix in (".mat", ".csv"):
             out = Path(tmp) / f"x{suffix}"
             _command(1.0, out)  # warm caches
+            _CPU.clear()
             c = {d: _median(lambda d=d, out=out: _command(d, out), args.repeat)
                  for d in (short, long_)}
             c_margin = (c[long_] - c[short]) / extra
+            cpu_margin = (statistics.median(_CPU[long_]) - statistics.median(_CPU[short])) / extra
             print(f"  command --out x{suffix}: {c[long_]:.3f} s for {long_:g} s, margin "
                   f"{1 / c_margin:7.0f}x real time, {c_margin / k_margin:.2f}x the kernel, "
-                  f"{c_margin / tw_margin:.2f}x the twin")
+                  f"{c_margin / tw_margin:.2f}x the twin; CPU {cpu_margin / k_margin:.2f}x the "
+                  "kernel")
+            results[f"command_{suffix[1:]}_cpu_over_kernel"] = cpu_margin / k_margin
             results[f"command_{suffix[1:]}_margin_rt"] = 1 / c_margin
             results[f"command_{suffix[1:]}_over_kernel"] = c_margin / k_margin
         if not args.no_memory:
