@@ -10,7 +10,10 @@ and in a worker process beside the computation (``workers=1``: the figures are p
 on two cores it competes with the steps), each in a fresh process. First, the computation of
 every step in fresh processes with the BLAS library's default threads and with one thread (what
 reproduce() uses: the matrices are small, extra BLAS threads only spin). Goal (issue 14):
-reproduce --quick <= 5 s on an idle machine; the ratios hold under load.
+reproduce --quick <= 5 s on an idle machine; the ratios hold under load. And the command itself
+(``piezostage reproduce --quick``, fresh processes, imports included) with the cache of the
+identified design models cold, then warm: the goal is judged on the warm run (every run after
+the first).
 """
 
 from __future__ import annotations
@@ -59,6 +62,23 @@ if __name__ == "__main__":
 """
 
 
+def _command(cache_dir: str, out_dir: str) -> tuple[float, float]:
+    """``piezostage reproduce --quick`` in a fresh process: wall time (imports included) and the
+    CPU time of the process and its children (the figure worker, if the command starts one)."""
+    import os
+    import resource
+
+    env = dict(os.environ, PIEZOSTAGE_CACHE_DIR=cache_dir)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "piezostage", "reproduce", "--quick", "--out",
+                    out_dir], env=env, capture_output=True, text=True, check=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
+
+
 def _fresh(code: str, arg: str) -> float:
     res = subprocess.run([sys.executable, "-c", code, arg], capture_output=True, text=True,
                          check=True)
@@ -73,7 +93,25 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--no-total", action="store_true", help="skip the two full reproduce runs")
     ap.add_argument("--no-blas", action="store_true", help="skip the BLAS-threads comparison")
+    ap.add_argument("--no-command", action="store_true",
+                    help="skip the two runs of the command (cache cold, then warm)")
     args = ap.parse_args()
+    out: dict[str, float] = {}
+    if not args.no_command:
+        # the command as a user runs it, in fresh processes: first with an empty cache of the
+        # identified design models (the ranking identifies them on the twin variants and
+        # caches them), then with that cache warm (every later run); the 5 s goal is judged on
+        # the warm run
+        import os
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as rep:
+            for state in ("cold", "warm"):
+                wall, cpu = _command(cache, os.path.join(rep, state))
+                out[f"command_{state}_wall"], out[f"command_{state}_cpu"] = wall, cpu
+                print(f"piezostage reproduce --quick, design-model cache {state}: {wall:.2f} s "
+                      f"wall, {cpu:.2f} s CPU (imports included; load "
+                      f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
     warnings.simplefilter("ignore")  # matplotlib's "best legend is slow" on the old path
     import pickle
 
@@ -116,7 +154,8 @@ def main() -> None:
     print(f"rendering / old: PNG+SVG {new / old:.2f}, PNG only (--quick) {quick / old:.2f}; "
           f"rendering / compute: old {old / compute:.2f}, PNG+SVG {new / compute:.2f}, "
           f"PNG only {quick / compute:.2f}")
-    out = {"compute": compute, "render_old": old, "render_new": new, "render_quick": quick}
+    out.update({"compute": compute, "render_old": old, "render_new": new,
+                "render_quick": quick})
     blas.restore_original_limits()
     if not args.no_total:
         for w in (0, 1):

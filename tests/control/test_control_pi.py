@@ -177,3 +177,32 @@ def test_bad_plants_are_refused():
         fopdt_tangent(ct.tf([1.0], [1.0, 1.0]))  # first order: steepest at t = 0
     with pytest.raises(ParameterError, match="settling_time"):
         spec_pi(ct.tf([1.0], [1.0, 1.0]) ** 2, rise_time=0.5, settling_time=0.2)
+
+
+def test_spec_design_read_back_from_the_disk_cache_is_the_searched_one(tmp_path, monkeypatch):
+    """A spec design is stored in the design-model cache and read back to the last bit (a
+    second process does not search again); a corrupt entry or another search revision is
+    searched again."""
+    from piezostage.control import CACHE_ENV, _pi
+
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    g = ct.tf([2.0e-6], [1e-4, 2e-2, 1.0]) * ct.tf([1.0], [1e-3, 1.0])
+    kw = dict(rise_time=0.05, settling_time=0.12, overshoot_percent=5.0)
+    _pi._spec_pi_cached.cache_clear()
+    searched = spec_pi(g, **kw)
+    (entry,) = tmp_path.glob("spec-pi-*.json")
+    _pi._spec_pi_cached.cache_clear()
+    calls = []
+    real = _pi._spec_pi_search
+    monkeypatch.setattr(_pi, "_spec_pi_search", lambda *a: calls.append(a) or real(*a))
+    assert spec_pi(g, **kw) == searched and calls == []  # every field equal: no NaN here
+    entry.write_text("{not json")
+    _pi._spec_pi_cached.cache_clear()
+    assert spec_pi(g, **kw) == searched and len(calls) == 1
+    monkeypatch.setattr(_pi, "_SPEC_SEARCH_REVISION", _pi._SPEC_SEARCH_REVISION + 1)
+    _pi._spec_pi_cached.cache_clear()
+    assert spec_pi(g, **kw) == searched and len(calls) == 2
+    monkeypatch.setenv(CACHE_ENV, "off")
+    _pi._spec_pi_cached.cache_clear()
+    assert spec_pi(g, **kw) == searched and len(calls) == 3
+    _pi._spec_pi_cached.cache_clear()

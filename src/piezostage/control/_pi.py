@@ -351,7 +351,10 @@ def spec_pi(
     the discrete closed loop (plant by zero-order hold, PI by ``method``, at ``sample_time``),
     from starts spread over four decades of ``kp`` (Nelder-Mead; deterministic). Three targets
     and two gains: the requested figures are in general not all reachable; the achieved ones
-    are in ``PIDesign.step``.
+    are in ``PIDesign.step``. The design is kept in memory and in the cache directory of the
+    identified design models (:func:`cache_directory`; ``PIEZOSTAGE_CACHE_DIR=off`` disables
+    it), keyed by the plant, the request and the package version: the same request in a later
+    process is read back, to the last bit, instead of searched again.
 
     Parameters
     ----------
@@ -381,11 +384,80 @@ def spec_pi(
                            float(overshoot_percent), float(sample_time), method, float(delay))
 
 
+# the search's revision: bump it when the search (its cost, starts or tolerances) changes, so
+# that the designs cached on disk by another revision are not read
+_SPEC_SEARCH_REVISION = 1
+
+
+def _spec_entry(request: dict):
+    """Return the disk-cache file of a spec-PI request and its key (None, None: cache off)."""
+    import hashlib
+    import json
+
+    from .. import __version__
+    from ._identified import cache_directory
+
+    folder = cache_directory()
+    if folder is None:
+        return None, None
+    doc = {"kind": "spec-pi", "version": __version__, "revision": _SPEC_SEARCH_REVISION,
+           **request}
+    text = json.dumps(doc, sort_keys=True)  # floats as repr: exact
+    digest = hashlib.sha256(text.encode()).hexdigest()[:20]
+    return folder / f"spec-pi-{digest}.json", doc
+
+
+def _read_spec_entry(path, doc) -> PIDesign | None:
+    import json
+
+    try:
+        saved = json.loads(path.read_text(encoding="utf-8"))
+        if saved.get("request") != doc:  # another request (or revision) under the same name
+            return None
+        return PIDesign(kp=float(saved["kp"]), ki=float(saved["ki"]), method="spec",
+                        step=StepInfo(**{k: float(v) for k, v in saved["step"].items()}),
+                        targets=dict(rise_time=doc["rise_time"],
+                                     settling_time=doc["settling_time"],
+                                     overshoot_percent=doc["overshoot_percent"]))
+    except (OSError, ValueError, KeyError, TypeError, ParameterError):
+        return None  # missing, corrupt or foreign: searched again and overwritten
+
+
 @functools.lru_cache(maxsize=32)
 def _spec_pi_cached(num, den, rise_time, settling_time, overshoot_percent, sample_time,
                     method, delay=0.0) -> PIDesign:
     # the search is deterministic and PIDesign is frozen: the same request returns the same
-    # design without searching again
+    # design without searching again -- in this process (lru_cache), and across processes from
+    # the disk cache of the identified design models (control.cache_directory: a quick
+    # reproduce designs four spec PIs, ~1600 step simulations, 1-1.5 s); the floats are
+    # stored as their shortest repr, so a cached design is the searched one to the last bit
+    import json
+
+    from .._atomic import atomic_write_text
+
+    request = dict(num=list(num), den=list(den), rise_time=rise_time,
+                   settling_time=settling_time, overshoot_percent=overshoot_percent,
+                   sample_time=sample_time, method=method, delay=delay)
+    path, doc = _spec_entry(request)
+    if path is not None and path.is_file():
+        found = _read_spec_entry(path, doc)
+        if found is not None:
+            return found
+    design = _spec_pi_search(num, den, rise_time, settling_time, overshoot_percent,
+                             sample_time, method, delay)
+    if path is not None:
+        entry = {"request": doc, "kp": design.kp, "ki": design.ki,
+                 "step": dataclasses.asdict(design.step)}
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(path, json.dumps(entry, indent=1) + "\n")
+        except OSError:
+            pass  # a cache that cannot be written (read-only home): the design stands
+    return design
+
+
+def _spec_pi_search(num, den, rise_time, settling_time, overshoot_percent, sample_time,
+                    method, delay) -> PIDesign:
     g = ct.tf(list(num), list(den))
     check_positive("rise_time", rise_time, unit="s")
     check_positive("settling_time", settling_time, unit="s")
