@@ -207,7 +207,13 @@ class LogChirp:
         return (self.offset - self.amplitude, self.offset + self.amplitude)
 
     def times(self) -> np.ndarray:
-        """Sample times, s (those of :func:`log_chirp`)."""
+        """Return the sample times.
+
+        Returns
+        -------
+        ndarray
+            Those of :func:`log_chirp`, s.
+        """
         t = np.arange(self._n, dtype=np.float64)
         t *= self.sample_time
         return t
