@@ -20,6 +20,7 @@ With feedforward on, the ZPETC filter is designed for the loop it actually prece
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numba
@@ -32,6 +33,36 @@ from ..stage import output, sensor_reading, stage_step
 from ._discrete import DiscretePI, Notch
 
 __all__ = ["ANTI_WINDUP", "LoopRun", "LoopSettings", "run_closed_loop"]
+
+
+class _DeferredArray:
+    """A dataclass field holding an array, or a function computing it on first access.
+
+    Used for a run's ``u_ff`` in series: the inverse of the target alone costs about 40 ns per
+    sample after the run, spent only by a caller who reads it. A frozen dataclass's
+    ``__init__`` stores the value through :meth:`__set__`; reading the attribute calls a stored
+    function once and keeps its result, so the field reads as a plain ndarray.
+    """
+
+    def __set_name__(self, owner, name: str) -> None:
+        self._key = "_deferred_" + name
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            raise AttributeError(self._key)  # no default value for the dataclass field
+        value = obj.__dict__[self._key]
+        if callable(value):
+            value = value()
+            obj.__dict__[self._key] = value
+        return value
+
+    def __set__(self, obj, value) -> None:
+        obj.__dict__[self._key] = value
+
+    @staticmethod
+    def stored(obj, name: str):
+        """Give what ``obj.name`` holds, the array or the function, without computing it."""
+        return obj.__dict__["_deferred_" + name]
 
 ANTI_WINDUP = ("back-calculation", "clamping", "none")
 _BLOCK = 50_000
@@ -101,11 +132,11 @@ class LoopRun:
     y_meas: np.ndarray
     u_command: np.ndarray
     r_loop: np.ndarray
-    u_ff: np.ndarray
+    u_ff: np.ndarray = _DeferredArray()  # computed on first access in series
 
 
-def _series_feedforward(s, x_ff: np.ndarray) -> np.ndarray:
-    """Compute the feedforward voltage of a series design, for ``LoopRun.u_ff``.
+def _series_feedforward(s, x_ff: np.ndarray):
+    """Give a function computing the feedforward voltage of a series design (``LoopRun.u_ff``).
 
     It is the inverse of the feedforward target alone along the run, from the design's rest
     state (the parallel structure's voltage for the same target).
@@ -113,7 +144,8 @@ def _series_feedforward(s, x_ff: np.ndarray) -> np.ndarray:
     The runtime's own per-sample figure (``piezoctl_series_feedforward``: the target alone
     from the model state the command left) costs a second inverse per sample, many Heun
     sub-steps each, because the command carries the PI's noise; this one is the same
-    operator's inverse along the smooth target, computed once after the run.
+    operator's inverse along the smooth target, computed after the run when first read (the
+    function holds copies of the scalars it needs, not the controller's parameters).
     """
     from ..hysteresis import BoucWenParameters, invert_bouc_wen
 
@@ -121,8 +153,8 @@ def _series_feedforward(s, x_ff: np.ndarray) -> np.ndarray:
         return np.full(x_ff.size, np.nan)  # series is Bouc-Wen only (design_tracking)
     bw = BoucWenParameters(d=s.bw_d, alpha=s.bw_alpha, beta=s.bw_beta, gamma=s.bw_gamma,
                            n=s.bw_n)
-    return invert_bouc_wen(x_ff, bw, h0=s.bw_h0, u0=s.bw_q0, u_min=s.u_min, u_max=s.u_max,
-                           du_max=s.bw_du_max, play=s.bw_play)
+    return functools.partial(invert_bouc_wen, x_ff, bw, h0=s.bw_h0, u0=s.bw_q0, u_min=s.u_min,
+                             u_max=s.u_max, du_max=s.bw_du_max, play=s.bw_play)
 
 
 @numba.njit(cache=True, error_model="numpy")

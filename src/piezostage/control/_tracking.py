@@ -38,7 +38,7 @@ from ..signals import Signal
 from ..stage import VirtualStage
 from ._discrete import closed_loop, discretize_pi, notch, resonance_notches
 from ._identified import design_models
-from ._loop import LoopSettings, run_closed_loop
+from ._loop import LoopSettings, _DeferredArray, run_closed_loop
 from ._options import FEEDFORWARD_STRUCTURES, TrackingOptions
 from ._pi import PIDesign, check_plant, design_pi
 from ._shaper import InputShaper, input_shaper, lightly_damped_pair
@@ -440,7 +440,9 @@ class TrackingResult:
     u_ff : ndarray
         Feedforward voltage, V: parallel, the inverse's voltage added to the PI output;
         series, the voltage the inverse gives for the feedforward target alone (the PI
-        output set to 0) from its model state at that sample; 0 without feedforward.
+        output set to 0) from its model state at that sample; 0 without feedforward. In
+        series it is computed when first read (about 40 ns per sample, the inverse of the
+        whole target), so a caller who never reads it does not pay for it.
     u : ndarray
         Stack voltage, V.
     y : ndarray
@@ -460,7 +462,7 @@ class TrackingResult:
     t: np.ndarray
     r: np.ndarray
     r_loop: np.ndarray
-    u_ff: np.ndarray
+    u_ff: np.ndarray = _DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access)
     u: np.ndarray
     y: np.ndarray
     y_true: np.ndarray
@@ -563,7 +565,8 @@ def track(
     run = run_closed_loop(stage, r, params, seed=seed, progress=progress)
     u, y_true, y_meas = run.u, run.y_true, run.y_meas
     t = np.arange(r.size) * p.sample_time
-    return TrackingResult(t=t, r=r, r_loop=run.r_loop, u_ff=run.u_ff, u=u, y=y_meas,
+    return TrackingResult(t=t, r=r, r_loop=run.r_loop, u_ff=_DeferredArray.stored(run, "u_ff"),
+                          u=u, y=y_meas,
                           y_true=y_true, controller=controller,
                           metrics=tracking_metrics(
                               t, r, y_meas, y_true, lead_steps=lead,
