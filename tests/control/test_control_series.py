@@ -39,7 +39,8 @@ def test_in_loop_inverse_is_the_offline_inverse(stage, design):
     run = run_closed_loop(stage, r, controller_params(bare, "pi+ff"), seed=0)
     u_series = run.u
     # independent of both inverses: the forward Bouc-Wen operator driven by the C runtime's
-    # commands gives back the target wherever the command is inside the amplifier's range
+    # commands (the controller's forward model, integration="exact": the exact branch
+    # solution the runtime inverts, not the twin's Heun sub-steps) gives back the target wherever the command is inside the amplifier's range
     # (84 % of the sine; measured 5e-20 m: the Newton solve to round-off; atol 1e-15 m,
     # 1e-11 of the 150 um target), and the command sits on a rail only where the target is
     # beyond what the rail's voltage gives (the sine's foot under the rest position, its top
@@ -47,7 +48,8 @@ def test_in_loop_inverse_is_the_offline_inverse(stage, design):
     uc = run.u_command
     x_fwd, _ = bouc_wen_response(uc, design.hysteresis, h0=design.hysteresis_rest_state,
                                  u0=p.voltage_min, play=design.hysteresis_play,
-                                 du_max=controller_params(bare, "pi+ff").struct.bw_du_max)
+                                 du_max=controller_params(bare, "pi+ff").struct.bw_du_max,
+                                 integration="exact")
     inside = (uc > p.voltage_min) & (uc < p.voltage_max)
     assert inside.mean() > 0.8
     np.testing.assert_allclose(x_fwd[inside], x_ff[inside], rtol=0, atol=1e-15)
@@ -56,7 +58,8 @@ def test_in_loop_inverse_is_the_offline_inverse(stage, design):
     assert np.all(x_ff[low] < x_fwd[low] + 1e-15) and np.all(x_ff[high] > x_fwd[high] - 1e-15)
     u_offline = invert_bouc_wen(x_ff, design.hysteresis, h0=design.hysteresis_rest_state,
                                 u0=p.voltage_min, play=design.hysteresis_play,
-                                u_min=p.voltage_min, u_max=p.voltage_max)
+                                u_min=p.voltage_min, u_max=p.voltage_max,
+                                integration="exact")
     # the stage's 16-bit DAC and slew limit sit after the command: compare through them
     # by running the offline voltages open loop through the same amplifier model
     np.testing.assert_allclose(u_series, stage.simulate(u_offline, seed=0).u, atol=1e-9)

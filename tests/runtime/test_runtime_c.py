@@ -207,7 +207,8 @@ def test_c_reference_path_equals_the_offline_filters(rt_design):
 
 def test_c_parallel_feedforward_equals_the_offline_inverse(rt_design, stage):
     # the parallel inverse's voltage (its own model state following its own output) against
-    # the whole-array numba inverse invert_bouc_wen of the same targets
+    # the whole-array numba inverse invert_bouc_wen of the same targets, on the controller's
+    # forward model (integration="exact": the exact branch solution the runtime uses)
     import dataclasses
 
     d = dataclasses.replace(rt_design, feedforward_structure="parallel", shaper=None)
@@ -221,8 +222,9 @@ def test_c_parallel_feedforward_equals_the_offline_inverse(rt_design, stage):
     bw, pp = d.hysteresis, stage.params
     x_ff = r * d.feedforward_scale + bw.d * pp.voltage_min - d.hysteresis_rest_state
     ref = invert_bouc_wen(x_ff, bw, h0=d.hysteresis_rest_state, u0=pp.voltage_min,
-                          play=d.hysteresis_play, u_min=pp.voltage_min, u_max=pp.voltage_max)
-    # the same Newton in two languages: round-off (1e-12 of the Newton's stop, on 150 V)
+                          play=d.hysteresis_play, u_min=pp.voltage_min, u_max=pp.voltage_max,
+                          integration="exact")
+    # the same Halley solve in two languages: round-off (1e-12 of the Newton's stop, on 150 V)
     np.testing.assert_allclose(u_ff, ref, rtol=0, atol=1e-9)
 
 

@@ -154,7 +154,8 @@ def _series_feedforward(s, x_ff: np.ndarray):
     bw = BoucWenParameters(d=s.bw_d, alpha=s.bw_alpha, beta=s.bw_beta, gamma=s.bw_gamma,
                            n=s.bw_n)
     return functools.partial(invert_bouc_wen, x_ff, bw, h0=s.bw_h0, u0=s.bw_q0, u_min=s.u_min,
-                             u_max=s.u_max, du_max=s.bw_du_max, play=s.bw_play)
+                             u_max=s.u_max, du_max=s.bw_du_max, play=s.bw_play,
+                             integration="exact")
 
 
 @numba.njit(cache=True, error_model="numpy")

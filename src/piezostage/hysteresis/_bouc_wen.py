@@ -38,6 +38,7 @@ __all__ = [
     "play",
 ]
 
+_INTEGRATIONS = ("heun", "exact")
 _DU_MAX = 0.25  # V: sub-step size; the error is O(du_max^2 (beta + gamma)^2) per reversal
 
 
@@ -269,7 +270,7 @@ def hysteresis_step(h, q, u, d, alpha, beta, gamma, n, du_max, r):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _response(u, p, h0, u0, du_max, r, q0):
+def _response(u, p, h0, u0, du_max, r, q0, exact):
     N = u.shape[0]
     x = np.empty(N)
     hs = np.empty(N)
@@ -277,7 +278,12 @@ def _response(u, p, h0, u0, du_max, r, q0):
     h = h0
     q = q0
     for k in range(N):
-        h, q = hysteresis_step(h, q, u[k], d, alpha, beta, gamma, n, du_max, r)
+        if exact:
+            qn = play(q, u[k], r)
+            h = _controller_increment(h, qn - q, d, alpha, beta, gamma, n, du_max)
+            q = qn
+        else:
+            h, q = hysteresis_step(h, q, u[k], d, alpha, beta, gamma, n, du_max, r)
         hs[k] = h
         x[k] = d * u[k] - h
     return x, hs
@@ -554,19 +560,151 @@ def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
     return edge + dq, math.nan
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _exact_branch(a, c, inv_c, h, du):
+    # n = 1 on a branch (direction s, sign sg of h): dh/du = a - c h, a = alpha d,
+    # c = beta s + gamma sg, solved exactly: h - (k / c) expm1(-c du), k = a - c h
+    # (h + a du for c = 0); also dh/du at the end, k exp(-c du). inv_c = 1 / c (0 for c = 0).
+    # piezoctl.c's bw_branch
+    k = a - c * h
+    if c == 0.0:
+        return h + k * du, k
+    em = math.expm1(-c * du)
+    return h - k * em * inv_c, k * (1.0 + em)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _inv(c):
+    return 0.0 if c == 0.0 else 1.0 / c
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _exact_crossing(a, c, h):
+    # the input move at which h, of sign opposite to the direction, reaches 0 on its branch;
+    # inf where it never does (piezoctl.c's bw_crossing)
+    x = -c * h / a
+    if c == 0.0:
+        return -h / a
+    if not x > -1.0:
+        return math.inf
+    return math.log1p(x) / c
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _exact_increment(h, du, d, alpha, beta, gamma):
+    # n = 1: h after the input move du, exact (split where h crosses 0); piezoctl.c's bw_exact
+    a = alpha * d
+    if du == 0.0:
+        return h
+    s = 1.0 if du > 0.0 else -1.0
+    if s * h < 0.0:
+        c = beta * s + gamma * (1.0 if h > 0.0 else -1.0)
+        kmax = a - c * h if a - c * h > a else a  # the largest |dh/du| on the way to 0
+        if abs(h) > kmax * abs(du):
+            return _exact_branch(a, c, _inv(c), h, du)[0]  # cannot reach 0
+        x0 = _exact_crossing(a, c, h)
+        if s * du <= s * x0:
+            return _exact_branch(a, c, _inv(c), h, du)[0]
+        du -= x0
+        h = 0.0
+    c2 = (beta + gamma) * s
+    return _exact_branch(a, c2, _inv(c2), h, du)[0]
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _controller_increment(h, du, d, alpha, beta, gamma, n, du_max):
+    # the controller's model: exact for n = 1, Heun sub-steps otherwise
+    if n == 1.0:
+        return _exact_increment(h, du, d, alpha, beta, gamma)
+    return bw_increment(h, du, d, alpha, beta, gamma, n, du_max)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _inverse_exact(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
+    # inverse_voltage of the controller's model (piezoctl.c's bw_inverse): for n = 1 on the
+    # exact branch solution, from the root of its second-order Taylor expansion by Halley's
+    # method on the branch where the root lies; other n as inverse_voltage (Heun)
+    if n != 1.0 or (xd + h <= d * (q + r) and xd + h >= d * (q - r)):
+        return inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi)
+    s = 1.0 if xd + h > d * (q + r) else -1.0
+    edge = q + s * r
+    bound = u_hi if s > 0.0 else u_lo
+    span = bound - edge
+    if s * span <= 0.0:
+        return (xd + h) / d, math.nan
+    e = xd - (d * edge - h)
+    tol = 1e-12 * (1.0 + abs(edge))
+    a = alpha * d
+    cmax = abs(beta) + abs(gamma)
+    base = 0.0
+    hb0 = h
+    eb = e
+    c = beta * s + gamma * (1.0 if h > 0.0 else (-1.0 if h < 0.0 else s))
+    kmax = a - c * h if a - c * h > a else a  # the largest |dh/du| on the way to h = 0
+    # the root lies past h = 0 only if x_h there, at least d |h| / kmax - |h| away, is short
+    # of the target: where |h| (d - kmax) >= kmax |e| it does not
+    if s * h < 0.0 and abs(h) * (d - kmax) < kmax * abs(e):
+        x0 = _exact_crossing(a, c, h)
+        if s * x0 < s * span and s * (d * x0 + h - e) < 0.0:
+            base = x0  # x_h at the crossing is short of the target: past it
+            hb0 = 0.0
+            eb = e - (d * x0 + h)
+            c = (beta + gamma) * s
+    inv_c = _inv(c)
+    k0 = a - c * hb0
+    qa = 0.5 * c * k0
+    qb = d - k0
+    disc = qb * qb + 4.0 * qa * eb
+    t = 2.0 * eb / (qb + math.sqrt(disc)) if disc > 0.0 else eb / qb
+    for _ in range(8):
+        if s * (base + t) > s * span:
+            # past the bound: a voltage past it if the bound does not reach the target, else
+            # go on from halfway to it
+            hb = _exact_increment(h, span, d, alpha, beta, gamma)
+            res = d * bound - hb - xd
+            if s * res <= 0.0:
+                return bound - res / d, math.nan
+            t = 0.5 * (t + span - base)
+        hn, dh = _exact_branch(a, c, inv_c, hb0, t)
+        g = d * t - (hn - hb0) - eb
+        g1 = d - dh
+        g2 = c * dh  # g'' = -h''
+        step = 2.0 * g * g1 / (2.0 * g1 * g1 - g * g2)
+        t_new = t - step
+        if s * t_new < 0.0:
+            t_new = 0.5 * t
+        step = t_new - t
+        t = t_new
+        # stop when this step, or the bound of the next one (Halley's cubic convergence,
+        # |g'''| = |c g''|), is below the tolerance
+        if ((abs(step) <= tol or abs(g2) * (abs(g2) + cmax * g1) * abs(step * step * step)
+                <= 0.1 * tol * g1 * g1) and s * (base + t) <= s * span):
+            # h' from the last evaluation's Taylor expansion
+            return edge + base + t, hn + step * (dh - 0.5 * step * g2)
+    return edge + base + t, math.nan
+
+
 @numba.njit(cache=True, error_model="numpy")
-def _inverse(xd, p, h0, u0, du_max, u_min, u_max, r, q0):
+def _inverse(xd, p, h0, u0, du_max, u_min, u_max, r, q0, exact):
     u = np.empty(xd.shape[0])
     d, alpha, beta, gamma, n = p[0], p[1], p[2], p[3], p[4]
     h = h0
     q = q0  # play output: the voltage the state has seen
     for k in range(xd.shape[0]):
-        ui, h_after = inverse_voltage(xd[k], h, q, d, alpha, beta, gamma, n, du_max, r,
-                                      u_min, u_max)
+        if exact:
+            ui, h_after = _inverse_exact(xd[k], h, q, d, alpha, beta, gamma, n, du_max, r,
+                                         u_min, u_max)
+        else:
+            ui, h_after = inverse_voltage(xd[k], h, q, d, alpha, beta, gamma, n, du_max, r,
+                                          u_min, u_max)
         uk = min(max(ui, u_min), u_max)
         if uk == ui and h_after == h_after:  # the state the inverse found (piezoctl's bw_follow)
             q = play(q, uk, r)
             h = h_after
+        elif exact:
+            q_new = play(q, uk, r)
+            h = _controller_increment(h, q_new - q, d, alpha, beta, gamma, n, du_max)
+            q = q_new
         else:
             h, q = _model_step(h, q, uk, d, alpha, beta, gamma, n, du_max, r)
         u[k] = uk
@@ -599,6 +737,7 @@ def bouc_wen_response(
     du_max: float = _DU_MAX,
     play: float = 0.0,
     play_state: float | None = None,
+    integration: str = "heun",
 ) -> tuple[np.ndarray, np.ndarray]:
     """Hysteretic displacement ``x_h = d u - h`` and the internal state ``h`` for a voltage ``u``.
 
@@ -620,6 +759,12 @@ def bouc_wen_response(
         Half-width of the play ahead of the state, V (0: the plain operator of Eq. 3.3).
     play_state : float, optional
         Play output before the first sample, V (default ``u0``).
+    integration : {"heun", "exact"}, optional
+        ``"heun"``: Heun sub-steps of at most ``du_max`` (the virtual stage's operator and
+        the identification's). ``"exact"``: for n = 1 the exact solution of Eq. (3.3) on each
+        branch, where it is linear in h (``h(u0 + du) = a/c + (h0 - a/c) exp(-c du)``,
+        ``a = alpha d``, ``c = beta sign(du) + gamma sign(h)``, split where h crosses 0):
+        the controller runtime's model (docs/runtime.md); for n != 1 the same as ``"heun"``.
 
     Returns
     -------
@@ -641,7 +786,14 @@ def bouc_wen_response(
     """
     a = _as_signal("u", u)
     r, q0 = _play_args(play, play_state, u0)
-    return _response(a, params.as_array(), float(h0), float(u0), float(du_max), r, q0)
+    return _response(a, params.as_array(), float(h0), float(u0), float(du_max), r, q0,
+                     _exact(integration))
+
+
+def _exact(integration: str) -> bool:
+    if integration not in _INTEGRATIONS:
+        raise ParameterError("integration", integration, "'heun' or 'exact'")
+    return integration == "exact"
 
 
 def _play_args(play: float, play_state: float | None, u0: float) -> tuple[float, float]:
@@ -687,6 +839,7 @@ def invert_bouc_wen(
     du_max: float = _DU_MAX,
     play: float = 0.0,
     play_state: float | None = None,
+    integration: str = "heun",
 ) -> np.ndarray:
     """Voltage that makes the Bouc-Wen operator produce ``x_desired`` (inverse feedforward).
 
@@ -713,6 +866,9 @@ def invert_bouc_wen(
         Largest integration sub-step in voltage, V.
     play, play_state : float, optional
         As in :func:`bouc_wen_response`, V.
+    integration : {"heun", "exact"}, optional
+        The forward model inverted, as in :func:`bouc_wen_response` (``"exact"``: the C
+        controller runtime's, Halley's method on the exact branch solution for n = 1).
 
     Returns
     -------
@@ -742,8 +898,9 @@ def invert_bouc_wen(
         raise ParameterError(*problem)
     a = _as_signal("x_desired", x_desired)
     r, q0 = _play_args(play, play_state, u0)
+    exact = _exact(integration)
     return _inverse(a, params.as_array(), float(h0), float(u0), float(du_max),
-                    float(u_min), float(u_max), r, q0)
+                    float(u_min), float(u_max), r, q0, exact)
 
 
 def exercised_state(

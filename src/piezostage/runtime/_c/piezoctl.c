@@ -1,10 +1,11 @@
 /*
  * piezoctl: the piezostage tracking controller, C99 (see piezoctl.h for the equations).
  *
- * The Bouc-Wen functions below are the per-sample arithmetic of piezostage.hysteresis
- * (_rate, bw_increment, _substep_count, _block, _substeps, play, _model_step,
- * inverse_voltage): Heun sub-steps in the input variable; for n = 1 the sub-steps of a move in
- * closed form with exact derivatives and Halley's method on them, else Newton.
+ * The Bouc-Wen functions below are the per-sample arithmetic of piezostage.hysteresis's
+ * controller model (_rate, bw_increment, _exact_branch, _exact_crossing, _exact_increment,
+ * play, _model_step and inverse_voltage with exact=True): for n = 1 the exact solution of
+ * Eq. (3.3) on each branch (one expm1 per evaluation) and Halley's method on it; else Heun
+ * sub-steps in the input variable and Newton.
  */
 #include "piezoctl.h"
 
@@ -51,120 +52,67 @@ static double bw_increment(const bw_t *b, double h, double du)
     return h;
 }
 
-/* ceil(|du| / du_max) (with inv_du_max = 1 / du_max, |du| / du_max < 2^62), no libm call */
-static long bw_substep_count(double du, double inv_du_max)
+/* n = 1: on a branch (direction s = sign(du), sign sg of h) Eq. (3.3) is linear in h,
+   dh/du = a - c h with a = alpha d and c = beta s + gamma sg, solved exactly:
+   h(du) = h + (a / c - h) (1 - exp(-c du)) = h - (k / c) expm1(-c du), k = a - c h
+   (h + a du for c = 0); *dh = dh/du at the end = k exp(-c du). inv_c = 1 / c (0 for c = 0),
+   computed by the caller off the dependency chain. */
+static double bw_branch(double a, double c, double inv_c, double h, double du, double *dh)
 {
-    double t = fabs(du) * inv_du_max;
-    long m = (long)t;
-    return (double)m < t ? m + 1 : m;
+    double k = a - c * h, em;
+    if (c == 0.0) {
+        *dh = k;
+        return h + k * du;
+    }
+    em = expm1(-c * du);
+    *dh = k * (1.0 + em);
+    return h - k * em * inv_c;
 }
 
-/* n >= 1 Heun sub-steps of size st from h on one branch while the sign sg of h holds
-   (k(h) = a - c h, c = beta s + gamma sg): each is the affine map h -> h + st k(h) (1 - x / 2),
-   x = c st, of slope A = 1 - x + x^2 / 2, so the first n - 1 compose to
-   h + st k(h) (1 - x / 2) (1 + A + ... + A^(n - 2)) (O(log n) by squaring, no division by c)
-   and the last is taken as in bw_increment. Returns 0 (nothing written) where x > 1 or the
-   last predictor, the farthest point the rates see (they move monotonically), has left the
-   sign sg; else 1 with *hn, *pn = A^(n - 1) and *qn = A^(n - 2) (0 for n = 1). */
-static int bw_block(double a, double c, double sg, double h, double st, long n, double *hn,
-                    double *pn, double *qn)
+/* 1 / c, 0 for c = 0 */
+static double bw_inv(double c)
 {
-    const double x = c * st;
-    double an, p = 1.0, g = 0.0, q = 0.0, base, gbase, h1, k2, hp;
-    long k;
-    if (!(x <= 1.0)) {
-        return 0;
-    }
-    an = 1.0 - x + 0.5 * x * x;
-    if (n >= 2) {  /* A^(n - 2) and 1 + A + ... + A^(n - 3), by squaring */
-        base = an;
-        gbase = 1.0;
-        for (k = n - 2; k > 0; k >>= 1) {
-            if (k & 1) {
-                g += p * gbase;
-                p *= base;
-            }
-            gbase *= 1.0 + base;
-            base *= base;
-        }
-        g += p;
-        q = p;
-        p *= an;
-    }
-    h1 = h + st * (a - c * h) * (1.0 - 0.5 * x) * g;
-    k2 = a - c * h1;
-    hp = h1 + st * k2;
-    if (sg * hp < 0.0) {
-        return 0;
-    }
-    *hn = h1 + 0.5 * st * (k2 + (a - c * hp));
-    *pn = p;
-    *qn = q;
-    return 1;
+    return c == 0.0 ? 0.0 : 1.0 / c;
 }
 
-/* n = 1: h after m >= 1 Heun sub-steps of size st = du inv_m (inv_m = 1 / m) on the branch
-   s = sign(du), the arithmetic of bw_increment to round-off, with *dh and *d2h the first and
-   second derivatives of h_m in du at fixed m. On one branch (bw_block)
-   dh = (1 - x) A^(m - 1) k(h) and d2h = -(c k(h) / m) (A^(m - 1) + (m - 1) (1 - x)^2 A^(m - 2)).
-   Where h crosses 0 within the move: the sub-steps before it one by one in the affine form
-   (while the predictor keeps the sign of h), those across it as in bw_increment, the rest in
-   closed form with the new sign, with the first derivative only. Returns 1 for one branch, 0
-   across 0 (then *d2h = 0: not known). */
-static int bw_substeps(const bw_t *b, double h, double du, long m, double inv_m, double *hm,
-                       double *dh, double *d2h)
+/* n = 1: the input move at which h, of sign opposite to s, reaches 0 on its branch (c):
+   log1p(-c h / a) / c (-h / a for c = 0), signed like s; HUGE_VAL where h never reaches 0 */
+static double bw_crossing(double a, double c, double h)
+{
+    double x = -c * h / a;
+    if (c == 0.0) {
+        return -h / a;
+    }
+    if (!(x > -1.0)) {
+        return HUGE_VAL;
+    }
+    return log1p(x) / c;
+}
+
+/* n = 1: h after the input move du from h, exact (the branch, split where h crosses 0) */
+static double bw_exact(const bw_t *b, double h, double du)
 {
     const double a = b->alpha * b->d;
     const double s = du > 0.0 ? 1.0 : -1.0;
-    const double st = du * inv_m;
-    double sg = h > 0.0 ? 1.0 : (h < 0.0 ? -1.0 : s);  /* at h = 0 the predictor has sign s */
-    double c = b->beta * s + b->gamma * sg;
-    double x = c * st;
-    double k1 = a - c * h;
-    double p, q, an, dv, k2, hp, dk1, dk2, dp;
-    long j;
-    if (bw_block(a, c, sg, h, st, m, hm, &p, &q)) {
-        *dh = (1.0 - x) * p * k1;
-        *d2h = -c * k1 * inv_m * (p + (double)(m - 1) * (1.0 - x) * (1.0 - x) * q);
-        return 1;
+    double dh, x0, c2;
+    if (du == 0.0) {
+        return h;
     }
-    dv = 0.0;  /* d h_j / d du */
-    j = 0;
-    if (x <= 1.0) {
-        an = 1.0 - x + 0.5 * x * x;
-        while (j < m && sg * (h + st * (a - c * h)) >= 0.0) {
-            k1 = a - c * h;
-            dv = an * dv + (1.0 - x) * k1 * inv_m;
-            h = h + st * k1 * (1.0 - 0.5 * x);
-            ++j;
+    if (s * h < 0.0) {
+        double c = b->beta * s + b->gamma * (h > 0.0 ? 1.0 : -1.0);
+        double kmax = a - c * h > a ? a - c * h : a;  /* the largest |dh/du| on the way to 0 */
+        if (fabs(h) > kmax * fabs(du)) {
+            return bw_branch(a, c, bw_inv(c), h, du, &dh);  /* cannot reach 0 */
         }
-    }
-    while (j < m) {
-        sg = h > 0.0 ? 1.0 : (h < 0.0 ? -1.0 : s);
-        c = b->beta * s + b->gamma * sg;
-        x = c * st;
-        k1 = a - c * h;
-        if (sg * (h + st * k1) >= 0.0 && bw_block(a, c, sg, h, st, m - j, hm, &p, &q)) {
-            *dh = (1.0 - x + 0.5 * x * x) * p * dv
-                  + (double)(m - j) * inv_m * (1.0 - x) * p * k1;
-            *d2h = 0.0;
-            return 0;
+        x0 = bw_crossing(a, c, h);
+        if (s * du <= s * x0) {
+            return bw_branch(a, c, bw_inv(c), h, du, &dh);
         }
-        /* a sub-step across 0, as in bw_increment; k' = -(beta s + gamma sign h) */
-        k1 = bw_rate(b, h, s);
-        dk1 = -(b->beta * s + b->gamma * (h >= 0.0 ? 1.0 : -1.0));
-        hp = h + st * k1;
-        k2 = bw_rate(b, hp, s);
-        dk2 = -(b->beta * s + b->gamma * (hp >= 0.0 ? 1.0 : -1.0));
-        dp = dv + k1 * inv_m + st * dk1 * dv;
-        dv = dv + 0.5 * ((k1 + k2) * inv_m + st * (dk1 * dv + dk2 * dp));
-        h = h + 0.5 * st * (k1 + k2);
-        ++j;
+        du -= x0;
+        h = 0.0;
     }
-    *hm = h;
-    *dh = dv;
-    *d2h = 0.0;
-    return 0;
+    c2 = (b->beta + b->gamma) * s;
+    return bw_branch(a, c2, bw_inv(c2), h, du, &dh);
 }
 
 /* play (backlash) operator of half-width r */
@@ -179,19 +127,13 @@ static double play_op(double prev, double u, double r)
     return prev;
 }
 
-/* the model state follows the voltage u (see hysteresis_step); for n = 1 the increment in
-   closed form (bw_substeps, equal to bw_increment to round-off) */
+/* the model state follows the voltage u (see hysteresis_step); for n = 1 exactly (bw_exact),
+   else Heun sub-steps (bw_increment) */
 static void bw_step(const bw_t *b, double *h, double *q, double u)
 {
     double qn = play_op(*q, u, b->r);
     double du = qn - *q;
-    if (b->n == 1.0 && du != 0.0) {
-        long m = bw_substep_count(du, b->inv_du_max);
-        double dh, d2h;
-        (void)bw_substeps(b, *h, du, m, 1.0 / (double)m, h, &dh, &d2h);
-    } else {
-        *h = bw_increment(b, *h, du);
-    }
+    *h = b->n == 1.0 ? bw_exact(b, *h, du) : bw_increment(b, *h, du);
     *q = qn;
 }
 
@@ -215,8 +157,6 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
 {
     const double d = b->d, r = b->r;
     double s, edge, bound, span, e, dq, hb, res, hn, s2, jac, dq_new, tol, slope;
-    double inv_m = 1.0;
-    long m = 0;
     int it;
     *h_after = h;
     if (xd + h <= d * (q + r) && xd + h >= d * (q - r)) {
@@ -231,40 +171,74 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
         return (xd + h) / d;
     }
     e = xd - (d * edge - h);
-    dq = 0.0;
+    tol = 1e-12 * (1.0 + fabs(edge));
     if (b->n == 1.0) {
-        /* one Heun sub-step makes x_h(edge + dq) a quadratic in dq for a given sign sg of the
-           predictor h + dq k1 (taken at the first-order root e / (d - k1)): within one
-           sub-step its root is the answer. Beyond, m sub-steps add
-           c^2 k1 (1 - 1 / m^2) dq^3 / 6 to the increment (third order in dq); one Newton step
-           on that cubic from the root starts Halley below */
-        double k1 = bw_rate(b, h, s);
-        double sg = (d - k1) * (h * (d - k1) + e * k1) >= 0.0 ? 1.0 : -1.0;
-        double cc = b->beta * s + b->gamma * sg;
-        double qa = 0.5 * cc * k1;
-        double qb = d - 0.5 * (k1 + (b->alpha * d - cc * h));
-        double disc = qb * qb + 4.0 * qa * e;
-        if (qb > 0.0 && disc > 0.0) {
-            double sq = sqrt(disc);
-            double w = 2.0 * e / ((qb + sq) * sq);  /* root / sq: one division for both */
-            double root = w * sq;
-            if (s * root >= 0.0 && s * root <= s * span
-                && (h + root * k1 >= 0.0) == (sg > 0.0)) {
-                if (fabs(root) <= b->du_max) {  /* h' as bw_increment's single sub-step */
-                    *h_after = h + 0.5 * root * (k1 + bw_rate(b, h + root * k1, s));
-                    return edge + root;
-                }
-                m = bw_substep_count(root, b->inv_du_max);
-                inv_m = 1.0 / (double)m;
-                dq = root + cc * cc * k1 * (1.0 - inv_m * inv_m) * (1.0 / 6.0) * root * root * w;
+        /* the exact branch solution (bw_branch): on the branch where the root lies (past the
+           crossing of h = 0 if x_h there is still short of the target) solve
+           g(t) = d t - (h(t) - hb0) - eb = 0 from the root of its second-order Taylor
+           expansion, by Halley's method (one expm1 per iteration) */
+        const double a = b->alpha * d;
+        const double cmax = fabs(b->beta) + fabs(b->gamma);
+        double base = 0.0, hb0 = h, eb = e, c, inv_c, k0, qa, qb, disc, t, t_new, g, g1, g2;
+        double step, dh, kmax;
+        c = b->beta * s + b->gamma * (h > 0.0 ? 1.0 : (h < 0.0 ? -1.0 : s));
+        kmax = a - c * h > a ? a - c * h : a;  /* the largest |dh/du| on the way to h = 0 */
+        /* the root lies past h = 0 only if x_h there, at least d |h| / kmax - |h| away, is
+           short of the target: where |h| (d - kmax) >= kmax |e| it does not */
+        if (s * h < 0.0 && fabs(h) * (d - kmax) < kmax * fabs(e)) {
+            double x0 = bw_crossing(a, c, h);
+            if (s * x0 < s * span && s * (d * x0 + h - e) < 0.0) {
+                base = x0;  /* x_h at the crossing is short of the target: past it */
+                hb0 = 0.0;
+                eb = e - (d * x0 + h);
+                c = (b->beta + b->gamma) * s;
             }
         }
+        inv_c = bw_inv(c);
+        k0 = a - c * hb0;
+        qa = 0.5 * c * k0;
+        qb = d - k0;
+        disc = qb * qb + 4.0 * qa * eb;
+        t = disc > 0.0 ? 2.0 * eb / (qb + sqrt(disc)) : eb / qb;
+        for (it = 0; it < 8; ++it) {
+            if (s * (base + t) > s * span) {
+                /* past the bound: a voltage past it if the bound does not reach the target,
+                   else go on from halfway to it */
+                hb = bw_exact(b, h, span);
+                res = d * bound - hb - xd;
+                if (s * res <= 0.0) {
+                    return bound - res / d;
+                }
+                t = 0.5 * (t + span - base);
+            }
+            hn = bw_branch(a, c, inv_c, hb0, t, &dh);
+            g = d * t - (hn - hb0) - eb;
+            g1 = d - dh;
+            g2 = c * dh;  /* g'' = -h'' */
+            step = 2.0 * g * g1 / (2.0 * g1 * g1 - g * g2);
+            t_new = t - step;
+            if (s * t_new < 0.0) {
+                t_new = 0.5 * t;
+            }
+            step = t_new - t;
+            t = t_new;
+            /* stop when this step is below the tolerance or when the next would be:
+               |next| <= (|g''| / g') (|g''| / g' + |c|) |step|^3 bounds Halley's cubic
+               convergence constant g''^2 / (4 g'^2) - g''' / (6 g') (|g'''| = |c g''|) */
+            if ((fabs(step) <= tol
+                 || fabs(g2) * (fabs(g2) + cmax * g1) * fabs(step * step * step)
+                        <= 0.1 * tol * g1 * g1)
+                && s * (base + t) <= s * span) {
+                /* h' from the last evaluation's Taylor expansion: the neglected terms are
+                   below the stop's own bound times g' */
+                *h_after = hn + step * (dh - 0.5 * step * g2);
+                return edge + base + t;
+            }
+        }
+        return edge + base + t;
     }
-    if (dq == 0.0) {
-        slope = d - bw_rate(b, h, s);
-        dq = slope > 1e-3 * d ? e / slope : e / d;
-        m = 0;
-    }
+    slope = d - bw_rate(b, h, s);
+    dq = slope > 1e-3 * d ? e / slope : e / d;
     if (s * dq > s * span) {
         hb = bw_increment(b, h, span);
         res = d * bound - hb - xd;
@@ -272,71 +246,6 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
             return bound - res / d;
         }
         dq = 0.5 * span;
-    }
-    tol = 1e-12 * (1.0 + fabs(edge));
-    if (b->n == 1.0) {
-        /* Halley (Newton where the second derivative is not known) on the exact m-sub-step
-           increment with its exact derivatives, at fixed m; m is checked against
-           bw_increment's at the end (the root may lie beyond a sub-step boundary) */
-        const double cmax = fabs(b->beta) + fabs(b->gamma);
-        double f2, step, dh;
-        long m_end;
-        int closed;
-        if (bw_substep_count(dq, b->inv_du_max) != m) {
-            m = bw_substep_count(dq, b->inv_du_max);
-            m = m < 1 ? 1 : m;
-            inv_m = 1.0 / (double)m;
-        }
-        for (it = 0; it < 8; ++it) {
-            closed = bw_substeps(b, h, dq, m, inv_m, &hn, &dh, &f2);
-            res = d * (edge + dq) - hn - xd;
-            jac = d - dh;
-            f2 = -f2;  /* f = d (edge + dq) - h_m - xd: f' = jac, f'' = f2 */
-            if (jac < 1e-3 * d) {
-                jac = 1e-3 * d;
-                closed = 0;
-            }
-            if (closed && res * f2 <= jac * jac) {
-                step = 2.0 * res * jac / (2.0 * jac * jac - res * f2);
-            } else {
-                closed = 0;
-                step = res / jac;
-            }
-            dq_new = dq - step;
-            if (s * dq_new > s * span) {
-                /* past the bound: a voltage past it if the bound does not reach the target,
-                   else go on from halfway to it */
-                hb = bw_increment(b, h, span);
-                res = d * bound - hb - xd;
-                if (s * res <= 0.0) {
-                    return bound - res / d;
-                }
-                dq = 0.5 * (dq + span);
-                continue;
-            }
-            if (s * dq_new <= 0.0) {
-                dq_new = 0.5 * dq;
-            }
-            /* stop when this step is below the tolerance or, after a Halley step, when the
-               next would be: |next| <= (|f''| / f') (|f''| / f' + |c|) |step|^3 bounds the
-               cubic convergence constant f''^2 / (4 f'^2) - f''' / (6 f') (|f'''| <~ |c f''|) */
-            step = dq_new - dq;
-            dq = dq_new;
-            if (fabs(step) <= tol
-                || (closed && fabs(f2) * (fabs(f2) + cmax * jac) * fabs(step * step * step)
-                                  <= 0.1 * tol * jac * jac)) {
-                m_end = bw_substep_count(dq, b->inv_du_max);
-                if (m_end == m || m_end == 0) {
-                    /* h' from the last evaluation's Taylor expansion (f2 = 0 where unknown):
-                       the neglected terms are below the stop's own bound times f' */
-                    *h_after = hn + step * (dh - 0.5 * step * f2);
-                    return edge + dq;
-                }
-                m = m_end;  /* the root lies beyond a sub-step boundary */
-                inv_m = 1.0 / (double)m;
-            }
-        }
-        return edge + dq;
     }
     for (it = 0; it < 8; ++it) {
         hn = bw_increment(b, h, dq);
