@@ -1,6 +1,6 @@
 """The Bouc-Wen sub-steps in closed form (n = 1) against the sub-step loop, and the inverse
-built on them (numba; piezoctl.c's bw_substeps/bw_inverse are the same arithmetic, compared in
-tests/runtime)."""
+built on them (numba: invert_bouc_wen's inverse of the Heun model; the C runtime inverts the
+exact branch solution instead, tested in test_bouc_wen_exact.py)."""
 
 import numpy as np
 import pytest

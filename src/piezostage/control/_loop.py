@@ -142,9 +142,8 @@ def _series_feedforward(s, x_ff: np.ndarray):
     state (the parallel structure's voltage for the same target).
 
     The runtime's own per-sample figure (``piezoctl_series_feedforward``: the target alone
-    from the model state the command left) costs a second inverse per sample, many Heun
-    sub-steps each, because the command carries the PI's noise; this one is the same
-    operator's inverse along the smooth target, computed after the run when first read (the
+    from the model state the command left) costs a second inverse per sample; this one is the
+    same model's inverse (``integration="exact"``, the runtime's) along the smooth target, computed after the run when first read (the
     function holds copies of the scalars it needs, not the controller's parameters).
     """
     from ..hysteresis import BoucWenParameters, invert_bouc_wen

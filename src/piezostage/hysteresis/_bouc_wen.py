@@ -12,8 +12,11 @@ bounded, the rising branch lies below the falling one (as measured on piezo stac
 saturates at ``h_sat = (alpha d / (beta + gamma))^(1/n)``.
 
 The operator is rate independent, so it is integrated in the input variable: each sample's input
-increment is split into sub-steps no larger than ``du_max`` and integrated with Heun's method.
-The inner loops are compiled with numba.
+increment is split into sub-steps no larger than ``du_max`` and integrated with Heun's method
+(the virtual stage's operator and the identification's). For n = 1 Eq. (3.3) is linear in h on
+each branch and the controller's model (``integration="exact"``, the C runtime's,
+``docs/runtime.md``) uses its exact solution instead, split where h crosses 0. The inner loops
+are compiled with numba.
 """
 
 from __future__ import annotations
@@ -307,7 +310,7 @@ def _batch(u, P, u0, du_max):
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _substep_count(du, inv_du_max):
-    # ceil(|du| / du_max) as piezoctl.c's bw_substep_count (inv_du_max = 1 / du_max)
+    # ceil(|du| / du_max) (inv_du_max = 1 / du_max)
     t = abs(du) * inv_du_max
     m = int(t)
     return m + 1 if float(m) < t else m
@@ -315,7 +318,7 @@ def _substep_count(du, inv_du_max):
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _block(a, c, sg, h, st, n):
-    # piezoctl.c's bw_block: n >= 1 Heun sub-steps of st on one branch while the sign sg of h
+    # n >= 1 Heun sub-steps of st on one branch while the sign sg of h
     # holds (k(h) = a - c h): each is h -> h + st k(h) (1 - x / 2), x = c st, of slope
     # A = 1 - x + x^2 / 2; the first n - 1 compose to
     # h + st k(h) (1 - x / 2) (1 + A + ... + A^(n-2)) (O(log n), no division by c), the last is
@@ -354,8 +357,8 @@ def _block(a, c, sg, h, st, n):
 def _substeps(h, du, m, inv_m, d, alpha, beta, gamma):
     """Advance h by ``m`` Heun sub-steps of ``du / m`` (n = 1), with its derivatives in ``du``.
 
-    The arithmetic of :func:`bw_increment` to round-off (piezoctl.c's ``bw_substeps``, one
-    arithmetic). While the sign ``sg`` of h holds along the move, ``k(h) = a - c h``
+    The arithmetic of :func:`bw_increment` to round-off (``invert_bouc_wen``'s inverse of the
+    Heun model; the C runtime uses the exact branch solution instead). While the sign ``sg`` of h holds along the move, ``k(h) = a - c h``
     (``a = alpha d``, ``c = beta s + gamma sg``) and every sub-step of size ``st`` is the
     affine map ``h -> h + st k(h) (1 - x / 2)``, ``x = c st``, of slope
     ``A = 1 - x + x^2 / 2``: the first ``m - 1`` compose to
@@ -419,7 +422,7 @@ def _substeps(h, du, m, inv_m, d, alpha, beta, gamma):
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _model_step(h, q, u, d, alpha, beta, gamma, n, du_max, r):
     # the inverse's own model following the voltage u: hysteresis_step, with the n = 1
-    # increment in closed form (_substeps; piezoctl.c's bw_step)
+    # increment in closed form (_substeps)
     qn = play(q, u, r)
     du = qn - q
     if n == 1.0 and du != 0.0:
@@ -434,8 +437,8 @@ def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
 
     Returns ``(u, h')``, h' where the solution gives it (to the solver's precision), else NaN.
 
-    h' is :func:`hysteresis_step` from ``(h, q)`` (piezoctl.c's ``bw_inverse``: one
-    arithmetic). Inside the play band the state holds and x_h is linear in u. Outside it
+    h' is :func:`hysteresis_step` from ``(h, q)`` (the twin's Heun model; the C runtime
+    inverts the exact branch solution, :func:`_inverse_exact`). Inside the play band the state holds and x_h is linear in u. Outside it
     ``u = q + s r + dq`` with the state moving by dq. For n = 1 one Heun sub-step makes
     x_h(edge + dq) a quadratic in dq (for a given sign of the predictor): within one sub-step
     its root is the answer; beyond, m sub-steps add ``c^2 k1 (1 - 1/m^2) dq^3 / 6`` to the
