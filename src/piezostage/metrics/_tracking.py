@@ -7,11 +7,14 @@ the reference's jumps.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
-from ._metrics import max_abs_error, rms_error, steady_state_error, vaf
+from .._errors import ParameterError
+from ._metrics import steady_state_error
 
 __all__ = ["TrackingMetrics", "tracking_metrics"]
 
@@ -78,6 +81,38 @@ class TrackingMetrics:
             Field name to value (m, s, percent).
         """
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _error_figures(r, ym, yt):
+    # vaf(r, ym), rms_error and max_abs_error of r - ym and of r - yt, in two compiled passes
+    # (the means, then the deviations: the two-pass variance np.var computes) instead of
+    # about ten numpy passes over the record
+    n = r.shape[0]
+    sr = 0.0
+    se = 0.0
+    for k in range(n):
+        sr += r[k]
+        se += r[k] - ym[k]
+    mr = sr / n
+    me = se / n
+    vr = 0.0
+    ve = 0.0
+    sq = 0.0
+    mx = 0.0
+    sqt = 0.0
+    mxt = 0.0
+    for k in range(n):
+        dr = r[k] - mr
+        e = r[k] - ym[k]
+        et = r[k] - yt[k]
+        vr += dr * dr
+        ve += (e - me) * (e - me)
+        sq += e * e
+        sqt += et * et
+        mx = max(mx, abs(e))
+        mxt = max(mxt, abs(et))
+    return vr / n, ve / n, math.sqrt(sq / n), mx, math.sqrt(sqt / n), mxt
 
 
 def _jumps(r: np.ndarray) -> np.ndarray:
@@ -171,9 +206,17 @@ def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
         else:
             settle = float((out[-1] + 1) * ts)
         overshoot = float("nan")
+    if not (r.ndim == 1 and r.size >= 2 and ym.shape == r.shape and yt.shape == r.shape):
+        raise ParameterError("y_meas", f"shape {ym.shape} (y_true {yt.shape})",
+                             f"the shape of r, {r.shape}, >= 2 samples")
+    var_r, var_e, rms, mx, rms_t, mx_t = _error_figures(np.ascontiguousarray(r),
+                                                        np.ascontiguousarray(ym),
+                                                        np.ascontiguousarray(yt))
+    if var_r == 0:
+        raise ParameterError("y_e", "a constant signal", "a signal with non-zero variance")
     return TrackingMetrics(
-        vaf_percent=vaf(r, ym), rms_error=rms_error(r, ym), max_error=max_abs_error(r, ym),
+        vaf_percent=float(100.0 * (1.0 - var_e / var_r)), rms_error=rms, max_error=mx,
         steady_state_error=steady_state_error(r, ym), settling_time=settle,
         overshoot_percent=overshoot, unsettled_steps=unsettled,
-        rms_error_true=rms_error(r, yt), max_error_true=max_abs_error(r, yt),
+        rms_error_true=rms_t, max_error_true=mx_t,
         ringing_percent=_ringing_percent(yt, r, jumps, ts, resonance_frequency))
