@@ -35,3 +35,24 @@ def test_constant_reference_and_shape_mismatch_are_refused():
         tracking_metrics(t, np.zeros(10), np.ones(10), np.ones(10))
     with pytest.raises(ParameterError, match="shape"):
         tracking_metrics(t, np.arange(10.0), np.ones(9), np.ones(10))
+
+
+def test_settling_and_jumps_equal_their_numpy_definitions():
+    # a smooth reference: the settling time is one sample after the last |r - y_true| above
+    # 2 % of the range (numpy evaluation of the definition); a staircase: the jumps are the
+    # samples whose change exceeds 1 % of the range (as many as its levels minus one)
+    n = 20_000
+    t = np.arange(n) * 1e-4
+    r = 75e-6 * (1.0 - np.cos(2.0 * np.pi * t))
+    y_true = r + 10e-6 * np.exp(-t / 0.05)
+    m = tracking_metrics(t, r, y_true, y_true)
+    last = np.flatnonzero(np.abs(y_true - r) > 0.02 * np.ptp(r))[-1]
+    assert m.settling_time == (last + 1) * 1e-4
+    stairs = 30e-6 * np.floor(t / 0.5)
+    m = tracking_metrics(t, stairs, stairs, stairs)
+    assert m.settling_time == 0.0 and m.unsettled_steps == 0 and m.overshoot_percent == 0.0
+    from piezostage.metrics._tracking import _jumps
+
+    expected = np.flatnonzero(np.abs(np.diff(stairs)) > 0.01 * np.ptp(stairs)) + 1
+    np.testing.assert_array_equal(_jumps(stairs), expected)
+    assert expected.size == 3

@@ -115,11 +115,38 @@ def _error_figures(r, ym, yt):
     return vr / n, ve / n, math.sqrt(sq / n), mx, math.sqrt(sqt / n), mxt
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _jump_indices(r, fraction):
+    # samples k whose change r[k] - r[k-1] exceeds fraction times the range of r (none for a
+    # constant r): np.flatnonzero(np.abs(np.diff(r)) > fraction * span) + 1 in two passes
+    lo = r[0]
+    hi = r[0]
+    for k in range(1, r.shape[0]):
+        lo = min(lo, r[k])
+        hi = max(hi, r[k])
+    out = np.empty(r.shape[0], dtype=np.int64)
+    m = 0
+    span = hi - lo
+    if span == 0.0:
+        return out[:0]
+    for k in range(1, r.shape[0]):
+        if abs(r[k] - r[k - 1]) > fraction * span:
+            out[m] = k
+            m += 1
+    return out[:m].copy()
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _last_outside(yt, r, band):
+    # the last sample with |yt - r| > band (-1 if none), scanning back from the end
+    for k in range(r.shape[0] - 1, -1, -1):
+        if abs(yt[k] - r[k]) > band:
+            return k
+    return -1
+
+
 def _jumps(r: np.ndarray) -> np.ndarray:
-    span = float(r.max() - r.min())
-    if span == 0:
-        return np.array([], dtype=np.int64)
-    return np.flatnonzero(np.abs(np.diff(r)) > _JUMP * span) + 1
+    return _jump_indices(np.ascontiguousarray(r, dtype=float), _JUMP)
 
 
 def _ringing_percent(yt: np.ndarray, r: np.ndarray, jumps: np.ndarray, ts: float,
@@ -197,14 +224,15 @@ def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
             settle = float("nan")
     else:
         band = _SETTLING_BAND * float(r.max() - r.min())
-        out = np.flatnonzero(np.abs(yt - r) > band)
-        if out.size == 0:
+        last = _last_outside(np.ascontiguousarray(yt), np.ascontiguousarray(r), band) \
+            if yt.shape == r.shape else -1  # (a shape mismatch is refused below)
+        if last < 0:
             settle = 0.0
-        elif out[-1] == r.size - 1:
+        elif last == r.size - 1:
             settle = float("nan")
             unsettled = 1
         else:
-            settle = float((out[-1] + 1) * ts)
+            settle = float((last + 1) * ts)
         overshoot = float("nan")
     if not (r.ndim == 1 and r.size >= 2 and ym.shape == r.shape and yt.shape == r.shape):
         raise ParameterError("y_meas", f"shape {ym.shape} (y_true {yt.shape})",
