@@ -657,6 +657,8 @@ def _inverse_exact(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
     k0 = a - c * hb0
     qa = 0.5 * c * k0
     qb = d - k0
+    if not qb > 1e-3 * d:
+        qb = 1e-3 * d  # a state outside the loop (a user's h0): as the Newton guard
     disc = qb * qb + 4.0 * qa * eb
     t = 2.0 * eb / (qb + math.sqrt(disc)) if disc > 0.0 else eb / qb
     for _ in range(8):
@@ -672,6 +674,9 @@ def _inverse_exact(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
         g = d * t - (hn - hb0) - eb
         g1 = d - dh
         g2 = c * dh  # g'' = -h''
+        if g1 < 1e-3 * d:
+            g1 = 1e-3 * d  # outside the loop: a damped Newton step
+            g2 = 0.0
         step = 2.0 * g * g1 / (2.0 * g1 * g1 - g * g2)
         t_new = t - step
         if s * t_new < 0.0:

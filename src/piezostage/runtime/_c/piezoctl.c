@@ -198,6 +198,9 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
         k0 = a - c * hb0;
         qa = 0.5 * c * k0;
         qb = d - k0;
+        if (!(qb > 1e-3 * d)) {
+            qb = 1e-3 * d;  /* a state outside the loop (a user's h0): as the Newton guard */
+        }
         disc = qb * qb + 4.0 * qa * eb;
         t = disc > 0.0 ? 2.0 * eb / (qb + sqrt(disc)) : eb / qb;
         for (it = 0; it < 8; ++it) {
@@ -215,6 +218,10 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
             g = d * t - (hn - hb0) - eb;
             g1 = d - dh;
             g2 = c * dh;  /* g'' = -h'' */
+            if (g1 < 1e-3 * d) {
+                g1 = 1e-3 * d;  /* outside the loop: a damped Newton step */
+                g2 = 0.0;
+            }
             step = 2.0 * g * g1 / (2.0 * g1 * g1 - g * g2);
             t_new = t - step;
             if (s * t_new < 0.0) {
