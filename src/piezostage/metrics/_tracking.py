@@ -7,11 +7,14 @@ the reference's jumps.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
-from ._metrics import max_abs_error, rms_error, steady_state_error, vaf
+from .._errors import ParameterError
+from ._metrics import steady_state_error
 
 __all__ = ["TrackingMetrics", "tracking_metrics"]
 
@@ -80,11 +83,70 @@ class TrackingMetrics:
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _error_figures(r, ym, yt):
+    # vaf(r, ym), rms_error and max_abs_error of r - ym and of r - yt, in two compiled passes
+    # (the means, then the deviations: the two-pass variance np.var computes) instead of
+    # about ten numpy passes over the record
+    n = r.shape[0]
+    sr = 0.0
+    se = 0.0
+    for k in range(n):
+        sr += r[k]
+        se += r[k] - ym[k]
+    mr = sr / n
+    me = se / n
+    vr = 0.0
+    ve = 0.0
+    sq = 0.0
+    mx = 0.0
+    sqt = 0.0
+    mxt = 0.0
+    for k in range(n):
+        dr = r[k] - mr
+        e = r[k] - ym[k]
+        et = r[k] - yt[k]
+        vr += dr * dr
+        ve += (e - me) * (e - me)
+        sq += e * e
+        sqt += et * et
+        mx = max(mx, abs(e))
+        mxt = max(mxt, abs(et))
+    return vr / n, ve / n, math.sqrt(sq / n), mx, math.sqrt(sqt / n), mxt
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _jump_indices(r, fraction):
+    # samples k whose change r[k] - r[k-1] exceeds fraction times the range of r (none for a
+    # constant r): np.flatnonzero(np.abs(np.diff(r)) > fraction * span) + 1 in two passes
+    lo = r[0]
+    hi = r[0]
+    for k in range(1, r.shape[0]):
+        lo = min(lo, r[k])
+        hi = max(hi, r[k])
+    out = np.empty(r.shape[0], dtype=np.int64)
+    m = 0
+    span = hi - lo
+    if span == 0.0:
+        return out[:0]
+    for k in range(1, r.shape[0]):
+        if abs(r[k] - r[k - 1]) > fraction * span:
+            out[m] = k
+            m += 1
+    return out[:m].copy()
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _last_outside(yt, r, band):
+    # the last sample with |yt - r| > band (-1 if none), scanning back from the end
+    for k in range(r.shape[0] - 1, -1, -1):
+        if abs(yt[k] - r[k]) > band:
+            return k
+    return -1
+
+
 def _jumps(r: np.ndarray) -> np.ndarray:
-    span = float(r.max() - r.min())
-    if span == 0:
-        return np.array([], dtype=np.int64)
-    return np.flatnonzero(np.abs(np.diff(r)) > _JUMP * span) + 1
+    return _jump_indices(np.ascontiguousarray(r, dtype=float), _JUMP)
 
 
 def _ringing_percent(yt: np.ndarray, r: np.ndarray, jumps: np.ndarray, ts: float,
@@ -162,18 +224,27 @@ def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
             settle = float("nan")
     else:
         band = _SETTLING_BAND * float(r.max() - r.min())
-        out = np.flatnonzero(np.abs(yt - r) > band)
-        if out.size == 0:
+        last = _last_outside(np.ascontiguousarray(yt), np.ascontiguousarray(r), band) \
+            if yt.shape == r.shape else -1  # (a shape mismatch is refused below)
+        if last < 0:
             settle = 0.0
-        elif out[-1] == r.size - 1:
+        elif last == r.size - 1:
             settle = float("nan")
             unsettled = 1
         else:
-            settle = float((out[-1] + 1) * ts)
+            settle = float((last + 1) * ts)
         overshoot = float("nan")
+    if not (r.ndim == 1 and r.size >= 2 and ym.shape == r.shape and yt.shape == r.shape):
+        raise ParameterError("y_meas", f"shape {ym.shape} (y_true {yt.shape})",
+                             f"the shape of r, {r.shape}, >= 2 samples")
+    var_r, var_e, rms, mx, rms_t, mx_t = _error_figures(np.ascontiguousarray(r),
+                                                        np.ascontiguousarray(ym),
+                                                        np.ascontiguousarray(yt))
+    if var_r == 0:
+        raise ParameterError("y_e", "a constant signal", "a signal with non-zero variance")
     return TrackingMetrics(
-        vaf_percent=vaf(r, ym), rms_error=rms_error(r, ym), max_error=max_abs_error(r, ym),
+        vaf_percent=float(100.0 * (1.0 - var_e / var_r)), rms_error=rms, max_error=mx,
         steady_state_error=steady_state_error(r, ym), settling_time=settle,
         overshoot_percent=overshoot, unsettled_steps=unsettled,
-        rms_error_true=rms_error(r, yt), max_error_true=max_abs_error(r, yt),
+        rms_error_true=rms_t, max_error_true=mx_t,
         ringing_percent=_ringing_percent(yt, r, jumps, ts, resonance_frequency))

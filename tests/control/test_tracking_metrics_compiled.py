@@ -1,0 +1,58 @@
+"""The compiled error figures of tracking_metrics against the metrics module's numpy functions
+(vaf, rms_error, max_abs_error: an independent evaluation of the same definitions)."""
+
+import numpy as np
+import pytest
+
+from piezostage._errors import ParameterError
+from piezostage.metrics import max_abs_error, rms_error, tracking_metrics, vaf
+
+
+@pytest.mark.parametrize("ref", ["sine", "staircase"])
+def test_compiled_figures_equal_the_numpy_definitions(ref):
+    rng = np.random.default_rng(11)
+    n = 20_000
+    t = np.arange(n) * 1e-4
+    if ref == "sine":
+        r = 75e-6 * (1.0 - np.cos(2.0 * np.pi * t))
+    else:
+        r = 30e-6 * np.floor(t / 0.5)
+    y_true = r + 2e-7 * np.sin(40.0 * t) + 1e-8
+    y_meas = y_true + 5e-8 * rng.standard_normal(n)
+    m = tracking_metrics(t, r, y_meas, y_true)
+    # summation order only (numpy's pairwise sums against a sequential loop): 1e-12 relative
+    # is about 1e4 times the round-off of 2e4 terms
+    assert m.vaf_percent == pytest.approx(vaf(r, y_meas), rel=1e-12)
+    assert m.rms_error == pytest.approx(rms_error(r, y_meas), rel=1e-12)
+    assert m.max_error == max_abs_error(r, y_meas)  # a maximum: exact
+    assert m.rms_error_true == pytest.approx(rms_error(r, y_true), rel=1e-12)
+    assert m.max_error_true == max_abs_error(r, y_true)
+
+
+def test_constant_reference_and_shape_mismatch_are_refused():
+    t = np.arange(10) * 1e-4
+    with pytest.raises(ParameterError, match="constant"):
+        tracking_metrics(t, np.zeros(10), np.ones(10), np.ones(10))
+    with pytest.raises(ParameterError, match="shape"):
+        tracking_metrics(t, np.arange(10.0), np.ones(9), np.ones(10))
+
+
+def test_settling_and_jumps_equal_their_numpy_definitions():
+    # a smooth reference: the settling time is one sample after the last |r - y_true| above
+    # 2 % of the range (numpy evaluation of the definition); a staircase: the jumps are the
+    # samples whose change exceeds 1 % of the range (as many as its levels minus one)
+    n = 20_000
+    t = np.arange(n) * 1e-4
+    r = 75e-6 * (1.0 - np.cos(2.0 * np.pi * t))
+    y_true = r + 10e-6 * np.exp(-t / 0.05)
+    m = tracking_metrics(t, r, y_true, y_true)
+    last = np.flatnonzero(np.abs(y_true - r) > 0.02 * np.ptp(r))[-1]
+    assert m.settling_time == (last + 1) * 1e-4
+    stairs = 30e-6 * np.floor(t / 0.5)
+    m = tracking_metrics(t, stairs, stairs, stairs)
+    assert m.settling_time == 0.0 and m.unsettled_steps == 0 and m.overshoot_percent == 0.0
+    from piezostage.metrics._tracking import _jumps
+
+    expected = np.flatnonzero(np.abs(np.diff(stairs)) > 0.01 * np.ptp(stairs)) + 1
+    np.testing.assert_array_equal(_jumps(stairs), expected)
+    assert expected.size == 3
