@@ -77,11 +77,16 @@ def main() -> None:
     c_track, c_loop, c_open = (best_of(f, REPEATS, clock=time.process_time)
                                 for f in (f_track, f_loop, f_open))
     command_time(SHORT, 1)  # warm the on-disk caches
-    (w_long, c_long), (w_short, c_short) = command_time(LONG), command_time(SHORT)
+    # short and long runs interleaved, the median of the pairs' differences: a best-of of each
+    # separately pairs a lucky long run with an unlucky short one (a CI run printed 1050 x so,
+    # against 252-280 x measured by hand in the same hour)
+    pairs = [(command_time(SHORT, 1), command_time(LONG, 1)) for _ in range(REPEATS)]
+    dw = float(np.median([lg[0] - sh[0] for sh, lg in pairs]))
+    dc = float(np.median([lg[1] - sh[1] for sh, lg in pairs]))
     span = LONG - SHORT
     # under load the two wall times can come out in the wrong order: no factor then
-    rt_wall = span / (w_long - w_short) if w_long > w_short else float("nan")
-    rt_cpu = span / (c_long - c_short)
+    rt_wall = span / dw if dw > 0 else float("nan")
+    rt_cpu = span / dc if dc > 0 else float("nan")
 
     n = ref.values.size
     per = 1e9 / n
@@ -89,7 +94,7 @@ def main() -> None:
           f"({n} samples); real-time factors from wall time and from CPU time:")
     print(f"  `piezostage track` command, marginal ({LONG:g} s minus {SHORT:g} s): "
           f"wall {rt_wall:5.0f} x, CPU {rt_cpu:5.0f} x real time "
-          f"({1e9 * (c_long - c_short) / (span * 1e4):.0f} ns CPU per sample)")
+          f"({1e9 * dc / (span * 1e4):.0f} ns CPU per sample)")
     print(f"  track() in-process:  wall {DURATION / t_track:5.0f} x, CPU {DURATION / c_track:5.0f}"
           f" x ({per * c_track:.0f} ns CPU per sample)")
     print(f"  compiled loop only:  wall {DURATION / t_loop:5.0f} x, CPU {DURATION / c_loop:5.0f}"
