@@ -176,3 +176,14 @@ def test_simulate_with_the_chirp_made_during_the_run_is_the_plain_run(tmp_path):
         stage.simulate(np.empty(high.samples), fill=high.fill)
     with pytest.raises(ParameterError, match="writable"):
         stage.simulate(np.empty(high.samples, dtype=np.float32), fill=high.fill)
+
+
+def test_csv_metadata_reads_back_as_written(tmp_path):
+    """``# key = value`` comments: numbers come back as the int or float written, text as text."""
+    t = np.arange(4) * 1e-4
+    meta = {"seed": 3, "kp": 642000.0, "ki": 7.16e7, "controller": "pi+ff+zpetc",
+            "reference": "sine"}
+    path = write_record(tmp_path / "r.csv", Record(t=t, u=np.ones(4), y=np.zeros(4), meta=meta))
+    back = read_record(path).meta
+    assert back == meta
+    assert type(back["seed"]) is int and type(back["kp"]) is float

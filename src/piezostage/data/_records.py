@@ -654,8 +654,18 @@ def read_csv_table(path: str | os.PathLike[str], known, *, what: str = "data fil
     return {h: data[:, j].copy() for j, h in enumerate(header)}, comments
 
 
+def _meta_value(text: str) -> int | float | str:
+    """A ``# key = value`` comment's value: the number written (int or float), else the text."""
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
 def _read_csv(p: Path) -> tuple[dict[str, np.ndarray], dict]:
     cols, comments = read_csv_table(p, _COLUMNS)
-    meta = dict((k.strip(), v.strip()) for k, v in
-                (c.split(" = ", 1) for c in comments if " = " in c))
+    meta = {k.strip(): _meta_value(v.strip()) for k, v in
+            (c.split(" = ", 1) for c in comments if " = " in c)}
     return cols, meta
