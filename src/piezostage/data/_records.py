@@ -655,7 +655,7 @@ def read_csv_table(path: str | os.PathLike[str], known, *, what: str = "data fil
 
 
 def _meta_value(text: str) -> int | float | str:
-    """A ``# key = value`` comment's value: the number written (int or float), else the text."""
+    """Parse a ``# key = value`` comment's value: the int or float written, else the text."""
     for kind in (int, float):
         try:
             return kind(text)
