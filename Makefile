@@ -12,6 +12,10 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	@# an editable install writes no bytecode (pip compiles a normal one); without it every
+	@# start compiles the CLI's modules again where PYTHONDONTWRITEBYTECODE is set (70 ms of a
+	@# --help): compile them once, as a normal install would
+	$(BIN)/python -m compileall -q src >/dev/null
 	touch $(STAMP)
 
 demo: $(STAMP) compiler
