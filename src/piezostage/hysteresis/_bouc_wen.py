@@ -420,18 +420,6 @@ def _substeps(h, du, m, inv_m, d, alpha, beta, gamma):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _model_step(h, q, u, d, alpha, beta, gamma, n, du_max, r):
-    # the inverse's own model following the voltage u: hysteresis_step, with the n = 1
-    # increment in closed form (_substeps)
-    qn = play(q, u, r)
-    du = qn - q
-    if n == 1.0 and du != 0.0:
-        m = _substep_count(du, 1.0 / du_max)
-        return _substeps(h, du, m, 1.0 / float(m), d, alpha, beta, gamma)[1], qn
-    return bw_increment(h, du, d, alpha, beta, gamma, n, du_max), qn
-
-
-@numba.njit(cache=True, error_model="numpy", inline="always")
 def inverse_voltage(xd, h, q, d, alpha, beta, gamma, n, du_max, r, u_lo, u_hi):
     """Solve ``d u - h' = xd`` for the voltage u, h' being the state after u.
 
@@ -714,7 +702,7 @@ def _inverse(xd, p, h0, u0, du_max, u_min, u_max, r, q0, exact):
             h = _controller_increment(h, q_new - q, d, alpha, beta, gamma, n, du_max)
             q = q_new
         else:
-            h, q = _model_step(h, q, uk, d, alpha, beta, gamma, n, du_max, r)
+            h, q = hysteresis_step(h, q, uk, d, alpha, beta, gamma, n, du_max, r)
         u[k] = uk
     return u
 

@@ -2,10 +2,10 @@
  * piezoctl: the piezostage tracking controller, C99 (see piezoctl.h for the equations).
  *
  * The Bouc-Wen functions below are the per-sample arithmetic of piezostage.hysteresis's
- * controller model (_rate, bw_increment, _exact_branch, _exact_crossing, _exact_increment,
- * play, _model_step and inverse_voltage with exact=True): for n = 1 the exact solution of
- * Eq. (3.3) on each branch (one expm1 per evaluation) and Halley's method on it; else Heun
- * sub-steps in the input variable and Newton.
+ * controller model, integration="exact" (_rate, bw_increment, _exact_branch, _exact_crossing,
+ * _exact_increment, _controller_increment, play and _inverse_exact): for n = 1 the exact
+ * solution of Eq. (3.3) on each branch (one expm1 per evaluation) and Halley's method on it;
+ * else Heun sub-steps in the input variable and Newton.
  */
 #include "piezoctl.h"
 
