@@ -72,6 +72,14 @@ def test_non_monotonic_time_is_refused(tmp_path):
         read_record(p)
 
 
+def test_repeated_column_is_refused(tmp_path):
+    # two "y" columns: which one is the measurement cannot be told, so the file is refused
+    # (before: the last one silently won)
+    p = _write_csv(tmp_path / "dup.csv", [(0.0, 1, 0, 1), (1e-4, 1, 0, 1)], header="t,u,y,Y")
+    with pytest.raises(DataFileError, match="column 'y' appears 2 times"):
+        read_record(p)
+
+
 def test_missing_column_and_lengths(tmp_path):
     p = _write_csv(tmp_path / "mc.csv", [(0.0, 1), (1e-4, 1)], header="t,u")
     with pytest.raises(DataFileError, match="no column 'y'"):

@@ -615,8 +615,8 @@ def read_csv_table(path: str | os.PathLike[str], known, *, what: str = "data fil
     Raises
     ------
     DataFileError
-        No header row, an unknown column, a value that is not a number, or rows with another
-        number of columns than the header.
+        No header row, an unknown or repeated column, a value that is not a number, or rows
+        with another number of columns than the header.
     """
     p = Path(path)
     where = f"{what} {str(p)!r}"
@@ -640,6 +640,12 @@ def read_csv_table(path: str | os.PathLike[str], known, *, what: str = "data fil
         if h not in known:
             raise DataFileError(f"{where}: unknown column {h!r} in the header; valid columns "
                                 "are " + ", ".join(known))
+    repeated = sorted({h for h in header if header.count(h) > 1})
+    if repeated:
+        # which of two same-named columns is meant cannot be told: refuse rather than pick one
+        raise DataFileError(f"{where}: column {repeated[0]!r} appears "
+                            f"{header.count(repeated[0])} times in the header; valid range is "
+                            "each column once")
     try:
         if missing_as_nan:
             data = np.genfromtxt(p, delimiter=",", skip_header=rows_start, comments="#",
