@@ -7,7 +7,7 @@ import pytest
 import scipy.signal
 
 from piezostage import ParameterError
-from piezostage.control import zpetc
+from piezostage.control import zero_damping_ratio, zpetc
 
 TS = 1e-4
 F = np.logspace(-2, np.log10(0.5 / TS), 800)[:-1]  # 0.01 Hz to just below Nyquist
@@ -110,6 +110,64 @@ def test_lightly_damped_stage_zeros_by_radius(design):
     # choice here
     assert np.max(np.abs(np.angle(g))) < 1e-4
     assert np.max(np.abs(g)) > 1e8
+
+
+def test_zero_damping_ratio_closed_form():
+    # a continuous zero s0 = w (-zeta + j sqrt(1 - zeta^2)) maps to z = exp(s0 Ts); the ratio
+    # read back is zeta for any Ts (exactly, up to round-off: 1e-12), 1 for a real zero in
+    # (0, 1), negative outside the unit circle, 0 on it
+    for zeta in (0.01, 0.125, 0.5, 0.9):
+        for ts in (1e-4, 1e-3):
+            s0 = 2 * np.pi * 178.0 * (-zeta + 1j * np.sqrt(1 - zeta**2))
+            np.testing.assert_allclose(zero_damping_ratio(np.exp(np.array([s0, s0.conjugate()]) * ts)),
+                                       zeta, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(zero_damping_ratio([0.5, 1.6, np.exp(0.3j)]), [1.0, -1.0, 0.0],
+                               atol=1e-15)
+    # near z = -1 (arg = pi) the damping is small: -ln(0.95) / hypot(ln 0.95, pi)
+    np.testing.assert_allclose(zero_damping_ratio([-0.95]),
+                               -np.log(0.95) / np.hypot(np.log(0.95), np.pi), rtol=1e-14)
+    assert np.isnan(zero_damping_ratio([1.0])[0])
+
+
+def test_lightly_damped_zeros_by_damping(design):
+    # Tomizuka's unacceptable zeros also include those the designer does not want to cancel:
+    # the design plant's zero pair (178 Hz, damping 0.125, near Eq. 3.1's) is below a 0.2
+    # threshold, the PI's real zero is not (damping 1)
+    num, den = design.zpetc_ff.loop_num, design.zpetc_ff.loop_den
+    s0 = ct.zeros(design.plant)
+    zeta0 = float(-np.real(s0[0]) / np.abs(s0[0]))
+    assert 0.1 < zeta0 < 0.15
+    f = zpetc(num, den, sample_time=TS, zero_damping=0.2)
+    assert f.unacceptable_zeros.size == 2 and f.cancelled_zeros.size == 1
+    # the ZOH maps the plant's zeros to exp(s0 Ts) to O((|s0| Ts)^2): rtol 1e-3 on the ratio
+    np.testing.assert_allclose(zero_damping_ratio(f.unacceptable_zeros), zeta0, rtol=1e-3)
+    assert f.preview_steps == design.zpetc_ff.preview_steps + 2
+    # the closed form: G_zpetc G_cl = |B^u(e^jw)|^2 / B^u(1)^2 with B^u the pair's
+    # polynomial in z^-1, built here from the zeros alone; zero phase and 1 at DC
+    bu = np.real(np.poly(f.unacceptable_zeros))
+    zinv = np.exp(-2j * np.pi * F * TS)
+    expect = np.abs(np.polyval(bu[::-1], zinv)) ** 2 / np.sum(bu) ** 2
+    g = _product(f)
+    np.testing.assert_allclose(g.real, expect, rtol=1e-6)
+    assert np.max(np.abs(g.imag)) < 1e-6 * np.max(np.abs(g.real))
+    assert abs(g[0] - 1.0) < 1e-8
+    # why it is not used on this stage: the factor of a pair near z = 1 (its frequency far
+    # below Nyquist) is 0.49 at 100 Hz (the shaped staircase corner's band) and ~1e5 at
+    # Nyquist (measured: the staircase overshoot 65-68 % with it, docs/control.md "ZPETC")
+    h100 = np.interp(100.0, F, g.real)
+    assert 0.3 < h100 < 0.7
+    assert g.real[-1] > 1e4
+    # a smooth reference (1 Hz) is still tracked with zero phase: the loop's error is the
+    # factor's departure from 1 at 1 Hz in phase with r's cosine, (g - 1) 1e-5 cos (g(1 Hz) - 1
+    # = -6.1e-5: 0.6 nm); atol 3e-12 m, 0.5 % of it (measured 3e-13: g read off the log grid)
+    t = np.arange(40000) * TS
+    r = 1e-5 * (1 - np.cos(2 * np.pi * t))
+    y = scipy.signal.lfilter(num, den, f.apply(r))
+    g1 = np.interp(1.0, F, g.real)
+    k = slice(20000, -10)  # after the loop's slowest pole (a few 10 ms) and the ZPETC's
+    # poles at the pair (|z| = 0.986: 1e-120 after 2 s) have decayed
+    np.testing.assert_allclose((y - r)[k], -(g1 - 1) * 1e-5 * np.cos(2 * np.pi * t[k]),
+                               rtol=0, atol=3e-12)
 
 
 def test_time_domain_inverse_with_preview():

@@ -137,7 +137,8 @@ _OPTION_FLAGS = {
     "notch_damping": "--notch-damping", "notch_depth": "--notch-depth",
     "notch frequency": "--notch-hz", "notch damping": "--notch-damping",
     "notch depth": "--notch-depth", "zero_radius": "--zero-radius",
-    "feedforward_structure": "--ff-structure", "shaper": "--shaper",
+    "feedforward_structure": "--ff-structure", "feedforward_gain_from": "--ff-gain-from",
+    "shaper": "--shaper",
     "shaper_phase": "--shaper-phase",
     "design_from": "--design-from", "design_seed": "--design-seed", "kp, ki": "--kp-v-per-m/--ki-v-per-m-s",
     "kp": "--kp-v-per-m", "ki": "--ki-v-per-m-s",
@@ -148,7 +149,8 @@ def tracking_options(*, pi_method="spec", kp=None, ki=None, pi_file=None,
                      discretisation="tustin", anti_windup="back-calculation", notch_hz=None,
                      notch_damping=0.7, notch_depth=0.12, zero_radius=1.0,
                      design_from="identified", design_seed=0, notch_auto=False, shaper="auto",
-                     ff_structure="auto", shaper_phase="centroid", **_models):
+                     ff_structure="auto", shaper_phase="centroid", ff_gain_from="plant",
+                     **_models):
     """Build the :class:`~piezostage.control.TrackingOptions` of the design options, once.
 
     The options are :data:`DESIGN_OPTIONS`; errors name the flag.
@@ -161,7 +163,8 @@ def tracking_options(*, pi_method="spec", kp=None, ki=None, pi_file=None,
                                anti_windup=anti_windup, notch_frequencies=tuple(notch_hz or ()),
                                notch_auto=notch_auto, notch_damping=notch_damping,
                                notch_depth=notch_depth, zero_radius=zero_radius,
-                               feedforward_structure=ff_structure, shaper=shaper,
+                               feedforward_structure=ff_structure,
+                               feedforward_gain_from=ff_gain_from, shaper=shaper,
                                shaper_phase=shaper_phase, design_from=design_from,
                                design_seed=design_seed)
 
@@ -374,6 +377,11 @@ def design_options():
                                   "Bouc-Wen only), parallel (its voltage for the reference "
                                   "added to the PI output), or auto (series for Bouc-Wen, "
                                   "parallel for Prandtl-Ishlinskii)."),
+        ff_gain_from=typer.Option("plant", "--ff-gain-from", help="Feedforward's static "
+                                  "gain: plant (its voltage over the full range is r / K0, the "
+                                  "design plant's DC gain) or hysteresis (the hysteresis "
+                                  "model's output is the position, scale 1: consistent with "
+                                  "models identified on measured positions)."),
         design_from=_DESIGN_FROM,
         design_seed=_DESIGN_SEED,
     )
@@ -387,7 +395,7 @@ DESIGN_OPTION_TYPES = {
     "kp": float | None, "ki": float | None, "pi_file": Path | None, "discretisation": str, "anti_windup": str,
     "notch_hz": list[float] | None, "notch_auto": bool, "notch_damping": float,
     "notch_depth": float, "zero_radius": float, "shaper": str, "shaper_phase": str,
-    "ff_structure": str,
+    "ff_structure": str, "ff_gain_from": str,
     "design_from": str, "design_seed": int,
 }
 

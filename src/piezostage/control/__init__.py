@@ -48,7 +48,13 @@ from ._ilc import (
     write_learned,
 )
 from ._loop import ANTI_WINDUP, LoopRun, LoopSettings, run_closed_loop
-from ._options import DESIGN_SOURCES, FEEDFORWARD_STRUCTURES, SHAPER_CHOICES, TrackingOptions
+from ._options import (
+    DESIGN_SOURCES,
+    FEEDFORWARD_GAIN_SOURCES,
+    FEEDFORWARD_STRUCTURES,
+    SHAPER_CHOICES,
+    TrackingOptions,
+)
 from ._pi import (
     DISCRETISATIONS,
     FOPDT,
@@ -82,7 +88,7 @@ from ._tracking import (
     stroke_limits,
     track,
 )
-from ._zpetc import ZPETC, zpetc
+from ._zpetc import ZPETC, zero_damping_ratio, zpetc
 
 __all__ = [
     "ANTI_WINDUP",
@@ -90,6 +96,7 @@ __all__ = [
     "CONTROLLERS",
     "DESIGN_SOURCES",
     "DISCRETISATIONS",
+    "FEEDFORWARD_GAIN_SOURCES",
     "FEEDFORWARD_STRUCTURES",
     "FOPDT",
     "ILC_FEEDBACK",
@@ -157,5 +164,6 @@ __all__ = [
     "write_learned",
     "write_pi",
     "ziegler_nichols_pi",
+    "zero_damping_ratio",
     "zpetc",
 ]

@@ -323,6 +323,7 @@ def ilc_learning_design(design: TrackingDesign, stage: VirtualStage, *,
         hysteresis_source=design.hysteresis_source, hysteresis_play=design.hysteresis_play,
         hysteresis_rest_state=design.hysteresis_rest_state,
         feedforward_structure=design.feedforward_structure,
+        feedforward_gain_from=design.feedforward_gain_from,
         shaper="none" if design.shaper is None else design.shaper.kind,
         shaper_phase="centroid" if design.shaper is None else design.shaper.phase,
         plant_delay=design.plant_delay)

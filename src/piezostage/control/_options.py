@@ -23,6 +23,7 @@ from ._shaper import SHAPER_PHASES
 
 __all__ = [
     "DESIGN_SOURCES",
+    "FEEDFORWARD_GAIN_SOURCES",
     "FEEDFORWARD_STRUCTURES",
     "SHAPER_CHOICES",
     "TrackingOptions",
@@ -30,6 +31,8 @@ __all__ = [
 
 DESIGN_SOURCES = ("identified", "truth")
 FEEDFORWARD_STRUCTURES = ("series", "parallel")
+#: what the feedforward's static gain is matched to (TrackingOptions.feedforward_gain_from)
+FEEDFORWARD_GAIN_SOURCES = ("plant", "hysteresis")
 #: "auto": ZVD for a pole pair damped below 0.3, else none
 SHAPER_CHOICES = ("auto", "none", "zv", "zvd")
 _MAX_NOTCHES = 2  # the C runtime's notch slots
@@ -70,6 +73,15 @@ class TrackingOptions:
     feedforward_structure : {"series", "parallel", "auto"}
         Where the hysteresis inverse sits (:class:`~piezostage.control.TrackingDesign`);
         ``"auto"``: series for Bouc-Wen, parallel for Prandtl-Ishlinskii.
+    feedforward_gain_from : {"plant", "hysteresis"}
+        The feedforward's static gain, i.e. its scale ``c`` (the reference is multiplied by
+        ``c`` before the inverse; in series the PI output by ``c K0``). ``"plant"``
+        (default): the inverse's voltage over the full range is ``r / K0``, the design plant's
+        DC gain (``c = x_h range / (K0 u range)``; right for the twin's own operator, whose
+        ``x_h`` excludes the creep of the large-signal ``K0``). ``"hysteresis"``: ``c = 1``,
+        the hysteresis model's output is the position (a model fitted to measured positions,
+        as the identified one is: the loop is then the design's own, ``P (1/K0 + C)/(1 + C
+        P)``; docs/control.md, "Bouc-Wen feedforward").
     shaper : {"auto", "none", "zv", "zvd"}
         Input shaper on the reference of PI+FF, PI+ZPETC and PI+FF+ZPETC.
     shaper_phase : {"centroid", "zero"}
@@ -106,6 +118,7 @@ class TrackingOptions:
     minus_one_margin: float = 0.0
     hysteresis_play: float | None = None
     feedforward_structure: str = "series"
+    feedforward_gain_from: str = "plant"
     shaper: str = "auto"
     shaper_phase: str = "centroid"
     design_from: str = "identified"
@@ -120,6 +133,8 @@ class TrackingOptions:
         check_choice("anti_windup", self.anti_windup, ANTI_WINDUP)
         check_choice("feedforward_structure", self.feedforward_structure,
                      ("auto", *FEEDFORWARD_STRUCTURES))
+        check_choice("feedforward_gain_from", self.feedforward_gain_from,
+                     FEEDFORWARD_GAIN_SOURCES)
         check_choice("shaper", self.shaper, SHAPER_CHOICES)
         check_choice("shaper_phase", self.shaper_phase, SHAPER_PHASES)
         check_choice("design_from", self.design_from, DESIGN_SOURCES)

@@ -92,6 +92,8 @@ class TrackingDesign:
         static gain over the full range equals the design plant's ``K0``:
         ``x_h(u_max) - x_h(u_min)`` on the rising branch from rest over ``K0 (u_max - u_min)``.
         For the twin it is ``1 / creep(1 s)``: ``d`` excludes the creep the stroke includes.
+        With ``feedforward_gain_from="hysteresis"`` it is 1 (the model's output is the
+        position).
     hysteresis_rest_state : float
         Bouc-Wen state h of the exercised stage at rest (``u_min``), m; positions are measured
         from there (:func:`~piezostage.hysteresis.exercised_state`).
@@ -126,6 +128,8 @@ class TrackingDesign:
     hysteresis_output_range : (float, float) or None
         Its outputs at ``voltage_min`` and ``voltage_max`` (m): the inverse's target is held
         inside, so that the inverse never asks for a voltage the amplifier clips.
+    feedforward_gain_from : {"plant", "hysteresis"}
+        The rule that set ``feedforward_scale`` (:class:`TrackingOptions`).
     """
 
     plant: ct.TransferFunction
@@ -149,6 +153,7 @@ class TrackingDesign:
     hysteresis_inverse: PrandtlIshlinskiiInverse | None = None
     hysteresis_rest_output: float = 0.0
     hysteresis_output_range: tuple[float, float] | None = None
+    feedforward_gain_from: str = "plant"
 
     def info(self) -> dict:
         """Summarise the design for a JSON report.
@@ -172,6 +177,7 @@ class TrackingDesign:
             "feedforward_structure": self.feedforward_structure,
             "resonance_frequency": self.resonance_frequency,
             "feedforward_scale": self.feedforward_scale,
+            "feedforward_gain_from": self.feedforward_gain_from,
             "zpetc_preview_steps": {"pi+zpetc": self.zpetc_pi.preview_steps,
                                     "pi+ff+zpetc": self.zpetc_ff.preview_steps},
             "shaper": None if self.shaper is None else self.shaper.info(),
@@ -310,7 +316,7 @@ def design_tracking(
             plant_source=plant_source, pi=pi, settings=settings, k0=k0, z_pi=z_pi, z_ff=z_ff,
             shaper=shaper, shaper_phase=shaper_phase, pair=pair, stage=stage,
             design_from=_design_label(design_from, plant_given, hysteresis_given),
-            delay=delay)
+            delay=delay, gain_from=o.feedforward_gain_from)
     if isinstance(hysteresis, BoucWenModel):  # a model (file) carries its rest state
         if hysteresis_rest_state is None:
             hysteresis_rest_state = _model_rest_state(hysteresis, p.voltage_min)
@@ -333,7 +339,7 @@ def design_tracking(
                                  "a finite state h", unit="m")
     ramp = np.linspace(p.voltage_min, p.voltage_max, 2001)
     xh, _ = bouc_wen_response(ramp, hysteresis, h0=h0, u0=p.voltage_min, play=play)
-    ff_scale = float((xh[-1] - xh[0]) / (k0 * (p.voltage_max - p.voltage_min)))
+    ff_scale = _feedforward_scale(float(xh[-1] - xh[0]), k0, p, o.feedforward_gain_from)
     shp = _shaper(shaper, pair, p.sample_time, shaper_phase)
     return TrackingDesign(plant=plant, plant_source=plant_source or "user model", pi=pi,
                           settings=settings, zpetc_pi=z_pi, zpetc_ff=z_ff,
@@ -344,7 +350,18 @@ def design_tracking(
                           feedforward_structure=feedforward_structure,
                           resonance_frequency=None if pair is None else pair[0] / (2 * np.pi),
                           design_from=_design_label(design_from, plant_given, hysteresis_given),
-                          plant_delay=delay)
+                          plant_delay=delay, feedforward_gain_from=o.feedforward_gain_from)
+
+
+def _feedforward_scale(model_range: float, k0: float, p, gain_from: str) -> float:
+    """Scale ``c`` of the reference before the inverse (:class:`TrackingOptions`).
+
+    ``model_range`` is the hysteresis model's output over the full voltage range on the
+    rising branch from rest, m.
+    """
+    if gain_from == "hysteresis":
+        return 1.0
+    return model_range / (k0 * (p.voltage_max - p.voltage_min))
 
 
 def _resonance(plant) -> tuple[float, float] | None:
@@ -385,12 +402,12 @@ def _pi_model_at_rest(model: PrandtlIshlinskiiModel, u0: float) -> PrandtlIshlin
 
 def _design_with_pi_model(model, source, *, plant, plant_source, pi, settings, k0, z_pi, z_ff,
                           shaper, shaper_phase, pair, stage, design_from,
-                          delay) -> TrackingDesign:
+                          delay, gain_from) -> TrackingDesign:
     p = stage.params
     model = _pi_model_at_rest(model, p.voltage_min)
     ramp = np.linspace(p.voltage_min, p.voltage_max, 2001)
     y = model.simulate(np.concatenate([ramp, ramp[::-1]]))
-    ff_scale = float((y[ramp.size - 1] - y[0]) / (k0 * (p.voltage_max - p.voltage_min)))
+    ff_scale = _feedforward_scale(float(y[ramp.size - 1] - y[0]), k0, p, gain_from)
     # the outputs at the amplifier's limits, reached from anywhere in range (every play that
     # can move sits at v -/+ r there): the range the inverse's target is held to, so that
     # the inverse's state stays the state of a voltage the amplifier can give
@@ -406,7 +423,7 @@ def _design_with_pi_model(model, source, *, plant, plant_source, pi, settings, k
                           hysteresis_kind="prandtl-ishlinskii",
                           hysteresis_inverse=model.inverse(),
                           hysteresis_rest_output=float(y[0]),
-                          hysteresis_output_range=out_range)
+                          hysteresis_output_range=out_range, feedforward_gain_from=gain_from)
 
 
 def _model_rest_state(model, u0: float) -> float:

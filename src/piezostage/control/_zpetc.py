@@ -3,7 +3,8 @@
 For a stable discrete closed loop ``G_cl(z^-1) = z^-d B(z^-1) / A(z^-1)`` split the zeros of
 ``B = B^a B^u`` into acceptable ones ``B^a`` (cancelled by poles of the filter) and unacceptable
 ones ``B^u`` (outside or on the unit circle; optionally also those with ``|z| >= zero_radius``
-or within ``minus_one_margin`` of ``z = -1``, whose cancellation would ring). The filter::
+or within ``minus_one_margin`` of ``z = -1``, or whose equivalent continuous zero is damped
+below ``zero_damping``: zeros whose cancellation would ring). The filter::
 
     G_zpetc(z) = z^d A(z^-1) B^u(z) / (B^a(z^-1) B^u(1)^2)
 
@@ -36,7 +37,7 @@ from .._errors import ParameterError
 from .._validate import check_positive, check_range
 from ._discrete import loop_poles
 
-__all__ = ["ZPETC", "zpetc"]
+__all__ = ["ZPETC", "zero_damping_ratio", "zpetc"]
 
 
 @dataclass(frozen=True)
@@ -141,6 +142,29 @@ def _freqz(b: np.ndarray, a: np.ndarray, f: np.ndarray, ts: float) -> np.ndarray
     return np.asarray(h, dtype=complex).reshape(np.shape(f))
 
 
+def zero_damping_ratio(zeros: np.ndarray) -> np.ndarray:
+    """Damping ratio of the continuous zeros equivalent to discrete ones, ``s = ln(z) / Ts``.
+
+    Parameters
+    ----------
+    zeros : array_like
+        Discrete zeros z (complex, any shape, non-zero).
+
+    Returns
+    -------
+    ndarray
+        ``zeta = -Re(s) / |s| = -ln|z| / sqrt(ln|z|^2 + arg(z)^2)``, dimensionless, the shape
+        of ``zeros``: 1 for a real zero in (0, 1), negative outside the unit circle, 0 on it,
+        small near z = -1 (``arg z = pi``); independent of Ts. A zero at z = 1 (s = 0) has
+        no damping ratio: NaN.
+    """
+    z = np.asarray(zeros, dtype=complex)
+    lr, ang = np.log(np.abs(z)), np.angle(z)
+    mag = np.hypot(lr, ang)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(mag > 0.0, -lr / np.where(mag > 0.0, mag, 1.0), np.nan)
+
+
 def zpetc(
     num: np.ndarray,
     den: np.ndarray,
@@ -148,6 +172,7 @@ def zpetc(
     sample_time: float = 1e-4,
     zero_radius: float = 1.0,
     minus_one_margin: float = 0.0,
+    zero_damping: float = 0.0,
 ) -> ZPETC:
     """Design a ZPETC filter for a stable discrete closed loop.
 
@@ -163,6 +188,13 @@ def zpetc(
         rule; a smaller value also keeps lightly damped zeros out of the filter's poles.
     minus_one_margin : float
         Zeros with ``|z + 1| < minus_one_margin`` are unacceptable too (0: off).
+    zero_damping : float
+        Zeros whose equivalent continuous zero ``s = ln(z) / Ts`` has a damping ratio below
+        this (:func:`zero_damping_ratio`) are unacceptable too, dimensionless in [0, 1] (0:
+        off): Tomizuka's "zeros the designer does not want to cancel", lightly damped ones,
+        and those near z = -1. The zero-phase factor ``|B^u(e^{jw})|^2 / B^u(1)^2`` of a
+        lightly damped pair well below Nyquist is small near the pair and large above it
+        (docs/control.md, "ZPETC").
 
     Returns
     -------
@@ -194,6 +226,7 @@ def zpetc(
     check_positive("sample_time", sample_time, unit="s")
     check_range("zero_radius", zero_radius, 0.0, 1.0, low_open=True)
     check_range("minus_one_margin", minus_one_margin, 0.0, 2.0)
+    check_range("zero_damping", zero_damping, 0.0, 1.0)
     b = np.atleast_1d(np.asarray(num, dtype=float))
     a = np.atleast_1d(np.asarray(den, dtype=float))
     if b.ndim != 1 or a.ndim != 1 or not (np.all(np.isfinite(b)) and np.all(np.isfinite(a))):
@@ -217,6 +250,8 @@ def zpetc(
     b0 = B[0]
     zeros = np.roots(B) if B.size > 1 else np.array([], dtype=complex)
     bad = (np.abs(zeros) >= zero_radius) | (np.abs(zeros + 1.0) < minus_one_margin)
+    if zero_damping > 0.0 and zeros.size:
+        bad |= zero_damping_ratio(zeros) < zero_damping
     zu, za = zeros[bad], zeros[~bad]
     Bu = np.real(np.poly(zu)) if zu.size else np.array([1.0])  # monic in z^-1: prod (1 - z_i z^-1)
     Ba = np.real(np.poly(za)) if za.size else np.array([1.0])
