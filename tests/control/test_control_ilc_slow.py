@@ -7,7 +7,14 @@ import itertools
 import numpy as np
 import pytest
 
-from piezostage.control import design_tracking, learn_ilc, sine_band, thesis_reference
+from piezostage.control import (
+    design_models,
+    design_tracking,
+    learn_ilc,
+    sine_band,
+    thesis_reference,
+    track,
+)
 from piezostage.stage import StageParameters, VirtualStage
 
 pytestmark = pytest.mark.slow
@@ -139,25 +146,71 @@ def test_staircase(stage, design):
 @pytest.fixture(scope="module")
 def zero_phase_design(stage, design):
     # the same identified models, the zero-phase ZV shaper (docs/control.md, "Input shaping")
+    # and the feedforward's gain from the hysteresis model (scale 1: the identified model's
+    # output is the position; "Bouc-Wen feedforward")
     return design_tracking(stage, plant=design.plant, hysteresis=design.hysteresis,
                            hysteresis_rest_state=design.hysteresis_rest_state, shaper="zv",
-                           shaper_phase="zero")
+                           shaper_phase="zero", feedforward_gain_from="hysteresis")
 
 
-def test_staircase_behind_the_zero_phase_shaper(stage, zero_phase_design):
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_staircase_behind_the_zero_phase_shaper(stage, zero_phase_design, seed):
     # target VAF >= 99.95 % with overshoot <= 1 %: the VAF is met, the overshoot NOT.
-    # PI+FF+ZPETC, Q at 120 Hz (the shaped corner's content reaches the resonance; at 30 Hz
-    # 99.951 %, 200 Hz grows the overshoot). Measured (seeds 0, 1, 2): without learning
-    # 99.950 / 99.949 / 99.950 %, overshoot 4.6-5.0 %; learned 99.9536 / 99.9528 / 99.9541 %
-    # (the best trial), overshoot 2.8-2.9 %: 0.4-0.8 um of ringing at the resonance 5-15 ms
-    # after each corner, from the identified Bouc-Wen model's error where the ZPETC's
-    # voltage swings (with the twin's own models 0.3 %, noise-free; docs/control.md)
+    # PI+FF+ZPETC, Q at 120 Hz (the shaped corner's content reaches the resonance; at 60 Hz
+    # 99.952 %). Measured (seeds 0, 1, 2): first trial 99.9484 / 99.9485 / 99.9486 %,
+    # overshoot 2.6 / 1.8 / 1.9 %; learned 99.9540 / 99.9535 / 99.9528 % (margin 0.003-0.004
+    # points), overshoot 2.3 / 2.9 / 1.8 % (the plant-matched scale c = 1.0705: 99.9536-99.9540
+    # %, 2.8-3.0 %). The overshoot stays above the noise floor of its metric
+    # (test_staircase_overshoot_floors)
     res = learn_ilc(thesis_reference("staircase"), "pi+ff+zpetc", design=zero_phase_design,
-                    stage=stage, iterations=10, seed=0, cutoff_frequency=120.0)
+                    stage=stage, iterations=10, seed=seed, cutoff_frequency=120.0)
     m = res.final.metrics
     assert m.vaf_percent >= 99.95
     assert res.iterations[0].vaf_percent < m.vaf_percent
-    assert 1.0 < m.overshoot_percent < 4.0
+    assert 1.0 < m.overshoot_percent < 3.5
+
+
+def _worst_level_percent(r, y, lead):
+    # the overshoot metric's own loop (metrics.tracking_metrics) on a deviation y from r:
+    # the largest excursion past each level in the step's direction, percent of the step
+    jumps = np.flatnonzero(np.diff(r)) + 1
+    bounds = [*jumps, r.size]
+    worst = 0.0
+    for a, b in itertools.pairwise(bounds):
+        b = b - lead if b < r.size else b
+        step = r[a] - r[a - 1]
+        worst = max(worst, 100.0 * float(np.max(np.sign(step) * (y[a:b] - r[a:b]))) / abs(step))
+    return worst
+
+
+def test_staircase_overshoot_floors(stage, zero_phase_design):
+    # why the 1 % overshoot is out of reach on the twin with the design PI, measured without
+    # learning (PI+FF+ZPETC behind the zero-phase ZV shaper, c = 1):
+    ref = thesis_reference("staircase")
+    r, lead = ref.values, zero_phase_design.shaper.advance_steps
+    d = zero_phase_design
+    # (1) the noise alone: the design PI's kp puts the 0.5 um sensor noise on the stack and the
+    # true position wanders 83 nm RMS in a dwell; its largest excursion past a level over the
+    # record (the run of one seed less the mean of ten) is 1.02-1.46 % of the 30 um step
+    # (median 1.13 %), whatever the deterministic response
+    ys = np.array([track(ref, "pi+ff+zpetc", design=d, stage=stage, seed=s).y_true
+                   for s in range(10)])
+    mean = ys.mean(axis=0)
+    noise_only = [_worst_level_percent(r, r + y - mean, lead) for y in ys]
+    assert min(noise_only) > 0.9
+    assert np.median(noise_only) > 1.0
+    # (2) the deterministic part, noise off (the same design): 1.36 % (at the 120 -> 90 um
+    # reversal, 9.5 ms after the corner), from the identified models' errors: on a stage
+    # made of the design's own models (noise off) it is 0.81 % at most, the slew limit and
+    # the 0 V rail where the ZPETC's voltage swings at the corners
+    quiet = VirtualStage(stage.params.replace(noise_rms=0.0))
+    det = track(ref, "pi+ff+zpetc", design=d, stage=quiet, seed=0).metrics.overshoot_percent
+    assert 1.0 < det < 2.0
+    models = design_models(stage, seed=0)
+    own = VirtualStage.from_model(models.plant, hysteresis=models.hysteresis,
+                                  params=stage.params.replace(noise_rms=0.0))
+    own_os = track(ref, "pi+ff+zpetc", design=d, stage=own, seed=0).metrics.overshoot_percent
+    assert 0.3 < own_os < 1.0
 
 
 def test_sine_centred_in_the_reachable_band(stage, design):
