@@ -163,7 +163,7 @@ __all__ = [
     "tracking_metrics",
     "write_learned",
     "write_pi",
-    "ziegler_nichols_pi",
     "zero_damping_ratio",
+    "ziegler_nichols_pi",
     "zpetc",
 ]
