@@ -7,6 +7,7 @@ from piezostage import ParameterError
 from piezostage.metrics import (
     max_abs_error,
     rms_error,
+    settled_error,
     steady_state_error,
     step_info,
     vaf,
@@ -48,6 +49,70 @@ def test_steady_state_error_without_held_levels_uses_the_record_tail():
     y[-2000:] += 0.25
     y[:100] += 9.0  # outside the tail: ignored
     assert steady_state_error(r, y) == pytest.approx(0.25, abs=1e-15)
+
+
+def _steady_state_error_numpy(r, y, window=None, hold_fraction=0.2):
+    # the former numpy form (a second derivation of the runs): np.diff splits the record
+    change = np.flatnonzero(np.diff(r) != 0) + 1
+    bounds = np.concatenate([[0], change, [r.size]])
+    starts, ends = bounds[:-1], bounds[1:]
+    held = (ends - starts) >= 10
+    picks = []
+    for a, b in zip(starts[held], ends[held], strict=True):
+        m = window if window is not None else max(1, int(hold_fraction * (b - a)))
+        picks.append(np.arange(max(a, b - m), b))
+    if not picks:
+        m = window if window is not None else max(1, int(hold_fraction * r.size))
+        picks = [np.arange(r.size - m, r.size)]
+    idx = np.concatenate(picks)
+    return float(np.mean(np.abs(r[idx] - y[idx])))
+
+
+@pytest.mark.parametrize("kind", ["noise", "levels", "rounded", "levels-nan"])
+def test_steady_state_error_equals_the_numpy_form(kind):
+    # the compiled run detection selects the same samples in the same order: equal to the bit
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        n = int(rng.integers(12, 400))
+        if kind == "noise":
+            r = rng.normal(size=n)
+        elif kind == "levels":
+            r = np.repeat(rng.normal(size=n // 2 + 1), rng.integers(2, 30))[:n]
+        elif kind == "rounded":
+            r = np.round(rng.normal(size=n))
+        else:
+            r = np.repeat(rng.integers(0, 3, size=n // 7 + 1).astype(float), 7)[:n]
+            r[rng.integers(0, r.size)] = np.nan
+        assert r.size == n  # (windows up to 12 <= n: the numpy form wraps around past it)
+        y = r + rng.normal(size=r.size)
+        for window in (None, 3, 12):
+            for fraction in (0.05, 0.2, 1.0):
+                got = steady_state_error(r, y, window=window, hold_fraction=fraction)
+                want = _steady_state_error_numpy(r, y, window, fraction)
+                assert got == want or (np.isnan(got) and np.isnan(want))
+
+
+def test_settled_error_against_numpy():
+    rng = np.random.default_rng(4)
+    t = np.arange(5000) * 1e-4
+    r = 1.0 - np.cos(2 * np.pi * t)
+    y = r + 0.01 * rng.normal(size=t.size)
+    y[:700] = 0.5  # a start-up transient: r passes 0.5 +/- 0.1 first at sample k
+    k = int(np.flatnonzero(np.abs(r - y) <= 0.1)[0])
+    fig = settled_error(r, y, band=0.1)
+    assert fig.index == k
+    e = r[k:] - y[k:]
+    # sequential against numpy's pairwise sums: round-off of 5000 terms
+    assert fig.vaf_percent == pytest.approx(100 * (1 - np.var(e) / np.var(r[k:])), rel=1e-12)
+    assert fig.max_error == np.max(np.abs(e))
+    none = settled_error(r, r + 1.0, band=0.5)
+    assert none.index == -1 and np.isnan(none.vaf_percent)
+    assert none.max_error == np.max(np.abs(r - (r + 1.0)))  # the whole run
+    assert settled_error(np.ones(10), np.ones(10), band=0.0).vaf_percent == 100.0
+    with pytest.raises(ParameterError):
+        settled_error(r, y[:-1], band=0.1)
+    with pytest.raises(ParameterError):
+        settled_error(r, y, band=-1.0)
 
 
 def test_step_info_first_order():

@@ -302,23 +302,21 @@ def _divergence_warning(res) -> str | None:
     """
     import numpy as np
 
-    e = np.asarray(res.r - res.y_true, dtype=float)
+    from ..metrics import settled_error
+
     r = np.asarray(res.r, dtype=float)
-    scale = max(float(r.max() - r.min()), float(np.max(np.abs(r))), 1e-12)
-    inside = np.flatnonzero(np.abs(e) <= 0.05 * scale)
-    if inside.size == 0:
+    hi, lo = float(r.max()), float(r.min())
+    scale = max(hi - lo, abs(hi), abs(lo), 1e-12)  # max |r| without an |r| array
+    # compiled passes, no record-long temporaries (they cost page faults in a fresh process)
+    fig = settled_error(r, res.y_true, band=0.05 * scale)
+    if fig.index < 0:
         seen = (f"never came within 5 % ({0.05 * scale * 1e6:.2g} um) of the reference "
-                f"(max error {float(np.max(np.abs(e))) * 1e6:.1f} um)")
+                f"(max error {fig.max_error * 1e6:.1f} um)")
     else:
-        k = int(inside[0])
-        rest, r_rest = e[k:], r[k:]
-        var_r = float(np.var(r_rest))
-        vaf = 100.0 * (1.0 - float(np.var(rest)) / var_r) if var_r > 0 else 100.0
-        worst = float(np.max(np.abs(rest)))
-        if worst <= 0.5 * scale and vaf >= 90.0:
+        if fig.max_error <= 0.5 * scale and fig.vaf_percent >= 90.0:
             return None
-        seen = (f"after settling at {float(res.t[k]):.3g} s its error still reached "
-                f"{worst * 1e6:.1f} um (VAF {vaf:.1f} %)")
+        seen = (f"after settling at {float(res.t[fig.index]):.3g} s its error still reached "
+                f"{fig.max_error * 1e6:.1f} um (VAF {fig.vaf_percent:.1f} %)")
     return warn(f"{res.controller} did not track: it {seen}; check the plant model's "
                 "units (y in m, u in V) and, if they are right, the gains, which are too high "
                 "for the amplifier's range and slew rate (a limit cycle): lower "

@@ -177,8 +177,10 @@ def _loop(step, cbuf, i_rloop, i_xff, i_uff, r, k0, preview, noise, A, B, C, ban
         y_meas[j] = ym
         u_cmd[j] = uc
         r_loop[j] = cbuf[i_rloop]
-        x_ff[j] = cbuf[i_xff]
-        u_ff[j] = cbuf[i_uff]
+        if i_xff >= 0:
+            x_ff[j] = cbuf[i_xff]
+        if i_uff >= 0:
+            u_ff[j] = cbuf[i_uff]
     st[0], st[1], st[2] = h, u_prev, q
 
 
@@ -214,7 +216,17 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
     A, B, C, band, pv = stage.kernel_arrays()
     x, st = stage.initial_state()
     rng = np.random.default_rng(seed)
-    out = [np.empty(n) for _ in range(7)]
+    s = params.struct
+    # the feedforward signals the run keeps: x_ff in series (LoopRun.u_ff is computed from it
+    # when read), the runtime's u_ff in parallel, neither without feedforward (u_ff = 0); a
+    # signal not kept is neither stored per sample nor allocated (each record-long array is
+    # about 8 ns per sample of first-touch page faults in a fresh process)
+    series = s.feedforward == CONSTANTS["PIEZOCTL_FF_SERIES"]
+    parallel = s.feedforward == CONSTANTS["PIEZOCTL_FF_PARALLEL"]
+    out = [np.empty(n) for _ in range(5)]
+    out += [np.empty(n if series else 0), np.empty(n if parallel else 0)]
+    i_xff = _SIG["x_ff"] if series else -1
+    i_uff = _SIG["u_ff"] if parallel else -1
     noise = np.empty(min(n, _BLOCK))
     step = lib().piezoctl_step
     for k0 in range(0, n, _BLOCK):
@@ -222,12 +234,13 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
         w = noise[: k1 - k0]
         rng.standard_normal(out=w)
         w *= stage.params.noise_rms
-        _loop(step, ctl.buffer, _SIG["r_loop"], _SIG["x_ff"], _SIG["u_ff"], r, k0, ctl.preview,
+        _loop(step, ctl.buffer, _SIG["r_loop"], i_xff, i_uff, r, k0, ctl.preview,
               w, A, B, C, band, pv, x, st, *(a[k0:k1] for a in out))
         if progress is not None:
             progress(k1, n)
     u, y_true, y_meas, u_cmd, r_loop, x_ff, u_ff = out
-    s = params.struct
-    if s.feedforward == CONSTANTS["PIEZOCTL_FF_SERIES"]:
+    if series:
         u_ff = _series_feedforward(s, x_ff)
+    elif not parallel:
+        u_ff = np.zeros(n)  # the runtime's u_ff without feedforward (calloc: no page touched)
     return LoopRun(u=u, y_true=y_true, y_meas=y_meas, u_command=u_cmd, r_loop=r_loop, u_ff=u_ff)

@@ -564,7 +564,8 @@ def track(
     lead = design.shaper.advance_steps if design.shaper is not None and use_ff_or_zpetc else 0
     run = run_closed_loop(stage, r, params, seed=seed, progress=progress)
     u, y_true, y_meas = run.u, run.y_true, run.y_meas
-    t = np.arange(r.size) * p.sample_time
+    t = np.arange(r.size, dtype=np.float64)  # in place: no int64 temporary (same values)
+    t *= p.sample_time
     return TrackingResult(t=t, r=r, r_loop=run.r_loop, u_ff=_DeferredArray.stored(run, "u_ff"),
                           u=u, y=y_meas,
                           y_true=y_true, controller=controller,

@@ -12,7 +12,7 @@ from ._metrics import (
     step_info,
     vaf,
 )
-from ._tracking import TrackingMetrics, tracking_metrics
+from ._tracking import SettledError, TrackingMetrics, settled_error, tracking_metrics
 
-__all__ = ["StepInfo", "TrackingMetrics", "max_abs_error", "rms_error", "steady_state_error",
-           "step_info", "tracking_metrics", "vaf"]
+__all__ = ["SettledError", "StepInfo", "TrackingMetrics", "max_abs_error", "rms_error",
+           "settled_error", "steady_state_error", "step_info", "tracking_metrics", "vaf"]

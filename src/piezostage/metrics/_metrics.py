@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from .._errors import ParameterError
@@ -153,19 +154,44 @@ def steady_state_error(
     """
     r, yy = _pair(reference, y)
     check_range("hold_fraction", hold_fraction, 0.0, 1.0, low_open=True)
-    change = np.flatnonzero(np.diff(r) != 0) + 1
-    bounds = np.concatenate([[0], change, [r.size]])
-    starts, ends = bounds[:-1], bounds[1:]
-    held = (ends - starts) >= 10  # a sine has no held run: skip the loop over its samples
+    # the held runs (>= 10 samples) in one compiled pass: a sine has none, and the numpy
+    # form (diff, flatnonzero, bounds) made five record-long temporaries for it
+    starts, ends = _held_runs(r, 10)
     picks = []
-    for a, b in zip(starts[held], ends[held], strict=True):
+    for a, b in zip(starts, ends, strict=True):
         m = window if window is not None else max(1, int(hold_fraction * (b - a)))
-        picks.append(np.arange(max(a, b - m), b))
+        picks.append((max(int(a), int(b) - m), int(b)))
     if not picks:
         m = window if window is not None else max(1, int(hold_fraction * r.size))
-        picks = [np.arange(r.size - m, r.size)]
-    idx = np.concatenate(picks)
+        picks = [(max(0, r.size - m), r.size)]  # (as in a run: at most the whole)
+    if len(picks) == 1:  # one range: slices, the same values in the same order, no gather
+        a, b = picks[0]
+        return float(np.mean(np.abs(r[a:b] - yy[a:b])))
+    idx = np.concatenate([np.arange(a, b) for a, b in picks])
     return float(np.mean(np.abs(r[idx] - yy[idx])))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _held_runs(r, min_length):
+    # (starts, ends) of the runs of equal consecutive values (split where r[k + 1] - r[k] !=
+    # 0, as np.diff(r) != 0 splits them) of at least min_length samples: counted, then filled
+    n = r.shape[0]
+    m = 0
+    for stage in range(2):
+        if stage == 1:
+            starts = np.empty(m, dtype=np.int64)
+            ends = np.empty(m, dtype=np.int64)
+        m = 0
+        a = 0
+        for k in range(n):
+            if k == n - 1 or r[k + 1] - r[k] != 0.0:
+                if k + 1 - a >= min_length:
+                    if stage == 1:
+                        starts[m] = a
+                        ends[m] = k + 1
+                    m += 1
+                a = k + 1
+    return starts, ends
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ import numpy as np
 from .._errors import ParameterError
 from ._metrics import steady_state_error
 
-__all__ = ["TrackingMetrics", "tracking_metrics"]
+__all__ = ["SettledError", "TrackingMetrics", "settled_error", "tracking_metrics"]
 
 # ringing is measured from this long after a jump (a ZVD shaper's span at 132 Hz is 7.6 ms)
 # until the next jump, at most _RINGING_WINDOW, in the band around the resonance
@@ -248,3 +248,88 @@ def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
         overshoot_percent=overshoot, unsettled_steps=unsettled,
         rms_error_true=rms_t, max_error_true=mx_t,
         ringing_percent=_ringing_percent(yt, r, jumps, ts, resonance_frequency))
+
+
+@dataclass(frozen=True)
+class SettledError:
+    """The error of a run after it first came within a band of the reference.
+
+    Attributes
+    ----------
+    index : int
+        First sample with ``|r - y| <= band`` (-1 if none).
+    vaf_percent : float
+        VAF (Eq. 3.4) of ``y`` against ``r`` from ``index`` on, percent (100 for a constant
+        reference there; NaN if ``index`` is -1).
+    max_error : float
+        Largest ``|r - y|`` from ``index`` on (over the whole run if ``index`` is -1), in the
+        signals' unit.
+    """
+
+    index: int
+    vaf_percent: float
+    max_error: float
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _settled_error(r, y, band):
+    # the first sample within the band, then the means and the two-pass variances of r and of
+    # the error from there, and the largest error: three compiled passes, no temporaries
+    n = r.shape[0]
+    k = -1
+    mx = 0.0
+    for i in range(n):
+        e = abs(r[i] - y[i])
+        if e <= band:
+            k = i
+            break
+        mx = max(mx, e)
+    if k < 0:
+        return -1, np.nan, mx
+    sr = 0.0
+    se = 0.0
+    for i in range(k, n):
+        sr += r[i]
+        se += r[i] - y[i]
+    m = n - k
+    mr = sr / m
+    me = se / m
+    vr = 0.0
+    ve = 0.0
+    mx = 0.0
+    for i in range(k, n):
+        e = r[i] - y[i]
+        vr += (r[i] - mr) * (r[i] - mr)
+        ve += (e - me) * (e - me)
+        mx = max(mx, abs(e))
+    vaf = 100.0 * (1.0 - ve / vr) if vr > 0.0 else 100.0
+    return k, vaf, mx
+
+
+def settled_error(r: np.ndarray, y: np.ndarray, *, band: float) -> SettledError:
+    """Score a run after it first came within ``band`` of the reference.
+
+    Used to tell a start-up transient (a reference that starts away from where the stage
+    rests) from a loop that does not follow (a limit cycle).
+
+    Parameters
+    ----------
+    r, y : array_like
+        Reference and output, 1-D, same shape and unit (m for a position).
+    band : float
+        Half-width of the band, in the signals' unit, >= 0.
+
+    Returns
+    -------
+    SettledError
+        The first sample in the band, the VAF and the largest error from there.
+    """
+    r = np.ascontiguousarray(r, dtype=float)
+    y = np.ascontiguousarray(y, dtype=float)
+    if r.ndim != 1 or r.size < 1 or y.shape != r.shape:
+        raise ParameterError("y", f"shape {y.shape}", f"the shape of r, {r.shape}, 1-D, "
+                             ">= 1 sample")
+    if not band >= 0:
+        raise ParameterError("band", band, ">= 0, in the signals' unit")
+    k, vaf_, mx = _settled_error(r, y, float(band))
+    return SettledError(index=int(k), vaf_percent=float(vaf_), max_error=float(mx))
