@@ -135,7 +135,7 @@ class LoopRun:
     u_ff: np.ndarray = _DeferredArray()  # computed on first access in series
 
 
-def _series_feedforward(s, x_ff: np.ndarray):
+def _series_feedforward(s, r_loop: np.ndarray):
     """Give a function computing the feedforward voltage of a series design (``LoopRun.u_ff``).
 
     It is the inverse of the feedforward target alone along the run, from the design's rest
@@ -143,23 +143,33 @@ def _series_feedforward(s, x_ff: np.ndarray):
 
     The runtime's own per-sample figure (``piezoctl_series_feedforward``: the target alone
     from the model state the command left) costs a second inverse per sample; this one is the
-    same model's inverse (``integration="exact"``, the runtime's) along the smooth target, computed after the run when first read (the
-    function holds copies of the scalars it needs, not the controller's parameters).
+    same model's inverse (``integration="exact"``, the runtime's) along the smooth target,
+    computed after the run when first read (the function holds copies of the scalars it needs,
+    not the controller's parameters). The target is the runtime's own
+    ``x_ff = ff_scale r_loop + ff_offset``, recomputed from ``r_loop`` with the same two
+    IEEE operations (the runtime is built with ``-ffp-contract=off``), so bit for bit the
+    runtime's: the loop need not store it.
     """
+    if s.inverse_kind != CONSTANTS["PIEZOCTL_INV_BOUC_WEN"]:
+        return np.full(r_loop.size, np.nan)  # series is Bouc-Wen only (design_tracking)
+    return functools.partial(_series_inverse, r_loop, s.ff_scale, s.ff_offset,
+                             dict(d=s.bw_d, alpha=s.bw_alpha, beta=s.bw_beta, gamma=s.bw_gamma,
+                                  n=s.bw_n),
+                             dict(h0=s.bw_h0, u0=s.bw_q0, u_min=s.u_min, u_max=s.u_max,
+                                  du_max=s.bw_du_max, play=s.bw_play))
+
+
+def _series_inverse(r_loop, ff_scale, ff_offset, bw, options):
     from ..hysteresis import BoucWenParameters, invert_bouc_wen
 
-    if s.inverse_kind != CONSTANTS["PIEZOCTL_INV_BOUC_WEN"]:
-        return np.full(x_ff.size, np.nan)  # series is Bouc-Wen only (design_tracking)
-    bw = BoucWenParameters(d=s.bw_d, alpha=s.bw_alpha, beta=s.bw_beta, gamma=s.bw_gamma,
-                           n=s.bw_n)
-    return functools.partial(invert_bouc_wen, x_ff, bw, h0=s.bw_h0, u0=s.bw_q0, u_min=s.u_min,
-                             u_max=s.u_max, du_max=s.bw_du_max, play=s.bw_play,
-                             integration="exact")
+    x_ff = ff_scale * r_loop
+    x_ff += ff_offset
+    return invert_bouc_wen(x_ff, BoucWenParameters(**bw), **options, integration="exact")
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _loop(step, cbuf, i_rloop, i_xff, i_uff, r, k0, preview, noise, A, B, C, band, pv, x, st,
-          u_out, y_true, y_meas, u_cmd, r_loop, x_ff, u_ff):
+def _loop(step, cbuf, i_rloop, i_uff, r, k0, preview, noise, A, B, C, band, pv, x, st,
+          u_out, y_true, y_meas, u_cmd, r_loop, u_ff):
     c = ffi.from_buffer(cbuf)
     last = r.shape[0] - 1
     h, u_prev, q = st[0], st[1], st[2]
@@ -177,8 +187,6 @@ def _loop(step, cbuf, i_rloop, i_xff, i_uff, r, k0, preview, noise, A, B, C, ban
         y_meas[j] = ym
         u_cmd[j] = uc
         r_loop[j] = cbuf[i_rloop]
-        if i_xff >= 0:
-            x_ff[j] = cbuf[i_xff]
         if i_uff >= 0:
             u_ff[j] = cbuf[i_uff]
     st[0], st[1], st[2] = h, u_prev, q
@@ -217,15 +225,13 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
     x, st = stage.initial_state()
     rng = np.random.default_rng(seed)
     s = params.struct
-    # the feedforward signals the run keeps: x_ff in series (LoopRun.u_ff is computed from it
-    # when read), the runtime's u_ff in parallel, neither without feedforward (u_ff = 0); a
-    # signal not kept is neither stored per sample nor allocated (each record-long array is
-    # about 8 ns per sample of first-touch page faults in a fresh process)
+    # the runtime's u_ff is kept in parallel only: in series LoopRun.u_ff is computed from
+    # r_loop when read, and without feedforward it is 0. A signal not kept is neither stored
+    # per sample nor allocated (a record-long array costs about 4-8 ns per sample of
+    # first-touch page faults in a fresh process here)
     series = s.feedforward == CONSTANTS["PIEZOCTL_FF_SERIES"]
     parallel = s.feedforward == CONSTANTS["PIEZOCTL_FF_PARALLEL"]
-    out = [np.empty(n) for _ in range(5)]
-    out += [np.empty(n if series else 0), np.empty(n if parallel else 0)]
-    i_xff = _SIG["x_ff"] if series else -1
+    out = [np.empty(n) for _ in range(5)] + [np.empty(n if parallel else 0)]
     i_uff = _SIG["u_ff"] if parallel else -1
     noise = np.empty(min(n, _BLOCK))
     step = lib().piezoctl_step
@@ -234,13 +240,13 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
         w = noise[: k1 - k0]
         rng.standard_normal(out=w)
         w *= stage.params.noise_rms
-        _loop(step, ctl.buffer, _SIG["r_loop"], i_xff, i_uff, r, k0, ctl.preview,
+        _loop(step, ctl.buffer, _SIG["r_loop"], i_uff, r, k0, ctl.preview,
               w, A, B, C, band, pv, x, st, *(a[k0:k1] for a in out))
         if progress is not None:
             progress(k1, n)
-    u, y_true, y_meas, u_cmd, r_loop, x_ff, u_ff = out
+    u, y_true, y_meas, u_cmd, r_loop, u_ff = out
     if series:
-        u_ff = _series_feedforward(s, x_ff)
+        u_ff = _series_feedforward(s, r_loop)
     elif not parallel:
         u_ff = np.zeros(n)  # the runtime's u_ff without feedforward (calloc: no page touched)
     return LoopRun(u=u, y_true=y_true, y_meas=y_meas, u_command=u_cmd, r_loop=r_loop, u_ff=u_ff)
