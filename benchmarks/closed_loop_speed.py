@@ -4,8 +4,9 @@ stage, and of the whole ``piezostage track`` command.
 Prints simulated seconds per wall-clock second of the 1 Hz sine (thesis Fig. 3.29) at 10 kHz:
 
 - the ``piezostage track --controller pi+ff+zpetc --reference sine`` command's marginal cost,
-  measured as the time of a 305 s run minus that of a 5 s run (fresh processes, best of 3;
-  start-up, design and compilation cancel), goal >= 500 x real time;
+  measured as the time of a 605 s run minus that of a 5 s run (fresh processes; start-up,
+  design and compilation cancel), the median of 5 interleaved pairs, with its user and system
+  (page-fault) parts, goal >= 500 x real time;
 - ``track()`` and the compiled loop alone (numba loop calling ``piezoctl_step``) in this
   process, best of 3 after a warm-up;
 - the baseline measured in the same run: the open-loop ``VirtualStage.simulate`` of the same
@@ -38,25 +39,23 @@ from piezostage.runtime import controller_params
 from piezostage.stage import VirtualStage
 
 DURATION = 60.0  # s of simulated time (in-process figures)
-SHORT, LONG = 5.0, 305.0  # the command's two durations: 3e6 samples of difference
+SHORT, LONG = 5.0, 605.0  # the command's two durations: 6e6 samples of difference
 REPEATS = 3
+PAIRS = 5
 
 
-def command_time(duration: float, repeats: int = 3) -> tuple[float, float]:
-    """(wall, CPU) seconds of one `piezostage track` process, best of ``repeats``."""
+def command_time(duration: float) -> tuple[float, float, float]:
+    """(wall, user CPU, system CPU) seconds of one `piezostage track` process."""
     cmd = [sys.executable, "-m", "piezostage", "track", "--controller", "pi+ff+zpetc",
            "--reference", "sine", "--duration", str(duration), "--json"]
-    walls, cpus = [], []
     # one BLAS thread: idle OpenBLAS threads spin and would add random CPU time
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-    for _ in range(repeats):
-        before = resource.getrusage(resource.RUSAGE_CHILDREN)
-        t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True, env=env)
-        walls.append(time.perf_counter() - t0)
-        after = resource.getrusage(resource.RUSAGE_CHILDREN)
-        cpus.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
-    return min(walls), min(cpus)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, capture_output=True, env=env)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, after.ru_utime - before.ru_utime, after.ru_stime - before.ru_stime
 
 
 def main() -> None:
@@ -76,17 +75,18 @@ def main() -> None:
     t_track, t_loop, t_open = (best_of(f, REPEATS) for f in (f_track, f_loop, f_open))
     c_track, c_loop, c_open = (best_of(f, REPEATS, clock=time.process_time)
                                 for f in (f_track, f_loop, f_open))
-    command_time(SHORT, 1)  # warm the on-disk caches
+    command_time(SHORT)  # warm the on-disk caches
     # short and long runs interleaved, the median of the pairs' differences: a best-of of each
     # separately pairs a lucky long run with an unlucky short one (a CI run printed 1050 x so,
     # against 252-280 x measured by hand in the same hour)
-    pairs = [(command_time(SHORT, 1), command_time(LONG, 1)) for _ in range(REPEATS)]
-    dw = float(np.median([lg[0] - sh[0] for sh, lg in pairs]))
-    dc = float(np.median([lg[1] - sh[1] for sh, lg in pairs]))
+    pairs = [(command_time(SHORT), command_time(LONG)) for _ in range(PAIRS)]
+    dw, du, ds = (float(np.median([lg[i] - sh[i] for sh, lg in pairs])) for i in range(3))
+    dc = float(np.median([lg[1] + lg[2] - sh[1] - sh[2] for sh, lg in pairs]))
     span = LONG - SHORT
     # under load the two wall times can come out in the wrong order: no factor then
     rt_wall = span / dw if dw > 0 else float("nan")
     rt_cpu = span / dc if dc > 0 else float("nan")
+    ns = 1e9 / (span * 1e4)  # seconds of the difference to ns per sample
 
     n = ref.values.size
     per = 1e9 / n
@@ -94,7 +94,8 @@ def main() -> None:
           f"({n} samples); real-time factors from wall time and from CPU time:")
     print(f"  `piezostage track` command, marginal ({LONG:g} s minus {SHORT:g} s): "
           f"wall {rt_wall:5.0f} x, CPU {rt_cpu:5.0f} x real time "
-          f"({1e9 * dc / (span * 1e4):.0f} ns CPU per sample)")
+          f"({ns * dc:.0f} ns CPU per sample: user {ns * du:.0f}, system {ns * ds:.0f}; "
+          f"pairs: {', '.join(f'{ns * (lg[1] + lg[2] - sh[1] - sh[2]):.0f}' for sh, lg in pairs)})")
     print(f"  track() in-process:  wall {DURATION / t_track:5.0f} x, CPU {DURATION / c_track:5.0f}"
           f" x ({per * c_track:.0f} ns CPU per sample)")
     print(f"  compiled loop only:  wall {DURATION / t_loop:5.0f} x, CPU {DURATION / c_loop:5.0f}"
