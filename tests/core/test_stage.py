@@ -9,6 +9,7 @@ from piezostage.hysteresis import loop_width
 from piezostage.stage import (
     StageParameters,
     VirtualStage,
+    modal_blocks,
     output,
     sensor_reading,
     stage_step,
@@ -115,15 +116,15 @@ def test_open_loop_passes_equal_per_sample_kernel(stage):
     noise = stage.noise(u.size, 5)
 
     @numba.njit
-    def loop(u, noise, A, B, C, band, pv, x, h, up, q):
+    def loop(u, noise, A, B, C, band, blocks, pv, x, h, up, q):
         work = np.empty_like(x)
         y = np.empty(u.size)
         for k in range(u.size):
             y[k] = sensor_reading(output(x, C), noise[k], pv)
-            up, h, q = stage_step(x, h, q, up, u[k], A, B, band, pv, work)
+            up, h, q = stage_step(x, h, q, up, u[k], A, B, band, blocks, pv, work)
         return y
 
-    y = loop(u, noise, A, B, C, band, pv, x, st[0], st[1], st[2])
+    y = loop(u, noise, A, B, C, band, modal_blocks(A, band), pv, x, st[0], st[1], st[2])
     # the modal pass sums the blocks' outputs in another order: equal to round-off (1e-15 m)
     # except where that round-off crosses a quantisation threshold (one ADC LSB, rare)
     lsb = 2 * stage.params.adc_range / 2**stage.params.adc_bits / stage.params.sensor_sensitivity

@@ -29,7 +29,7 @@ import numpy as np
 from .._errors import ParameterError
 from .._validate import check_choice
 from ..runtime import CONSTANTS, Controller, ControllerParams, ffi, lib
-from ..stage import output, sensor_reading, stage_step
+from ..stage import modal_blocks, output, sensor_reading, stage_step
 from ._discrete import DiscretePI, Notch
 
 __all__ = ["ANTI_WINDUP", "LoopRun", "LoopSettings", "run_closed_loop"]
@@ -168,7 +168,7 @@ def _series_inverse(r_loop, ff_scale, ff_offset, bw, options):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _loop(step, cbuf, i_rloop, i_uff, r, k0, preview, noise, A, B, C, band, pv, x, st,
+def _loop(step, cbuf, i_rloop, i_uff, r, k0, preview, noise, A, B, C, band, blocks, pv, x, st,
           u_out, y_true, y_meas, u_cmd, r_loop, u_ff):
     c = ffi.from_buffer(cbuf)
     last = r.shape[0] - 1
@@ -181,7 +181,7 @@ def _loop(step, cbuf, i_rloop, i_uff, r, k0, preview, noise, A, B, C, band, pv, 
         if ka > last:
             ka = last
         uc = step(c, r[ka], ym)
-        u_prev, h, q = stage_step(x, h, q, u_prev, uc, A, B, band, pv, work)
+        u_prev, h, q = stage_step(x, h, q, u_prev, uc, A, B, band, blocks, pv, work)
         u_out[j] = u_prev
         y_true[j] = yt
         y_meas[j] = ym
@@ -222,6 +222,7 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
     ctl = Controller(params)
     n = r.size
     A, B, C, band, pv = stage.kernel_arrays()
+    blocks = modal_blocks(A, band)  # once, not per sample (about 20 ns per sample less)
     x, st = stage.initial_state()
     rng = np.random.default_rng(seed)
     s = params.struct
@@ -241,7 +242,7 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
         rng.standard_normal(out=w)
         w *= stage.params.noise_rms
         _loop(step, ctl.buffer, _SIG["r_loop"], i_uff, r, k0, ctl.preview,
-              w, A, B, C, band, pv, x, st, *(a[k0:k1] for a in out))
+              w, A, B, C, band, blocks, pv, x, st, *(a[k0:k1] for a in out))
         if progress is not None:
             progress(k1, n)
     u, y_true, y_meas, u_cmd, r_loop, u_ff = out

@@ -41,7 +41,7 @@ from numba import types
 from .._atomic import atomic_path
 from .._errors import DataFileError, ParameterError
 from .._validate import check_finite, check_integer, check_positive
-from ..stage import VirtualStage, output, sensor_reading, stage_step
+from ..stage import VirtualStage, modal_blocks, output, sensor_reading, stage_step
 from ._build import CFLAGS, compile_c
 
 __all__ = [
@@ -406,9 +406,9 @@ def _load(design_dir: Path, *, comedi: bool):
 
 # -- the virtual stage as callbacks ---------------------------------------------------------
 # buffer layout: a header of _HDR doubles, then x (n), A (n*n), B (n), C (n), work (n), pv,
-# noise (n_noise)
-(_H_LEN, _H_N, _H_BAND, _H_K, _H_H, _H_U, _H_Q, _H_NPV, _H_NNOISE) = range(9)
-_HDR = 9
+# the linear step's block layout (modal_blocks, as doubles), noise (n_noise)
+(_H_LEN, _H_N, _H_BAND, _H_K, _H_H, _H_U, _H_Q, _H_NPV, _H_NNOISE, _H_NBLOCKS) = range(10)
+_HDR = 10
 _READ_SIG = types.int32(types.voidptr, types.CPointer(types.float64))
 _WRITE_SIG = types.int32(types.voidptr, types.float64)
 
@@ -432,13 +432,15 @@ def _sim_view(ctx):
     o += n
     pv = buf[o:o + npv]
     o += npv
+    blocks = buf[o:o + int(buf[_H_NBLOCKS])]
+    o += int(buf[_H_NBLOCKS])
     noise = buf[o:o + int(buf[_H_NNOISE])]
-    return buf, x, A, B, C, work, pv, noise
+    return buf, x, A, B, C, work, pv, blocks, noise
 
 
 @numba.cfunc(_READ_SIG, cache=True, error_model="numpy")
 def _sim_read(ctx, y_out):
-    buf, x, _A, _B, C, _work, pv, noise = _sim_view(ctx)
+    buf, x, _A, _B, C, _work, pv, _blocks, noise = _sim_view(ctx)
     k = int(buf[_H_K])
     if k >= noise.shape[0]:
         return 1
@@ -448,9 +450,9 @@ def _sim_read(ctx, y_out):
 
 @numba.cfunc(_WRITE_SIG, cache=True, error_model="numpy")
 def _sim_write(ctx, u):
-    buf, x, A, B, _C, work, pv, _noise = _sim_view(ctx)
+    buf, x, A, B, _C, work, pv, blocks, _noise = _sim_view(ctx)
     u_stack, h, q = stage_step(x, buf[_H_H], buf[_H_Q], buf[_H_U], u, A, B, int(buf[_H_BAND]),
-                               pv, work)
+                               blocks, pv, work)
     buf[_H_U] = u_stack
     buf[_H_H] = h
     buf[_H_Q] = q
@@ -465,7 +467,8 @@ class _SimStage:
         A, B, C, band, pv = stage.kernel_arrays()
         x, st = stage.initial_state()
         n = x.size
-        parts = [x, A.ravel(), B, C, np.zeros(n), pv, noise]
+        blocks = modal_blocks(A, band).astype(np.float64)
+        parts = [x, A.ravel(), B, C, np.zeros(n), pv, blocks, noise]
         hdr = np.zeros(_HDR)
         self.buf = np.ascontiguousarray(np.concatenate([hdr, *parts]), dtype=np.float64)
         b = self.buf
@@ -476,6 +479,7 @@ class _SimStage:
         b[_H_H], b[_H_U], b[_H_Q] = st[0], st[1], st[2]
         b[_H_NPV] = pv.size
         b[_H_NNOISE] = noise.size
+        b[_H_NBLOCKS] = blocks.size
 
     @property
     def stack_voltage(self) -> float:

@@ -3,6 +3,7 @@
 from ._kernel import (
     amplifier_output,
     linear_step,
+    modal_blocks,
     output,
     run_open_loop,
     sensor_reading,
@@ -19,6 +20,7 @@ __all__ = [
     "amplifier_output",
     "linear_step",
     "load_stage_parameters",
+    "modal_blocks",
     "output",
     "run_open_loop",
     "sensor_reading",

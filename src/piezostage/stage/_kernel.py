@@ -22,6 +22,7 @@ from ..hysteresis import hysteresis_step
 __all__ = [
     "amplifier_output",
     "linear_step",
+    "modal_blocks",
     "output",
     "run_open_loop",
     "sensor_reading",
@@ -127,12 +128,51 @@ def amplifier_output(u_cmd, u_prev, pv):
     return u_prev + du
 
 
+def modal_blocks(A: np.ndarray, band: int) -> np.ndarray:
+    """Return the layout of A's leading 1x1 and 2x2 diagonal blocks, for :func:`linear_step`.
+
+    Found once per run instead of in every step: the block starts in increasing order, then the
+    first row they do not cover (``len(A)`` for the real modal form the twin uses: every row).
+    A 2x2 block is a pair of rows coupled by ``A[i, i + 1]`` or ``A[i + 1, i]``; the blocks stop
+    at three coupled states (the banded loop does the rest) and, for ``band != 1``, at once.
+
+    Parameters
+    ----------
+    A : ndarray
+        Discrete state matrix.
+    band : int
+        Bandwidth of A (:meth:`~piezostage.stage.VirtualStage.kernel_arrays`).
+
+    Returns
+    -------
+    ndarray of int64
+        Block starts, then the first row not in a block.
+    """
+    A = np.asarray(A, dtype=float)
+    n = A.shape[0]
+    starts = []
+    i = 0
+    while band == 1 and i < n:
+        starts.append(i)
+        if i + 1 < n and (A[i, i + 1] != 0.0 or A[i + 1, i] != 0.0):
+            if i + 2 < n and (A[i + 1, i + 2] != 0.0 or A[i + 2, i + 1] != 0.0):
+                starts.pop()
+                break  # three coupled states: not a 2x2 block
+            i += 2
+        else:
+            i += 1
+    return np.array([*starts, i], dtype=np.int64)
+
+
 @_jit
-def linear_step(x, v, A, B, band, work):
+def linear_step(x, v, A, B, band, blocks, work):
     """Advance x <- A x + B v (one zero-order-hold step); ``work`` is scratch of x's size.
 
     ``band`` is the bandwidth of A (A[i, j] = 0 for |i - j| > band): 1 for the real modal form
-    the twin uses (1x1 and 2x2 blocks), len(x) for a dense A.
+    the twin uses (1x1 and 2x2 blocks), len(x) for a dense A. The leading diagonal blocks
+    (``blocks``, from :func:`modal_blocks`) are stepped with their states in registers, the
+    rows after them by the banded loop: the same sums in the same order either way (the terms
+    the banded loop would add beyond a block are exact zeros).
 
     Parameters
     ----------
@@ -144,6 +184,8 @@ def linear_step(x, v, A, B, band, work):
         Discrete state matrix and input column.
     band : int
         Bandwidth of A.
+    blocks : ndarray
+        :func:`modal_blocks` of A and band (integers; float64 holding them is accepted).
     work : ndarray
         Scratch, the size of x.
 
@@ -153,42 +195,31 @@ def linear_step(x, v, A, B, band, work):
         ``x`` is updated in place.
     """
     n = x.shape[0]
-    start = _blocks_step(x, v, A, B) if band == 1 else 0
-    for i in range(start, n):
-        acc = B[i] * v
-        for j in range(max(0, i - band), min(n, i + band + 1)):
-            acc += A[i, j] * x[j]
-        work[i] = acc
-    for i in range(start, n):
-        x[i] = work[i]
-
-
-@_jit
-def _blocks_step(x, v, A, B):
-    # x <- A x + B v over the leading 1x1 and 2x2 diagonal blocks of a tridiagonal A (all of
-    # the real modal form), block by block with the states in registers: the same sums in the
-    # same order as linear_step's banded loop (the terms it adds beyond a block are exact
-    # zeros). Returns the first row not done (n for a block-diagonal A); from there the
-    # banded loop goes on (its one term on a row done here has a zero coefficient).
-    n = x.shape[0]
-    i = 0
-    while i < n:
-        if i + 1 < n and (A[i, i + 1] != 0.0 or A[i + 1, i] != 0.0):
-            if i + 2 < n and (A[i + 1, i + 2] != 0.0 or A[i + 2, i + 1] != 0.0):
-                return i  # three coupled states: not a 2x2 block
+    nb = blocks.shape[0] - 1
+    for b in range(nb):
+        i = int(blocks[b])
+        if int(blocks[b + 1]) - i == 2:
             s0 = x[i]
             s1 = x[i + 1]
             x[i] = B[i] * v + A[i, i] * s0 + A[i, i + 1] * s1
             x[i + 1] = B[i + 1] * v + A[i + 1, i] * s0 + A[i + 1, i + 1] * s1
-            i += 2
         else:
             x[i] = B[i] * v + A[i, i] * x[i]
-            i += 1
-    return n
+    start = int(blocks[nb])
+    if start < n:
+        # the banded loop from the first row not in a block (its one term on a row done above
+        # has a zero coefficient)
+        for i in range(start, n):
+            acc = B[i] * v
+            for j in range(max(0, i - band), min(n, i + band + 1)):
+                acc += A[i, j] * x[j]
+            work[i] = acc
+        for i in range(start, n):
+            x[i] = work[i]
 
 
 @_jit
-def stage_step(x, h, p, u_prev, u_cmd, A, B, band, pv, work):
+def stage_step(x, h, p, u_prev, u_cmd, A, B, band, blocks, pv, work):
     """Apply one sample's command.
 
     Returns ``(u, h, p)``: the stack voltage, the Bouc-Wen state and the play-operator state.
@@ -211,6 +242,8 @@ def stage_step(x, h, p, u_prev, u_cmd, A, B, band, pv, work):
         Discrete state matrix and input column.
     band : int
         Bandwidth of A.
+    blocks : ndarray
+        :func:`modal_blocks` of A and band.
     pv : ndarray
         Packed parameters.
     work : ndarray
@@ -224,7 +257,7 @@ def stage_step(x, h, p, u_prev, u_cmd, A, B, band, pv, work):
     u = amplifier_output(u_cmd, u_prev, pv)
     h, pn = hysteresis_step(h, p, u, pv[P_D], pv[P_ALPHA], pv[P_BETA], pv[P_GAMMA], pv[P_N],
                             pv[P_DU_MAX], pv[P_PLAY])
-    linear_step(x, pv[P_D] * u - h - pv[P_X0], A, B, band, work)
+    linear_step(x, pv[P_D] * u - h - pv[P_X0], A, B, band, blocks, work)
     return u, h, pn
 
 
@@ -296,10 +329,12 @@ def _sensor_path(y_true, noise, pv, y_meas):
 
 @numba.njit(cache=True, error_model="numpy")
 def _dense_response(v, A, B, C, band, x, y):
+    # band > 1: no diagonal blocks, every row by the banded loop (modal_blocks gives [0])
     work = np.empty_like(x)
+    blocks = np.zeros(1, dtype=np.int64)
     for k in range(v.shape[0]):
         y[k] = output(x, C)
-        linear_step(x, v[k], A, B, band, work)
+        linear_step(x, v[k], A, B, band, blocks, work)
 
 
 @numba.njit(cache=True, error_model="numpy")
