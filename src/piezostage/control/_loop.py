@@ -124,7 +124,8 @@ class LoopRun:
         The controller's loop reference (after shaper, ZPETC and learned table), m.
     u_ff : ndarray
         Its feedforward voltage for the reference alone, V (0 without feedforward; in series,
-        the inverse of the target alone along the run, see :func:`_series_feedforward`).
+        the inverse of the target alone along the run, see :func:`_series_feedforward`,
+        computed from ``r_loop`` when first read).
     """
 
     u: np.ndarray
