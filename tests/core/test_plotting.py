@@ -34,3 +34,89 @@ def test_new_figure_leaves_the_backend_alone(tmp_path):
         assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"  # drawn by its own Agg canvas
     finally:
         dict.__setitem__(matplotlib.rcParams, "backend", raw)
+
+
+def _noisy_figure(n=100_000, *, seed=0):
+    import numpy as np
+
+    from piezostage.plotting._common import new_figure
+
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 5.0, n)
+    y = np.sin(2 * np.pi * t) + 0.05 * rng.standard_normal(n)
+    fig = new_figure(figsize=(8, 3), layout="constrained")
+    ax = fig.subplots()
+    ax.plot(t, y, lw=0.8, label="noisy")
+    ax.plot(y[:2000], t[:2000], lw=0.8, label="loop")  # x goes back: left whole
+    ax.plot(t[::50], y[::50], "o", ms=1, label="markers")  # markers: left whole
+    ax.legend()
+    return fig
+
+
+def _pixels(png: bytes):
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(png)).convert("L"), dtype=float)
+
+
+def test_envelope_lines_keep_the_pixels():
+    import io
+    import pickle
+
+    import numpy as np
+
+    fig = _noisy_figure()
+    full = pickle.loads(pickle.dumps(fig))
+    buf = io.BytesIO()
+    full.savefig(buf, format="png", dpi=120)  # every point drawn: the truth
+    thin = pickle.loads(pickle.dumps(fig))
+    saved = plotting.envelope_lines(thin, dpi=120)
+    assert [ln.get_label() for ln, _, _ in saved] == ["noisy"]
+    line, x, y = saved[0]
+    xs, ys = line.get_data()
+    columns = 2 * 8 * 120
+    assert len(xs) <= 4 * (columns + 2) < len(x) / 10
+    assert ys.min() == y.min() and ys.max() == y.max()  # the extremes are kept
+    assert np.all(np.diff(xs) >= 0)
+    a = _pixels(buf.getvalue())
+    b = _pixels(plotting.render_figure(thin, ("png",))["png"])
+    assert a.shape == b.shape
+    # antialiased joins differ by a fraction of a pixel: fewer than 0.5 % of the pixels
+    # differ by more than a quarter of the grey range
+    assert np.mean(np.abs(a - b) > 64) < 0.005
+
+
+def test_render_figure_gives_svg_the_full_data():
+    fig = _noisy_figure(20_000)
+    out = plotting.render_figure(fig, ("png", "svg"))
+    line = fig.axes[0].get_lines()[0]
+    assert len(line.get_xdata()) == 20_000  # restored for the vector format
+    assert out["png"][:8] == b"\x89PNG\r\n\x1a\n" and b"<svg" in out["svg"][:500]
+
+
+def test_figure_pool_gives_every_figure_in_order():
+    import numpy as np
+
+    figs = [_noisy_figure(5_000, seed=s) for s in range(3)]
+    here = [_pixels(plotting.render_figure(_noisy_figure(5_000, seed=s), ("png",))["png"])
+            for s in range(3)]
+    # a spawned worker renders the first ones; this process takes back those not started
+    with plotting.FigurePool(1, ("png",)) as pool:
+        for i, fig in enumerate(figs):
+            pool.submit(f"f{i}", fig)
+        got = list(pool.results())
+    assert [n for n, _ in got] == ["f0", "f1", "f2"]
+    for (_, data), ref in zip(got, here, strict=True):
+        assert np.array_equal(_pixels(data["png"]), ref)  # the same pixels in either process
+
+
+def test_figure_pool_rejects_bad_workers():
+    import pytest
+
+    from piezostage import ParameterError
+
+    with pytest.raises(ParameterError, match="workers"):
+        plotting.FigurePool(-1)

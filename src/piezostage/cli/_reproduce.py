@@ -40,13 +40,22 @@ def reproduce_cmd(
 
     Design, FEM, identification, hysteresis, control and tracking.
     """
-    from ..experiments import reproduce
-    from ..stage import VirtualStage, load_stage_parameters
+    from ..plotting import FigurePool
 
-    stage = VirtualStage(load_stage_parameters(config))
+    # the figure worker starts first: it imports matplotlib while this process imports the
+    # computation (scipy, control, numba; about 1.5 s)
+    pool = FigurePool(_render_workers(), ("png",) if quick else ("png", "svg"))
+    try:
+        from ..experiments import reproduce
+        from ..stage import VirtualStage, load_stage_parameters
+
+        stage = VirtualStage(load_stage_parameters(config))
+    except BaseException:
+        pool.close()
+        raise
     with progress_bar("reproducing", total=1) as update:
         res = reproduce(out, seed=seed, quick=quick, stage=stage, progress=update,
-                        workers=_render_workers())
+                        workers=pool)
     result = {"report": str(res.report), "results": str(res.results_file),
               "figures": str(res.figure_dir), "sections": len(res.sections),
               "elapsed": res.elapsed, "seed": seed, "quick": quick}

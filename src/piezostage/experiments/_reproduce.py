@@ -14,13 +14,10 @@ number, SI) and ``report.html`` rendered from ``results.json`` alone.
 
 from __future__ import annotations
 
-import concurrent.futures
-import contextlib
 import dataclasses
 import inspect
 import json
 import math
-import multiprocessing
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -31,7 +28,9 @@ import threadpoolctl
 
 from .. import __version__
 from .._atomic import atomic_write_bytes, atomic_write_text
+from .._errors import ParameterError
 from .._json import jsonable
+from ..plotting import FigurePool
 from ..stage import VirtualStage
 from ._thesis import THESIS
 
@@ -371,27 +370,6 @@ class Reproduction:
     elapsed: float
 
 
-@contextlib.contextmanager
-def _figure_pool(workers: int, formats: tuple[str, ...]):
-    """Yield ``submit(fig) -> result()``: the figure's bytes per format.
-
-    Rendered by ``plotting.render_figure`` in ``workers`` spawned processes (0: here, at once).
-    """
-    from ..plotting import render_figure
-
-    n = int(workers)
-    if n <= 0:
-        def here(fig):
-            data = render_figure(fig, formats)
-            return lambda: data
-
-        yield here
-        return
-    with concurrent.futures.ProcessPoolExecutor(
-            max_workers=n, mp_context=multiprocessing.get_context("spawn")) as pool:
-        yield lambda fig: pool.submit(render_figure, fig, formats).result
-
-
 def reproduce(
     out_dir: str | Path,
     *,
@@ -400,7 +378,7 @@ def reproduce(
     stage: VirtualStage | None = None,
     progress: Callable[[int, int, str], None] | None = None,
     steps: Sequence[Step] | None = None,
-    workers: int = 0,
+    workers: int | FigurePool = 0,
 ) -> Reproduction:
     """Run the thesis pipeline and write the report.
 
@@ -422,11 +400,14 @@ def reproduce(
         ``progress(done, total, title)`` before each step and at the end.
     steps : list of Step, optional
         The steps to run (default :data:`STEPS`, the whole thesis in order).
-    workers : int
+    workers : int or FigurePool
         Processes rendering the figures while the steps compute (``piezostage reproduce``: one
-        when a core is idle); 0 (default) renders in this process after each step. The figures
-        are pickled to the workers (0.4 s for a quick run's 90 MB). Workers are spawned, so a
-        script that passes ``workers > 0`` needs the ``if __name__ == "__main__":`` guard.
+        when a core is idle); 0 (default) renders in this process after each step. When the
+        steps are done, this process renders the figures no worker has started. Workers are
+        spawned, so a script that passes ``workers > 0`` needs the
+        ``if __name__ == "__main__":`` guard. Or an open
+        :class:`~piezostage.plotting.FigurePool` (its workers started earlier, e.g. before
+        the imports; its formats those of the run: PNG, and SVG in a full run), closed here.
 
     Returns
     -------
@@ -451,9 +432,15 @@ def reproduce(
     # PI-design cost evaluation, tall skinny SVDs in the fits), where OpenBLAS's extra threads
     # only spin between calls and take the core the steps or the figure worker need
     # (benchmarks/reproduce_speed.py measures both)
-    with threadpoolctl.threadpool_limits(limits=1, user_api="blas"), \
-            _figure_pool(workers, formats) as pool:
-        pending = []
+    if isinstance(workers, FigurePool):
+        pool = workers
+        if pool.formats != formats:
+            pool.close()
+            raise ParameterError("workers", f"FigurePool(formats={pool.formats})",
+                                 f"a FigurePool rendering {formats} (this run's formats)")
+    else:
+        pool = FigurePool(workers, formats)
+    with threadpoolctl.threadpool_limits(limits=1, user_api="blas"), pool:
         run = todo.sections(ctx)
         for i, step in enumerate(todo):
             if progress is not None:
@@ -461,11 +448,10 @@ def reproduce(
             _, sec = next(run)
             sections.append(sec)
             for name, _caption, fig in sec.figures:
-                pending.append((name, pool(fig)))
+                pool.submit(name, fig)
         if progress is not None:
             progress(len(todo), len(todo), "rendering figures")
-        for name, result in pending:
-            data = result()
+        for name, data in pool.results():
             for fmt, raw in data.items():
                 atomic_write_bytes(fig_dir / f"{name}.{fmt}", raw)
             pngs[name] = data["png"]

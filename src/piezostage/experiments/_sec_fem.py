@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ._cache import cached
 from ._reproduce import Context, Section, comparison
 from ._thesis import THESIS
 
@@ -40,15 +41,23 @@ def fem_section(ctx: Context) -> tuple[Section, FemOutputs]:
     geom, mat, stk = THESIS_DESIGN, get_material("al5083"), get_stack("pst150-10x10-20")
     factor = 2.0 if ctx.quick else 1.0
     voltage = float(THESIS["fem_voltage"]["value"])
-    fm = build_bridge_mesh(geom, stk, mesh_size_factor=factor)
-    st = static_analysis(geom, mat, stk, voltage=voltage, fmesh=fm)
-    mod = modal_analysis(geom, mat, stk, n_modes=6, fmesh=fm)
-    bare = harmonic_analysis(geom, mat, stk, modal=mod)
     identified = ctx.stage.nominal_model
     poles = np.asarray(identified.poles())
     f_id = float(np.abs(poles[np.abs(poles.imag) > 0][0]) / (2 * np.pi))
-    m_id, mod_id = payload_for_frequency(geom, mat, stk, f_id, fmesh=fm, n_modes=6)
-    matched = harmonic_analysis(geom, mat, stk, modal=mod_id)
+
+    def analyses():
+        fm = build_bridge_mesh(geom, stk, mesh_size_factor=factor)
+        st = static_analysis(geom, mat, stk, voltage=voltage, fmesh=fm)
+        mod = modal_analysis(geom, mat, stk, n_modes=6, fmesh=fm)
+        bare = harmonic_analysis(geom, mat, stk, modal=mod)
+        m_id, mod_id = payload_for_frequency(geom, mat, stk, f_id, fmesh=fm, n_modes=6)
+        matched = harmonic_analysis(geom, mat, stk, modal=mod_id)
+        return st, mod, bare, m_id, mod_id, matched
+
+    # deterministic analyses of the thesis design: cached on disk (keyed by everything above)
+    st, mod, bare, m_id, mod_id, matched = cached(
+        "fem", {"geometry": geom, "material": mat, "stack": stk, "mesh_size_factor": factor,
+                "voltage": voltage, "identified_frequency": f_id, "n_modes": 6}, analyses)
     return Section(
         key="fem",
         title="Finite-element validation",

@@ -17,6 +17,7 @@ from .. import signals
 from ..data import Record
 from ..metrics import vaf
 from ..stage import StageParameters
+from ._cache import cached, stage_key
 from ._reproduce import Context, Section, comparison
 
 if TYPE_CHECKING:
@@ -53,8 +54,10 @@ def identification_section(ctx: Context) -> tuple[Section, IdentificationOutputs
     from ..identification import select_order, validate_model
     from ..plotting import plot_bode, plot_validation
 
-    # the experiment the default controller design runs (piezostage.control.design_models)
-    ident = identify_plant_on_stage(ctx.stage, seed=ctx.seed, quick=ctx.quick)
+    # the experiment the default controller design runs (piezostage.control.design_models),
+    # its result cached on disk like the design models
+    ident = cached("plant-identification", stage_key(ctx),
+                   lambda: identify_plant_on_stage(ctx.stage, seed=ctx.seed, quick=ctx.quick))
     duration = ident.record.t[-1] + ident.record.sample_time
     frf, fits = ident.frf, list(ident.fits)
     order = select_order(fits)
@@ -117,8 +120,11 @@ def hysteresis_section(ctx: Context) -> tuple[Section, HysteresisOutputs]:
     from ..plotting import plot_bouc_wen_identification, plot_feedforward
 
     pop, gens = (60, 10) if ctx.quick else (200, 20)
-    # the experiment the default controller design runs (piezostage.control.design_models)
-    hid = identify_hysteresis_on_stage(ctx.stage, seed=ctx.seed, quick=ctx.quick)
+    # the experiment the default controller design runs (piezostage.control.design_models),
+    # its result cached on disk like the design models
+    hid = cached("hysteresis-identification", stage_key(ctx),
+                 lambda: identify_hysteresis_on_stage(ctx.stage, seed=ctx.seed,
+                                                      quick=ctx.quick))
     tri, ident = hid.record, hid.identification
     model = ident.model
     held = _record(ctx.stage, signals.triangle(amplitude=50.0, offset=60.0, duration=4.0,

@@ -14,12 +14,14 @@ Examples
 """
 
 from . import _control, _design, _fem, _identification, _stage
+from ._common import envelope_lines as envelope_lines
 from ._common import render_figure as render_figure
 from ._common import save_figure as save_figure
 from ._control import *  # noqa: F403
 from ._design import *  # noqa: F403
 from ._fem import *  # noqa: F403
 from ._identification import *  # noqa: F403
+from ._pool import FigurePool as FigurePool
 from ._stage import *  # noqa: F403
 
 # every plot function of every module (their own __all__ lists them, so a module that gains a
@@ -27,5 +29,5 @@ from ._stage import *  # noqa: F403
 # plot_convergence, plot_demo, plot_feedforward, plot_fem_comparison, plot_fem_convergence,
 # plot_fem_frf, plot_fem_modes, plot_fem_static, plot_hinge_models, plot_load_line,
 # plot_tracking, plot_validation, plot_zpetc_bode, ...
-__all__ = sorted({"render_figure", "save_figure", *_control.__all__, *_design.__all__, *_fem.__all__,
+__all__ = sorted({"FigurePool", "envelope_lines", "render_figure", "save_figure", *_control.__all__, *_design.__all__, *_fem.__all__,
                   *_identification.__all__, *_stage.__all__})

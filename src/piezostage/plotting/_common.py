@@ -7,9 +7,11 @@ from pathlib import Path
 
 from .._atomic import atomic_path
 
-__all__ = ["new_figure", "render_figure", "save_figure"]
+__all__ = ["envelope_lines", "new_figure", "render_figure", "save_figure"]
 
 _BEST_SEARCH_POINTS = 2000  # per line, for the placement of loc="best" legends
+_ENVELOPE_COLUMNS_PER_PIXEL = 2  # envelope bins per pixel of the figure's width
+_RASTER = ("png", "jpg", "jpeg", "tif", "tiff", "webp", "raw", "rgba")
 
 
 def new_figure(*args, **kwargs):
@@ -64,6 +66,86 @@ def save_figure(fig, path: str | os.PathLike[str], **kwargs) -> Path:
     return p
 
 
+def _fix_limits(ax) -> None:
+    """Fix the axis limits at the current (autoscaled) ones, so new data does not move them."""
+    ax.set_xlim(ax.get_xlim())
+    ax.set_ylim(ax.get_ylim())
+
+
+def _envelope_indices(col, y):
+    """Return the indices kept of a line whose points fall in the nondecreasing columns ``col``.
+
+    The first, last, lowest and highest point of each column, in their original order.
+    """
+    import numpy as np
+
+    start = np.flatnonzero(np.diff(col)) + 1
+    first = np.concatenate(([0], start))
+    last = np.concatenate((start - 1, [col.size - 1]))
+    order = np.lexsort((y, col))  # by column, then by value: a column's min first, max last
+    keep = np.concatenate((first, last, order[first], order[last]))
+    return np.unique(keep)
+
+
+def envelope_lines(fig, *, dpi: float = 120.0) -> list:
+    """Thin every long line of ``fig`` to its min/max envelope per pixel column.
+
+    A line whose x values are nondecreasing (a time or frequency axis) and drawn solid without
+    markers keeps, in each of ``2 x`` (figure width in pixels) columns across its axes, its
+    first, last, lowest and highest point, in their order: the pixels it covers at ``dpi``
+    are those of the full line (the path still crosses every column from its first to its
+    last value through its extremes), drawn from a few thousand points instead of up to
+    1e5. The axis limits are first fixed at the full data's. Lines of loops (x going back),
+    with markers or dashes, or with non-finite values are left whole.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        Changed in place.
+    dpi : float
+        The resolution the figure will be drawn at, dots per inch (a higher one keeps more
+        points).
+
+    Returns
+    -------
+    list of (Line2D, ndarray, ndarray)
+        The lines thinned, with their full data (``line.set_data(x, y)`` restores one).
+    """
+    import numpy as np
+
+    columns = int(np.ceil(_ENVELOPE_COLUMNS_PER_PIXEL * fig.get_figwidth() * dpi))
+    saved = []
+    for ax in fig.axes:
+        fixed = False
+        for line in ax.get_lines():
+            x, y = (np.asarray(v) for v in line.get_data(orig=True))
+            if (x.size <= 4 * columns or x.ndim != 1 or x.shape != y.shape
+                    or line.get_marker() not in ("None", "", " ", None)
+                    or line.get_linestyle() not in ("-", "solid")
+                    or not (np.issubdtype(x.dtype, np.number)
+                            and np.issubdtype(y.dtype, np.number))):
+                continue
+            x, y = x.astype(float, copy=False), y.astype(float, copy=False)
+            if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))
+                    and np.all(np.diff(x) >= 0)):
+                continue
+            if not fixed:
+                _fix_limits(ax)
+                fixed = True
+            # columns across the axes, in the axis' scale (log for a Bode plot); points left
+            # or right of the view fall in one column each side
+            lo, hi = ax.xaxis.get_transform().transform(np.asarray(ax.get_xlim(), float))
+            sx = ax.xaxis.get_transform().transform(x)
+            frac = (sx - lo) / (hi - lo)
+            if hi < lo or not np.all(np.isfinite(frac)):
+                continue
+            col = np.clip(np.floor(frac * columns), -1, columns).astype(np.int64)
+            keep = _envelope_indices(col, y)
+            saved.append((line, x, y))
+            line.set_data(x[keep], y[keep])
+    return saved
+
+
 def _best_legends(fig):
     return [(ax, leg) for ax in fig.axes if (leg := ax.get_legend()) is not None
             and getattr(leg, "_loc", None) == 0]  # 0: loc="best"
@@ -82,8 +164,7 @@ def _place_best_legends(fig) -> bool:
         lines = [ln for ln in ax.get_lines() if len(ln.get_xdata(orig=True)) > 2 * _BEST_SEARCH_POINTS]
         if not lines:
             continue
-        ax.set_xlim(ax.get_xlim())
-        ax.set_ylim(ax.get_ylim())
+        _fix_limits(ax)
         for line in lines:
             x, y = line.get_data(orig=True)
             step = len(x) // _BEST_SEARCH_POINTS
@@ -116,7 +197,9 @@ def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
     """Render ``fig`` to each format, laying it out once.
 
     The first format lays it out (with ``loc="best"`` legends placed on decimated lines, see
-    :func:`_place_best_legends`), the others reuse that layout. SVG carries no date.
+    :func:`_place_best_legends`), the others reuse that layout. A raster format first draws
+    the long lines as their envelope per pixel column (:func:`envelope_lines`: the same
+    pixels); a vector format after it gets the full data back. SVG carries no date.
 
     Parameters
     ----------
@@ -135,9 +218,17 @@ def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
     import io
 
     kwargs.setdefault("dpi", 120)
+    # raster formats draw the long lines' min/max envelope per pixel column (the same pixels);
+    # vector formats get the full data back
+    thinned = (envelope_lines(fig, dpi=float(kwargs["dpi"]))
+               if formats and formats[0] in _RASTER else [])
     placed = _place_best_legends(fig)
     out = {}
     for i, fmt in enumerate(formats):
+        if fmt not in _RASTER and thinned:
+            for line, x, y in thinned:
+                line.set_data(x, y)
+            thinned = []
         kw = dict(kwargs)
         if fmt == "svg":
             kw.setdefault("metadata", {"Date": None})

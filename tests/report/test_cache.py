@@ -1,0 +1,55 @@
+"""The disk cache of the report's experiments: keyed by everything, recomputed when unreadable."""
+
+from __future__ import annotations
+
+import pytest
+
+from piezostage.experiments._cache import cached, source_digest
+
+
+@pytest.fixture
+def cache_dir(tmp_path, monkeypatch):
+    monkeypatch.setenv("PIEZOSTAGE_CACHE_DIR", str(tmp_path))
+    return tmp_path / "reproduce"
+
+
+def test_an_entry_is_read_back_and_keyed_by_its_inputs(cache_dir):
+    calls = []
+
+    def compute(v):
+        def run():
+            calls.append(v)
+            return {"value": v}
+        return run
+
+    assert cached("demo", {"seed": 0}, compute(1)) == {"value": 1}
+    assert cached("demo", {"seed": 0}, compute(2)) == {"value": 1}  # read, not recomputed
+    assert cached("demo", {"seed": 1}, compute(3)) == {"value": 3}  # another seed: computed
+    assert cached("other", {"seed": 0}, compute(4)) == {"value": 4}  # another kind
+    assert calls == [1, 3, 4]
+    assert len(list(cache_dir.glob("demo-*.pickle"))) == 2
+
+
+def test_a_corrupt_entry_is_recomputed(cache_dir):
+    cached("demo", {"seed": 0}, lambda: 1)
+    (entry,) = cache_dir.glob("demo-*.pickle")
+    entry.write_bytes(b"not a pickle")
+    assert cached("demo", {"seed": 0}, lambda: 2) == 2
+    assert cached("demo", {"seed": 0}, lambda: 3) == 2  # the rewritten entry
+
+
+def test_the_cache_can_be_off(monkeypatch, tmp_path):
+    monkeypatch.setenv("PIEZOSTAGE_CACHE_DIR", "off")
+    assert cached("demo", {}, lambda: 1) == 1
+    assert cached("demo", {}, lambda: 2) == 2
+    assert not list(tmp_path.iterdir())
+
+
+def test_the_key_holds_the_package_sources(cache_dir, monkeypatch):
+    import piezostage.experiments._cache as mod
+
+    d = source_digest()  # a 64-hex digest of the installed files, the same within a process
+    assert len(d) == 64 and d == source_digest()
+    cached("demo", {}, lambda: 1)
+    monkeypatch.setattr(mod, "source_digest", lambda: "0" * 64)  # an edited source file
+    assert cached("demo", {}, lambda: 2) == 2
