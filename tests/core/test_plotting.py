@@ -5,6 +5,7 @@ import inspect
 import pkgutil
 
 import matplotlib
+import pytest
 
 import piezostage.plotting as plotting
 
@@ -97,25 +98,58 @@ def test_render_figure_gives_svg_the_full_data():
     assert out["png"][:8] == b"\x89PNG\r\n\x1a\n" and b"<svg" in out["svg"][:500]
 
 
-def test_figure_pool_gives_every_figure_in_order():
+@pytest.mark.parametrize("fork", [True, False])
+def test_figure_pool_gives_every_figure_in_order(fork):
+    import sys
+
     import numpy as np
 
-    figs = [_noisy_figure(5_000, seed=s) for s in range(3)]
+    if fork and not sys.platform.startswith("linux"):
+        pytest.skip("forked children on Linux only")
+    figs = [_noisy_figure(5_000, seed=s) for s in range(4)]
     here = [_pixels(plotting.render_figure(_noisy_figure(5_000, seed=s), ("png",))["png"])
-            for s in range(3)]
-    # a spawned worker renders the first ones; this process takes back those not started
-    with plotting.FigurePool(1, ("png",)) as pool:
+            for s in range(4)]
+    # another process renders the first ones; this process takes back those not started
+    with plotting.FigurePool(1, ("png",), fork=fork) as pool:
         for i, fig in enumerate(figs):
             pool.submit(f"f{i}", fig)
         got = list(pool.results())
-    assert [n for n, _ in got] == ["f0", "f1", "f2"]
+    assert [n for n, _ in got] == ["f0", "f1", "f2", "f3"]
     for (_, data), ref in zip(got, here, strict=True):
-        assert np.array_equal(_pixels(data["png"]), ref)  # the same pixels in either process
+        assert np.array_equal(_pixels(data["png"]), ref)  # the same pixels in any process
+
+
+def test_figure_pool_reads_an_identical_figure_back(tmp_path, monkeypatch):
+    import piezostage.plotting._pool as pool_mod
+
+    calls = []
+    real = pool_mod.render_figure
+
+    def counting(fig, *args, **kwargs):
+        calls.append(fig)
+        return real(fig, *args, **kwargs)
+
+    monkeypatch.setattr(pool_mod, "render_figure", counting)
+
+    def run(fig, salt="a"):
+        with plotting.FigurePool(0, ("png",)) as pool:
+            pool.use_cache(tmp_path, salt=salt)
+            pool.submit("f", fig)
+            return dict(pool.results())["f"]["png"]
+
+    first = run(_noisy_figure(3_000, seed=1))
+    assert run(_noisy_figure(3_000, seed=1)) == first  # rebuilt the same: read back
+    assert len(calls) == 1
+    run(_noisy_figure(3_000, seed=2))  # other data: drawn
+    run(_noisy_figure(3_000, seed=1), salt="b")  # other code: drawn
+    assert len(calls) == 3
+    for entry in tmp_path.iterdir():
+        entry.write_bytes(b"corrupt")
+    assert run(_noisy_figure(3_000, seed=1)) == first  # an unreadable entry is drawn again
+    assert len(calls) == 4
 
 
 def test_figure_pool_rejects_bad_workers():
-    import pytest
-
     from piezostage import ParameterError
 
     with pytest.raises(ParameterError, match="workers"):

@@ -4,7 +4,8 @@
 finite-element analyses every time; their results depend only on the code, the seed, the
 twin's parameters and the settings. They are kept in the cache directory of the identified
 design models (:func:`piezostage.control.cache_directory`: ``$PIEZOSTAGE_CACHE_DIR``, ``off``
-disables it), under ``reproduce/``, as pickles keyed by a hash of: the entry's kind and
+disables it), under ``reproduce/`` (the rendered figures under ``reproduce/figures/``, see
+:meth:`piezostage.plotting.FigurePool.use_cache`), as pickles keyed by a hash of: the entry's kind and
 settings, the package version and a digest of every file of the installed package (so an
 edited source is a new entry, not a stale result). Like numba's cache, the entries are
 pickles: the directory must be the user's own.
@@ -24,7 +25,7 @@ from typing import Any, TypeVar
 from .. import __version__
 from .._atomic import atomic_write_bytes
 
-__all__ = ["cached", "source_digest", "stage_key"]
+__all__ = ["cache_folder", "cached", "source_digest", "stage_key"]
 
 T = TypeVar("T")
 
@@ -51,7 +52,14 @@ def source_digest() -> str:
     return h.hexdigest()
 
 
-def _folder() -> Path | None:
+def cache_folder() -> Path | None:
+    """Return the folder of the report's cache entries (None when the cache is off).
+
+    Returns
+    -------
+    pathlib.Path or None
+        ``reproduce/`` in :func:`piezostage.control.cache_directory`.
+    """
     from ..control import cache_directory
 
     folder = cache_directory()
@@ -77,7 +85,7 @@ def cached(kind: str, key: dict[str, Any], compute: Callable[[], T]) -> T:
     object
         The result.
     """
-    folder = _folder()
+    folder = cache_folder()
     if folder is None:
         return compute()
     doc = {"kind": kind, "version": __version__, "source": source_digest(), "key": key}

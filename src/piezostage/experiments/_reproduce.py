@@ -408,6 +408,9 @@ def reproduce(
         ``if __name__ == "__main__":`` guard. Or an open
         :class:`~piezostage.plotting.FigurePool` (its workers started earlier, e.g. before
         the imports; its formats those of the run: PNG, and SVG in a full run), closed here.
+        The figures are cached with the report's experiments (``$PIEZOSTAGE_CACHE_DIR``, see
+        :meth:`~piezostage.plotting.FigurePool.use_cache`): a figure identical to one of an
+        earlier run, with the same code, is read back instead of drawn.
 
     Returns
     -------
@@ -415,6 +418,7 @@ def reproduce(
         The results and the files written.
     """
     from ..report import render_html
+    from ._cache import cache_folder, source_digest
     from ._steps import STEPS
 
     t0 = time.perf_counter()
@@ -440,6 +444,9 @@ def reproduce(
                                  f"a FigurePool rendering {formats} (this run's formats)")
     else:
         pool = FigurePool(workers, formats)
+    # an unchanged figure (same data and code) is read back from the cache, not drawn again
+    folder = cache_folder()
+    pool.use_cache(None if folder is None else folder / "figures", salt=source_digest())
     with threadpoolctl.threadpool_limits(limits=1, user_api="blas"), pool:
         run = todo.sections(ctx)
         for i, step in enumerate(todo):
