@@ -1,19 +1,22 @@
 """`piezostage reproduce --quick`: where the time goes, and the figure rendering against the
 two `savefig` calls per figure it replaces, measured in the same run.
 
-Prints the wall time of each step's computation, of rendering its figures the old way (a PNG and
-an SVG ``savefig`` each, every call laying the figure out and placing "best" legends again) and
-the new way (``plotting.render_figure``: laid out once, "best" legends placed on decimated
-lines, then PNG and SVG; and PNG only, as ``--quick`` does), and the total of
-``reproduce(quick=True)`` with the figures rendered here (``workers=0``, the command's choice)
-and in a worker process beside the computation (``workers=1``: the figures are pickled to it, and
-on two cores it competes with the steps), each in a fresh process. First, the computation of
-every step in fresh processes with the BLAS library's default threads and with one thread (what
-reproduce() uses: the matrices are small, extra BLAS threads only spin). Goal (issue 14):
-reproduce --quick <= 5 s on an idle machine; the ratios hold under load. And the command itself
-(``piezostage reproduce --quick``, fresh processes, imports included) with the cache of the
-identified design models cold, then warm: the goal is judged on the warm run (every run after
-the first).
+First the command itself (``piezostage reproduce --quick``, fresh processes, imports included):
+with every cache empty (the identified design models, the report's identifications and FEM,
+the rendered figures), then warm (every run after the first: the goal, <= 5 s on an idle
+machine, is judged on it), then with only the figure cache emptied (every figure drawn, in
+forked children beside the computation). For each: the wall time, the CPU time of the main
+process (on an idle 2-core machine the critical path: the figures are drawn or read back in
+a child on the other core) and of all processes. Then the computation of every step in fresh
+processes with the BLAS library's default threads and with one thread (what reproduce() uses:
+the matrices are small, extra BLAS threads only spin). Then per step: the computation, and its
+figures rendered the old way (a PNG and an SVG ``savefig`` each, every call laying the figure
+out and placing "best" legends again), the new way (``plotting.render_figure``: laid out once,
+long lines drawn as their envelope per pixel column, PNG and SVG; and PNG only, as ``--quick``
+does), and read back from the figure cache (the key: the figure's pickled state, hashed; and
+the file read). Last, ``reproduce(quick=True)`` in fresh processes with the figures rendered
+here (``workers=0``) and in a forked child (``workers=1``). On a loaded machine compare the
+ratios and CPU times, not the wall times.
 """
 
 from __future__ import annotations
@@ -21,15 +24,18 @@ from __future__ import annotations
 import argparse
 import io
 import json
+import os
+import shutil
 import subprocess
 import sys
+import tempfile
 import time
 import warnings
 
 import threadpoolctl
 
 from piezostage.experiments import STEPS, Context
-from piezostage.plotting import render_figure
+from piezostage.plotting import FigurePool, render_figure
 from piezostage.stage import VirtualStage
 
 
@@ -52,7 +58,7 @@ print(time.perf_counter() - t0)
 """
 
 _TOTAL = """
-import sys, tempfile, time
+import os, sys, tempfile, time
 from piezostage.experiments import reproduce
 if __name__ == "__main__":
     with tempfile.TemporaryDirectory() as tmp:
@@ -62,21 +68,30 @@ if __name__ == "__main__":
 """
 
 
-def _command(cache_dir: str, out_dir: str) -> tuple[float, float]:
-    """``piezostage reproduce --quick`` in a fresh process: wall time (imports included) and the
-    CPU time of the process and its children (the figure worker, if the command starts one)."""
-    import os
+_CLI = """
+import atexit, sys, time
+atexit.register(lambda: print("MAINCPU", time.process_time(), file=sys.stderr))
+from piezostage.cli import main
+sys.argv = ["piezostage", "reproduce", "--quick", "--out", sys.argv[1]]
+main()
+"""
+
+
+def _command(cache_dir: str, out_dir: str) -> tuple[float, float, float]:
+    """``piezostage reproduce --quick`` in a fresh process: wall time (imports included), the
+    CPU time of its main process, and of all its processes (the forked figure children)."""
     import resource
 
     env = dict(os.environ, PIEZOSTAGE_CACHE_DIR=cache_dir)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "piezostage", "reproduce", "--quick", "--out",
-                    out_dir], env=env, capture_output=True, text=True, check=True)
+    res = subprocess.run([sys.executable, "-c", _CLI, out_dir], env=env, capture_output=True,
+                         text=True, check=True)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return wall, cpu
+    main_cpu = float(res.stderr.split("MAINCPU")[-1].split()[0])
+    return wall, main_cpu, cpu
 
 
 def _fresh(code: str, arg: str) -> float:
@@ -94,24 +109,27 @@ def main() -> None:
     ap.add_argument("--no-total", action="store_true", help="skip the two full reproduce runs")
     ap.add_argument("--no-blas", action="store_true", help="skip the BLAS-threads comparison")
     ap.add_argument("--no-command", action="store_true",
-                    help="skip the two runs of the command (cache cold, then warm)")
+                    help="skip the three runs of the command (caches cold, warm, figures "
+                    "drawn)")
     args = ap.parse_args()
     out: dict[str, float] = {}
     if not args.no_command:
-        # the command as a user runs it, in fresh processes: first with an empty cache of the
-        # identified design models (the ranking identifies them on the twin variants and
-        # caches them), then with that cache warm (every later run); the 5 s goal is judged on
-        # the warm run
-        import os
-        import tempfile
-
+        # the command as a user runs it, in fresh processes: first with empty caches (the
+        # ranking identifies the design models on the twin variants, the report its own, the
+        # FEM and the figures: all cached), then warm (every later run; the 5 s goal is judged
+        # on it), then with the figures drawn again (their cache emptied)
         with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as rep:
-            for state in ("cold", "warm"):
-                wall, cpu = _command(cache, os.path.join(rep, state))
-                out[f"command_{state}_wall"], out[f"command_{state}_cpu"] = wall, cpu
-                print(f"piezostage reproduce --quick, design-model cache {state}: {wall:.2f} s "
-                      f"wall, {cpu:.2f} s CPU (imports included; load "
-                      f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
+            for state in ("cold", "warm", "warm, figures drawn"):
+                if state == "warm, figures drawn":
+                    shutil.rmtree(os.path.join(cache, "reproduce", "figures"))
+                wall, main_cpu, cpu = _command(cache, os.path.join(rep, state[:4]))
+                tag = state.replace(", figures drawn", "_draw")
+                out[f"command_{tag}_wall"], out[f"command_{tag}_main_cpu"] = wall, main_cpu
+                out[f"command_{tag}_cpu"] = cpu
+                print(f"piezostage reproduce --quick, caches {state}: {wall:.2f} s wall, "
+                      f"main process {main_cpu:.2f} s CPU, all processes {cpu:.2f} s CPU "
+                      f"(imports included; load {os.getloadavg()[0]:.1f} on "
+                      f"{os.cpu_count()} cores)")
     warnings.simplefilter("ignore")  # matplotlib's "best legend is slow" on the old path
     import pickle
 
@@ -127,41 +145,52 @@ def main() -> None:
               f"threads, {one:.2f} s with one ({one / dflt:.2f}x)")
     blas = threadpoolctl.threadpool_limits(limits=1, user_api="blas")  # as reproduce() does
     ctx = Context(seed=0, quick=True, stage=VirtualStage())
-    compute = old = new = quick = 0.0
+    compute = old = new = quick = hit = 0.0
     print(f"{'step':<22}{'compute s':>10}{'2x savefig s':>14}{'render PNG+SVG':>17}"
-          f"{'PNG only':>13}")
+          f"{'PNG only':>10}{'cached':>8}")
     run = STEPS.sections(ctx)
-    for _ in STEPS:
-        t0 = time.perf_counter()
-        step, sec = next(run)
-        c = time.perf_counter() - t0
-        o = n = q = 0.0
-        for _name, _cap, fig in sec.figures:
-            # the same figure, untouched, for each way
-            twin, one = (pickle.loads(pickle.dumps(fig)) for _ in range(2))
+    with tempfile.TemporaryDirectory() as figure_cache:
+        for _ in STEPS:
             t0 = time.perf_counter()
-            _old(twin)
-            o += time.perf_counter() - t0
-            t0 = time.perf_counter()
-            render_figure(fig)
-            n += time.perf_counter() - t0
-            t0 = time.perf_counter()
-            render_figure(one, ("png",))
-            q += time.perf_counter() - t0
-        compute, old, new, quick = compute + c, old + o, new + n, quick + q
-        print(f"{step.key:<22}{c:>10.2f}{o:>14.2f}{n:>17.2f}{q:>13.2f}")
-    print(f"{'all':<22}{compute:>10.2f}{old:>14.2f}{new:>17.2f}{quick:>13.2f}")
-    print(f"rendering / old: PNG+SVG {new / old:.2f}, PNG only (--quick) {quick / old:.2f}; "
-          f"rendering / compute: old {old / compute:.2f}, PNG+SVG {new / compute:.2f}, "
-          f"PNG only {quick / compute:.2f}")
+            step, sec = next(run)
+            c = time.perf_counter() - t0
+            o = n = q = h = 0.0
+            for name, _cap, fig in sec.figures:
+                # the same figure, untouched, for each way
+                twin, one, again = (pickle.loads(pickle.dumps(fig)) for _ in range(3))
+                t0 = time.perf_counter()
+                _old(twin)
+                o += time.perf_counter() - t0
+                t0 = time.perf_counter()
+                render_figure(fig)
+                n += time.perf_counter() - t0
+                with FigurePool(0, ("png",)) as pool:  # draws it once, into the cache
+                    pool.use_cache(figure_cache)
+                    pool.submit(name, one)
+                t0 = time.perf_counter()
+                with FigurePool(0, ("png",)) as pool:  # reads it back
+                    pool.use_cache(figure_cache)
+                    pool.submit(name, again)
+                h += time.perf_counter() - t0
+                one = pickle.loads(pickle.dumps(fig))
+                t0 = time.perf_counter()
+                render_figure(one, ("png",))
+                q += time.perf_counter() - t0
+            compute, old, new, quick, hit = compute + c, old + o, new + n, quick + q, hit + h
+            print(f"{step.key:<22}{c:>10.2f}{o:>14.2f}{n:>17.2f}{q:>10.2f}{h:>8.2f}")
+    print(f"{'all':<22}{compute:>10.2f}{old:>14.2f}{new:>17.2f}{quick:>10.2f}{hit:>8.2f}")
+    print(f"rendering / old: PNG+SVG {new / old:.2f}, PNG only (--quick) {quick / old:.2f}, "
+          f"read back from the figure cache {hit / old:.3f}; rendering / compute: old "
+          f"{old / compute:.2f}, PNG+SVG {new / compute:.2f}, PNG only {quick / compute:.2f}")
     out.update({"compute": compute, "render_old": old, "render_new": new,
-                "render_quick": quick})
+                "render_quick": quick, "render_cached": hit})
     blas.restore_original_limits()
     if not args.no_total:
         for w in (0, 1):
             out[f"total_workers_{w}"] = t = _fresh(_TOTAL, str(w))
             print(f"reproduce(quick=True, workers={w}) in a fresh process (imports not "
-                  f"counted): {t:.2f} s = {t / compute:.2f}x the computation")
+                  f"counted; caches as the command left them): {t:.2f} s = "
+                  f"{t / compute:.2f}x the computation")
     print(json.dumps(out))
 
 

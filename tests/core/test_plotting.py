@@ -120,6 +120,8 @@ def test_figure_pool_gives_every_figure_in_order(fork):
 
 
 def test_figure_pool_reads_an_identical_figure_back(tmp_path, monkeypatch):
+    import pickle
+
     import piezostage.plotting._pool as pool_mod
 
     calls = []
@@ -139,6 +141,9 @@ def test_figure_pool_reads_an_identical_figure_back(tmp_path, monkeypatch):
 
     first = run(_noisy_figure(3_000, seed=1))
     assert run(_noisy_figure(3_000, seed=1)) == first  # rebuilt the same: read back
+    again = _noisy_figure(3_000, seed=1)
+    pickle.dumps(again)  # a pickling advances its callback registries' id counters
+    assert run(pickle.loads(pickle.dumps(again))) == first  # still the same figure
     assert len(calls) == 1
     run(_noisy_figure(3_000, seed=2))  # other data: drawn
     run(_noisy_figure(3_000, seed=1), salt="b")  # other code: drawn

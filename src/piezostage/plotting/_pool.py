@@ -43,10 +43,11 @@ def _figure_key(fig, formats: tuple[str, ...], dpi: float, salt: str) -> str:
     """Return a digest of everything a rendering of ``fig`` depends on.
 
     The figure's whole state (pickled; the transforms' back-references to their parents,
-    keyed by memory address, left out), the formats, the dpi, matplotlib's version and
+    keyed by memory address, and the callback registries' id counters left out), the formats, the dpi, matplotlib's version and
     rcParams, and ``salt`` (the caller's code).
     """
     import matplotlib
+    from matplotlib.cbook import CallbackRegistry
     from matplotlib.transforms import TransformNode
 
     class _KeyPickler(pickle.Pickler):
@@ -54,6 +55,10 @@ def _figure_key(fig, formats: tuple[str, ...], dpi: float, salt: str) -> str:
             if isinstance(obj, TransformNode):
                 state = dict(obj.__getstate__())
                 state.pop("_parents", None)  # {id(parent): parent}: addresses differ per run
+                return type(obj), (), state
+            if isinstance(obj, CallbackRegistry):
+                state = dict(obj.__getstate__())
+                state.pop("_cid_gen", None)  # the next callback id: advances at each pickling
                 return type(obj), (), state
             return NotImplemented
 
