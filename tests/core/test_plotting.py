@@ -141,17 +141,21 @@ def test_figure_pool_reads_an_identical_figure_back(tmp_path, monkeypatch):
 
     first = run(_noisy_figure(3_000, seed=1))
     assert run(_noisy_figure(3_000, seed=1)) == first  # rebuilt the same: read back
-    again = _noisy_figure(3_000, seed=1)
-    pickle.dumps(again)  # a pickling advances its callback registries' id counters
-    assert run(pickle.loads(pickle.dumps(again))) == first  # still the same figure
     assert len(calls) == 1
+    fig = _noisy_figure(3_000, seed=1)
+    copy = pickle.loads(pickle.dumps(fig))  # an unpickled figure (its canvas is another)
+    pickle.dumps(fig)  # a pickling advances the callback registries' id counters
+    assert run(copy) == first
+    assert len(calls) == 2
+    assert run(pickle.loads(pickle.dumps(fig))) == first  # the same as the first copy
+    assert len(calls) == 2
     run(_noisy_figure(3_000, seed=2))  # other data: drawn
     run(_noisy_figure(3_000, seed=1), salt="b")  # other code: drawn
-    assert len(calls) == 3
+    assert len(calls) == 4
     for entry in tmp_path.iterdir():
         entry.write_bytes(b"corrupt")
     assert run(_noisy_figure(3_000, seed=1)) == first  # an unreadable entry is drawn again
-    assert len(calls) == 4
+    assert len(calls) == 5
 
 
 def test_figure_pool_rejects_bad_workers():
