@@ -27,12 +27,12 @@ def test_an_entry_is_read_back_and_keyed_by_its_inputs(cache_dir):
     assert cached("demo", {"seed": 1}, compute(3)) == {"value": 3}  # another seed: computed
     assert cached("other", {"seed": 0}, compute(4)) == {"value": 4}  # another kind
     assert calls == [1, 3, 4]
-    assert len(list(cache_dir.glob("demo-*.pickle"))) == 2
+    assert len(list(cache_dir.glob("*/demo-*.pickle"))) == 2
 
 
 def test_a_corrupt_entry_is_recomputed(cache_dir):
     cached("demo", {"seed": 0}, lambda: 1)
-    (entry,) = cache_dir.glob("demo-*.pickle")
+    (entry,) = cache_dir.glob("*/demo-*.pickle")
     entry.write_bytes(b"not a pickle")
     assert cached("demo", {"seed": 0}, lambda: 2) == 2
     assert cached("demo", {"seed": 0}, lambda: 3) == 2  # the rewritten entry
@@ -53,3 +53,32 @@ def test_the_key_holds_the_package_sources(cache_dir, monkeypatch):
     cached("demo", {}, lambda: 1)
     monkeypatch.setattr(mod, "source_digest", lambda: "0" * 64)  # an edited source file
     assert cached("demo", {}, lambda: 2) == 2
+
+
+def test_the_entries_of_old_code_versions_are_removed(cache_dir, monkeypatch):
+    import os
+
+    import piezostage.experiments._cache as mod
+
+    for i in range(5):  # five versions of the code, one after the other
+        monkeypatch.setattr(mod, "source_digest", lambda i=i: str(i) * 64)
+        cached("demo", {}, lambda: 1)
+        folder = mod.cache_folder()
+        os.utime(folder, (1000.0 + i, 1000.0 + i))  # used in this order
+    kept = sorted(p.name for p in cache_dir.iterdir())
+    assert kept == [str(i) * 16 for i in (2, 3, 4)]  # the last three used
+
+
+def test_a_digest_does_not_depend_on_shared_objects():
+    import numpy as np
+
+    from piezostage.experiments._cache import digest_of
+
+    def key():
+        return "".join(["rise", "_time"])  # a new string object each call
+
+    k = key()
+    shared = [{k: 1.0}, {k: 2.0}, np.arange(3.0)]  # one key object, as a fresh result has
+    apart = [{key(): 1.0}, {key(): 2.0}, np.arange(3.0)]  # equal keys apart, as read back
+    assert digest_of(shared) == digest_of(apart)
+    assert digest_of(shared) != digest_of([{k: 1.0}, {k: 2.5}, np.arange(3.0)])

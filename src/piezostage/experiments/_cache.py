@@ -1,13 +1,14 @@
-"""A disk cache of the report's experiments: the identifications on the twin and the FEM.
+"""A disk cache of the report's experiments: identifications, FEM, tracking runs, figures.
 
-``piezostage reproduce`` runs the same chirp and triangle identifications and the same
-finite-element analyses every time; their results depend only on the code, the seed, the
-twin's parameters and the settings. They are kept in the cache directory of the identified
+``piezostage reproduce`` runs the same chirp and triangle identifications, finite-element
+analyses and closed-loop runs every time; their results depend only on the code, the seed, the
+twin's parameters, their inputs (a tracking run's design) and the settings. They are kept in the cache directory of the identified
 design models (:func:`piezostage.control.cache_directory`: ``$PIEZOSTAGE_CACHE_DIR``, ``off``
-disables it), under ``reproduce/`` (the rendered figures under ``reproduce/figures/``, see
-:meth:`piezostage.plotting.FigurePool.use_cache`), as pickles keyed by a hash of: the entry's kind and
-settings, the package version and a digest of every file of the installed package (so an
-edited source is a new entry, not a stale result). Like numba's cache, the entries are
+disables it), under ``reproduce/<digest of every file of the installed package>/`` (so an
+edited source is a new folder, not a stale result; the folders of all but the last three
+versions used are removed), the rendered figures under ``figures/`` there (see
+:meth:`piezostage.plotting.FigurePool.use_cache`), as pickles keyed by a hash of the entry's
+kind, its inputs and settings, and the package version. Like numba's cache, the entries are
 pickles: the directory must be the user's own.
 """
 
@@ -16,8 +17,11 @@ from __future__ import annotations
 import dataclasses
 import functools
 import hashlib
+import io
 import json
+import os
 import pickle
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
@@ -25,7 +29,7 @@ from typing import Any, TypeVar
 from .. import __version__
 from .._atomic import atomic_write_bytes
 
-__all__ = ["cache_folder", "cached", "source_digest", "stage_key"]
+__all__ = ["cache_folder", "cached", "digest_of", "source_digest", "stage_key"]
 
 T = TypeVar("T")
 
@@ -52,18 +56,69 @@ def source_digest() -> str:
     return h.hexdigest()
 
 
+_KEEP = 3  # code versions whose entries are kept (the others are removed)
+
+
+def _prune(root: Path, current: Path) -> None:
+    """Remove the entries of all but the ``_KEEP`` most recently used code versions."""
+    try:
+        others = sorted((p for p in root.iterdir() if p.is_dir() and p != current),
+                        key=lambda p: p.stat().st_mtime, reverse=True)
+    except OSError:
+        return
+    for old in others[_KEEP - 1:]:
+        shutil.rmtree(old, ignore_errors=True)
+
+
 def cache_folder() -> Path | None:
-    """Return the folder of the report's cache entries (None when the cache is off).
+    """Return the folder of the report's cache entries for this code (None: cache off).
+
+    ``reproduce/<digest>/`` in :func:`piezostage.control.cache_directory`, the digest that
+    of the package's files (:func:`source_digest`): each version of the code has its own
+    folder, and those of all but the last few versions used are removed.
 
     Returns
     -------
     pathlib.Path or None
-        ``reproduce/`` in :func:`piezostage.control.cache_directory`.
+        The folder (its parent pruned here; the folder itself is created when written).
     """
     from ..control import cache_directory
 
-    folder = cache_directory()
-    return None if folder is None else folder / "reproduce"
+    base = cache_directory()
+    if base is None:
+        return None
+    root = base / "reproduce"
+    folder = root / source_digest()[:16]
+    if folder.is_dir():
+        os.utime(folder)  # used now: kept by the pruning
+    else:
+        _prune(root, folder)
+    return folder
+
+
+def digest_of(obj: Any) -> str:
+    """Return a SHA-256 of ``obj``'s pickle: a key part for an input with arrays or models.
+
+    Parameters
+    ----------
+    obj : object
+        Picklable (e.g. a tracking design).
+
+    Returns
+    -------
+    str
+        Hex digest; equal pickles mean equal inputs.
+    """
+    buf = io.BytesIO()
+    p = pickle.Pickler(buf, protocol=pickle.HIGHEST_PROTOCOL)
+    # without the memo: the bytes do not depend on which equal strings or numbers happen to
+    # be one object (a fresh result shares them, the same result read back does not)
+    p.fast = True
+    try:
+        p.dump(obj)
+    except (RecursionError, ValueError):  # a self-referencing object: with the memo
+        return hashlib.sha256(pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)).hexdigest()
+    return hashlib.sha256(buf.getvalue()).hexdigest()
 
 
 def cached(kind: str, key: dict[str, Any], compute: Callable[[], T]) -> T:

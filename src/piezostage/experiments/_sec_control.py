@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ._cache import cached, digest_of, stage_key
 from ._reproduce import Context, Section, comparison
 from ._thesis import THESIS
 
@@ -186,10 +187,15 @@ def tracking_section(ctx: Context, *, tracking_design: TrackingDesign,
     sh = design.shaper
     values, comps, figures, tables = {}, [], [], []
     ilc_notes = []
+    # the closed-loop runs are cached on disk, keyed by the design's pickle, the reference, the
+    # seed, the twin and the code (experiments._cache)
+    run_key = {**stage_key(ctx), "design": digest_of(design)}
     for ref_name, table, zoom in (("staircase", "3.3", (3.9, 5.1)), ("sine", "3.4", None)):
-        runs = _runs(ctx, design, ref_name)
+        runs = cached("tracking", {**run_key, "reference": ref_name},
+                      lambda ref_name=ref_name: _runs(ctx, design, ref_name))
         values[ref_name] = {r.controller: r.metrics.__dict__ for r in runs}
-        ilcs = _ilc_runs(ctx, design, ref_name)
+        ilcs = cached("ilc", {**run_key, "reference": ref_name},
+                      lambda ref_name=ref_name: _ilc_runs(ctx, design, ref_name))
         values[f"{ref_name}_ilc"] = {
             _ilc_label(x)[1]: {**x.final.metrics.__dict__, **x.info(),
                                "iterations": [it.as_dict() for it in x.iterations]}
@@ -259,8 +265,10 @@ def tracking_section(ctx: Context, *, tracking_design: TrackingDesign,
         if zoom is not None:
             figures.append((f"tracking_{ref_name}_zoom", f"{ref_name}, {zoom[0]:g} to "
                             f"{zoom[1]:g} s (Fig. 3.27)", plot_tracking(runs, zoom=zoom)))
-    literal_runs = _runs(ctx, _design(ctx, plant_fit, plant_source, bouc_wen,
-                                   bouc_wen_source, literal=True), "staircase")
+    literal = _design(ctx, plant_fit, plant_source, bouc_wen, bouc_wen_source, literal=True)
+    literal_runs = cached("tracking", {**stage_key(ctx), "design": digest_of(literal),
+                                       "reference": "staircase"},
+                          lambda: _runs(ctx, literal, "staircase"))
     values["staircase_literal"] = {r.controller: r.metrics.__dict__ for r in literal_runs}
     rows = []
     for r in literal_runs:
@@ -337,8 +345,11 @@ def ranking_section(ctx: Context) -> Section:
     # 30 designs in the full report: each is identified with the quick experiments (30 s
     # chirp, 60 x 10 GA; about 1 s instead of 10 s), which the spread over seeds and twins
     # needs, not the thesis's full-length tests (the report's own design uses those)
-    res = ranking_spread(seeds=seeds, variations=variations, params=ctx.stage.params,
-                         quick=True)
+    # the 32 closed-loop runs on designs identified on each variant: cached on disk, keyed by
+    # the seeds, the variants, the twin and the code (experiments._cache)
+    res = cached("ranking", {**stage_key(ctx), "seeds": seeds, "variations": variations},
+                 lambda: ranking_spread(seeds=seeds, variations=variations,
+                                        params=ctx.stage.params, quick=True))
     rows = []
     for s in res.summary:
         row = [s["variation"], s["reference"], f"{s['thesis_order_seeds']}/{s['seeds']}",
