@@ -8,7 +8,8 @@ disables it), under ``reproduce/<digest of every file of the installed package>/
 edited source is a new folder, not a stale result; the folders of all but the last three
 versions used are removed), the rendered figures under ``figures/`` there (see
 :meth:`piezostage.plotting.FigurePool.use_cache`), as pickles keyed by a hash of the entry's
-kind, its inputs and settings, and the package version. Like numba's cache, the entries are
+kind, its inputs and settings, the package version and the versions of the libraries it
+uses. Like numba's cache, the entries are
 pickles: the directory must be the user's own.
 """
 
@@ -34,6 +35,29 @@ __all__ = ["cache_folder", "cached", "digest_of", "source_digest", "stage_key"]
 T = TypeVar("T")
 
 _PACKAGE = Path(__file__).resolve().parent.parent
+# the libraries whose results the entries hold (a new version is a new entry)
+_LIBRARIES = ("numpy", "scipy", "control", "scikit-fem", "gmsh", "numba", "pymoo", "polars",
+              "matplotlib", "pillow")
+
+
+@functools.lru_cache(maxsize=1)
+def library_versions() -> dict[str, str]:
+    """Return the installed versions of the libraries the cached results come from.
+
+    Returns
+    -------
+    dict of str to str
+        Distribution name -> version ("" when not installed).
+    """
+    from importlib import metadata
+
+    out = {}
+    for name in _LIBRARIES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = ""
+    return out
 
 
 @functools.lru_cache(maxsize=1)
@@ -143,7 +167,8 @@ def cached(kind: str, key: dict[str, Any], compute: Callable[[], T]) -> T:
     folder = cache_folder()
     if folder is None:
         return compute()
-    doc = {"kind": kind, "version": __version__, "source": source_digest(), "key": key}
+    doc = {"kind": kind, "version": __version__, "source": source_digest(),
+           "libraries": library_versions(), "key": key}
     digest = hashlib.sha256(json.dumps(doc, sort_keys=True, default=repr).encode()).hexdigest()
     path = folder / f"{kind}-{digest[:24]}.pickle"
     try:

@@ -345,7 +345,7 @@ def ranking_section(ctx: Context) -> Section:
     # 30 designs in the full report: each is identified with the quick experiments (30 s
     # chirp, 60 x 10 GA; about 1 s instead of 10 s), which the spread over seeds and twins
     # needs, not the thesis's full-length tests (the report's own design uses those)
-    # the 32 closed-loop runs on designs identified on each variant: cached on disk, keyed by
+    # the closed-loop runs on the designs identified on each variant: cached on disk, keyed by
     # the seeds, the variants, the twin and the code (experiments._cache)
     res = cached("ranking", {**stage_key(ctx), "seeds": seeds, "variations": variations},
                  lambda: ranking_spread(seeds=seeds, variations=variations,
