@@ -109,8 +109,7 @@ def main() -> None:
     ap.add_argument("--no-total", action="store_true", help="skip the two full reproduce runs")
     ap.add_argument("--no-blas", action="store_true", help="skip the BLAS-threads comparison")
     ap.add_argument("--no-command", action="store_true",
-                    help="skip the three runs of the command (caches cold, warm, figures "
-                    "drawn)")
+                    help="skip the runs of the command (caches cold, warm, figures drawn)")
     args = ap.parse_args()
     out: dict[str, float] = {}
     if not args.no_command:
@@ -118,15 +117,26 @@ def main() -> None:
         # ranking identifies the design models on the twin variants, the report its own, the
         # FEM and the figures: all cached), then warm (every later run; the 5 s goal is judged
         # on it), then with the figures drawn again (their cache emptied)
+        import glob
+        import statistics
+
         with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as rep:
-            for state in ("cold", "warm", "warm, figures drawn"):
+            runs: dict[str, list[tuple[float, float, float]]] = {}
+            # warm three times: the first warm run may still draw the figures built from
+            # results read back (their pickles, the figure cache's key, differ from fresh ones)
+            for state in ("cold", "warm", "warm", "warm", "warm, figures drawn"):
                 if state == "warm, figures drawn":
-                    shutil.rmtree(os.path.join(cache, "reproduce", "figures"))
-                wall, main_cpu, cpu = _command(cache, os.path.join(rep, state[:4]))
+                    for folder in glob.glob(os.path.join(cache, "reproduce", "*", "figures")):
+                        shutil.rmtree(folder)
+                runs.setdefault(state, []).append(_command(cache, os.path.join(rep, "out")))
+            for state, res in runs.items():
+                wall, main_cpu, cpu = (statistics.median(r[i] for r in res) for i in range(3))
                 tag = state.replace(", figures drawn", "_draw")
                 out[f"command_{tag}_wall"], out[f"command_{tag}_main_cpu"] = wall, main_cpu
                 out[f"command_{tag}_cpu"] = cpu
-                print(f"piezostage reproduce --quick, caches {state}: {wall:.2f} s wall, "
+                many = f" (median of {len(res)}: " + ", ".join(f"{r[0]:.2f}" for r in res) + \
+                    " s)" if len(res) > 1 else ""
+                print(f"piezostage reproduce --quick, caches {state}: {wall:.2f} s wall{many}, "
                       f"main process {main_cpu:.2f} s CPU, all processes {cpu:.2f} s CPU "
                       f"(imports included; load {os.getloadavg()[0]:.1f} on "
                       f"{os.cpu_count()} cores)")
