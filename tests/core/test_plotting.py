@@ -158,6 +158,25 @@ def test_figure_pool_reads_an_identical_figure_back(tmp_path, monkeypatch):
     assert len(calls) == 5
 
 
+def test_figure_pool_renders_here_when_it_cannot_fork(monkeypatch):
+    import os
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("forked children on Linux only")
+
+    def no_fork():
+        raise OSError("no process")
+
+    monkeypatch.setattr(os, "fork", no_fork)
+    with plotting.FigurePool(1, ("png",), fork=True) as pool:
+        for i in range(3):
+            pool.submit(f"f{i}", _noisy_figure(2_000, seed=i))
+        got = list(pool.results())
+    assert [n for n, _ in got] == ["f0", "f1", "f2"]
+    assert all(d["png"][:8] == b"\x89PNG\r\n\x1a\n" for _, d in got)
+
+
 def test_figure_pool_rejects_bad_workers():
     from piezostage import ParameterError
 

@@ -382,6 +382,11 @@ def reproduce(
 ) -> Reproduction:
     """Run the thesis pipeline and write the report.
 
+    Every run after the first reads the report's identifications, FEM analyses, closed-loop
+    runs and rendered figures back from the disk cache, keyed by a digest of the package's
+    files, the library versions, the seed and the twin (``$PIEZOSTAGE_CACHE_DIR``; ``off``
+    disables it): the same results as computing them again.
+
     Parameters
     ----------
     out_dir : path
@@ -403,9 +408,9 @@ def reproduce(
     workers : int or FigurePool
         Processes rendering the figures while the steps compute (``piezostage reproduce``: one
         when a core is idle); 0 (default) renders in this process after each step. When the
-        steps are done, this process renders the figures no worker has started. Workers are
-        spawned, so a script that passes ``workers > 0`` needs the
-        ``if __name__ == "__main__":`` guard. Or an open
+        steps are done, this process renders the figures no worker has started. On Linux the
+        worker is a forked child; elsewhere it is spawned, so a script that passes
+        ``workers > 0`` needs the ``if __name__ == "__main__":`` guard. Or an open
         :class:`~piezostage.plotting.FigurePool` (its workers started earlier, e.g. before
         the imports; its formats those of the run: PNG, and SVG in a full run), closed here.
         The figures are cached with the report's experiments (``$PIEZOSTAGE_CACHE_DIR``, see

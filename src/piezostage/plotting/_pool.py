@@ -187,7 +187,13 @@ class FigurePool:
         path = os.path.join(self._tmp, f"{batch[0]}.pickle")
         sys.stdout.flush()
         sys.stderr.flush()
-        pid = os.fork()
+        try:
+            pid = os.fork()
+        except OSError:  # no process to be had (memory, limits): rendered here instead
+            for i in batch:
+                self._render(i)
+            self._next = stop
+            return
         if pid == 0:  # the child: render, write the bytes, leave without the parent's exit
             code = 0
             try:
