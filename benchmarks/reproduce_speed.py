@@ -2,10 +2,12 @@
 two `savefig` calls per figure it replaces, measured in the same run.
 
 First the command itself (``piezostage reproduce --quick``, fresh processes, imports included):
-with every cache empty (the identified design models, the report's identifications and FEM,
-the rendered figures), then warm (every run after the first: the goal, <= 5 s on an idle
-machine, is judged on it), then with only the figure cache emptied (every figure drawn, in
-forked children beside the computation). For each: the wall time, the CPU time of the main
+with every cache empty (the identified design models are identified on the twin), then
+computing (every run after the first: the design models read back, everything the report
+shows computed; the goal, <= 5 s on an idle machine, is judged on it), then with ``--reuse``
+(the results and figures of an identical earlier ``--reuse`` run read back, nothing
+computed; the first such run fills the cache), then ``--reuse`` with only the figure cache
+emptied (every figure drawn, in forked children beside the computation). For each: the wall time, the CPU time of the main
 process (on an idle 2-core machine the critical path: the figures are drawn or read back in
 a child on the other core) and of all processes. Then the computation of every step in fresh
 processes with the BLAS library's default threads and with one thread (what reproduce() uses:
@@ -72,12 +74,12 @@ _CLI = """
 import atexit, sys, time
 atexit.register(lambda: print("MAINCPU", time.process_time(), file=sys.stderr))
 from piezostage.cli import main
-sys.argv = ["piezostage", "reproduce", "--quick", "--out", sys.argv[1]]
+sys.argv = ["piezostage", "reproduce", "--quick", "--out", *sys.argv[1:]]
 main()
 """
 
 
-def _command(cache_dir: str, out_dir: str) -> tuple[float, float, float]:
+def _command(cache_dir: str, out_dir: str, *extra: str) -> tuple[float, float, float]:
     """``piezostage reproduce --quick`` in a fresh process: wall time (imports included), the
     CPU time of its main process, and of all its processes (the forked figure children)."""
     import resource
@@ -85,7 +87,7 @@ def _command(cache_dir: str, out_dir: str) -> tuple[float, float, float]:
     env = dict(os.environ, PIEZOSTAGE_CACHE_DIR=cache_dir)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    res = subprocess.run([sys.executable, "-c", _CLI, out_dir], env=env, capture_output=True,
+    res = subprocess.run([sys.executable, "-c", _CLI, out_dir, *extra], env=env, capture_output=True,
                          text=True, check=True)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -109,29 +111,33 @@ def main() -> None:
     ap.add_argument("--no-total", action="store_true", help="skip the two full reproduce runs")
     ap.add_argument("--no-blas", action="store_true", help="skip the BLAS-threads comparison")
     ap.add_argument("--no-command", action="store_true",
-                    help="skip the runs of the command (caches cold, warm, figures drawn)")
+                    help="skip the runs of the command (cold, computed, --reuse)")
     args = ap.parse_args()
     out: dict[str, float] = {}
     if not args.no_command:
         # the command as a user runs it, in fresh processes: first with empty caches (the
-        # ranking identifies the design models on the twin variants, the report its own, the
-        # FEM and the figures: all cached), then warm (every later run; the 5 s goal is judged
-        # on it), then with the figures drawn again (their cache emptied)
+        # ranking identifies the design models on the twin variants: cached), then computing
+        # (every later run; the 5 s goal is judged on it), then with --reuse (the first fills
+        # the replay cache, the later read it), then --reuse with the figures drawn again
         import glob
         import statistics
 
         with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as rep:
             runs: dict[str, list[tuple[float, float, float]]] = {}
-            # warm three times: the first warm run may still draw the figures built from
-            # results read back (their pickles, the figure cache's key, differ from fresh ones)
-            for state in ("cold", "warm", "warm", "warm", "warm, figures drawn"):
-                if state == "warm, figures drawn":
+            # reused three times after the filling run: the first may still draw the figures
+            # built from results read back (their pickles, the figure cache's key, differ)
+            states = ("cold", "computed", "computed", "computed", "reused (filling)",
+                      "reused", "reused", "reused", "reused, figures drawn")
+            for state in states:
+                if state == "reused, figures drawn":
                     for folder in glob.glob(os.path.join(cache, "reproduce", "*", "figures")):
                         shutil.rmtree(folder)
-                runs.setdefault(state, []).append(_command(cache, os.path.join(rep, "out")))
+                extra = ("--reuse",) if state.startswith("reused") else ()
+                runs.setdefault(state, []).append(
+                    _command(cache, os.path.join(rep, "out"), *extra))
             for state, res in runs.items():
                 wall, main_cpu, cpu = (statistics.median(r[i] for r in res) for i in range(3))
-                tag = state.replace(", figures drawn", "_draw")
+                tag = state.replace(", figures drawn", "_draw").replace(" (filling)", "_fill")
                 out[f"command_{tag}_wall"], out[f"command_{tag}_main_cpu"] = wall, main_cpu
                 out[f"command_{tag}_cpu"] = cpu
                 many = f" (median of {len(res)}: " + ", ".join(f"{r[0]:.2f}" for r in res) + \

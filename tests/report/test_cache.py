@@ -4,13 +4,28 @@ from __future__ import annotations
 
 import pytest
 
-from piezostage.experiments._cache import cached, source_digest
+from piezostage.experiments._cache import cached, reusing, source_digest
 
 
 @pytest.fixture
 def cache_dir(tmp_path, monkeypatch):
     monkeypatch.setenv("PIEZOSTAGE_CACHE_DIR", str(tmp_path))
-    return tmp_path / "reproduce"
+    with reusing(True):  # as inside reproduce(reuse=True)
+        yield tmp_path / "reproduce"
+
+
+def test_without_reuse_every_call_computes_and_nothing_is_written(tmp_path, monkeypatch):
+    # the default reproduction computes what it reports (reuse is opt-in: --reuse)
+    monkeypatch.setenv("PIEZOSTAGE_CACHE_DIR", str(tmp_path))
+    assert cached("demo", {"seed": 0}, lambda: 1) == 1
+    assert cached("demo", {"seed": 0}, lambda: 2) == 2
+    assert not (tmp_path / "reproduce").exists() or not any((tmp_path / "reproduce").rglob("*.pickle"))
+    with reusing(True):
+        assert cached("demo", {"seed": 0}, lambda: 3) == 3
+        assert cached("demo", {"seed": 0}, lambda: 4) == 3  # read back
+        with reusing(False):
+            assert cached("demo", {"seed": 0}, lambda: 5) == 5  # nested off: computed
+    assert cached("demo", {"seed": 0}, lambda: 6) == 6  # the switch is reset on leaving
 
 
 def test_an_entry_is_read_back_and_keyed_by_its_inputs(cache_dir):

@@ -116,6 +116,21 @@ def test_same_seed_same_results_json(quick_run, tmp_path):
     assert again.results_file.read_bytes() == res.results_file.read_bytes()
 
 
+@pytest.mark.slow
+def test_reused_results_are_the_computed_ones(quick_run, tmp_path, monkeypatch):
+    # --reuse: the first run fills the cache, the second reads every result and figure back;
+    # both must be the computed report, byte for byte (results.json) and figure for figure
+    res, _ = quick_run
+    monkeypatch.setenv("PIEZOSTAGE_CACHE_DIR", str(tmp_path / "cache"))
+    first = reproduce(tmp_path / "a", seed=0, quick=True, reuse=True)
+    assert any((tmp_path / "cache" / "reproduce").rglob("*.pickle"))
+    second = reproduce(tmp_path / "b", seed=0, quick=True, reuse=True)
+    for run in (first, second):
+        assert run.results_file.read_bytes() == res.results_file.read_bytes()
+    for png in sorted(first.figure_dir.glob("*.png")):
+        assert (second.figure_dir / png.name).read_bytes() == png.read_bytes(), png.name
+
+
 def _chromium() -> str | None:
     return shutil.which("chromium") or shutil.which("chromium-browser")
 

@@ -33,6 +33,10 @@ def reproduce_cmd(
     quick: bool = typer.Option(False, "--quick", help="Shorter records, coarser mesh, smaller "
                                "GAs: under a minute."),
     config: Path | None = STAGE_CONFIG_OPTION,
+    reuse: bool = typer.Option(False, "--reuse", help="Read back the results and figures of "
+                               "an earlier --reuse run with the same code, libraries, seed, "
+                               "twin and settings instead of computing them again (kept in "
+                               "$PIEZOSTAGE_CACHE_DIR/reproduce; default: compute everything)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object (paths and "
                                  "timing) instead of text."),
 ) -> None:
@@ -55,7 +59,7 @@ def reproduce_cmd(
         raise
     with progress_bar("reproducing", total=1) as update:
         res = reproduce(out, seed=seed, quick=quick, stage=stage, progress=update,
-                        workers=pool)
+                        workers=pool, reuse=reuse)
     result = {"report": str(res.report), "results": str(res.results_file),
               "figures": str(res.figure_dir), "sections": len(res.sections),
               "elapsed": res.elapsed, "seed": seed, "quick": quick}

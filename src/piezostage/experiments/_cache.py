@@ -1,8 +1,11 @@
 """A disk cache of the report's experiments: identifications, FEM, tracking runs, figures.
 
-``piezostage reproduce`` runs the same chirp and triangle identifications, finite-element
-analyses and closed-loop runs every time; their results depend only on the code, the seed, the
-twin's parameters, their inputs (a tracking run's design) and the settings. They are kept in the cache directory of the identified
+``piezostage reproduce --reuse`` (``reproduce(reuse=True)``; off by default: a reproduction
+computes everything it reports, except the identified design models every command shares)
+reads back what an identical earlier run computed. The report's chirp and triangle
+identifications, finite-element analyses and closed-loop runs depend only on the code, the
+seed, the twin's parameters, their inputs (a tracking run's design) and the settings. They
+are kept in the cache directory of the identified
 design models (:func:`piezostage.control.cache_directory`: ``$PIEZOSTAGE_CACHE_DIR``, ``off``
 disables it), under ``reproduce/<digest of every file of the installed package>/`` (so an
 edited source is a new folder, not a stale result; the folders of all but the last three
@@ -23,14 +26,16 @@ import json
 import os
 import pickle
 import shutil
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from pathlib import Path
 from typing import Any, TypeVar
 
 from .. import __version__
 from .._atomic import atomic_write_bytes
 
-__all__ = ["cache_folder", "cached", "digest_of", "source_digest", "stage_key"]
+__all__ = ["cache_folder", "cached", "digest_of", "reusing", "source_digest", "stage_key"]
 
 T = TypeVar("T")
 
@@ -78,6 +83,31 @@ def source_digest() -> str:
         h.update(path.read_bytes())
         h.update(b"\0")
     return h.hexdigest()
+
+
+# on only inside reproduce(reuse=True): a context variable, not a module flag, so that
+# concurrent runs (threads, other contexts) each keep their own setting
+_REUSE: ContextVar[bool] = ContextVar("piezostage_reproduce_reuse", default=False)
+
+
+@contextmanager
+def reusing(enabled: bool) -> Iterator[None]:
+    """Read back (and write) cache entries inside the block when ``enabled``.
+
+    Parameters
+    ----------
+    enabled : bool
+        True: :func:`cached` reads an identical earlier result back; False: it computes.
+
+    Yields
+    ------
+    None
+    """
+    token = _REUSE.set(bool(enabled))
+    try:
+        yield
+    finally:
+        _REUSE.reset(token)
 
 
 _KEEP = 3  # code versions whose entries are kept (the others are removed)
@@ -148,6 +178,8 @@ def digest_of(obj: Any) -> str:
 def cached(kind: str, key: dict[str, Any], compute: Callable[[], T]) -> T:
     """Return ``compute()``, read from the cache when an entry for ``kind`` and ``key`` exists.
 
+    Only inside :func:`reusing` (``reproduce(reuse=True)``); elsewhere it computes.
+
     Parameters
     ----------
     kind : str
@@ -164,7 +196,7 @@ def cached(kind: str, key: dict[str, Any], compute: Callable[[], T]) -> T:
     object
         The result.
     """
-    folder = cache_folder()
+    folder = cache_folder() if _REUSE.get() else None
     if folder is None:
         return compute()
     doc = {"kind": kind, "version": __version__, "source": source_digest(),

@@ -379,13 +379,16 @@ def reproduce(
     progress: Callable[[int, int, str], None] | None = None,
     steps: Sequence[Step] | None = None,
     workers: int | FigurePool = 0,
+    reuse: bool = False,
 ) -> Reproduction:
     """Run the thesis pipeline and write the report.
 
-    Every run after the first reads the report's identifications, FEM analyses, closed-loop
-    runs and rendered figures back from the disk cache, keyed by a digest of the package's
-    files, the library versions, the seed and the twin (``$PIEZOSTAGE_CACHE_DIR``; ``off``
-    disables it): the same results as computing them again.
+    With ``reuse``, the report's identifications, FEM analyses, closed-loop runs and rendered
+    figures of an earlier run with ``reuse`` are read back from the disk cache, keyed by a
+    digest of the package's files, the library versions, the seed and the twin
+    (``$PIEZOSTAGE_CACHE_DIR``; ``off`` disables it): the same results as computing them
+    again, without computing them. By default everything is computed (the identified design
+    models that every command shares are cached either way).
 
     Parameters
     ----------
@@ -413,9 +416,12 @@ def reproduce(
         ``workers > 0`` needs the ``if __name__ == "__main__":`` guard. Or an open
         :class:`~piezostage.plotting.FigurePool` (its workers started earlier, e.g. before
         the imports; its formats those of the run: PNG, and SVG in a full run), closed here.
-        The figures are cached with the report's experiments (``$PIEZOSTAGE_CACHE_DIR``, see
+        With ``reuse`` the figures are cached with the report's experiments (see
         :meth:`~piezostage.plotting.FigurePool.use_cache`): a figure identical to one of an
         earlier run, with the same code, is read back instead of drawn.
+    reuse : bool
+        Read back the results and figures of an identical earlier run (same code, libraries,
+        seed, twin and settings) instead of computing them (``piezostage reproduce --reuse``).
 
     Returns
     -------
@@ -423,7 +429,7 @@ def reproduce(
         The results and the files written.
     """
     from ..report import render_html
-    from ._cache import cache_folder, source_digest
+    from ._cache import cache_folder, reusing, source_digest
     from ._steps import STEPS
 
     t0 = time.perf_counter()
@@ -449,10 +455,10 @@ def reproduce(
                                  f"a FigurePool rendering {formats} (this run's formats)")
     else:
         pool = FigurePool(workers, formats)
-    # an unchanged figure (same data and code) is read back from the cache, not drawn again
-    folder = cache_folder()
+    # with reuse, an unchanged figure (same data and code) is read back, not drawn again
+    folder = cache_folder() if reuse else None
     pool.use_cache(None if folder is None else folder / "figures", salt=source_digest())
-    with threadpoolctl.threadpool_limits(limits=1, user_api="blas"), pool:
+    with threadpoolctl.threadpool_limits(limits=1, user_api="blas"), pool, reusing(reuse):
         run = todo.sections(ctx)
         for i, step in enumerate(todo):
             if progress is not None:
