@@ -28,6 +28,8 @@ from piezostage.stage._kernel import (
     P_DAC_RANGE,
     P_GAMMA,
     P_MAX_DU,
+    P_SENSITIVITY,
+    P_SENSOR_GAIN,
     P_VMAX,
     P_VMIN,
 )
@@ -102,6 +104,30 @@ def test_same_seed_same_numbers(stage, design):
     np.testing.assert_array_equal(a.y, b.y)
     np.testing.assert_array_equal(a.u, b.u)
     assert not np.array_equal(a.y, c.y)
+
+
+def test_blocks_prepared_in_a_helper_thread_give_the_plain_loop(stage, design, monkeypatch):
+    # the next block's noise and output pages are prepared in a helper thread while the
+    # nogil loop runs: a run over several blocks must equal, bit for bit, the same run with
+    # every block prepared in line (a race between the two would show here), and its noise
+    # must be the stage's own stream (VirtualStage.noise: y_meas - y_true is the noise up to
+    # the sensor's quantisation, half an ADC step)
+    import piezostage.control._loop as loop_mod
+    from piezostage._prefetch import prefetcher
+
+    n = 2 * loop_mod._BLOCK + 1234  # three blocks, the last a partial one
+    t = np.arange(n) * 1e-4
+    r = 60e-6 + 30e-6 * np.sin(2 * np.pi * t)
+    params = controller_params(design, "pi+ff+zpetc")
+    threaded = run_closed_loop(stage, r, params, seed=3)
+    monkeypatch.setattr(loop_mod, "prefetcher", lambda threaded: prefetcher(False))
+    inline = run_closed_loop(stage, r, params, seed=3)
+    for name in ("u", "y_true", "y_meas", "u_command", "r_loop", "u_ff"):
+        np.testing.assert_array_equal(getattr(threaded, name), getattr(inline, name), name)
+    pv = stage.packed_parameters()
+    lsb = pv[P_ADC_LSB] / pv[P_SENSITIVITY] * pv[P_SENSOR_GAIN]  # one ADC step, in m
+    noise = stage.noise(n, seed=3)
+    assert np.max(np.abs(threaded.y_meas - threaded.y_true - noise)) <= 0.5 * lsb * (1 + 1e-9)
 
 
 def _recovery(stage, design, anti_windup):

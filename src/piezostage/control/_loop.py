@@ -27,6 +27,7 @@ import numba
 import numpy as np
 
 from .._errors import ParameterError
+from .._prefetch import prefetcher
 from .._validate import check_choice
 from ..runtime import CONSTANTS, Controller, ControllerParams, ffi, lib
 from ..stage import modal_blocks, output, sensor_reading, stage_step
@@ -168,7 +169,18 @@ def _series_inverse(r_loop, ff_scale, ff_offset, bw, options):
     return invert_bouc_wen(x_ff, BoucWenParameters(**bw), **options, integration="exact")
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", nogil=True)
+def _touch(a, k0, k1):
+    # one write per 4 KiB page of a[k0:k1]: the first-touch page faults are taken here, in
+    # the helper thread, not in the loop (on this kind of virtual machine a fresh page costs
+    # ~1 ns per byte: ~10 ns per sample and array)
+    for k in range(k0, k1, 512):
+        a[k] = 0.0
+
+
+# nogil: the next block's noise is drawn and its output pages touched in a helper thread
+# while this runs
+@numba.njit(cache=True, error_model="numpy", nogil=True)
 def _loop(step, cbuf, i_rloop, i_uff, r, k0, preview, noise, A, B, C, band, blocks, pv, x, st,
           u_out, y_true, y_meas, u_cmd, r_loop, u_ff):
     c = ffi.from_buffer(cbuf)
@@ -235,17 +247,35 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
     parallel = s.feedforward == CONSTANTS["PIEZOCTL_FF_PARALLEL"]
     out = [np.empty(n) for _ in range(5)] + [np.empty(n if parallel else 0)]
     i_uff = _SIG["u_ff"] if parallel else -1
-    noise = np.empty(min(n, _BLOCK))
     step = lib().piezoctl_step
-    for k0 in range(0, n, _BLOCK):
+    # block i + 1's noise is drawn (the same stream, in the same order, as drawing it before
+    # each block) and its output pages touched in a helper thread while the loop (nogil) runs
+    # over block i: two noise buffers, each refilled only after the loop has used it
+    starts = range(0, n, _BLOCK)
+    buffers = [np.empty(min(n, _BLOCK)) for _ in range(min(2, len(starts)))]
+    written = [a for a in out if a.size]
+
+    def prepare(i):
+        k0 = starts[i]
         k1 = min(n, k0 + _BLOCK)
-        w = noise[: k1 - k0]
+        for a in written:
+            _touch(a, k0, k1)
+        w = buffers[i % 2][: k1 - k0]
         rng.standard_normal(out=w)
         w *= stage.params.noise_rms
-        _loop(step, ctl.buffer, _SIG["r_loop"], i_uff, r, k0, ctl.preview,
-              w, A, B, C, band, blocks, pv, x, st, *(a[k0:k1] for a in out))
-        if progress is not None:
-            progress(k1, n)
+        return w
+
+    with prefetcher(len(starts) > 1) as submit:
+        pending = submit(prepare, 0)
+        for i, k0 in enumerate(starts):
+            k1 = min(n, k0 + _BLOCK)
+            w = pending.result()
+            if i + 1 < len(starts):
+                pending = submit(prepare, i + 1)
+            _loop(step, ctl.buffer, _SIG["r_loop"], i_uff, r, k0, ctl.preview,
+                  w, A, B, C, band, blocks, pv, x, st, *(a[k0:k1] for a in out))
+            if progress is not None:
+                progress(k1, n)
     u, y_true, y_meas, u_cmd, r_loop, u_ff = out
     if series:
         u_ff = _series_feedforward(s, r_loop)

@@ -22,8 +22,6 @@ to data scaled by the sensor gain once too often; see docs/virtual_stage.md.
 from __future__ import annotations
 
 import collections
-import concurrent.futures
-import contextlib
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -32,6 +30,7 @@ import numpy as np
 import scipy.linalg
 
 from .._errors import ParameterError
+from .._prefetch import prefetcher
 from ..hysteresis import BOUC_WEN_DU_MAX, BoucWenParameters, bouc_wen_response, exercised_state
 from ._kernel import N_PV, run_open_loop
 from ._parameters import StageParameters
@@ -40,33 +39,6 @@ __all__ = ["StageResponse", "VirtualStage"]
 
 _BLOCK = 10_000  # samples per compiled call, so that long runs can report progress
 _NOISE_CHUNK = 8 * _BLOCK  # noise drawn at a time (0.64 MB): few hand-offs to the helper thread
-
-
-class _Done:
-    """A finished call's result, with the ``result()`` and ``done()`` of a future."""
-
-    def __init__(self, value) -> None:
-        self._value = value
-
-    def result(self):
-        return self._value
-
-    def done(self) -> bool:
-        return True
-
-
-@contextlib.contextmanager
-def _prefetcher(threaded: bool):
-    """Yield ``submit(f, *args)``, returning an object with ``result()``.
-
-    A one-thread pool (calls run in order, beside the caller), or a plain call when there is
-    nothing to overlap (a single chunk).
-    """
-    if not threaded:
-        yield lambda f, *args: _Done(f(*args))
-        return
-    with concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="piezostage-noise") as pool:
-        yield pool.submit
 
 
 @dataclass(frozen=True)
@@ -396,7 +368,7 @@ class VirtualStage:
             sink(k0, k1, u=u_out[k0:k1], y=y_meas[k0:k1])
 
         sent = collections.deque()  # the sink's calls not yet seen to succeed
-        with _prefetcher(len(chunks) > 1) as submit:
+        with prefetcher(len(chunks) > 1) as submit:
             pending = submit(draw, 0)
             for i, c0 in enumerate(chunks):
                 w = pending.result()
