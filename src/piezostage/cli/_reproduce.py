@@ -14,15 +14,24 @@ from ._main import app
 def _render_workers() -> int:
     """Count the processes rendering the figures beside the computation.
 
-    One if a core is idle (the 1-minute load average leaves one), else none -- on a busy
-    machine the worker would only compete with the steps for the same cores.
+    On Linux the worker is a forked child (it inherits matplotlib and the figures: nothing
+    imported or pickled), which shortens the run on a loaded machine too (``--quick`` with one
+    busy process beside it: 11.4-12.0 s against 13.5-14.7 s rendered in line): one whenever
+    there is a second core. Elsewhere it is a spawned process that imports matplotlib first:
+    one only if a core is idle (the 1-minute load average leaves one).
     """
+    import sys
+
     cpus = os.cpu_count() or 1
+    if cpus < 2:
+        return 0
+    if sys.platform.startswith("linux"):
+        return 1
     try:
         busy = os.getloadavg()[0]
     except OSError:
         busy = float(cpus)
-    return 1 if cpus >= 2 and busy <= cpus - 1 else 0
+    return 1 if busy <= cpus - 1 else 0
 
 
 @app.command("reproduce")
