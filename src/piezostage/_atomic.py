@@ -3,6 +3,9 @@
 Inside a :func:`staged` block every :func:`atomic_path` write is held back: the temporary files
 are renamed onto their targets only when the whole block succeeds, so a command that fails
 half-way (after writing its record, before its figure) replaces nothing.
+
+:func:`pickled` keeps a computed result in a file, read back on the next call (the disk caches
+of ``piezostage reproduce --reuse`` and of its figures).
 """
 
 from __future__ import annotations
@@ -10,12 +13,15 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import os
+import pickle
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import IO
+from typing import IO, Any, TypeVar
 
-__all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "staged"]
+__all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "pickled", "staged"]
+
+T = TypeVar("T")
 
 # (temporary, target) pairs of the innermost staged() block, or None outside one
 _STAGED: contextvars.ContextVar[list[tuple[Path, Path]] | None] = contextvars.ContextVar(
@@ -133,3 +139,33 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
         The content.
     """
     _write(path, "wb", lambda fh: fh.write(data))
+
+
+def pickled(path: str | os.PathLike[str], compute: Callable[[], T], *,
+            valid: Callable[[Any], bool] | None = None) -> T:
+    """Return the result pickled in ``path``, or ``compute()``, then pickled there atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The entry's file (its name holds the key).
+    compute : callable
+        Computes the result (picklable) when the entry is missing, unreadable, or not
+        ``valid``; the entry is then replaced.
+    valid : callable, optional
+        ``valid(value) -> bool`` for a value read back (default: any).
+
+    Returns
+    -------
+    object
+        The result. Entries are pickles: the folder must be the user's own.
+    """
+    try:
+        value = pickle.loads(Path(path).read_bytes())
+        if valid is None or valid(value):
+            return value
+    except Exception:  # missing, corrupt or foreign: recomputed and replaced
+        pass
+    value = compute()
+    atomic_write_bytes(path, pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL))
+    return value

@@ -2,36 +2,12 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import typer
 
 from ._common import FOLDER, STAGE_CONFIG_OPTION, emit, output_option, progress_bar, seed_option
 from ._main import app
-
-
-def _render_workers() -> int:
-    """Count the processes rendering the figures beside the computation.
-
-    On Linux the worker is a forked child (it inherits matplotlib and the figures: nothing
-    imported or pickled), which shortens the run on a loaded machine too (``--quick`` with one
-    busy process beside it: 11.4-12.0 s against 13.5-14.7 s rendered in line): one whenever
-    there is a second core. Elsewhere it is a spawned process that imports matplotlib first:
-    one only if a core is idle (the 1-minute load average leaves one).
-    """
-    import sys
-
-    cpus = os.cpu_count() or 1
-    if cpus < 2:
-        return 0
-    if sys.platform.startswith("linux"):
-        return 1
-    try:
-        busy = os.getloadavg()[0]
-    except OSError:
-        busy = float(cpus)
-    return 1 if busy <= cpus - 1 else 0
 
 
 @app.command("reproduce")
@@ -57,7 +33,7 @@ def reproduce_cmd(
 
     # the figure worker starts first: it imports matplotlib while this process imports the
     # computation (scipy, control, numba; about 1.5 s)
-    pool = FigurePool(_render_workers(), ("png",) if quick else ("png", "svg"))
+    pool = FigurePool(FigurePool.suggested_workers(), ("png",) if quick else ("png", "svg"))
     try:
         from ..experiments import reproduce
         from ..stage import VirtualStage, load_stage_parameters

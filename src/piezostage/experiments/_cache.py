@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from .. import __version__
-from .._atomic import atomic_write_bytes
+from .._atomic import pickled
 
 __all__ = ["cache_folder", "cached", "digest_of", "reusing", "source_digest", "stage_key"]
 
@@ -202,14 +202,7 @@ def cached(kind: str, key: dict[str, Any], compute: Callable[[], T]) -> T:
     doc = {"kind": kind, "version": __version__, "source": source_digest(),
            "libraries": library_versions(), "key": key}
     digest = hashlib.sha256(json.dumps(doc, sort_keys=True, default=repr).encode()).hexdigest()
-    path = folder / f"{kind}-{digest[:24]}.pickle"
-    try:
-        return pickle.loads(path.read_bytes())
-    except Exception:  # missing, corrupt or foreign: recomputed and replaced
-        pass
-    value = compute()
-    atomic_write_bytes(path, pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL))
-    return value
+    return pickled(folder / f"{kind}-{digest[:24]}.pickle", compute)
 
 
 def stage_key(ctx) -> dict[str, Any]:

@@ -409,9 +409,9 @@ def reproduce(
     steps : list of Step, optional
         The steps to run (default :data:`STEPS`, the whole thesis in order).
     workers : int or FigurePool
-        Processes rendering the figures while the steps compute (``piezostage reproduce``: one
-        when a core is idle); 0 (default) renders in this process after each step. When the
-        steps are done, this process renders the figures no worker has started. On Linux the
+        Processes rendering the figures while the steps compute (``piezostage reproduce``:
+        :meth:`~piezostage.plotting.FigurePool.suggested_workers`); 0 (default) renders in
+        this process after each step. When the steps are done, this process renders the figures no worker has started. On Linux the
         worker is a forked child; elsewhere it is spawned, so a script that passes
         ``workers > 0`` needs the ``if __name__ == "__main__":`` guard. Or an open
         :class:`~piezostage.plotting.FigurePool` (its workers started earlier, e.g. before
@@ -457,7 +457,8 @@ def reproduce(
         pool = FigurePool(workers, formats)
     # with reuse, an unchanged figure (same data and code) is read back, not drawn again
     folder = cache_folder() if reuse else None
-    pool.use_cache(None if folder is None else folder / "figures", salt=source_digest())
+    if folder is not None:
+        pool.use_cache(folder / "figures", salt=source_digest())
     with threadpoolctl.threadpool_limits(limits=1, user_api="blas"), pool, reusing(reuse):
         run = todo.sections(ctx)
         for i, step in enumerate(todo):

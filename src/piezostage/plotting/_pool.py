@@ -15,7 +15,7 @@ import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
-from .._atomic import atomic_write_bytes
+from .._atomic import pickled
 from .._errors import ParameterError
 from ._common import _RASTER, envelope_lines, render_figure
 
@@ -76,16 +76,9 @@ def _render(fig, formats: tuple[str, ...], dpi: float, cache: tuple[Path, str] |
     if cache is None:
         return render_figure(fig, formats, dpi=dpi)
     folder, salt = cache
-    path = folder / f"{_figure_key(fig, formats, dpi, salt)[:32]}.pickle"
-    try:
-        data = pickle.loads(path.read_bytes())
-        if isinstance(data, dict) and set(data) == set(formats):
-            return data
-    except Exception:  # missing, corrupt or foreign: rendered and replaced
-        pass
-    data = render_figure(fig, formats, dpi=dpi)
-    atomic_write_bytes(path, pickle.dumps(data, protocol=pickle.HIGHEST_PROTOCOL))
-    return data
+    return pickled(folder / f"{_figure_key(fig, formats, dpi, salt)[:32]}.pickle",
+                   lambda: render_figure(fig, formats, dpi=dpi),
+                   valid=lambda data: isinstance(data, dict) and set(data) == set(formats))
 
 
 def _can_fork() -> bool:
@@ -150,6 +143,32 @@ class FigurePool:
             self._pool = concurrent.futures.ProcessPoolExecutor(
                 max_workers=1, mp_context=multiprocessing.get_context("spawn"))
             self._pool.submit(_warm_up)
+
+    @staticmethod
+    def suggested_workers() -> int:
+        """Count the other processes worth rendering in on this machine (0 or 1).
+
+        A forked child (Linux) inherits matplotlib and the figures: nothing imported or
+        pickled, so it shortens a run on a loaded machine too (``reproduce --quick`` with one
+        busy process beside it: 11.4-12.0 s against 13.5-14.7 s rendered in line): one
+        whenever there is a second core. A spawned worker (elsewhere) imports matplotlib first:
+        one only if a core is idle (the 1-minute load average leaves one).
+
+        Returns
+        -------
+        int
+            For ``workers``.
+        """
+        cpus = os.cpu_count() or 1
+        if cpus < 2:
+            return 0
+        if _can_fork():
+            return 1
+        try:
+            busy = os.getloadavg()[0]
+        except OSError:
+            busy = float(cpus)
+        return 1 if busy <= cpus - 1 else 0
 
     # -- fork mode ----------------------------------------------------------------------------
 
