@@ -25,11 +25,13 @@ TS = 1e-4
 BW = BoucWenParameters(d=1.06e-6, alpha=0.6, beta=0.02, gamma=0.05)
 
 
-def test_structure_response_matches_independent_simulation():
-    # second derivation: the operator alone (core), then python-control's ZOH discretisation
+@pytest.mark.parametrize("play", [0.0, 2.0])
+def test_structure_response_matches_independent_simulation(play):
+    # second derivation: the operator alone (core, with the same play), then python-control's
+    # ZOH discretisation
     u = signals.triangle(duration=0.4, cycles=2).values
-    x, h = bouc_wen_structure_response(u, BW, **TABLE_3_1, sample_time=TS)
-    xh, h_ref = bouc_wen_response(u, BW, u0=u[0])
+    x, h = bouc_wen_structure_response(u, BW, **TABLE_3_1, sample_time=TS, play=play)
+    xh, h_ref = bouc_wen_response(u, BW, u0=u[0], play=play)
     sysd = ct.c2d(ct.tf([TABLE_3_1["stiffness"]],
                         [TABLE_3_1["mass"], TABLE_3_1["damping"], TABLE_3_1["stiffness"]]),
                   TS, method="zoh")
@@ -205,3 +207,43 @@ def test_structure_moment_match_is_third_order_accurate(stage):
     assert 500 < err[1] / err[0] < 2000
     with pytest.raises(ParameterError, match="linear model"):
         structure_from_transfer_function(ct.tf([1.0, 1.0], [1.0]))
+
+
+@pytest.mark.parametrize("play", [0.0, 1.5])
+def test_recovers_a_known_play(play):
+    # data made by the model with a play of known half-width ahead of its state (and known
+    # alpha, beta, gamma, d, offset), 0.5 um of seeded sensor noise: play="fit" finds them.
+    # Tolerances: 0.15 V on the play (noise-limited: measured errors 0.00-0.11 V for plays of
+    # 0, 1, 1.5 and 2.5 V on this 2-cycle record; noise-free they are below 1e-6 V), 5 % on
+    # the shape parameters (beta off by 3.5 % measured at 1.5 V) and 0.5 % on d
+    u = signals.triangle(duration=2.0, cycles=2).values
+    x, _ = bouc_wen_structure_response(u, BW, **TABLE_3_1, sample_time=TS, play=play)
+    y = x + 3e-6 + 0.5e-6 * np.random.default_rng(4).standard_normal(u.size)
+    res = identify_bouc_wen(u=u, y=y, sample_time=TS, seed=2, population=60, generations=8,
+                            play="fit")
+    m = res.model
+    assert m.play == pytest.approx(play, abs=0.15)
+    assert res.settings["play"] == "fit"
+    assert m.alpha == pytest.approx(BW.alpha, rel=0.05)
+    assert m.beta == pytest.approx(BW.beta, rel=0.05)
+    assert m.gamma == pytest.approx(BW.gamma, rel=0.05)
+    assert m.d == pytest.approx(BW.d, rel=0.005)
+    # the model simulates with its play: the fit's own output is the one reported
+    np.testing.assert_allclose(simulate_bouc_wen_model(m, u, sample_time=TS), res.y_model)
+
+
+def test_play_fixed_and_bad_values():
+    u = signals.triangle(duration=1.0, cycles=1).values
+    x, _ = bouc_wen_structure_response(u, BW, **TABLE_3_1, sample_time=TS, play=1.0)
+    res = identify_bouc_wen(u=u, y=x, sample_time=TS, seed=2, population=60, generations=8,
+                            play=1.0, initial_state="virgin")
+    assert res.model.play == 1.0
+    # the fixed play's lanes kernel equals the per-individual one (the same model)
+    assert res.vaf_percent > 99.999
+    for bad, word in ((-1.0, "play"), ("wide", "play")):
+        with pytest.raises(ParameterError, match=word):
+            identify_bouc_wen(u=u, y=x, sample_time=TS, population=10, generations=2,
+                              play=bad)
+    with pytest.raises(ParameterError, match="play_bounds"):
+        identify_bouc_wen(u=u, y=x, sample_time=TS, population=10, generations=2,
+                          play="fit", play_bounds=(2.0, 1.0))

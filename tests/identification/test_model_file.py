@@ -38,9 +38,19 @@ def test_bouc_wen_round_trip(tmp_path):
     doc = json.loads(path.read_text())
     assert list(doc) == ["kind", "mass", "stiffness", "damping", "d", "alpha", "beta", "gamma",
                          "n", "offset", "vaf_percent", "source", "rest_state", "initial_state",
-                         "rest_voltage"]
+                         "rest_voltage", "play"]
     back = load_model(path)
     assert back == m
+    # the play: stored, read back, optional (an older file without it reads as 0), >= 0
+    with_play = m.replace(play=1.25)
+    assert load_model(save_model(tmp_path / "p.json", with_play)).play == 1.25
+    del doc["play"]
+    path.write_text(json.dumps(doc))
+    assert load_model(path).play == 0.0
+    doc["play"] = -0.5
+    path.write_text(json.dumps(doc))
+    with pytest.raises(DataFileError, match="play"):
+        load_model(path)
     assert back.hysteresis == BoucWenParameters(d=1.1e-6, alpha=0.6, beta=0.02, gamma=0.05)
     # second derivation of the structure's figures (not their own formulas): the poles p1, p2
     # of k / (m s^2 + b s + k) (python-control's) have p1 p2 = omega_n^2 and p1 + p2 =

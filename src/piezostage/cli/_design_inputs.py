@@ -51,6 +51,24 @@ def _floats(text: str, flag: str) -> list[float]:
     return vals
 
 
+def play_option(text: str, flag: str) -> float | str:
+    """Read a play option (``--play-v``, ``--design-play-v``): ``fit`` or a half-width in V."""
+    from ..control import check_design_play
+    from ..identification import PLAY_BOUNDS
+
+    valid = f"fit, or a half-width in V from {PLAY_BOUNDS[0]:g} to {PLAY_BOUNDS[1]:g}"
+    text = str(text).strip()
+    if text == "fit":
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        raise ParameterError(flag, text, valid) from None
+    if not (PLAY_BOUNDS[0] <= value <= PLAY_BOUNDS[1]):
+        raise ParameterError(flag, value, valid, unit="V")
+    return check_design_play(value)
+
+
 def _choice(flag: str, value: str, name: str) -> str:
     """Return ``value`` if it is one of ``piezostage.control.<name>``, else refuse it.
 
@@ -141,6 +159,8 @@ _OPTION_FLAGS = {
     "shaper": "--shaper",
     "shaper_phase": "--shaper-phase",
     "design_from": "--design-from", "design_seed": "--design-seed", "kp, ki": "--kp-v-per-m/--ki-v-per-m-s",
+    "design_play": "--design-play-v", "p_filter_frequency": "--p-filter-hz",
+    "p_filter_order": "--p-filter-order",
     "kp": "--kp-v-per-m", "ki": "--ki-v-per-m-s",
 }
 
@@ -150,7 +170,7 @@ def tracking_options(*, pi_method="spec", kp=None, ki=None, pi_file=None,
                      notch_damping=0.7, notch_depth=0.12, zero_radius=1.0,
                      design_from="identified", design_seed=0, notch_auto=False, shaper="auto",
                      ff_structure="auto", shaper_phase="centroid", ff_gain_from="plant",
-                     **_models):
+                     design_play="0", p_filter_hz=None, p_filter_order=2, **_models):
     """Build the :class:`~piezostage.control.TrackingOptions` of the design options, once.
 
     The options are :data:`DESIGN_OPTIONS`; errors name the flag.
@@ -159,6 +179,7 @@ def tracking_options(*, pi_method="spec", kp=None, ki=None, pi_file=None,
 
     with api_flags(**_OPTION_FLAGS):
         pi = _given_pi(kp, ki, pi_file)
+        play = play_option(design_play, "--design-play-v")
         return TrackingOptions(pi=pi, pi_method=pi_method, discretisation=discretisation,
                                anti_windup=anti_windup, notch_frequencies=tuple(notch_hz or ()),
                                notch_auto=notch_auto, notch_damping=notch_damping,
@@ -166,7 +187,8 @@ def tracking_options(*, pi_method="spec", kp=None, ki=None, pi_file=None,
                                feedforward_structure=ff_structure,
                                feedforward_gain_from=ff_gain_from, shaper=shaper,
                                shaper_phase=shaper_phase, design_from=design_from,
-                               design_seed=design_seed)
+                               design_seed=design_seed, design_play=play,
+                               p_filter_frequency=p_filter_hz, p_filter_order=p_filter_order)
 
 
 def read_pi_file(path):
@@ -384,6 +406,16 @@ def design_options():
                                   "models identified on measured positions)."),
         design_from=_DESIGN_FROM,
         design_seed=_DESIGN_SEED,
+        design_play=typer.Option("0", "--design-play-v", help="Play of the Bouc-Wen model "
+                                 "identified for the design (ahead of its state), V: 0 (the "
+                                 "thesis's plain operator) or fit (a GA variable in 0-5 V); "
+                                 "the feedforward inverts the model with it."),
+        p_filter_hz=typer.Option(None, "--p-filter-hz", help="Low-pass on the measurement the "
+                                 "PI's proportional path sees, cut-off in Hz (default off; the "
+                                 "integrator sees the raw error, the ZPETC inverts the loop "
+                                 "with it)."),
+        p_filter_order=typer.Option(2, "--p-filter-order", help="Order of that low-pass: 1 "
+                                    "or 2 (Butterworth)."),
     )
 
 
@@ -396,7 +428,8 @@ DESIGN_OPTION_TYPES = {
     "notch_hz": list[float] | None, "notch_auto": bool, "notch_damping": float,
     "notch_depth": float, "zero_radius": float, "shaper": str, "shaper_phase": str,
     "ff_structure": str, "ff_gain_from": str,
-    "design_from": str, "design_seed": int,
+    "design_from": str, "design_seed": int, "design_play": str, "p_filter_hz": float | None,
+    "p_filter_order": int,
 }
 
 

@@ -362,6 +362,9 @@ def hysteresis_command(
                                    "(GA, thesis 3.4) or prandtl-ishlinskii (constrained least "
                                    "squares, convex)."),
     initial_state: str = typer.Option("fit", "--initial-state", help=_STATE_HELP),
+    play: str = typer.Option("0", "--play-v", help="Bouc-Wen: half-width of a play operator "
+                             "ahead of the state, V (0: the thesis's plain operator), or fit "
+                             "(a GA variable in 0-5 V). Stored in the model file."),
     operators: int = typer.Option(16, "--operators", help="Prandtl-Ishlinskii: play operators "
                                   "(2 to 32)."),
     dead_zones: int = typer.Option(0, "--dead-zones", help="Prandtl-Ishlinskii: dead-zone "
@@ -449,6 +452,9 @@ def hysteresis_command(
             raise ParameterError(flag, v, ">= 0" if key == "damping" else "> 0", unit=unit)
     if not (np.isfinite(bound) and bound > 0):
         raise ParameterError("--bound", bound, "> 0")
+    from ._design_inputs import play_option
+
+    play_value = play_option(play, "--play-v")
     with progress_bar("GA", total=generations) as update, _flags(
             population="--population", generations="--generations", crossover="--crossover",
             n="--n", d="--d-m-per-v", offset="--offset-m", mass="--mass-kg",
@@ -457,9 +463,10 @@ def hysteresis_command(
         res = identify_bouc_wen(rec, **structure, n=n, d=d, offset=offset,
                                 bounds=(-bound, bound), population=population,
                                 generations=generations, crossover=crossover, seed=seed,
-                                refine=refine, initial_state=initial_state,
+                                refine=refine, initial_state=initial_state, play=play_value,
                                 source=f"identify hysteresis --data {data} --seed {seed} "
-                                f"--initial-state {initial_state}", progress=update)
+                                f"--initial-state {initial_state} --play-v {play}",
+                                progress=update)
     model = res.model
     if out is not None:
         save_model(out, model)
@@ -482,7 +489,8 @@ def hysteresis_command(
             f"{', refined' if refine else ''}): VAF {res.vaf_percent:.3f} % "
             f"(objective 100 - VAF = {res.objective:.4f})",
             f"  alpha {m.alpha:.5g}, beta {m.beta:.5g} 1/V, gamma {m.gamma:.5g} 1/V, n {m.n:g}",
-            f"  d {m.d * 1e6:.5g} um/V, offset {m.offset * 1e6:.4g} um",
+            f"  d {m.d * 1e6:.5g} um/V, offset {m.offset * 1e6:.4g} um, play {m.play:.4g} V"
+            + (" (fitted)" if play_value == "fit" else ""),
             f"  initial state ({m.initial_state}): h = {m.rest_state * 1e6:.4g} um at "
             + ("the first voltage" if m.rest_voltage is None else f"{m.rest_voltage:.4g} V"),
             f"  structure: m {m.mass:g} kg, k {m.stiffness / 1e3:.4g} N/mm, "

@@ -9,8 +9,11 @@ Polynomials here are in **ascending powers of z^-1** (``[b0, b1, ...]`` means
 - :func:`notch`: a second-order notch at a resonance, Tustin with pre-warping, as commercial
   piezo controllers offer (up to two).
 - :func:`discrete_plant`: zero-order-hold model of a continuous plant (what a DAC sees).
+- :func:`low_pass`: a first- or second-order (Butterworth) low-pass, Tustin with pre-warping,
+  on the measurement the PI's proportional path sees (:class:`DiscretePI` ``p_filter``).
 - :func:`closed_loop`: ``G_cl = C P / (1 + C P)``, optionally with the quasi-static feedforward
-  path ``P / K0`` added (the loop the ZPETC filter precedes when Bouc-Wen feedforward is on).
+  path ``P / K0`` added (the loop the ZPETC filter precedes when Bouc-Wen feedforward is on),
+  and with the proportional path's low-pass in the loop.
 """
 
 from __future__ import annotations
@@ -24,25 +27,126 @@ from .._errors import ParameterError
 from .._validate import check_choice, check_positive, check_range
 
 __all__ = [
+    "P_FILTER_ORDERS",
     "DiscretePI",
+    "LowPass",
     "Notch",
+    "check_filter_order",
     "closed_loop",
     "discrete_plant",
     "discretize_pi",
     "loop_poles",
+    "low_pass",
     "notch",
     "poly_add",
     "resonance_notches",
 ]
 
 _METHODS = ("tustin", "zoh")
+#: orders of the proportional path's low-pass (:func:`low_pass`)
+P_FILTER_ORDERS = (1, 2)
+
+
+def check_filter_order(name: str, order) -> int:
+    """Check a low-pass order (:data:`P_FILTER_ORDERS`).
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error.
+    order : int
+        The value.
+
+    Returns
+    -------
+    int
+        ``order``.
+    """
+    if isinstance(order, bool) or order not in P_FILTER_ORDERS:
+        raise ParameterError(name, order, " or ".join(str(o) for o in P_FILTER_ORDERS))
+    return int(order)
+
+
+@dataclass(frozen=True)
+class LowPass:
+    """A discrete low-pass ``(b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)``, DC gain 1.
+
+    Attributes
+    ----------
+    frequency : float
+        Cut-off (-3 dB), Hz.
+    order : int
+        1 or 2 (second order: Butterworth, damping 1/sqrt(2)).
+    sample_time : float
+        s.
+    b : ndarray
+        ``(b0, b1, b2)`` (``b2 = 0`` for the first order).
+    a : ndarray
+        ``(1, a1, a2)`` (``a2 = 0`` for the first order).
+    """
+
+    frequency: float
+    order: int
+    sample_time: float
+    b: np.ndarray
+    a: np.ndarray
+
+
+def low_pass(frequency: float, *, order: int = 2, sample_time: float = 1e-4) -> LowPass:
+    """Design a first- or second-order low-pass by Tustin with pre-warping at its cut-off.
+
+    ``wc / (s + wc)`` or ``wc^2 / (s^2 + sqrt(2) wc s + wc^2)`` with ``wc = 2 pi f``; the
+    pre-warping (``K = tan(pi f Ts)``) puts the discrete filter's -3 dB point exactly at ``f``.
+    The DC gain is 1 in both.
+
+    Parameters
+    ----------
+    frequency : float
+        Cut-off, Hz, in (0, Nyquist).
+    order : {1, 2}
+        Filter order.
+    sample_time : float
+        s.
+
+    Returns
+    -------
+    LowPass
+        The coefficients (ascending powers of z^-1).
+
+    Examples
+    --------
+    -3 dB at the cut-off, unit DC gain:
+
+    >>> import numpy as np
+    >>> from piezostage.control import low_pass
+    >>> lp = low_pass(100.0, order=2, sample_time=1e-4)
+    >>> z = np.exp(-2j * np.pi * 100.0 * 1e-4 * np.arange(3))
+    >>> round(abs(lp.b @ z / (lp.a @ z)) ** 2, 12), round(lp.b.sum() / lp.a.sum(), 12)
+    (0.5, 1.0)
+    """
+    ts = check_positive("sample_time", sample_time, unit="s")
+    check_range("frequency", frequency, 0.0, 0.5 / ts, unit="Hz", low_open=True,
+                high_open=True)
+    check_filter_order("order", order)
+    k = float(np.tan(np.pi * frequency * ts))
+    if order == 1:
+        b = np.array([k, k, 0.0]) / (1.0 + k)
+        a = np.array([1.0, (k - 1.0) / (1.0 + k), 0.0])
+    else:
+        r2 = np.sqrt(2.0)
+        den = 1.0 + r2 * k + k * k
+        b = k * k * np.array([1.0, 2.0, 1.0]) / den
+        a = np.array([1.0, 2.0 * (k * k - 1.0) / den, (1.0 - r2 * k + k * k) / den])
+    return LowPass(frequency=float(frequency), order=int(order), sample_time=ts, b=b, a=a)
 
 
 @dataclass(frozen=True)
 class DiscretePI:
     """A discrete PI ``u_k = kp e_k + I_k``, ``I_k = I_{k-1} + ki Ts (w1 e_k + w0 e_{k-1})``.
 
-    Tustin has ``(w1, w0) = (1/2, 1/2)``, zero-order hold ``(0, 1)``.
+    Tustin has ``(w1, w0) = (1/2, 1/2)``, zero-order hold ``(0, 1)``. With ``p_filter`` the
+    proportional path sees the measurement through that low-pass, ``u_k = kp (r_k - F y_k) +
+    I_k``, while the integrator sees the raw error ``e_k = r_k - y_k``.
 
     Attributes
     ----------
@@ -56,6 +160,8 @@ class DiscretePI:
         ``"tustin"`` or ``"zoh"``.
     w1, w0 : float
         Weights of the current and previous error in the integrator update.
+    p_filter : LowPass or None
+        Low-pass on the measurement of the proportional path (None: off).
     """
 
     kp: float
@@ -64,6 +170,7 @@ class DiscretePI:
     method: str
     w1: float
     w0: float
+    p_filter: LowPass | None = None
 
     @property
     def num(self) -> np.ndarray:
@@ -78,7 +185,7 @@ class DiscretePI:
 
 
 def discretize_pi(kp: float, ki: float, *, sample_time: float = 1e-4,
-                  method: str = "tustin") -> DiscretePI:
+                  method: str = "tustin", p_filter: LowPass | None = None) -> DiscretePI:
     """Discretise ``kp + ki / s``.
 
     Parameters
@@ -91,6 +198,9 @@ def discretize_pi(kp: float, ki: float, *, sample_time: float = 1e-4,
         s.
     method : {"tustin", "zoh"}
         Tustin (bilinear) or zero-order hold of the integrator (``ki Ts z^-1 / (1 - z^-1)``).
+    p_filter : LowPass, optional
+        Low-pass on the measurement the proportional path sees (:func:`low_pass`, at the same
+        sample time).
 
     Returns
     -------
@@ -111,8 +221,12 @@ def discretize_pi(kp: float, ki: float, *, sample_time: float = 1e-4,
     check_positive("sample_time", sample_time, unit="s")
     check_choice("method", method, _METHODS)
     w1, w0 = (0.5, 0.5) if method == "tustin" else (0.0, 1.0)
+    if p_filter is not None and (not isinstance(p_filter, LowPass)
+                                 or p_filter.sample_time != float(sample_time)):
+        raise ParameterError("p_filter", p_filter, f"a LowPass at the PI's sample time "
+                             f"{sample_time:g} s, or None")
     return DiscretePI(kp=float(kp), ki=float(ki), sample_time=float(sample_time), method=method,
-                      w1=w1, w0=w0)
+                      w1=w1, w0=w0, p_filter=p_filter)
 
 
 @dataclass(frozen=True)
@@ -357,17 +471,41 @@ def closed_loop(
     ------
     ParameterError
         If the closed loop is unstable (a pole on or outside the unit circle).
+
+    Notes
+    -----
+    With the PI's ``p_filter`` F (:class:`DiscretePI`) the command is ``C r - C_y y`` with
+    ``C_y = kp F + C_I`` (``C_I`` the integral part), so the loop is ``P N C / (1 + P N C_y)``
+    (with feedforward ``P N (C + 1/K0) / (1 + P N C_y)``), all over the common denominator
+    ``(1 - z^-1) a_F``.
     """
     pn, pd = discrete_plant(plant, pi.sample_time, delay=delay)
     nn, nd = _notch_product(notches)
-    cn, cd = np.convolve(pi.num, nn), np.convolve(pi.den, nd)  # PI and notches in series
-    ln, ld = np.convolve(pn, cn), np.convolve(pd, cd)
-    den = poly_add(ld, ln)
-    num = ln
     if feedforward_gain is not None:
         check_positive("feedforward_gain", feedforward_gain, unit="m/V")
-        # u = N (C e + r / K0): the notches filter the whole command, feedforward included
-        num = np.convolve(np.convolve(pn, nn), poly_add(pi.den / feedforward_gain, pi.num))
+    f = pi.p_filter
+    if f is None:
+        cn, cd = np.convolve(pi.num, nn), np.convolve(pi.den, nd)  # PI and notches in series
+        ln, ld = np.convolve(pn, cn), np.convolve(pd, cd)
+        den = poly_add(ld, ln)
+        num = ln
+        if feedforward_gain is not None:
+            # u = N (C e + r / K0): the notches filter the whole command, feedforward included
+            num = np.convolve(np.convolve(pn, nn), poly_add(pi.den / feedforward_gain, pi.num))
+    else:
+        ts = pi.sample_time
+        integral = np.array([pi.ki * ts * pi.w1, pi.ki * ts * pi.w0])  # C_I (1 - z^-1)
+        # reference path C and feedback path C_y over the common denominator (1 - z^-1) a_F
+        c_ref = np.convolve(pi.num, f.a)
+        c_fb = poly_add(pi.kp * np.convolve(f.b, pi.den), np.convolve(integral, f.a))
+        c_den = np.convolve(pi.den, f.a)
+        den = poly_add(np.convolve(pd, np.convolve(c_den, nd)),
+                       np.convolve(pn, np.convolve(c_fb, nn)))
+        if feedforward_gain is not None:
+            c_ref = poly_add(c_den / feedforward_gain, c_ref)
+        num = np.convolve(np.convolve(pn, nn), c_ref)
+        # a first-order filter's b2 = a2 = 0: no pole or zero at z = 0 from them
+        num, den = np.trim_zeros(num, "b"), np.trim_zeros(den, "b")
     num, den = num / den[0], den / den[0]
     poles = loop_poles(den)
     if poles.size and np.max(np.abs(poles)) >= 1.0:

@@ -41,6 +41,7 @@ __all__ = [
     "HysteresisIdentification",
     "PlantIdentification",
     "cache_directory",
+    "check_design_play",
     "design_models",
     "identified_hysteresis",
     "identify_hysteresis_on_stage",
@@ -61,10 +62,39 @@ def _plant_settings(quick: bool) -> dict[str, Any]:
             "fit_phase_offset": True}
 
 
-def _hysteresis_settings(quick: bool) -> dict[str, Any]:
+def _hysteresis_settings(quick: bool, play: float | str = 0.0) -> dict[str, Any]:
     pop, gens = (60, 10) if quick else (200, 20)
-    return {"experiment": "triangle 0-150-0 V -> Bouc-Wen GA", "duration": 4.0, "cycles": 2,
-            "population": pop, "generations": gens, "seed_offset": 20}
+    s = {"experiment": "triangle 0-150-0 V -> Bouc-Wen GA", "duration": 4.0, "cycles": 2,
+         "population": pop, "generations": gens, "seed_offset": 20}
+    if play != 0.0:  # the plain operator's settings (and cache keys) as before the option
+        s["play"] = play if isinstance(play, str) else float(play)
+    return s
+
+
+def check_design_play(play: float | str) -> float | str:
+    """Check the play option of the design's Bouc-Wen identification.
+
+    Parameters
+    ----------
+    play : float or "fit"
+        Half-width of the play ahead of the model's state, V (0: the plain operator), or
+        ``"fit"`` (a GA variable, :func:`~piezostage.identification.identify_bouc_wen`).
+
+    Returns
+    -------
+    float or str
+        The value (a float, or ``"fit"``).
+    """
+    from ..identification import PLAY_BOUNDS
+
+    if isinstance(play, str):
+        if play != "fit":
+            raise ParameterError("play", play, "'fit' or a half-width in V, "
+                                 f"{PLAY_BOUNDS[0]:g} to {PLAY_BOUNDS[1]:g}")
+        return play
+    from .._validate import check_range
+
+    return float(check_range("play", play, PLAY_BOUNDS[0], PLAY_BOUNDS[1], unit="V"))
 
 
 @dataclass(frozen=True)
@@ -126,10 +156,13 @@ def _plant_source(s: dict, seed: int, fit_percent: float, phase_lag: float) -> s
             "function, which the feedforward linearises; stored, not in the design plant)")
 
 
-def _hysteresis_source(s: dict, seed: int, vaf_percent: float) -> str:
+def _hysteresis_source(s: dict, seed: int, vaf_percent: float, play: float = 0.0) -> str:
+    with_play = ("" if "play" not in s else
+                 f", play {'fitted' if s['play'] == 'fit' else 'fixed'}: {play:.3g} V")
     return (f"identified on the virtual stage: triangle 0-150-0 V, {s['cycles']} cycles in "
             f"{s['duration']:g} s (noise seed {seed + s['seed_offset']}), Bouc-Wen GA "
-            f"{s['population']} x {s['generations']} seed {seed} (VAF {vaf_percent:.2f} %)")
+            f"{s['population']} x {s['generations']} seed {seed}{with_play} "
+            f"(VAF {vaf_percent:.2f} %)")
 
 
 def identify_plant_on_stage(stage: VirtualStage, *, seed: int = 0,
@@ -167,8 +200,8 @@ def identify_plant_on_stage(stage: VirtualStage, *, seed: int = 0,
                                                     -fit.phase_offset))
 
 
-def identify_hysteresis_on_stage(stage: VirtualStage, *, seed: int = 0,
-                                 quick: bool = False) -> HysteresisIdentification:
+def identify_hysteresis_on_stage(stage: VirtualStage, *, seed: int = 0, quick: bool = False,
+                                 play: float | str = 0.0) -> HysteresisIdentification:
     """Run the triangle test of Fig. 3.10 on ``stage`` and identify Eq. (3.2)-(3.3) by GA.
 
     Parameters
@@ -179,6 +212,10 @@ def identify_hysteresis_on_stage(stage: VirtualStage, *, seed: int = 0,
         Seed of the GA; the record's noise seed is ``seed + 20``.
     quick : bool
         A 60 x 10 GA instead of 200 x 20.
+    play : float or "fit"
+        The play ahead of the model's state, V, or ``"fit"``
+        (:func:`~piezostage.identification.identify_bouc_wen`); default 0, the thesis's plain
+        operator.
 
     Returns
     -------
@@ -188,16 +225,17 @@ def identify_hysteresis_on_stage(stage: VirtualStage, *, seed: int = 0,
     from .. import signals
     from ..identification import identify_bouc_wen
 
-    s = _hysteresis_settings(quick)
+    s = _hysteresis_settings(quick, play)
     p = stage.params
     half = 0.5 * (p.voltage_max - p.voltage_min)
     sig = signals.triangle(amplitude=half, offset=p.voltage_min + half, duration=s["duration"],
                            cycles=s["cycles"], sample_time=p.sample_time)
     rec = _record(stage, sig.values, seed + s["seed_offset"], "triangle")
     ident = identify_bouc_wen(rec, population=s["population"], generations=s["generations"],
-                              seed=seed)
+                              seed=seed, play=play)
     return HysteresisIdentification(record=rec, identification=ident,
-                                    source=_hysteresis_source(s, seed, ident.vaf_percent))
+                                    source=_hysteresis_source(s, seed, ident.vaf_percent,
+                                                              ident.model.play))
 
 
 @dataclass(frozen=True)
@@ -279,7 +317,8 @@ def _cached(path: Path | None, kind: type):
 
 def design_models(stage: VirtualStage | None = None, *, seed: int = 0, plant: bool = True,
                   hysteresis: bool = True, quick: bool = False,
-                  cache: bool | str | os.PathLike[str] | None = None) -> DesignModels:
+                  cache: bool | str | os.PathLike[str] | None = None,
+                  play: float | str = 0.0) -> DesignModels:
     """Identify the design models of ``stage``, or read them from the cache.
 
     The 3rd-order plant of the chirp experiment and the Bouc-Wen model of the triangle test.
@@ -296,6 +335,9 @@ def design_models(stage: VirtualStage | None = None, *, seed: int = 0, plant: bo
         Shorter experiments (a separate cache entry).
     cache : bool or path, optional
         None/True: :func:`cache_directory`; False: no cache; a path: that directory.
+    play : float or "fit"
+        The Bouc-Wen model's play, V, or ``"fit"`` (:func:`identify_hysteresis_on_stage`);
+        part of the cache key.
 
     Returns
     -------
@@ -323,16 +365,17 @@ def design_models(stage: VirtualStage | None = None, *, seed: int = 0, plant: bo
         tf_source = _plant_source(s, seed, tf.fit_percent, tf.phase_lag)
         if path is not None:
             files.append(str(path))
+    play = check_design_play(play)
     if hysteresis:
-        s = _hysteresis_settings(quick)
+        s = _hysteresis_settings(quick, play)
         path = None if folder is None else folder / f"{_key('hysteresis', stage, seed, s)}.json"
         bw = _cached(path, BoucWenModel)
         if bw is None:
-            ident = identify_hysteresis_on_stage(stage, seed=seed, quick=quick)
+            ident = identify_hysteresis_on_stage(stage, seed=seed, quick=quick, play=play)
             bw = ident.identification.model.replace(source=ident.source)
             if path is not None:
                 save_model(path, bw)
-        bw_source = _hysteresis_source(s, seed, bw.vaf_percent)
+        bw_source = _hysteresis_source(s, seed, bw.vaf_percent, bw.play)
         if path is not None:
             files.append(str(path))
     return DesignModels(plant=tf, plant_source=tf_source, hysteresis=bw,

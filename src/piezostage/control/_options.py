@@ -16,7 +16,7 @@ import numpy as np
 
 from .._errors import ParameterError
 from .._validate import check_choice, check_positive, check_range
-from ._discrete import Notch
+from ._discrete import Notch, check_filter_order
 from ._loop import ANTI_WINDUP
 from ._pi import DISCRETISATIONS, PI_METHODS, PIDesign
 from ._shaper import SHAPER_PHASES
@@ -92,12 +92,23 @@ class TrackingOptions:
         Where the models not given come from.
     design_seed : int
         Seed of the identification experiments (noise and GA).
+    design_play : float or "fit"
+        The play of the Bouc-Wen model identified for the design, V (0, default: the thesis's
+        plain operator), or ``"fit"``: its half-width a GA variable
+        (:func:`~piezostage.control.design_models`); the feedforward then uses the model's
+        play (unless ``hysteresis_play`` says otherwise).
     cache : bool or path, optional
         Cache of the identified models (:func:`~piezostage.control.design_models`).
     hysteresis_rest_state : float, optional
         Bouc-Wen state h of the feedforward model at rest at ``voltage_min``, m.
     plant_delay : float, optional
         Pure delay of the plant beyond the ZOH, s; default the plant model's own.
+    p_filter_frequency : float, optional
+        Cut-off of a low-pass on the measurement the PI's proportional path sees, Hz (None,
+        default: off; :func:`~piezostage.control.low_pass`). The integrator sees the raw
+        error; the closed loop the ZPETC inverts includes the filter.
+    p_filter_order : {1, 2}
+        Its order (2: Butterworth).
 
     Raises
     ------
@@ -123,9 +134,12 @@ class TrackingOptions:
     shaper_phase: str = "centroid"
     design_from: str = "identified"
     design_seed: int = 0
+    design_play: float | str = 0.0
     cache: bool | str | os.PathLike[str] | None = None
     hysteresis_rest_state: float | None = None
     plant_delay: float | None = None
+    p_filter_frequency: float | None = None
+    p_filter_order: int = 2
 
     def __post_init__(self) -> None:
         check_choice("pi_method", self.pi_method, PI_METHODS)
@@ -143,6 +157,9 @@ class TrackingOptions:
         if isinstance(self.design_seed, bool) or not isinstance(self.design_seed, int | np.integer) \
                 or self.design_seed < 0:
             raise ParameterError("design_seed", self.design_seed, "an integer >= 0")
+        from ._identified import check_design_play
+
+        object.__setattr__(self, "design_play", check_design_play(self.design_play))
         object.__setattr__(self, "notches", tuple(self.notches))
         object.__setattr__(self, "notch_frequencies",
                            tuple(float(f) for f in self.notch_frequencies))
@@ -158,6 +175,9 @@ class TrackingOptions:
                         high_open=True)
         if self.plant_delay is not None:
             check_positive("plant_delay", self.plant_delay, unit="s", allow_zero=True)
+        check_filter_order("p_filter_order", self.p_filter_order)
+        if self.p_filter_frequency is not None:
+            check_positive("p_filter_frequency", self.p_filter_frequency, unit="Hz")
 
     def replace(self, **changes) -> TrackingOptions:
         """Return a copy with some options changed, checked again.

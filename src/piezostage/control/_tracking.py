@@ -36,7 +36,7 @@ from ..metrics import TrackingMetrics, tracking_metrics
 from ..runtime import controller_params
 from ..signals import Signal
 from ..stage import VirtualStage
-from ._discrete import closed_loop, discretize_pi, notch, resonance_notches
+from ._discrete import closed_loop, discretize_pi, low_pass, notch, resonance_notches
 from ._identified import design_models
 from ._loop import LoopSettings, _DeferredArray, run_closed_loop
 from ._options import FEEDFORWARD_STRUCTURES, TrackingOptions
@@ -168,6 +168,10 @@ class TrackingDesign:
             "design_from": self.design_from,
             "plant_delay": self.plant_delay,
             "kp": self.pi.kp, "ki": self.pi.ki, "pi_method": self.pi.method,
+            "p_filter_frequency": None if self.settings.pi.p_filter is None
+            else self.settings.pi.p_filter.frequency,
+            "p_filter_order": None if self.settings.pi.p_filter is None
+            else self.settings.pi.p_filter.order,
             "discretisation": self.settings.pi.method, "anti_windup": self.settings.anti_windup,
             "notch_frequencies": [n.frequency for n in self.settings.notches],
             "plant_source": self.plant_source,
@@ -262,7 +266,8 @@ def design_tracking(
     identified = None
     if design_from == "identified" and (plant is None or hysteresis is None):
         identified = design_models(stage, seed=design_seed, plant=plant is None,
-                                   hysteresis=hysteresis is None, cache=cache)
+                                   hysteresis=hysteresis is None, cache=cache,
+                                   play=o.design_play)
     if plant is None and identified is not None:
         plant, plant_source = identified.plant, identified.plant_source
     elif plant is None:
@@ -294,7 +299,14 @@ def design_tracking(
                                  else "series")
     check_choice("feedforward_structure", feedforward_structure, FEEDFORWARD_STRUCTURES)
     zero_radius, minus_one_margin, anti_windup = o.zero_radius, o.minus_one_margin, o.anti_windup
-    dpi = discretize_pi(pi.kp, pi.ki, sample_time=p.sample_time, method=method)
+    p_filter = None
+    if o.p_filter_frequency is not None:
+        check_range("p_filter_frequency", o.p_filter_frequency, 0.0, 0.5 / p.sample_time,
+                    unit="Hz", low_open=True, high_open=True)
+        p_filter = low_pass(o.p_filter_frequency, order=o.p_filter_order,
+                            sample_time=p.sample_time)
+    dpi = discretize_pi(pi.kp, pi.ki, sample_time=p.sample_time, method=method,
+                        p_filter=p_filter)
     settings = LoopSettings(pi=dpi, anti_windup=anti_windup, notches=tuple(notches),
                             u_min=p.voltage_min, u_max=p.voltage_max)
     k0 = float(np.real(ct.dcgain(plant)))
@@ -320,6 +332,8 @@ def design_tracking(
     if isinstance(hysteresis, BoucWenModel):  # a model (file) carries its rest state
         if hysteresis_rest_state is None:
             hysteresis_rest_state = _model_rest_state(hysteresis, p.voltage_min)
+        if hysteresis_play is None:  # the model's own play (0 for the plain operator)
+            hysteresis_play = hysteresis.play
         hysteresis_source = hysteresis_source or hysteresis.source or "user model"
         hysteresis = hysteresis.hysteresis
     elif hysteresis is None:

@@ -24,7 +24,15 @@ import scipy.linalg
 
 from .._errors import ParameterError
 from .._validate import check_positive
-from ._bouc_wen import _DU_MAX, BoucWenParameters, _as_param_rows, _as_signal, bw_increment
+from ._bouc_wen import (
+    _DU_MAX,
+    BoucWenParameters,
+    _as_param_rows,
+    _as_signal,
+    _play_args,
+    bw_increment,
+    play,
+)
 
 __all__ = [
     "bouc_wen_from_generalised",
@@ -95,15 +103,16 @@ def _advance(x0, x1, v, ab):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _run(u, p, ab, u0, h0, du_max, x_out, h_out):
+def _run(u, p, ab, u0, h0, du_max, r, q0, x_out, h_out):
     d, alpha, beta, gamma, n = p[0], p[1], p[2], p[3], p[4]
     h = h0
-    prev = u0
+    prev = q0  # the play's output (u itself without a play)
     x0, x1 = d * u0 - h0, 0.0  # at rest at u0 with state h0
     for k in range(u.shape[0]):
         x_out[k] = x0
-        h = bw_increment(h, u[k] - prev, d, alpha, beta, gamma, n, du_max)
-        prev = u[k]
+        q = play(prev, u[k], r)
+        h = bw_increment(h, q - prev, d, alpha, beta, gamma, n, du_max)
+        prev = q
         h_out[k] = h
         x0, x1 = _advance(x0, x1, d * u[k] - h, ab)
 
@@ -134,6 +143,8 @@ def bouc_wen_structure_response(
     u0: float | None = None,
     h0: float = 0.0,
     du_max: float = _DU_MAX,
+    play: float = 0.0,
+    play_state: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Displacement ``x`` (m) and Bouc-Wen state ``h`` (m) of Eq. (3.2)-(3.3) for voltage ``u``.
 
@@ -152,6 +163,11 @@ def bouc_wen_structure_response(
         Bouc-Wen state at rest, m (0: virgin; see :func:`exercised_state`).
     du_max : float, optional
         Largest integration sub-step in voltage, V.
+    play : float, optional
+        Half-width of a play operator ahead of the state, V (0: the plain operator of
+        Eq. 3.3; :func:`~piezostage.hysteresis.bouc_wen_response`).
+    play_state : float, optional
+        The play's output before the first sample, V (default ``u0``).
 
     Returns
     -------
@@ -162,8 +178,9 @@ def bouc_wen_structure_response(
     ab = structure_matrices(mass, stiffness, damping, sample_time)
     x = np.empty(a.size)
     h = np.empty(a.size)
-    _run(a, params.as_array(), ab, float(a[0] if u0 is None else u0), float(h0), float(du_max),
-         x, h)
+    start = float(a[0] if u0 is None else u0)
+    r, q0 = _play_args(play, play_state, start)
+    _run(a, params.as_array(), ab, start, float(h0), float(du_max), r, q0, x, h)
     return x, h
 
 

@@ -7,6 +7,7 @@ feedforward.
 
 
 from ._bouc_wen_id import (
+    PLAY_BOUNDS,
     TABLE_3_1,
     BoucWenIdentification,
     identify_bouc_wen,
@@ -44,6 +45,7 @@ from ._validation import (
 
 __all__ = [
     "INITIAL_STATES",
+    "PLAY_BOUNDS",
     "TABLE_3_1",
     "VALIDATION_STATES",
     "BoucWenIdentification",

@@ -38,6 +38,7 @@ from ..hysteresis import (
     bouc_wen_response,
     bw_increment,
     exercised_state,
+    play,
     structure_matrices,
 )
 from ..metrics import vaf
@@ -45,6 +46,7 @@ from ._data import record_arrays
 from ._model_file import INITIAL_STATES, BoucWenModel
 
 __all__ = [
+    "PLAY_BOUNDS",
     "TABLE_3_1",
     "BoucWenIdentification",
     "identify_bouc_wen",
@@ -56,11 +58,16 @@ __all__ = [
 TABLE_3_1 = {"mass": 0.1, "stiffness": 76.7e3, "damping": 470.0}
 _PENALTY = 1e3  # objective of an individual whose response diverges or anti-correlates
 MIN_SAMPLES = 100
+#: search range of the play half-width when it is fitted (``play="fit"``), V: from none to
+#: a few volts (the dither of a closed loop's sensor noise is ~0.3 V RMS; a play wider than
+#: a few V would show as a visible dead band at every reversal of a 150 V triangle)
+PLAY_BOUNDS = (0.0, 5.0)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _initial_h(mode, row, alpha, beta, gamma, n_exp, u0, lo, hi, du_max):
-    # mode 0: virgin (h = 0) at u0; 1: cycled over [lo, hi], back to lo, then to u0;
+    # mode 0: virgin (h = 0) at u0; 1: cycled over [lo, hi], back to lo, then to u0 (with a
+    # play of half-width r the state sees lo .. hi - r: the caller passes hi - r);
     # 2: h = c h_sat with c = row[3] in [-1, 1] (fitted), h_sat of d = 1
     if mode == 1:
         h = bw_increment(0.0, hi - lo, 1.0, alpha, beta, gamma, n_exp, du_max)
@@ -74,15 +81,18 @@ def _initial_h(mode, row, alpha, beta, gamma, n_exp, u0, lo, hi, du_max):
 
 
 @numba.njit(cache=True, error_model="numpy", parallel=True)
-def _projection_sums(u, yc, P, n_exp, ab, u0, lo, hi, mode, du_max, out):
-    """For each row (alpha, beta, gamma[, c]) of P: sums of s, s^2 and s * yc with d = 1.
+def _projection_sums(u, yc, P, n_exp, ab, u0, lo, hi, mode, du_max, rcol, r_fixed, out):
+    """For each row (alpha, beta, gamma[, c][, r]) of P: sums of s, s^2 and s * yc with d = 1.
 
-    From the initial state of ``mode`` (:func:`_initial_h`).
+    From the initial state of ``mode`` (:func:`_initial_h`). The state is driven through a
+    play of half-width ``P[j, rcol]`` (``rcol >= 0``: fitted) or ``r_fixed`` (V); its output
+    starts at ``u0``.
     """
     N = u.shape[0]
     for j in numba.prange(P.shape[0]):
         alpha, beta, gamma = P[j, 0], P[j, 1], P[j, 2]
-        h = _initial_h(mode, P[j], alpha, beta, gamma, n_exp, u0, lo, hi, du_max)
+        r = P[j, rcol] if rcol >= 0 else r_fixed
+        h = _initial_h(mode, P[j], alpha, beta, gamma, n_exp, u0, lo, hi - r, du_max)
         prev = u0
         x0, x1 = u0 - h, 0.0
         s1 = 0.0
@@ -92,8 +102,9 @@ def _projection_sums(u, yc, P, n_exp, ab, u0, lo, hi, mode, du_max, out):
             s1 += x0
             s2 += x0 * x0
             sy += x0 * yc[k]
-            h = bw_increment(h, u[k] - prev, 1.0, alpha, beta, gamma, n_exp, du_max)
-            prev = u[k]
+            q = play(prev, u[k], r)
+            h = bw_increment(h, q - prev, 1.0, alpha, beta, gamma, n_exp, du_max)
+            prev = q
             v = u[k] - h
             t0 = ab[0] * x0 + ab[1] * x1 + ab[4] * v
             x1 = ab[2] * x0 + ab[3] * x1 + ab[5] * v
@@ -106,9 +117,23 @@ def _projection_sums(u, yc, P, n_exp, ab, u0, lo, hi, mode, du_max, out):
 _LANES = 16  # individuals advanced together per thread (independent chains: SIMD, no latency)
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _play_output(u, u0, r):
+    """Compute the output of a play of half-width ``r`` (V) for the input ``u``, from ``u0``."""
+    q = np.empty(u.shape[0])
+    p = u0
+    for k in range(u.shape[0]):
+        p = play(p, u[k], r)
+        q[k] = p
+    return q
+
+
 @numba.njit(cache=True, error_model="numpy", parallel=True, fastmath=True)
-def _projection_sums_lanes(u, yc, P, ab, u0, lo, hi, mode, du_max, out):
+def _projection_sums_lanes(u, qd, yc, P, ab, u0, lo, hi, mode, du_max, out):
     """:func:`_projection_sums` for n = 1, ``_LANES`` individuals at a time.
+
+    The state is driven by ``qd`` (the input through a fixed play, shared by every
+    individual; ``u`` itself without a play), the structure by ``u``.
 
     The input, and so each sample's increment, its sign and its number of Heun sub-steps, is
     the same for every individual; only the states differ. Advancing a block of individuals
@@ -139,8 +164,8 @@ def _projection_sums_lanes(u, yc, P, ab, u0, lo, hi, mode, du_max, out):
         for k in range(N):
             uk = u[k]
             yk = yc[k]
-            du = uk - prev
-            prev = uk
+            du = qd[k] - prev
+            prev = qd[k]
             sg = 1.0 if du > 0.0 else -1.0
             m = 1 if abs(du) <= du_max else int(math.ceil(abs(du) / du_max))
             st = du / m
@@ -212,11 +237,48 @@ def _refine(obj, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.asarray(nm.x, dtype=float) if nm.fun < fb else best
 
 
-class _Objective:
-    """100 - VAF for rows of (alpha, beta, gamma), with d (and the offset) projected out."""
+_PLAY_GRID = 6  # play values of the profile over play_bounds (1 V apart over 0-5 V)
 
-    def __init__(self, u, y, n, ab, fixed_d, mode, lanes=True):
-        self.lanes = bool(lanes)
+
+def _play_profile(obj, ga_best: np.ndarray, lo: np.ndarray, hi: np.ndarray, *,
+                  refine: bool) -> np.ndarray:
+    """Fit the play half-width (the last variable) by a profile over a grid of values.
+
+    The objective is nearly flat along the play (a wider play is imitated by a rounder loop:
+    the GA over all variables at once stalls on that ridge), but the other parameters move
+    smoothly with it. So the play is fixed at each value of a grid over its bounds and the
+    others polished from their values at the neighbouring grid point (a sweep up, then one
+    down, starting from the GA's best), then all variables are polished together from the
+    best grid point. Without ``refine`` the best of the GA's and the grid's is returned.
+    """
+    n = ga_best.size - 1
+    grid = np.linspace(lo[n], hi[n], _PLAY_GRID)
+    best, f_best = ga_best, float(obj(ga_best)[0])
+    for order in (grid, grid[::-1]):
+        x = ga_best[:n]
+        for r in order:
+            fixed = _Objective(obj.u, obj.y, obj.n, obj.ab, obj.fixed_d, obj.mode,
+                               rcol=-1, r_fixed=float(r))
+            x = _refine(fixed, x, lo[:n], hi[:n])
+            f = float(fixed(x)[0])
+            obj.evaluations += fixed.evaluations
+            if f < f_best:
+                best, f_best = np.append(x, r), f
+    return _refine(obj, best, lo, hi) if refine else best
+
+
+class _Objective:
+    """100 - VAF for rows of (alpha, beta, gamma[, c][, r]), d (and the offset) projected out.
+
+    ``rcol``: the column of the fitted play half-width (-1: the play is ``r_fixed``, V).
+    """
+
+    def __init__(self, u, y, n, ab, fixed_d, mode, lanes=True, rcol=-1, r_fixed=0.0):
+        self.rcol = int(rcol)
+        self.r_fixed = float(r_fixed)
+        # the lanes kernel shares one input increment between individuals: a fixed play
+        self.lanes = bool(lanes) and self.rcol < 0
+        self.qd = _play_output(u, float(u[0]), self.r_fixed) if self.r_fixed > 0 else u
         self.mode = int(mode)
         self.u = u
         self.y = y
@@ -232,12 +294,14 @@ class _Objective:
     def stats(self, X):
         X = np.ascontiguousarray(np.atleast_2d(X), dtype=np.float64)
         out = np.empty((X.shape[0], 3))
-        args = (float(self.u[0]), float(self.u.min()), float(self.u.max()), self.mode, BOUC_WEN_DU_MAX,
-                out)
+        hi = float(self.u.max()) - self.r_fixed  # what the state sees of the cycle (mode 1)
+        args = (float(self.u[0]), float(self.u.min()), hi, self.mode, BOUC_WEN_DU_MAX, out)
         if self.n == 1.0 and self.lanes and X.shape[0] > 1:
-            _projection_sums_lanes(self.u, self.yc, X, self.ab, *args)
+            _projection_sums_lanes(self.u, self.qd, self.yc, X, self.ab, *args)
         else:
-            _projection_sums(self.u, self.yc, X, self.n, self.ab, *args)
+            args = (args[0], args[1], float(self.u.max()), *args[3:5])  # hi - r per row
+            _projection_sums(self.u, self.yc, X, self.n, self.ab, *args, self.rcol,
+                             self.r_fixed, out)
         self.evaluations += X.shape[0]
         with np.errstate(all="ignore"):
             mean_s = out[:, 0] / self.N
@@ -272,8 +336,8 @@ class BoucWenIdentification:
     history : ndarray
         Best objective after each GA generation (Fig. 3.14).
     ga_best : ndarray
-        (alpha, beta, gamma[, c]) of the GA's best individual, before refinement (c: the
-        fitted initial state's fraction of saturation).
+        (alpha, beta, gamma[, c][, r]) of the GA's best individual, before refinement (c: the
+        fitted initial state's fraction of saturation; r: the fitted play half-width, V).
     evaluations : int
         Model simulations run (GA and refinement).
     wall_time : float
@@ -379,7 +443,8 @@ def simulate_bouc_wen_model(model: BoucWenModel, u: np.ndarray, *, sample_time: 
     x, _ = bouc_wen_structure_response(u, model.hysteresis, mass=model.mass,
                                        stiffness=model.stiffness, damping=model.damping,
                                        sample_time=sample_time, u0=u0,
-                                       h0=model.rest_state if h0 is None else float(h0))
+                                       h0=model.rest_state if h0 is None else float(h0),
+                                       play=model.play)
     return x + model.offset
 
 
@@ -402,6 +467,8 @@ def identify_bouc_wen(
     seed: int = 0,
     refine: bool = True,
     initial_state: str = "fit",
+    play: float | str = 0.0,
+    play_bounds: tuple[float, float] = PLAY_BOUNDS,
     source: str = "",
     progress: Callable[[int, int], None] | None = None,
 ) -> BoucWenIdentification:
@@ -442,6 +509,13 @@ def identify_bouc_wen(
         history can leave: at rest, mid-range, after cycling); ``"exercised"`` is cycled over
         the record's voltage range and back to its lowest voltage, where a user zeroes the
         sensor, then brought to the first voltage; ``"virgin"`` is h = 0.
+    play : float or "fit"
+        Half-width of a play (backlash) operator ahead of the Bouc-Wen state, V
+        (:func:`~piezostage.hysteresis.play`; its output starts at the first voltage): 0
+        (default) is the thesis's plain operator; a number fixes it; ``"fit"`` makes it a GA
+        variable in ``play_bounds`` (the last one), fitted with the shape parameters.
+    play_bounds : (low, high)
+        Search range of the fitted play, V (default :data:`PLAY_BOUNDS`, 0 to 5 V).
     source : str
         Provenance text stored on the model.
     progress : callable, optional
@@ -485,7 +559,18 @@ def identify_bouc_wen(
     mode = {"virgin": 0, "exercised": 1, "fit": 2}[initial_state]
     if mode == 2:  # the initial state's fraction of saturation, c in [-1, 1]
         lo, hi = np.append(lo, -1.0), np.append(hi, 1.0)
-    obj = _Objective(u, y, n, ab, None if d is None else float(d), mode)
+    if isinstance(play, str):
+        check_choice("play", play, ("fit",))
+        p_lo, p_hi = (float(v) for v in play_bounds)
+        if not (math.isfinite(p_lo) and math.isfinite(p_hi) and 0.0 <= p_lo < p_hi):
+            raise ParameterError("play_bounds", tuple(play_bounds),
+                                 "finite (low, high) with 0 <= low < high", unit="V")
+        rcol, r_fixed = lo.size, 0.0
+        lo, hi = np.append(lo, p_lo), np.append(hi, p_hi)
+    else:
+        rcol, r_fixed = -1, check_range("play", play, 0.0, 0.5 * float(np.ptp(u)), unit="V")
+    obj = _Objective(u, y, n, ab, None if d is None else float(d), mode, rcol=rcol,
+                     r_fixed=r_fixed)
 
     history: list[float] = []
 
@@ -499,7 +584,9 @@ def identify_bouc_wen(
                  crossover=crossover, seed=seed, on_generation=record)
     ga_best = np.asarray(res.X, dtype=float).ravel()
     best = ga_best
-    if refine:
+    if rcol >= 0:
+        best = _play_profile(obj, ga_best, lo, hi, refine=refine)
+    elif refine:
         best = _refine(obj, ga_best, lo, hi)
     f_best, d_best, mean_s = obj.stats(best)
     wall = time.perf_counter() - t0
@@ -513,7 +600,8 @@ def identify_bouc_wen(
     model = BoucWenModel(mass=float(mass), stiffness=float(stiffness), damping=float(damping),
                          d=d_fit, alpha=alpha, beta=beta_w * scale, gamma=gamma_w * scale,
                          n=float(n), offset=float(off), vaf_percent=float("nan"), source=source,
-                         initial_state=initial_state, rest_voltage=float(u[0]))
+                         initial_state=initial_state, rest_voltage=float(u[0]),
+                         play=float(best[rcol]) if rcol >= 0 else float(r_fixed))
     if mode == 2:
         bg = beta_w + gamma_w
         w_sat = (alpha / bg) ** (1.0 / n) if bg > 0 and alpha > 0 else 0.0
@@ -521,8 +609,9 @@ def identify_bouc_wen(
     if exercised:
         bw = model.hysteresis
         lo_u, hi_u, u0 = float(u.min()), float(u.max()), float(u[0])
-        h_rest = exercised_state(bw, u_min=lo_u, u_max=hi_u)
-        h_u0 = float(bouc_wen_response(np.array([u0]), bw, h0=h_rest, u0=lo_u)[1][0])
+        h_rest = exercised_state(bw, u_min=lo_u, u_max=hi_u, play=model.play)
+        h_u0 = float(bouc_wen_response(np.array([u0]), bw, h0=h_rest, u0=lo_u,
+                                       play=model.play)[1][0])
         model = model.replace(rest_state=h_u0)
     y_model = simulate_bouc_wen_model(model, u, sample_time=sample_time)
     v = vaf(y, y_model)
@@ -535,4 +624,6 @@ def identify_bouc_wen(
                       names, lo[:3], hi[:3], strict=True)},
                   "population": population, "generations": generations,
                   "crossover": crossover, "seed": seed, "refine": refine,
-                  "fixed_d": d, "fixed_offset": offset, "initial_state": initial_state})
+                  "fixed_d": d, "fixed_offset": offset, "initial_state": initial_state,
+                  "play": play if isinstance(play, str) else float(r_fixed),
+                  "play_bounds": [float(v) for v in play_bounds]})

@@ -12,12 +12,13 @@ fitted beside the model (reported, not part of the plant); both optional (0). Th
 
     {"kind": "bouc_wen", "mass": .., "stiffness": .., "damping": .., "d": .., "alpha": ..,
      "beta": .., "gamma": .., "n": 1.0, "offset": .., "vaf_percent": .., "rest_state": ..,
-     "initial_state": "fit", "rest_voltage": .., "source": "..."}
+     "initial_state": "fit", "rest_voltage": .., "play": V, "source": "..."}
 
 the Bouc-Wen structure model of thesis Eq. (3.2)-(3.3) in piezostage's sign convention
 (:mod:`piezostage.hysteresis`): mass kg, stiffness N/m, damping N s/m, ``d`` m/V, ``beta`` and
 ``gamma`` 1/V for ``n = 1``, ``offset`` m (added to the model output), ``rest_state`` m at
-``rest_voltage`` V. And::
+``rest_voltage`` V, ``play`` the half-width of a play operator ahead of the state, V (optional,
+0: the thesis's plain operator). And::
 
     {"kind": "prandtl_ishlinskii", "thresholds": [V], "weights": [m/V], "initial": [V],
      "deadzone_thresholds": [], "deadzone_weights": [], "u_offset": V, "y_offset": m,
@@ -58,7 +59,7 @@ def _check_rest_voltage(v) -> None:
 _TF_KEYS = ("kind", "num", "den", "order", "fit_percent", "source")
 # every field a file of each kind may hold (the required ones are the *_KEYS but "source")
 _OPTIONAL_KEYS = {"transfer_function": ("delay", "phase_lag"),
-                  "bouc_wen": ("rest_state", "initial_state", "rest_voltage"),
+                  "bouc_wen": ("rest_state", "initial_state", "rest_voltage", "play"),
                   "prandtl_ishlinskii": ("initial_state", "rest_voltage")}
 # physical ranges of the scalar fields: (test, valid range in words)
 _RANGES = {
@@ -67,6 +68,7 @@ _RANGES = {
     "damping": (lambda v: v >= 0, ">= 0 N s/m"),
     "d": (lambda v: v > 0, "> 0 m/V"),
     "n": (lambda v: v >= 1, ">= 1"),
+    "play": (lambda v: v >= 0, ">= 0 V"),
     "delay": (lambda v: v >= 0, ">= 0 s"),
     "fit_percent": (lambda v: v <= 100, "<= 100 % (or null)"),
     "vaf_percent": (lambda v: v <= 100, "<= 100 % (or null)"),
@@ -120,6 +122,10 @@ class BoucWenModel:
         VAF of the model on the record it was identified on (Eq. 3.4), percent; NaN if unknown.
     source : str
         Where the model came from (data file, method).
+    play : float
+        Half-width of a play (backlash) operator ahead of the Bouc-Wen state, V
+        (:func:`~piezostage.hysteresis.play`; its output starts at the rest voltage). 0: the
+        thesis's plain operator. Optional in files (default 0).
     """
 
     mass: float
@@ -136,11 +142,15 @@ class BoucWenModel:
     rest_state: float = 0.0
     initial_state: str = "exercised"
     rest_voltage: float | None = None
+    play: float = 0.0
 
     def __post_init__(self) -> None:
         if self.initial_state not in INITIAL_STATES:
             raise ParameterError("initial_state", self.initial_state, ", ".join(INITIAL_STATES))
         _check_rest_voltage(self.rest_voltage)
+        if not (isinstance(self.play, int | float) and math.isfinite(self.play)
+                and self.play >= 0):
+            raise ParameterError("play", self.play, ">= 0", unit="V")
         if not math.isfinite(self.rest_state):
             raise ParameterError("rest_state", self.rest_state, "a finite real number", unit="m")
         for name, unit in (("mass", "kg"), ("stiffness", "N/m")):
@@ -211,7 +221,7 @@ class BoucWenModel:
         if self.rest_voltage is None or u0 == self.rest_voltage:
             return float(self.rest_state)
         _, h = bouc_wen_response(np.array([float(u0)]), self.hysteresis, h0=self.rest_state,
-                                 u0=self.rest_voltage)
+                                 u0=self.rest_voltage, play=self.play)
         return float(h[-1])
 
     def to_dict(self) -> dict:
@@ -224,7 +234,7 @@ class BoucWenModel:
         """
         return {"kind": "bouc_wen", **{k: getattr(self, k) for k in _BW_KEYS[1:]},
                 "rest_state": self.rest_state, "initial_state": self.initial_state,
-                "rest_voltage": self.rest_voltage}
+                "rest_voltage": self.rest_voltage, "play": self.play}
 
 
 @dataclass(frozen=True)
@@ -523,6 +533,8 @@ def load_model(path: str | os.PathLike[str], *, invertible: bool = False
     values = {k: _number(doc, k, where) for k in _BW_KEYS[1:-1]}
     if "rest_state" in doc:
         values["rest_state"] = _number(doc, "rest_state", where)
+    if "play" in doc:
+        values["play"] = _number(doc, "play", where)
     try:
         model = BoucWenModel(**values, source=source, initial_state=state,
                              rest_voltage=rest_voltage)

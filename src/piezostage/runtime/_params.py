@@ -144,6 +144,12 @@ def controller_params(design, controller: str = "pi+ff+zpetc", *,
         pi.kp / pi.ki if pi.ki > 0 else ts)  # Ti = kp / ki by default
     s.aw_gain = ts / max(tt, ts)
     s.u_min, s.u_max = st.u_min, st.u_max
+    pf = getattr(pi, "p_filter", None)
+    if pf is not None:  # the proportional path's low-pass on y (piezoctl.h, last fields)
+        s.p_filter = 1
+        for j in range(3):
+            s.p_filter_b[j] = float(pf.b[j])
+        s.p_filter_a[0], s.p_filter_a[1] = float(pf.a[1]), float(pf.a[2])
     s.n_notches = len(st.notches)
     if s.n_notches > _const("PIEZOCTL_MAX_NOTCHES"):
         raise ParameterError("notches", s.n_notches, "at most 2 notch filters")
@@ -240,7 +246,8 @@ def params_fields(params: ControllerParams) -> dict:
               "shaper_taps": s.n_shaper_taps, "zpetc_num": s.n_zpetc_num,
               "zpetc_den": s.n_zpetc_den, "pi_play_thresholds": s.pi_n_play,
               "pi_play_weights": s.pi_n_play, "pi_play_initial": s.pi_n_play,
-              "pi_deadzone_thresholds": s.pi_n_deadzone, "pi_deadzone_weights": s.pi_n_deadzone}
+              "pi_deadzone_thresholds": s.pi_n_deadzone, "pi_deadzone_weights": s.pi_n_deadzone,
+              "p_filter_b": 3 if s.p_filter else 0, "p_filter_a": 2 if s.p_filter else 0}
     for name, fld in ffi.typeof("piezoctl_params_t").fields:
         t = fld.type
         if name == "learned":

@@ -524,6 +524,22 @@ int piezoctl_check(const piezoctl_params_t *p)
     if (p->n_learned < 0 || (p->n_learned > 0 && p->learned == 0)) {
         return PIEZOCTL_E_LEARNED;
     }
+    if (p->p_filter != 0 && p->p_filter != 1) {
+        return PIEZOCTL_E_P_FILTER;
+    }
+    if (p->p_filter) {
+        const double *b = p->p_filter_b, *a = p->p_filter_a;
+        if (!all_finite(b, 3) || !all_finite(a, 2)) {
+            return PIEZOCTL_E_NONFINITE;
+        }
+        if (!(fabs(a[1]) < 1.0 && fabs(a[0]) < 1.0 + a[1])) {
+            return PIEZOCTL_E_P_FILTER;  /* a pole on or outside the unit circle */
+        }
+        /* unit DC gain: sum b = 1 + a1 + a2 (> 0 for a stable pair) */
+        if (!(fabs(b[0] + b[1] + b[2] - (1.0 + a[0] + a[1])) <= 1e-9 * (1.0 + a[0] + a[1]))) {
+            return PIEZOCTL_E_P_FILTER;
+        }
+    }
     return PIEZOCTL_OK;
 }
 
@@ -552,6 +568,8 @@ const char *piezoctl_strerror(int code)
         "Prandtl-Ishlinskii inverse: 1 to PIEZOCTL_MAX_PI_TERMS play and dead-zone terms, play "
         "thresholds >= 0",
         "learned table: n_learned >= 0 and a table when n_learned > 0",
+        "proportional path's low-pass: p_filter 0 or 1, finite coefficients, a stable pair "
+        "(|a2| < 1, |a1| < 1 + a2) and unit DC gain",
     };
     if (code < 0 || code >= PIEZOCTL_N_ERRORS) {
         return "unknown piezoctl error code";
@@ -617,6 +635,7 @@ void piezoctl_reset(piezoctl_t *c)
     }
     c->sig.r = c->sig.r_loop = c->sig.x_ff = c->sig.u_ff = 0.0;
     c->sig.u_unlimited = c->sig.u = 0.0;
+    c->pf_s[0] = c->pf_s[1] = 0.0;
 }
 
 /* reference history before the first sample: held at the first r_ahead, filters in their
@@ -707,7 +726,22 @@ double piezoctl_step(piezoctl_t *c, double r_ahead, double y)
     /* PI */
     e = r_loop - y;
     i_new = c->integ + p->ki1 * e + p->ki0 * c->e_prev;
-    u_pi = p->kp * e + i_new;
+    if (p->p_filter) {
+        /* the proportional path sees y through its low-pass (transposed direct form II),
+           started in its steady state at the first measurement (unit DC gain) */
+        const double *b = p->p_filter_b, *a = p->p_filter_a;
+        double yf;
+        if (c->k == 0) {
+            c->pf_s[1] = (b[2] - a[1]) * y;
+            c->pf_s[0] = (b[1] - a[0]) * y + c->pf_s[1];
+        }
+        yf = b[0] * y + c->pf_s[0];
+        c->pf_s[0] = b[1] * y - a[0] * yf + c->pf_s[1];
+        c->pf_s[1] = b[2] * y - a[1] * yf;
+        u_pi = p->kp * (r_loop - yf) + i_new;
+    } else {
+        u_pi = p->kp * e + i_new;
+    }
     if (p->feedforward == PIEZOCTL_FF_NONE) {
         v = u_pi;
     } else {

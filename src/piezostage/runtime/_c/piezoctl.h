@@ -18,6 +18,7 @@
  *             + learned[k mod n_learned]
  *   e       = r_loop - y
  *   I       = I_prev + ki1 e + ki0 e_prev;  u_pi = kp e + I
+ *             (with p_filter: u_pi = kp (r_loop - F y) + I, F a low-pass on y)
  *   x_ff    = ff_scale r_loop + ff_offset                             (hysteretic target, m)
  *   none:     v = u_pi
  *   parallel: v = u_pi + H^-1(x_ff)   (the inverse's own model state follows its own output)
@@ -80,7 +81,8 @@ extern "C" {
 #define PIEZOCTL_E_BOUC_WEN 14
 #define PIEZOCTL_E_PRANDTL_ISHLINSKII 15
 #define PIEZOCTL_E_LEARNED 16
-#define PIEZOCTL_N_ERRORS 17
+#define PIEZOCTL_E_P_FILTER 17
+#define PIEZOCTL_N_ERRORS 18
 
 typedef struct piezoctl_params {
     double sample_time;      /* Ts, sample period, s (> 0) */
@@ -142,6 +144,12 @@ typedef struct piezoctl_params {
     double pi_x_min;         /* the target x is held to [pi_x_min, pi_x_max], m: what the
                                 model reaches between the voltage limits; equal: no limit */
     double pi_x_max;         /* upper end of that range, m */
+    /* low-pass on the measurement the PI's proportional path sees (the integrator sees the
+       raw error): u_pi = kp (r_loop - yf) + I, yf = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1
+       + a2 z^-2) y, starting in its steady state at the first y */
+    int p_filter;            /* 0 off (u_pi = kp e + I), 1 on */
+    double p_filter_b[3];    /* b0, b1, b2, summing to 1 + a1 + a2 (unit DC gain) */
+    double p_filter_a[2];    /* a1, a2 (a0 = 1), a stable pair */
 } piezoctl_params_t;
 
 /* Signals of the last step (for logs and simulations), SI units. */
@@ -181,6 +189,8 @@ typedef struct piezoctl {
     double pi_play[PIEZOCTL_MAX_PI_TERMS];
     double pi_play_prev[PIEZOCTL_MAX_PI_TERMS];
     piezoctl_signals_t sig;
+    /* the proportional path's low-pass (transposed direct form II) */
+    double pf_s[2];
 } piezoctl_t;
 
 int piezoctl_init(piezoctl_t *c, const piezoctl_params_t *p);  /* 0, or an error code */
