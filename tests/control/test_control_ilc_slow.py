@@ -261,3 +261,28 @@ def test_stable_with_a_stage_unlike_the_design(design, change, controller):
         assert it.rms_error_true < its[0].rms_error_true
         assert it.max_error_true < 10e-6
     assert max(it.vaf_percent for it in its) > 99.96
+
+
+def test_staircase_floors_with_the_fitted_play_and_the_p_filter(stage):
+    # the two changes of issue 13's overshoot work (docs/control.md, "Staircase"): the
+    # design's Bouc-Wen with a fitted play (2.15 V on this triangle test; the twin's is 1 V,
+    # its creep and 3rd-order dynamics are not in the model) and a 45 Hz 2nd-order low-pass
+    # on the proportional path's measurement. Measured, no learning: the noise's part falls
+    # from 1.02-1.46 % to 0.47-0.59 % (median 0.52 %), but the deterministic part rises from
+    # 1.36 % to 2.88 % (the fitted play is wider than the twin's: the inverse crosses 4.3 V of
+    # play band at each reversal where the stage has 2 V), so the 1 % is still not met
+    d = design_tracking(stage, shaper="zv", shaper_phase="zero",
+                        feedforward_gain_from="hysteresis", design_play="fit",
+                        p_filter_frequency=45.0)
+    assert 1.5 < d.hysteresis_play < 3.0
+    ref = thesis_reference("staircase")
+    r, lead = ref.values, d.shaper.advance_steps
+    ys = np.array([track(ref, "pi+ff+zpetc", design=d, stage=stage, seed=s).y_true
+                   for s in range(10)])
+    mean = ys.mean(axis=0)
+    noise_only = [_worst_level_percent(r, r + y - mean, lead) for y in ys]
+    assert max(noise_only) < 0.7
+    assert np.median(noise_only) < 0.6
+    quiet = VirtualStage(stage.params.replace(noise_rms=0.0))
+    det = track(ref, "pi+ff+zpetc", design=d, stage=quiet, seed=0).metrics.overshoot_percent
+    assert 2.0 < det < 3.5

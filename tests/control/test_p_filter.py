@@ -219,3 +219,22 @@ def test_track_json_names_the_filter(capsys):
     assert main(["track", "--controller", "pi", "--p-filter-hz", "6000"]) == 2
     err = capsys.readouterr().err
     assert "--p-filter-hz" in err and "Hz" in err
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["track", "--design-play-v", "wide"], "--design-play-v"),
+    (["track", "--design-play-v", "9"], "--design-play-v"),
+    (["track", "--p-filter-order", "3", "--p-filter-hz", "45"], "--p-filter-order"),
+    (["identify", "hysteresis", "--data", "x.csv", "--play-v", "-1"], "--play-v"),
+])
+def test_play_and_filter_flags_one_line_errors(capsys, argv, needle, tmp_path):
+    if "--data" in argv:  # a readable triangle record, so that the flag is what fails
+        t = np.arange(2000) * 1e-4
+        u = 75.0 - 75.0 * np.cos(2 * np.pi * 5 * t)
+        f = tmp_path / "tri.csv"
+        np.savetxt(f, np.column_stack([t, u, 1e-6 * u]), delimiter=",", header="t,u,y",
+                   comments="")
+        argv = [str(f) if a == "x.csv" else a for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and "\n" not in err and needle in err

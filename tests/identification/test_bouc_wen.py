@@ -213,9 +213,9 @@ def test_structure_moment_match_is_third_order_accurate(stage):
 def test_recovers_a_known_play(play):
     # data made by the model with a play of known half-width ahead of its state (and known
     # alpha, beta, gamma, d, offset), 0.5 um of seeded sensor noise: play="fit" finds them.
-    # Tolerances: 0.15 V on the play (noise-limited: measured errors 0.00-0.11 V for plays of
-    # 0, 1, 1.5 and 2.5 V on this 2-cycle record; noise-free they are below 1e-6 V), 5 % on
-    # the shape parameters (beta off by 3.5 % measured at 1.5 V) and 0.5 % on d
+    # Tolerances: 0.15 V on the play (noise-limited: measured errors 0.06-0.11 V for plays of
+    # 0, 1, 1.5 and 2.5 V on this 2-cycle record; noise-free below 0.001 V), 5 % on the shape
+    # parameters (beta off by 3.5 % measured at 1.5 V) and 0.5 % on d (0.03 % measured)
     u = signals.triangle(duration=2.0, cycles=2).values
     x, _ = bouc_wen_structure_response(u, BW, **TABLE_3_1, sample_time=TS, play=play)
     y = x + 3e-6 + 0.5e-6 * np.random.default_rng(4).standard_normal(u.size)

@@ -60,8 +60,10 @@ _PENALTY = 1e3  # objective of an individual whose response diverges or anti-cor
 MIN_SAMPLES = 100
 #: search range of the play half-width when it is fitted (``play="fit"``), V: from none to
 #: a few volts (the dither of a closed loop's sensor noise is ~0.3 V RMS; a play wider than
-#: a few V would show as a visible dead band at every reversal of a 150 V triangle)
+#: a few V would show as a visible dead band at every reversal of a 150 V triangle); on a
+#: record spanning less than 100 V the upper end is 5 % of its span
 PLAY_BOUNDS = (0.0, 5.0)
+_PLAY_SPAN_FRACTION = 0.05
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -468,7 +470,7 @@ def identify_bouc_wen(
     refine: bool = True,
     initial_state: str = "fit",
     play: float | str = 0.0,
-    play_bounds: tuple[float, float] = PLAY_BOUNDS,
+    play_bounds: tuple[float, float] | None = None,
     source: str = "",
     progress: Callable[[int, int], None] | None = None,
 ) -> BoucWenIdentification:
@@ -514,8 +516,9 @@ def identify_bouc_wen(
         (:func:`~piezostage.hysteresis.play`; its output starts at the first voltage): 0
         (default) is the thesis's plain operator; a number fixes it; ``"fit"`` makes it a GA
         variable in ``play_bounds`` (the last one), fitted with the shape parameters.
-    play_bounds : (low, high)
-        Search range of the fitted play, V (default :data:`PLAY_BOUNDS`, 0 to 5 V).
+    play_bounds : (low, high), optional
+        Search range of the fitted play, V (default :data:`PLAY_BOUNDS`, 0 to 5 V, the upper
+        end at most 5 % of the record's voltage span).
     source : str
         Provenance text stored on the model.
     progress : callable, optional
@@ -559,6 +562,8 @@ def identify_bouc_wen(
     mode = {"virgin": 0, "exercised": 1, "fit": 2}[initial_state]
     if mode == 2:  # the initial state's fraction of saturation, c in [-1, 1]
         lo, hi = np.append(lo, -1.0), np.append(hi, 1.0)
+    if play_bounds is None:
+        play_bounds = (PLAY_BOUNDS[0], min(PLAY_BOUNDS[1], _PLAY_SPAN_FRACTION * float(np.ptp(u))))
     if isinstance(play, str):
         check_choice("play", play, ("fit",))
         p_lo, p_hi = (float(v) for v in play_bounds)

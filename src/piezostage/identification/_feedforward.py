@@ -92,7 +92,7 @@ def hysteresis_feedforward(
         a = np.gradient(v, sample_time)
         xh = xh + (model.damping / model.stiffness) * v + (model.mass / model.stiffness) * a
     u = invert_bouc_wen(xh, model.hysteresis, h0=model.state_at(float(start)), u0=float(start),
-                        u_min=u_min, u_max=u_max)
+                        u_min=u_min, u_max=u_max, play=model.play)
     return np.concatenate([u[1:], u[-1:]])
 
 

@@ -76,8 +76,10 @@ def record_initial_state(model, u: np.ndarray, y: np.ndarray | None = None, *,
         if mode == "virgin":
             return 0.0, {"initial_state": "virgin"}
         if mode == "exercised":
-            h_lo = exercised_state(bw, u_min=float(u.min()), u_max=float(u.max()))
-            h0 = float(bouc_wen_response(np.array([u[0]]), bw, h0=h_lo, u0=float(u.min()))[1][0])
+            h_lo = exercised_state(bw, u_min=float(u.min()), u_max=float(u.max()),
+                                   play=model.play)
+            h0 = float(bouc_wen_response(np.array([u[0]]), bw, h0=h_lo, u0=float(u.min()),
+                                         play=model.play)[1][0])
             return h0, {"initial_state": "exercised"}
         hs = bw.saturation if bw.beta + bw.gamma > 0 and bw.alpha > 0 else 0.0
 
