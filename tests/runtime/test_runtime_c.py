@@ -44,6 +44,22 @@ def test_runtime_builds_warning_free(cc, tmp_path):
     assert "-Werror" in CFLAGS and "-std=c99" in CFLAGS and "-Wpedantic" in CFLAGS
 
 
+@pytest.mark.parametrize("cc", compilers())
+def test_inline_expm1_is_faithful(cc, tmp_path):
+    # the inverse's own expm1 (a Taylor polynomial for |x| <= 0.28, libm's beyond) against
+    # expm1l, long double (64-bit significand: its error is ~1e-3 of a double ulp), on 2e6
+    # points of [-0.32, 0.32] and at the branch's ends. The bound is faithful rounding
+    # (< 1 ulp: the truncation is 2e-18 of the result, the evaluation's rounding ~0.25 ulp plus
+    # the last addition's 0.5; 0.76 measured, as glibc's expm1)
+    h, _ = c_sources()
+    exe = compile_c([Path(__file__).parent / "c" / "expm1_main.c"], tmp_path / "em", cc=cc,
+                    include_dirs=[h.parent])
+    worst, n = subprocess.run([str(exe)], capture_output=True, text=True, check=True,
+                              timeout=60).stdout.split()
+    assert int(n) > 2_000_000
+    assert float(worst) < 1.0
+
+
 def test_vectors_cover_corners_and_saturation(export_dir, stage):
     r, _, u = _vectors(export_dir)
     assert r.size >= 20_000
