@@ -107,6 +107,38 @@ def test_amplifier_limits_and_dac_quantisation(stage):
     np.testing.assert_allclose(settled / lsb, np.round(settled / lsb), atol=1e-9)
 
 
+@pytest.mark.parametrize("den, mul, lsb, full_scale", [
+    (1.5, 5000.0, 20 / 2**16, 10.0),  # the ADC path: sensor gain, sensitivity, 16 bits
+    (50.0, 1.0, 20 / 2**16, 10.0),  # the DAC path: amplifier gain
+    (1.7, 3.3, 1e-3, 5.0),  # a non-dyadic step
+    (3.0, 1.0, 0.1, 1e6),  # codes far beyond 2**16
+])
+def test_division_free_quantiser_gives_the_divisions_bits(den, mul, lsb, full_scale):
+    # _quantise_scaled (the codes from x K + 0.5, the divisions only near a code's edge) against
+    # the plain _quantise(x / den * mul) it replaces, bit for bit: random inputs over the range
+    # and beyond, and inputs placed on the edges between codes and one and two ulp beside them
+    # (where the estimate cannot decide and the exact divisions must be taken)
+    from piezostage.stage._kernel import _quantise, _quantise_scaled
+
+    @numba.njit
+    def both(x, out1, out2):
+        for i in range(x.size):
+            out1[i] = _quantise(x[i] / den * mul, lsb, full_scale)
+            out2[i] = _quantise_scaled(x[i], den, mul, lsb, full_scale)
+
+    rng = np.random.default_rng(17)
+    span = full_scale * den / mul
+    edges = (rng.integers(-40_000, 40_000, 100_000) - 0.5) * lsb * den / mul
+    x = np.concatenate([rng.uniform(-1.2 * span, 1.2 * span, 500_000), edges,
+                        np.nextafter(edges, np.inf), np.nextafter(edges, -np.inf),
+                        np.nextafter(np.nextafter(edges, np.inf), np.inf),
+                        [np.nan, np.inf, -np.inf, 0.0, -0.0, 1e300, -1e300]])
+    a, b = np.empty_like(x), np.empty_like(x)
+    both(x, a, b)
+    np.testing.assert_array_equal(a.view(np.int64)[~np.isnan(a)], b.view(np.int64)[~np.isnan(a)])
+    assert np.array_equal(np.isnan(a), np.isnan(b))
+
+
 def test_open_loop_passes_equal_per_sample_kernel(stage):
     # the three-pass open loop and the per-sample closed-loop kernel are one physics
     u = signals.staircase(amplitude=100.0, steps=2, dwell=0.05).values

@@ -50,6 +50,34 @@ def _quantise(v, lsb, full_scale):
 
 
 @_jit
+def _quantise_scaled(x, den, mul, lsb, full_scale):
+    """Return ``_quantise(x / den * mul, lsb, full_scale)``, bit for bit, with no division.
+
+    The code ``floor(fl(fl(fl(x / den) mul) / lsb) + 0.5)`` is found from the estimate
+    ``x K + 0.5`` with ``K = mul / (den lsb)`` (a loop invariant, off the per-sample
+    dependency chain): the estimate is within 8 rounding units (``2**-53``) of the three-operation
+    value, times ``|x K|``, plus the addition's half unit each, so wherever it lies more than
+    ``1e-12 (1 + |x K|)`` (a thousand times that bound) from an integer both round down to the
+    same integer; there (all but about one sample in 1e11 on a smooth signal) the two exact
+    divisions, about 13 cycles each on the loop's dependency chain, are skipped. Elsewhere, and for
+    NaN, infinities and codes beyond 2**40 (the test fails), the exact operations are done.
+    """
+    w = x * (mul / (den * lsb)) + 0.5
+    k = np.floor(w)
+    f = w - k  # w's fraction (to a rounding unit, far below tol)
+    tol = 1e-12 * (1.0 + abs(w))
+    if not (f > tol and f < 1.0 - tol):
+        k = np.floor(x / den * mul / lsb + 0.5)
+    q = k * lsb
+    top = full_scale - lsb
+    if q > top:
+        q = top
+    elif q < -full_scale:
+        q = -full_scale
+    return q
+
+
+@_jit
 def output(x, C):
     """Return the true displacement C x of the linear state.
 
@@ -91,7 +119,8 @@ def sensor_reading(y_true, noise, pv):
     """
     g = pv[P_SENSOR_GAIN]
     s = pv[P_SENSITIVITY]
-    volts = _quantise((y_true + noise) / g * s, pv[P_ADC_LSB], pv[P_ADC_RANGE])
+    # _quantise((y_true + noise) / g * s, ...), the same bits, two divisions fewer
+    volts = _quantise_scaled(y_true + noise, g, s, pv[P_ADC_LSB], pv[P_ADC_RANGE])
     return volts / s * g
 
 
@@ -114,7 +143,8 @@ def amplifier_output(u_cmd, u_prev, pv):
         Stack voltage, V.
     """
     gain = pv[P_GAIN]
-    target = _quantise(u_cmd / gain, pv[P_DAC_LSB], pv[P_DAC_RANGE]) * gain
+    # _quantise(u_cmd / gain, ...) * gain, the same bits, with no division
+    target = _quantise_scaled(u_cmd, gain, 1.0, pv[P_DAC_LSB], pv[P_DAC_RANGE]) * gain
     if target < pv[P_VMIN]:
         target = pv[P_VMIN]
     elif target > pv[P_VMAX]:
