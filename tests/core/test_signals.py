@@ -120,3 +120,13 @@ def test_log_chirp_fill_bad_block():
         c.fill(0, c.samples + 1, np.empty(c.samples + 1))
     with pytest.raises(ParameterError, match="duration"):
         signals.LogChirp(duration=-1.0)
+
+
+@pytest.mark.parametrize("duration", [0.5, 26.2143, 26.2144, 30.00017])
+def test_sine_is_the_expression_bit_for_bit(duration):
+    # sine() computes offset - amplitude cos(2 pi f t) in place, a long record in two halves
+    # (one in a helper thread, from 2**18 samples): the same elementwise operations, so the
+    # same bits as the plain expression, around the split's threshold and at odd lengths
+    s = signals.sine(frequency=1.3, amplitude=75e-6, offset=80e-6, duration=duration)
+    want = 80e-6 - 75e-6 * np.cos(2 * np.pi * 1.3 * s.t)
+    np.testing.assert_array_equal(s.values.view(np.int64), want.view(np.int64))

@@ -396,9 +396,41 @@ def sine(
                 high_open=True)
     check_positive("amplitude", amplitude)
     check_finite("offset", offset)
-    return Signal(t, offset - amplitude * np.cos(2 * np.pi * frequency * t), "sine",
+    return Signal(t, _offset_cosine(t, 2 * np.pi * frequency, amplitude, offset), "sine",
                   info=dict(frequency=frequency, amplitude=amplitude, offset=offset,
                             duration=duration))
+
+
+# from this many samples (26 s at 10 kHz) the cosine is computed in two halves, one in a
+# helper thread (numpy's loops release the GIL), on the machine's other core
+_SPLIT_COSINE = 1 << 18
+
+
+def _offset_cosine(t: np.ndarray, omega: float, amplitude: float, offset: float) -> np.ndarray:
+    """Return ``offset - amplitude * np.cos(omega * t)``, the same operations, in one array.
+
+    The expression made four record-long arrays (each a fresh mapping whose pages a long
+    record pays to fault in); this makes one, in place, and a long record's first half is done
+    in a helper thread meanwhile (elementwise: the same bits, tested).
+    """
+    out = np.empty_like(t)
+
+    def part(lo: int, hi: int) -> None:
+        w = out[lo:hi]
+        np.multiply(t[lo:hi], omega, out=w)
+        np.cos(w, out=w)
+        w *= amplitude
+        np.subtract(offset, w, out=w)
+
+    from .._prefetch import prefetcher
+
+    n = t.size
+    mid = (n // 2) & ~63 if n >= _SPLIT_COSINE else 0
+    with prefetcher(mid > 0) as submit:
+        first = submit(part, 0, mid)
+        part(mid, n)
+        first.result()
+    return out
 
 
 def step(
