@@ -177,8 +177,12 @@ def _held_runs(r, min_length):
     # 0, as np.diff(r) != 0 splits them) of at least min_length samples: counted, then filled
     n = r.shape[0]
     m = 0
+    starts = np.empty(0, dtype=np.int64)
+    ends = np.empty(0, dtype=np.int64)
     for stage in range(2):
         if stage == 1:
+            if m == 0:
+                break  # no run (a sine): no second pass
             starts = np.empty(m, dtype=np.int64)
             ends = np.empty(m, dtype=np.int64)
         m = 0
