@@ -157,6 +157,12 @@ def steady_state_error(
     # the held runs (>= 10 samples) in one compiled pass: a sine has none, and the numpy
     # form (diff, flatnonzero, bounds) made five record-long temporaries for it
     starts, ends = _held_runs(r, 10)
+    return _mean_abs_error_held(r, yy, starts, ends, window=window, hold_fraction=hold_fraction)
+
+
+def _mean_abs_error_held(r, yy, starts, ends, *, window, hold_fraction) -> float:
+    # steady_state_error's mean over the held runs (starts, ends), or over the record's end
+    # when there is none
     picks = []
     for a, b in zip(starts, ends, strict=True):
         m = window if window is not None else max(1, int(hold_fraction * (b - a)))

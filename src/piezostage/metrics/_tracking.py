@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 from .._errors import ParameterError
-from ._metrics import steady_state_error
+from ._metrics import _mean_abs_error_held, steady_state_error
 
 __all__ = ["SettledError", "TrackingMetrics", "settled_error", "tracking_metrics"]
 
@@ -84,18 +84,38 @@ class TrackingMetrics:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _error_figures(r, ym, yt):
-    # vaf(r, ym), rms_error and max_abs_error of r - ym and of r - yt, in two compiled passes
-    # (the means, then the deviations: the two-pass variance np.var computes) instead of
-    # about ten numpy passes over the record
+def _first_pass(r, ym, min_run):
+    # the range of r, the sums of r and of r - ym (for their means), and whether r holds one
+    # value for min_run samples or more (steady_state_error's levels; none in a sine)
     n = r.shape[0]
+    lo = r[0]
+    hi = r[0]
     sr = 0.0
     se = 0.0
+    held = False
+    a = 0
     for k in range(n):
-        sr += r[k]
-        se += r[k] - ym[k]
-    mr = sr / n
-    me = se / n
+        rk = r[k]
+        lo = min(lo, rk)
+        hi = max(hi, rk)
+        sr += rk
+        se += rk - ym[k]
+        if k == n - 1 or r[k + 1] - rk != 0.0:
+            if k + 1 - a >= min_run:
+                held = True
+            a = k + 1
+    return lo, hi, sr, se, held
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _second_pass(r, ym, yt, mr, me, jump, band):
+    # the jumps (samples k with |r[k] - r[k-1]| > jump; none for jump < 0), the last sample
+    # with |yt - r| > band (-1 if none), VAF's variances about the means mr and me (the
+    # two-pass variance np.var computes), and the RMS and largest |r - ym| and |r - yt|
+    n = r.shape[0]
+    out = np.empty(n, dtype=np.int64)
+    m = 0
+    last = -1
     vr = 0.0
     ve = 0.0
     sq = 0.0
@@ -103,16 +123,23 @@ def _error_figures(r, ym, yt):
     sqt = 0.0
     mxt = 0.0
     for k in range(n):
-        dr = r[k] - mr
-        e = r[k] - ym[k]
-        et = r[k] - yt[k]
+        rk = r[k]
+        if jump >= 0.0 and k > 0 and abs(rk - r[k - 1]) > jump:
+            out[m] = k
+            m += 1
+        if abs(yt[k] - rk) > band:
+            last = k
+        dr = rk - mr
+        e = rk - ym[k]
+        et = rk - yt[k]
         vr += dr * dr
         ve += (e - me) * (e - me)
         sq += e * e
         sqt += et * et
         mx = max(mx, abs(e))
         mxt = max(mxt, abs(et))
-    return vr / n, ve / n, math.sqrt(sq / n), mx, math.sqrt(sqt / n), mxt
+    return (out[:m].copy(), last, vr / n, ve / n, math.sqrt(sq / n), mx, math.sqrt(sqt / n),
+            mxt)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -134,15 +161,6 @@ def _jump_indices(r, fraction):
             out[m] = k
             m += 1
     return out[:m].copy()
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _last_outside(yt, r, band):
-    # the last sample with |yt - r| > band (-1 if none), scanning back from the end
-    for k in range(r.shape[0] - 1, -1, -1):
-        if abs(yt[k] - r[k]) > band:
-            return k
-    return -1
 
 
 def _jumps(r: np.ndarray) -> np.ndarray:
@@ -202,7 +220,20 @@ def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
     ym = np.asarray(y_meas, dtype=float)
     yt = np.asarray(y_true, dtype=float)
     ts = float(t[1] - t[0])
-    jumps = _jumps(r)
+    if not (r.ndim == 1 and r.size >= 2 and ym.shape == r.shape and yt.shape == r.shape):
+        raise ParameterError("y_meas", f"shape {ym.shape} (y_true {yt.shape})",
+                             f"the shape of r, {r.shape}, >= 2 samples")
+    r, ym, yt = (np.ascontiguousarray(a) for a in (r, ym, yt))
+    # two compiled passes over the three signals for every figure but the per-jump ones (the
+    # jumps, the settling of a smooth reference, the error figures and whether a level is
+    # held): the same operations in the same order as one pass per figure, so the same bits,
+    # and a third of the memory traffic of a long record
+    n = r.size
+    lo, hi, sr, se, held = _first_pass(r, ym, 10)
+    span = hi - lo
+    jumps, last, var_r, var_e, rms, mx, rms_t, mx_t = _second_pass(
+        r, ym, yt, sr / n, se / n, _JUMP * span if span != 0.0 else -1.0,
+        _SETTLING_BAND * span)
     unsettled = 0
     if jumps.size:
         bounds = np.concatenate([jumps, [r.size]])
@@ -223,9 +254,6 @@ def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
         if unsettled == jumps.size:
             settle = float("nan")
     else:
-        band = _SETTLING_BAND * float(r.max() - r.min())
-        last = _last_outside(np.ascontiguousarray(yt), np.ascontiguousarray(r), band) \
-            if yt.shape == r.shape else -1  # (a shape mismatch is refused below)
         if last < 0:
             settle = 0.0
         elif last == r.size - 1:
@@ -234,17 +262,14 @@ def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
         else:
             settle = float((last + 1) * ts)
         overshoot = float("nan")
-    if not (r.ndim == 1 and r.size >= 2 and ym.shape == r.shape and yt.shape == r.shape):
-        raise ParameterError("y_meas", f"shape {ym.shape} (y_true {yt.shape})",
-                             f"the shape of r, {r.shape}, >= 2 samples")
-    var_r, var_e, rms, mx, rms_t, mx_t = _error_figures(np.ascontiguousarray(r),
-                                                        np.ascontiguousarray(ym),
-                                                        np.ascontiguousarray(yt))
     if var_r == 0:
         raise ParameterError("y_e", "a constant signal", "a signal with non-zero variance")
+    empty = np.empty(0, dtype=np.int64)
+    sse = (steady_state_error(r, ym) if held else
+           _mean_abs_error_held(r, ym, empty, empty, window=None, hold_fraction=0.2))
     return TrackingMetrics(
         vaf_percent=float(100.0 * (1.0 - var_e / var_r)), rms_error=rms, max_error=mx,
-        steady_state_error=steady_state_error(r, ym), settling_time=settle,
+        steady_state_error=sse, settling_time=settle,
         overshoot_percent=overshoot, unsettled_steps=unsettled,
         rms_error_true=rms_t, max_error_true=mx_t,
         ringing_percent=_ringing_percent(yt, r, jumps, ts, resonance_frequency))
