@@ -197,8 +197,8 @@ static double bw_inverse(const bw_t *b, double xd, double h, double q, double u_
     if (b->n == 1.0) {
         /* the exact branch solution (bw_branch): on the branch where the root lies (past the
            crossing of h = 0 if x_h there is still short of the target) solve
-           g(t) = d t - (h(t) - hb0) - eb = 0 from the root of its second-order Taylor
-           expansion, by Halley's method (one expm1 per iteration) */
+           g(t) = d t - (h(t) - hb0) - eb = 0 from the root of a quadratic close to it (below),
+           by Halley's method (one expm1 per iteration) */
         const double a = b->alpha * d;
         const double cmax = fabs(b->beta) + fabs(b->gamma);
         double base = 0.0, hb0 = h, eb = e, c, inv_c, k0, qa, qb, disc, t, t_new, g, g1, g2;
