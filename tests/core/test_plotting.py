@@ -98,6 +98,33 @@ def test_render_figure_gives_svg_the_full_data():
     assert out["png"][:8] == b"\x89PNG\r\n\x1a\n" and b"<svg" in out["svg"][:500]
 
 
+@pytest.mark.parametrize("legend", ["best", "upper right"])
+def test_render_figure_draws_the_pixels_of_savefig(legend):
+    import io
+    import pickle
+
+    import numpy as np
+
+    # the PNG is laid out and drawn in one pass: the truth is savefig's two passes, at the
+    # same dpi, of the same figure with its lines thinned the same way (envelope_lines keeps
+    # the pixels, tested above); a legend placed "best" is searched on decimated lines
+    fig = _noisy_figure(20_000)
+    fig.axes[0].legend(loc=legend)
+    fig.axes[0].set_title("a title")
+    truth = pickle.loads(pickle.dumps(fig))
+    plotting.envelope_lines(truth, dpi=120)
+    buf = io.BytesIO()
+    truth.savefig(buf, format="png", dpi=120)
+    dpi = fig.dpi
+    got = plotting.render_figure(fig, ("png",))["png"]
+    assert fig.dpi == dpi  # the figure's own dpi given back
+    a, b = _pixels(buf.getvalue()), _pixels(got)
+    assert a.shape == b.shape == (3 * 120, 8 * 120)
+    assert np.array_equal(a, b)  # exactly: same layout, same drawing
+    # a further format reuses the layout: no layout engine left to run again
+    assert fig.get_layout_engine() is None
+
+
 @pytest.mark.parametrize("fork", [True, False])
 def test_figure_pool_gives_every_figure_in_order(fork):
     import sys

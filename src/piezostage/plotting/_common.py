@@ -151,13 +151,13 @@ def _best_legends(fig):
             and getattr(leg, "_loc", None) == 0]  # 0: loc="best"
 
 
-def _place_best_legends(fig) -> bool:
-    """Lay ``fig`` out with every long line decimated.
+def _decimate_for_best_legends(fig) -> list:
+    """Shorten every long line under a ``loc="best"`` legend to a few thousand points.
 
-    This way matplotlib's search for the place of ``loc="best"`` legends (a test of each candidate box against every vertex of every
-    line: seconds for a 1e5-sample record, at every save) runs on a few thousand points. The
-    axis limits are first fixed at the full data's, so ticks, labels and layout are those of the
-    full figure. Returns False (nothing done) when no such legend sits over a long line.
+    matplotlib's search for the place of such a legend tests each candidate box against every
+    vertex of every line (seconds for a 1e5-sample record, at every save). The axis limits are
+    first fixed at the full data's, so ticks, labels and layout are those of the full figure.
+    Returns the lines shortened, with their full data (``(line, x, y)``).
     """
     saved = []
     for ax, _ in _best_legends(fig):
@@ -170,6 +170,16 @@ def _place_best_legends(fig) -> bool:
             step = len(x) // _BEST_SEARCH_POINTS
             saved.append((line, x, y))
             line.set_data(x[::step], y[::step])
+    return saved
+
+
+def _place_best_legends(fig) -> bool:
+    """Lay ``fig`` out with every long line decimated (:func:`_decimate_for_best_legends`).
+
+    The legends are placed on the decimated lines and the layout frozen. Returns False
+    (nothing done) when no ``loc="best"`` legend sits over a long line.
+    """
+    saved = _decimate_for_best_legends(fig)
     if not saved:
         return False
     try:
@@ -185,12 +195,70 @@ def _freeze_layout(fig) -> None:
     """Keep the layout of the last draw.
 
     The layout engine's axes positions and the place every ``loc="best"`` legend was given are
-    kept, so that a further format does not redo them.
+    kept, so that a further format does not redo them. The layout engine is removed (not only
+    switched off), so that ``savefig`` makes no layout pass of its own before drawing.
     """
+    import matplotlib
+
     for ax, leg in _best_legends(fig):
         box = leg.get_window_extent().transformed(ax.transAxes.inverted())
         leg.set_loc((box.x0, box.y0))
-    fig.set_layout_engine("none")
+    # None would bring back rcParams' default engine when one is set: then "none"
+    default = matplotlib.rcParams["figure.autolayout"] or \
+        matplotlib.rcParams["figure.constrained_layout.use"]
+    fig.set_layout_engine("none" if default else None)
+
+
+# the savefig options the one-draw PNG path honours (any other goes through savefig)
+_FAST_PNG_OPTIONS = frozenset({"dpi", "metadata", "pil_kwargs"})
+
+
+def _savefig_defaults() -> bool:
+    """Whether rcParams leave ``savefig`` drawing the figure as it is (colours, box)."""
+    import matplotlib
+
+    rc = matplotlib.rcParams
+    return (rc["savefig.facecolor"] == "auto" and rc["savefig.edgecolor"] == "auto"
+            and not rc["savefig.transparent"] and rc["savefig.bbox"] is None)
+
+
+def _draw_png(fig, *, dpi: float, metadata=None, pil_kwargs=None, decimated=()) -> bytes:
+    """Lay ``fig`` out and draw it once on an Agg canvas at ``dpi``, encoded as PNG.
+
+    ``savefig`` with a layout engine draws a figure twice (a pass without output for the
+    layout, then the drawing): here the layout engine runs inside the one draw, as at any
+    ``canvas.draw()``. With ``decimated`` lines (``(line, x, y)``: shortened for the
+    ``loc="best"`` search, see :func:`_place_best_legends`) the layout is computed first, on
+    them, and frozen; the lines are given back their data before the drawing. The pixels are
+    those of ``savefig(format="png", dpi=dpi)``; the figure's own dpi and canvas are restored.
+    """
+    import io
+
+    import matplotlib.image
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    old_canvas, old_dpi = fig.canvas, fig.dpi
+    canvas = old_canvas if isinstance(old_canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    fig.dpi = dpi
+    try:
+        if decimated:
+            try:
+                engine = fig.get_layout_engine()
+                if engine is not None:
+                    engine.execute(fig)
+                _freeze_layout(fig)  # while the lines are short: the place is searched once more
+            finally:
+                for line, x, y in decimated:
+                    line.set_data(x, y)
+        canvas.draw()
+        buf = io.BytesIO()
+        matplotlib.image.imsave(buf, canvas.buffer_rgba(), format="png", origin="upper",
+                                dpi=dpi, metadata=metadata, pil_kwargs=pil_kwargs)
+    finally:
+        fig.dpi = old_dpi
+        if canvas is not old_canvas:
+            fig.set_canvas(old_canvas)
+    return buf.getvalue()
 
 
 def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
@@ -199,7 +267,8 @@ def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
     The first format lays it out (with ``loc="best"`` legends placed on decimated lines, see
     :func:`_place_best_legends`), the others reuse that layout. A raster format first draws
     the long lines as their envelope per pixel column (:func:`envelope_lines`: the same
-    pixels); a vector format after it gets the full data back. SVG carries no date.
+    pixels); a vector format after it gets the full data back. A first PNG is laid out and
+    drawn in one pass (``savefig`` makes two); SVG carries no date.
 
     Parameters
     ----------
@@ -208,7 +277,8 @@ def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
     formats : sequence of {"png", "svg", "pdf"}
         The formats, in the order rendered.
     **kwargs
-        Passed to ``Figure.savefig`` (e.g. ``dpi``).
+        Passed to ``Figure.savefig`` (e.g. ``dpi``; ``pil_kwargs={"compress_level": 1}``
+        for a faster, larger PNG).
 
     Returns
     -------
@@ -222,9 +292,21 @@ def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
     # vector formats get the full data back
     thinned = (envelope_lines(fig, dpi=float(kwargs["dpi"]))
                if formats and formats[0] in _RASTER else [])
-    placed = _place_best_legends(fig)
     out = {}
+    fast = (bool(formats) and formats[0] == "png" and set(kwargs) <= _FAST_PNG_OPTIONS
+            and _savefig_defaults())
+    if fast:
+        out["png"] = _draw_png(fig, dpi=float(kwargs["dpi"]), metadata=kwargs.get("metadata"),
+                               pil_kwargs=kwargs.get("pil_kwargs"),
+                               decimated=_decimate_for_best_legends(fig))
+        if fig.get_layout_engine() is not None:  # not frozen before the draw
+            _freeze_layout(fig)
+        placed = True
+    else:
+        placed = _place_best_legends(fig)
     for i, fmt in enumerate(formats):
+        if fast and i == 0:
+            continue
         if fmt not in _RASTER and thinned:
             for line, x, y in thinned:
                 line.set_data(x, y)
@@ -232,6 +314,8 @@ def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
         kw = dict(kwargs)
         if fmt == "svg":
             kw.setdefault("metadata", {"Date": None})
+        elif fmt != "png":
+            kw.pop("pil_kwargs", None)
         buf = io.BytesIO()
         fig.savefig(buf, format=fmt, **kw)
         out[fmt] = buf.getvalue()
