@@ -43,6 +43,14 @@ class ParameterError(PiezostageError, ValueError):
             shown = f"{shown} {unit}"
         super().__init__(f"{name} = {shown} is invalid: valid range is {valid}")
 
+    def __reduce__(self):
+        """Pickle by the arguments (an error raised in a worker process is raised again)."""
+        return _parameter_error, (self.name, self.value, self.valid, self.unit, self.bounds)
+
+
+def _parameter_error(name, value, valid, unit, bounds) -> ParameterError:
+    return ParameterError(name, value, valid, unit=unit, bounds=bounds)
+
 
 class DataFileError(PiezostageError, ValueError):
     """A measured-data file cannot be read or fails a consistency check."""

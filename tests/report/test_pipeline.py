@@ -103,3 +103,68 @@ def test_the_thesis_pipeline_is_ordered_and_its_subsets_are_checked():
     with pytest.raises(PipelineError, match="'tracking' needs 'tracking_design'"):
         Pipeline([s for s in STEPS if s.key != "pi_zpetc"])
     assert "tracking_design" in tracking.inputs
+
+
+def _fail(ctx, *, a: float):
+    from piezostage import ParameterError
+
+    raise ParameterError("a", a, "a value the step takes")
+
+
+def _with_figure(ctx):
+    from piezostage.plotting import plot_hinge_models
+
+    fig = plot_hinge_models([0.1, 0.2], {"a": [0.01, 0.02]})
+    return Section(key="figure", title="", thesis_ref="", figures=(("hinges", "", fig),))
+
+
+def test_steps_apart_run_in_the_order_the_main_process_needs_them():
+    from piezostage.experiments._beside import beside_steps
+    from piezostage.experiments._steps import BESIDE
+
+    # make_b takes make_a's output: apart only with it; use_ab (main) needs both first
+    fig = Step("figure", "F", _with_figure)
+    steps = [fig, MAKE_A, MAKE_B, USE_AB]
+    assert [s.key for s in beside_steps(steps, {"figure", "make_a", "make_b"})] == \
+        ["make_a", "make_b", "figure"]
+    assert [s.key for s in beside_steps(steps, {"figure", "make_b"})] == ["figure"]  # no a
+    # the thesis: the hysteresis model first (the control design waits for it), then what
+    # the design verification takes, then the rest
+    apart = [s.key for s in beside_steps(STEPS.steps, BESIDE)]
+    assert apart == ["hysteresis", "bridge_model", "fem", "mechanism_choice", "optimisation",
+                     "tracking_ranking"]
+
+
+def test_steps_computed_beside_send_their_sections_outputs_and_figures():
+    import os
+
+    from piezostage.experiments._beside import BesideProcess, can_fork
+
+    if not can_fork():
+        pytest.skip("forked children on Linux only")
+    ctx = Context(seed=0, quick=True, stage=VirtualStage())
+    got = []
+    with BesideProcess([MAKE_A, MAKE_B, Step("figure", "F", _with_figure)], ctx,
+                       got.extend) as child:
+        assert child.wait_for(["b"]) in (["make_a", "make_b"], ["make_a", "make_b", "figure"])
+        assert child.outputs["a"] == 2.5 and child.outputs["b"] == 5
+        child.finish()
+        assert child.sections["make_b"].values == {"a": 2.5}
+        assert [name for name, _ in got] == ["hinges"]
+        assert got[0][1].axes  # the figure itself, to be drawn here
+        tmp = child._tmp
+    assert not os.path.exists(tmp)  # the files it was sent through are removed
+
+
+def test_an_error_in_a_step_computed_beside_is_raised_here():
+    from piezostage import ParameterError
+    from piezostage.experiments._beside import BesideProcess, can_fork
+
+    if not can_fork():
+        pytest.skip("forked children on Linux only")
+    ctx = Context(seed=0, quick=True, stage=VirtualStage())
+    with BesideProcess([MAKE_A, Step("fail", "F", _fail)], ctx, lambda figs: None) as child:
+        with pytest.raises(ParameterError, match="a value the step takes") as err:
+            child.finish()
+        assert "_fail" in str(err.value.__cause__)  # the child's traceback
+        assert child._pid is None  # ended and reaped

@@ -116,6 +116,30 @@ def test_same_seed_same_results_json(quick_run, tmp_path):
     assert again.results_file.read_bytes() == res.results_file.read_bytes()
 
 
+def test_two_processes_compute_the_same_report(quick_run, tmp_path):
+    # jobs=2 (the command's default on Linux): the design, FEM, hysteresis and ranking steps
+    # in a forked child, their figures drawn here from its pickles, beside a forked figure
+    # process; the same numbers and the same figures as one process doing all in order. In a
+    # fresh process: this one has run the GA's OpenMP loops (quick_run), after which a forked
+    # child may not (can_fork() is then False and reproduce computes in one process)
+    import subprocess
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("forked children on Linux only")
+    res, _ = quick_run
+    code = ("import sys; from piezostage.experiments import reproduce; "
+            "from piezostage.experiments._beside import can_fork; assert can_fork(); "
+            "reproduce(sys.argv[1], seed=0, quick=True, jobs=2, workers=1)")
+    subprocess.run([sys.executable, "-c", code, str(tmp_path)], check=True)
+    assert (tmp_path / "results.json").read_bytes() == res.results_file.read_bytes()
+    names = sorted(p.name for p in res.figure_dir.glob("*.png"))
+    assert names and sorted(p.name for p in (tmp_path / "figures").glob("*.png")) == names
+    for name in names:
+        assert (tmp_path / "figures" / name).read_bytes() == \
+            (res.figure_dir / name).read_bytes(), name
+
+
 @pytest.mark.slow
 def test_reused_results_are_the_computed_ones(quick_run, tmp_path, monkeypatch):
     # --reuse: the first run fills the cache, the second reads every result and figure back;

@@ -22,6 +22,10 @@ def reproduce_cmd(
                                "an earlier --reuse run with the same code, libraries, seed, "
                                "twin and settings instead of computing them again (kept in "
                                "$PIEZOSTAGE_CACHE_DIR/reproduce; default: compute everything)."),
+    jobs: int | None = typer.Option(None, "--jobs", min=1, help="Processes computing the "
+                                    "steps (2: the design, FEM, hysteresis and ranking "
+                                    "sections in a second process; default: 2 on Linux with "
+                                    "two cores or more, else 1)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object (paths and "
                                  "timing) instead of text."),
 ) -> None:
@@ -42,9 +46,11 @@ def reproduce_cmd(
     except BaseException:
         pool.close()
         raise
+    if jobs is None:  # a second process computing beside this one (forked: Linux)
+        jobs = 2 if pool.fork else 1
     with progress_bar("reproducing", total=1) as update:
         res = reproduce(out, seed=seed, quick=quick, stage=stage, progress=update,
-                        workers=pool, reuse=reuse)
+                        workers=pool, reuse=reuse, jobs=jobs)
     result = {"report": str(res.report), "results": str(res.results_file),
               "figures": str(res.figure_dir), "sections": len(res.sections),
               "elapsed": res.elapsed, "seed": seed, "quick": quick}

@@ -14,6 +14,8 @@ number, SI) and ``report.html`` rendered from ``results.json`` alone.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import dataclasses
 import inspect
 import json
@@ -35,7 +37,7 @@ from ..stage import VirtualStage
 from ._thesis import THESIS
 
 __all__ = ["Context", "Pipeline", "PipelineError", "Reproduction", "Section", "Step", "comparison",
-           "reproduce"]
+           "hand_over", "reproduce"]
 
 PROVENANCE = (
     "Every measured result in this report comes from piezostage's virtual stage: a simulation "
@@ -157,6 +159,48 @@ def comparison(
             "thesis": None if thesis is None else float(thesis), "unit": unit,
             "display_unit": display_unit if display_unit is not None else unit,
             "display_scale": display_scale, "difference_percent": diff, "note": note}
+
+
+_HAND_OVER: contextvars.ContextVar[Callable[[str, Any], None] | None] = \
+    contextvars.ContextVar("piezostage_hand_over", default=None)
+
+
+def hand_over(figures: Sequence[tuple[str, str, Any]]) -> None:
+    """Give :func:`reproduce`'s renderer the figures a step has finished, before it returns.
+
+    A long step calls it with its figures so far: they are drawn while it computes the rest
+    (the figures still go in its :class:`Section`; each is drawn once). Outside
+    :func:`reproduce` it does nothing.
+
+    Parameters
+    ----------
+    figures : sequence of (str, str, Figure)
+        ``(name, caption, figure)``, as in :attr:`Section.figures`.
+    """
+    sink = _HAND_OVER.get()
+    if sink is not None:
+        for name, _caption, fig in figures:
+            sink(name, fig)
+
+
+@contextlib.contextmanager
+def _handing_over_to(pool: FigurePool) -> Iterator[Callable[[str, Any], None]]:
+    """Make :func:`hand_over` submit to ``pool`` within.
+
+    Yields ``submit(name, fig)``, which skips a figure handed over before.
+    """
+    handed: set[int] = set()
+
+    def submit(name: str, fig: Any) -> None:
+        if id(fig) not in handed:
+            handed.add(id(fig))
+            pool.submit(name, fig)
+
+    token = _HAND_OVER.set(submit)
+    try:
+        yield submit
+    finally:
+        _HAND_OVER.reset(token)
 
 
 @dataclass(frozen=True)
@@ -380,6 +424,7 @@ def reproduce(
     steps: Sequence[Step] | None = None,
     workers: int | FigurePool = 0,
     reuse: bool = False,
+    jobs: int = 1,
 ) -> Reproduction:
     """Run the thesis pipeline and write the report.
 
@@ -422,6 +467,12 @@ def reproduce(
     reuse : bool
         Read back the results and figures of an identical earlier run (same code, libraries,
         seed, twin and settings) instead of computing them (``piezostage reproduce --reuse``).
+    jobs : int
+        Processes computing the steps: 1 (default) computes them here in order; 2 forks a
+        child (Linux; elsewhere as 1) that computes the steps of
+        :data:`~piezostage.experiments._steps.BESIDE` (those that take nothing from the
+        others) and renders their figures, while this process computes the rest. The same
+        ``results.json``, byte for byte.
 
     Returns
     -------
@@ -429,6 +480,7 @@ def reproduce(
         The results and the files written.
     """
     from ..report import render_html
+    from ._beside import can_fork as beside_steps_ok
     from ._cache import cache_folder, reusing, source_digest
     from ._steps import STEPS
 
@@ -459,18 +511,27 @@ def reproduce(
     folder = cache_folder() if reuse else None
     if folder is not None:
         pool.use_cache(folder / "figures", salt=source_digest())
-    with threadpoolctl.threadpool_limits(limits=1, user_api="blas"), pool, reusing(reuse):
-        run = todo.sections(ctx)
-        for i, step in enumerate(todo):
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        pool.close()
+        raise ParameterError("jobs", jobs, "an integer >= 1")
+    with (threadpoolctl.threadpool_limits(limits=1, user_api="blas"), pool, reusing(reuse),
+          _handing_over_to(pool) as submit):
+        if jobs > 1 and beside_steps_ok():
+            sections, rendered = _run_beside(todo, ctx, submit, progress,
+                                             lambda: dict(pool.results()))
+        else:
+            run = todo.sections(ctx)
+            for i, step in enumerate(todo):
+                if progress is not None:
+                    progress(i, len(todo), step.title)
+                _, sec = next(run)
+                sections.append(sec)
+                for name, _caption, fig in sec.figures:
+                    submit(name, fig)
             if progress is not None:
-                progress(i, len(todo), step.title)
-            _, sec = next(run)
-            sections.append(sec)
-            for name, _caption, fig in sec.figures:
-                pool.submit(name, fig)
-        if progress is not None:
-            progress(len(todo), len(todo), "rendering figures")
-        for name, data in pool.results():
+                progress(len(todo), len(todo), "rendering figures")
+            rendered = dict(pool.results())
+        for name, data in rendered.items():
             for fmt, raw in data.items():
                 atomic_write_bytes(fig_dir / f"{name}.{fmt}", raw)
             pngs[name] = data["png"]
@@ -494,3 +555,65 @@ def reproduce(
     return Reproduction(results=results, sections=tuple(sections), report=report,
                         results_file=results_file, figure_dir=fig_dir,
                         elapsed=time.perf_counter() - t0)
+
+
+def _run_beside(todo: Pipeline, ctx: Context, submit: Callable[[str, Any], None],
+                progress: Callable[[int, int, str], None] | None,
+                render_mine: Callable[[], dict[str, dict[str, bytes]]],
+                ) -> tuple[list[Section], dict[str, dict[str, bytes]]]:
+    """Run ``todo`` in two processes: the steps of ``BESIDE`` in a forked child, the others here.
+
+    Every figure (this process's and, as they arrive, the child's) goes to ``submit``;
+    ``render_mine()``, called when every step is done, renders those left. Returns the
+    sections in pipeline order and the bytes of every figure.
+    """
+    from ._beside import BesideProcess, beside_steps
+    from ._steps import BESIDE
+
+    apart = beside_steps(todo.steps, BESIDE)
+    keys = {s.key for s in apart}
+    titles = {s.key: s.title for s in todo}
+    done = [0]
+
+    def report(names: Sequence[str]) -> None:
+        for title in names:
+            if progress is not None:
+                progress(done[0], len(todo), title)
+            done[0] += 1
+
+    def figures_from_child(figures: list[tuple[str, Any]]) -> None:
+        for name, fig in figures:
+            submit(name, fig)
+
+    mine: dict[str, Section] = {}
+    available: dict[str, Any] = {}
+    with BesideProcess(apart, ctx, figures_from_child) as child:
+        def poll_then_submit(name: str, fig: Any) -> None:
+            report([titles[k] for k in child.poll()])
+            submit(name, fig)
+
+        token = _HAND_OVER.set(poll_then_submit)  # a long step takes the child's figures too
+        try:
+            for step in todo:
+                if step.key in keys:
+                    continue
+                report([titles[k] for k in
+                        child.wait_for([n for n in step.inputs if n not in available])])
+                available.update(child.outputs)
+                report([step.title])
+                sec, outputs = step.execute(ctx, available)
+                if outputs is not None:
+                    available.update({f.name: getattr(outputs, f.name)
+                                      for f in dataclasses.fields(outputs)})
+                mine[step.key] = sec
+                report([titles[k] for k in child.poll()])
+                for name, _caption, fig in sec.figures:
+                    submit(name, fig)
+        finally:
+            _HAND_OVER.reset(token)
+        report([titles[k] for k in child.finish()])
+        if progress is not None:
+            progress(len(todo), len(todo), "rendering figures")
+        rendered = render_mine()
+    sections = [mine[s.key] if s.key in mine else child.sections[s.key] for s in todo]
+    return sections, rendered

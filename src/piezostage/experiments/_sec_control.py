@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ._cache import cached, digest_of, stage_key
-from ._reproduce import Context, Section, comparison
+from ._reproduce import Context, Section, comparison, hand_over
 from ._thesis import THESIS
 
 if TYPE_CHECKING:
@@ -265,6 +265,7 @@ def tracking_section(ctx: Context, *, tracking_design: TrackingDesign,
         if zoom is not None:
             figures.append((f"tracking_{ref_name}_zoom", f"{ref_name}, {zoom[0]:g} to "
                             f"{zoom[1]:g} s (Fig. 3.27)", plot_tracking(runs, zoom=zoom)))
+        hand_over(figures)  # drawn while the next runs compute
     literal = _design(ctx, plant_fit, plant_source, bouc_wen, bouc_wen_source, literal=True)
     literal_runs = cached("tracking", {**stage_key(ctx), "design": digest_of(literal),
                                        "reference": "staircase"},

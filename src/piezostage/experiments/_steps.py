@@ -18,7 +18,7 @@ from ._sec_identification import (
 )
 from ._sec_stage import StageOutputs, stage_section
 
-__all__ = ["STEPS"]
+__all__ = ["BESIDE", "STEPS"]
 
 STEPS = Pipeline([
     Step("virtual_stage", "The virtual stage", stage_section, StageOutputs),
@@ -37,3 +37,11 @@ STEPS = Pipeline([
     Step("design_verification", "Design verification (3.8)", verification_section),
 ])
 """The whole thesis, in order (checked when this module is imported)."""
+
+BESIDE = frozenset({"mechanism_choice", "bridge_model", "optimisation", "fem", "hysteresis",
+                    "tracking_ranking"})
+"""The steps :func:`~piezostage.experiments.reproduce` computes in a second process with
+``jobs=2``: the design, FEM, hysteresis and ranking sections, which take nothing from the
+others (the hysteresis model first: the control design waits for it); the twin's, the
+identification's and the control sections stay in the main process (about half the CPU each,
+figures included)."""
