@@ -24,7 +24,7 @@ from typing import Any
 
 from ._reproduce import _HAND_OVER, Context, Section, Step
 
-__all__ = ["BesideProcess", "beside_steps", "can_fork"]
+__all__ = ["BesideProcess", "beside_steps", "can_fork", "one_numba_thread"]
 
 
 def can_fork() -> bool:
@@ -46,6 +46,21 @@ def can_fork() -> bool:
         return numba.threading_layer() != "omp"
     except ValueError:  # no threading layer started yet
         return True
+
+
+def one_numba_thread() -> int:
+    """Run numba's parallel loops on one thread in this process; return the number before.
+
+    With two processes computing on two cores (and a third drawing figures), a parallel loop
+    of two threads waits at every barrier for the one that is not running and spins there;
+    one thread each computes the same numbers (each loop's iterations are independent).
+    Starts numba's threading layer here: call it after the fork.
+    """
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    return before
 
 
 def beside_steps(steps: Sequence[Step], keys: Collection[str]) -> tuple[Step, ...]:
@@ -143,6 +158,7 @@ class BesideProcess:
         i = 0
         try:
             signal.signal(signal.SIGINT, signal.SIG_DFL)
+            one_numba_thread()
             _HAND_OVER.set(None)  # the parent's renderer is not this process's
             available: dict[str, Any] = {}
             for step in self.steps:

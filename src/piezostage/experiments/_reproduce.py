@@ -567,7 +567,9 @@ def _run_beside(todo: Pipeline, ctx: Context, submit: Callable[[str, Any], None]
     ``render_mine()``, called when every step is done, renders those left. Returns the
     sections in pipeline order and the bytes of every figure.
     """
-    from ._beside import BesideProcess, beside_steps
+    import numba
+
+    from ._beside import BesideProcess, beside_steps, one_numba_thread
     from ._steps import BESIDE
 
     apart = beside_steps(todo.steps, BESIDE)
@@ -593,6 +595,7 @@ def _run_beside(todo: Pipeline, ctx: Context, submit: Callable[[str, Any], None]
             submit(name, fig)
 
         token = _HAND_OVER.set(poll_then_submit)  # a long step takes the child's figures too
+        threads = one_numba_thread()  # after the fork (see one_numba_thread)
         try:
             for step in todo:
                 if step.key in keys:
@@ -611,6 +614,7 @@ def _run_beside(todo: Pipeline, ctx: Context, submit: Callable[[str, Any], None]
                     submit(name, fig)
         finally:
             _HAND_OVER.reset(token)
+            numba.set_num_threads(threads)
         report([titles[k] for k in child.finish()])
         if progress is not None:
             progress(len(todo), len(todo), "rendering figures")
