@@ -4,7 +4,11 @@ two `savefig` calls per figure it replaces, measured in the same run.
 First the command itself (``piezostage reproduce --quick``, fresh processes, imports included):
 with every cache empty (the identified design models are identified on the twin), then
 computing (every run after the first: the design models read back, everything the report
-shows computed; the goal, <= 5 s on an idle machine, is judged on it), then with ``--reuse``
+shows computed; the goal, <= 5 s on an idle machine, is judged on it), alternated with the same
+run computing in one process (``--jobs 1``: the steps in order here, the figures in a forked
+child; the default ``--jobs 2`` on Linux computes the design, FEM, hysteresis and ranking steps
+in a second process), with the floor of each on two cores (the CPU time of all its processes /
+2: what it takes with both cores busy throughout), then with ``--reuse``
 (the results and figures of an identical earlier ``--reuse`` run read back, nothing
 computed; the first such run fills the cache), then ``--reuse`` with only the figure cache
 emptied (every figure drawn, in forked children beside the computation). For each: the wall time, the CPU time of the main
@@ -14,10 +18,11 @@ processes with the BLAS library's default threads and with one thread (what repr
 the matrices are small, extra BLAS threads only spin). Then per step: the computation, and its
 figures rendered the old way (a PNG and an SVG ``savefig`` each, every call laying the figure
 out and placing "best" legends again), the new way (``plotting.render_figure``: laid out once,
-long lines drawn as their envelope per pixel column, PNG and SVG; and PNG only, as ``--quick``
-does), and read back from the figure cache (the key: the figure's pickled state, hashed; and
+long lines drawn as their envelope per pixel column, the PNG laid out and drawn in one canvas
+draw where ``savefig`` makes two, PNG and SVG; and PNG only, as ``--quick`` does), and read back from the figure cache (the key: the figure's pickled state, hashed; and
 the file read). Last, ``reproduce(quick=True)`` in fresh processes with the figures rendered
-here (``workers=0``) and in a forked child (``workers=1``). On a loaded machine compare the
+here (``workers=0``), in a forked child (``workers=1``), and with the steps in two processes
+(``workers=1, jobs=2``). On a loaded machine compare the
 ratios and CPU times, not the wall times.
 """
 
@@ -63,9 +68,10 @@ _TOTAL = """
 import os, sys, tempfile, time
 from piezostage.experiments import reproduce
 if __name__ == "__main__":
+    workers, jobs = (int(v) for v in sys.argv[1].split(","))
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        reproduce(tmp, quick=True, workers=int(sys.argv[1]))
+        reproduce(tmp, quick=True, workers=workers, jobs=jobs)
         print(time.perf_counter() - t0)
 """
 
@@ -126,26 +132,35 @@ def main() -> None:
             runs: dict[str, list[tuple[float, float, float]]] = {}
             # reused three times after the filling run: the first may still draw the figures
             # built from results read back (their pickles, the figure cache's key, differ)
-            states = ("cold", "computed", "computed", "computed", "reused (filling)",
+            # computed with --jobs 1 alternated with the default (--jobs 2 on Linux): the same
+            # minutes of a shared machine for both
+            states = ("cold", *("computed", "computed, one process") * 3, "reused (filling)",
                       "reused", "reused", "reused", "reused, figures drawn")
             for state in states:
                 if state == "reused, figures drawn":
                     for folder in glob.glob(os.path.join(cache, "reproduce", "*", "figures")):
                         shutil.rmtree(folder)
-                extra = ("--reuse",) if state.startswith("reused") else ()
+                extra = (("--reuse",) if state.startswith("reused") else
+                         ("--jobs", "1") if state.endswith("one process") else ())
                 runs.setdefault(state, []).append(
                     _command(cache, os.path.join(rep, "out"), *extra))
             for state, res in runs.items():
                 wall, main_cpu, cpu = (statistics.median(r[i] for r in res) for i in range(3))
-                tag = state.replace(", figures drawn", "_draw").replace(" (filling)", "_fill")
+                tag = state.replace(", figures drawn", "_draw").replace(" (filling)", "_fill") \
+                    .replace(", one process", "_jobs1")
                 out[f"command_{tag}_wall"], out[f"command_{tag}_main_cpu"] = wall, main_cpu
                 out[f"command_{tag}_cpu"] = cpu
                 many = f" (median of {len(res)}: " + ", ".join(f"{r[0]:.2f}" for r in res) + \
                     " s)" if len(res) > 1 else ""
                 print(f"piezostage reproduce --quick, caches {state}: {wall:.2f} s wall{many}, "
                       f"main process {main_cpu:.2f} s CPU, all processes {cpu:.2f} s CPU "
-                      f"(imports included; load {os.getloadavg()[0]:.1f} on "
-                      f"{os.cpu_count()} cores)")
+                      f"(floor on 2 cores {cpu / 2:.2f} s; imports included; load "
+                      f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
+            if "command_computed_wall" in out and "command_computed_jobs1_wall" in out:
+                print(f"computed, --jobs 2 / --jobs 1: wall "
+                      f"{out['command_computed_wall'] / out['command_computed_jobs1_wall']:.2f}, "
+                      f"CPU of all processes "
+                      f"{out['command_computed_cpu'] / out['command_computed_jobs1_cpu']:.2f}")
     warnings.simplefilter("ignore")  # matplotlib's "best legend is slow" on the old path
     import pickle
 
@@ -202,10 +217,10 @@ def main() -> None:
                 "render_quick": quick, "render_cached": hit})
     blas.restore_original_limits()
     if not args.no_total:
-        for w in (0, 1):
-            out[f"total_workers_{w}"] = t = _fresh(_TOTAL, str(w))
-            print(f"reproduce(quick=True, workers={w}) in a fresh process (imports not "
-                  f"counted; caches as the command left them): {t:.2f} s = "
+        for w, j in ((0, 1), (1, 1), (1, 2)):
+            out[f"total_workers_{w}_jobs_{j}"] = t = _fresh(_TOTAL, f"{w},{j}")
+            print(f"reproduce(quick=True, workers={w}, jobs={j}) in a fresh process (imports "
+                  f"not counted; caches as the command left them): {t:.2f} s = "
                   f"{t / compute:.2f}x the computation")
     print(json.dumps(out))
 

@@ -569,7 +569,7 @@ def _run_beside(todo: Pipeline, ctx: Context, submit: Callable[[str, Any], None]
     """
     import numba
 
-    from ._beside import BesideProcess, beside_steps, one_numba_thread
+    from ._beside import BesideProcess, beside_steps, can_fork, one_numba_thread
     from ._steps import BESIDE
 
     apart = beside_steps(todo.steps, BESIDE)
@@ -589,6 +589,30 @@ def _run_beside(todo: Pipeline, ctx: Context, submit: Callable[[str, Any], None]
 
     mine: dict[str, Section] = {}
     available: dict[str, Any] = {}
+    waiting: list[tuple[str, Any]] = []  # figures made before the fork
+
+    def run_here(step: Step) -> None:
+        report([step.title])
+        sec, outputs = step.execute(ctx, available)
+        if outputs is not None:
+            available.update({f.name: getattr(outputs, f.name)
+                              for f in dataclasses.fields(outputs)})
+        mine[step.key] = sec
+        waiting.extend((name, fig) for name, _, fig in sec.figures)
+
+    # the first step here, when it takes nothing, runs before the fork: the twin's compiled
+    # kernels and lazily computed states it loads then serve both processes
+    main = [s for s in todo if s.key not in keys]
+    head = main[:1] if main and not main[0].inputs else []
+    for step in head:
+        run_here(step)
+    if not can_fork():  # the step started numba's OpenMP threads: one process after all
+        for step in todo:
+            if step.key not in mine:
+                run_here(step)
+        for name, fig in waiting:
+            submit(name, fig)
+        return [mine[s.key] for s in todo], render_mine()
     with BesideProcess(apart, ctx, figures_from_child) as child:
         def poll_then_submit(name: str, fig: Any) -> None:
             report([titles[k] for k in child.poll()])
@@ -597,24 +621,23 @@ def _run_beside(todo: Pipeline, ctx: Context, submit: Callable[[str, Any], None]
         token = _HAND_OVER.set(poll_then_submit)  # a long step takes the child's figures too
         threads = one_numba_thread()  # after the fork (see one_numba_thread)
         try:
-            for step in todo:
-                if step.key in keys:
-                    continue
+            for step in main[len(head):]:
                 report([titles[k] for k in
                         child.wait_for([n for n in step.inputs if n not in available])])
                 available.update(child.outputs)
-                report([step.title])
-                sec, outputs = step.execute(ctx, available)
-                if outputs is not None:
-                    available.update({f.name: getattr(outputs, f.name)
-                                      for f in dataclasses.fields(outputs)})
-                mine[step.key] = sec
-                report([titles[k] for k in child.poll()])
-                for name, _caption, fig in sec.figures:
+                for name, fig in waiting:
                     submit(name, fig)
+                waiting.clear()
+                run_here(step)
+                report([titles[k] for k in child.poll()])
+                for name, fig in waiting:
+                    submit(name, fig)
+                waiting.clear()
         finally:
             _HAND_OVER.reset(token)
             numba.set_num_threads(threads)
+        for name, fig in waiting:
+            submit(name, fig)
         report([titles[k] for k in child.finish()])
         if progress is not None:
             progress(len(todo), len(todo), "rendering figures")
