@@ -137,10 +137,13 @@ def test_steps_apart_run_in_the_order_the_main_process_needs_them():
 
 def test_steps_computed_beside_send_their_sections_outputs_and_figures():
     import os
+    import sys
 
-    from piezostage.experiments._beside import BesideProcess, can_fork
+    from piezostage.experiments._beside import BesideProcess
 
-    if not can_fork():
+    # can_fork() may be False in a test session that ran the GA's OpenMP loops: these steps
+    # run none, their child may be forked anyway
+    if not sys.platform.startswith("linux"):
         pytest.skip("forked children on Linux only")
     ctx = Context(seed=0, quick=True, stage=VirtualStage())
     got = []
@@ -157,10 +160,12 @@ def test_steps_computed_beside_send_their_sections_outputs_and_figures():
 
 
 def test_an_error_in_a_step_computed_beside_is_raised_here():
-    from piezostage import ParameterError
-    from piezostage.experiments._beside import BesideProcess, can_fork
+    import sys
 
-    if not can_fork():
+    from piezostage import ParameterError
+    from piezostage.experiments._beside import BesideProcess
+
+    if not sys.platform.startswith("linux"):
         pytest.skip("forked children on Linux only")
     ctx = Context(seed=0, quick=True, stage=VirtualStage())
     with BesideProcess([MAKE_A, Step("fail", "F", _fail)], ctx, lambda figs: None) as child:
