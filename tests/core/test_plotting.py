@@ -146,6 +146,32 @@ def test_figure_pool_gives_every_figure_in_order(fork):
         assert np.array_equal(_pixels(data["png"]), ref)  # the same pixels in any process
 
 
+def test_figure_pool_poll_gives_the_waiting_figures_to_a_new_child():
+    import sys
+    import time
+
+    import numpy as np
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("forked children on Linux only")
+    here = [_pixels(plotting.render_figure(_noisy_figure(3_000, seed=s), ("png",))["png"])
+            for s in range(2)]
+    with plotting.FigurePool(1, ("png",), fork=True) as pool:
+        pool.submit("f0", _noisy_figure(3_000, seed=0))  # a child takes it
+        pool.submit("f1", _noisy_figure(3_000, seed=1))  # waits: the child is busy
+        assert pool._next == 1
+        for _ in range(3000):  # until the first child is done (at most 30 s; not a timing)
+            pool.poll()
+            if pool._next == 2:
+                break
+            time.sleep(0.01)
+        assert pool._next == 2  # a second child took f1 without another submit
+        got = list(pool.results())
+    assert [n for n, _ in got] == ["f0", "f1"]
+    for (_, data), ref in zip(got, here, strict=True):
+        assert np.array_equal(_pixels(data["png"]), ref)
+
+
 def test_figure_pool_reads_an_identical_figure_back(tmp_path, monkeypatch):
     import pickle
 

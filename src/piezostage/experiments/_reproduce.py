@@ -161,26 +161,26 @@ def comparison(
             "display_scale": display_scale, "difference_percent": diff, "note": note}
 
 
-_HAND_OVER: contextvars.ContextVar[Callable[[str, Any], None] | None] = \
+_HAND_OVER: contextvars.ContextVar[Callable[[list[tuple[str, Any]]], None] | None] = \
     contextvars.ContextVar("piezostage_hand_over", default=None)
 
 
-def hand_over(figures: Sequence[tuple[str, str, Any]]) -> None:
+def hand_over(figures: Sequence[tuple[str, str, Any]] = ()) -> None:
     """Give :func:`reproduce`'s renderer the figures a step has finished, before it returns.
 
-    A long step calls it with its figures so far: they are drawn while it computes the rest
-    (the figures still go in its :class:`Section`; each is drawn once). Outside
+    A long step calls it with its figures so far, between its computations: they are drawn
+    while it computes the rest (the figures still go in its :class:`Section`; each is drawn
+    once), and a figure process that has finished takes the figures waiting. Outside
     :func:`reproduce` it does nothing.
 
     Parameters
     ----------
     figures : sequence of (str, str, Figure)
-        ``(name, caption, figure)``, as in :attr:`Section.figures`.
+        ``(name, caption, figure)``, as in :attr:`Section.figures` (none: only the latter).
     """
     sink = _HAND_OVER.get()
     if sink is not None:
-        for name, _caption, fig in figures:
-            sink(name, fig)
+        sink([(name, fig) for name, _caption, fig in figures])
 
 
 @contextlib.contextmanager
@@ -196,7 +196,12 @@ def _handing_over_to(pool: FigurePool) -> Iterator[Callable[[str, Any], None]]:
             handed.add(id(fig))
             pool.submit(name, fig)
 
-    token = _HAND_OVER.set(submit)
+    def sink(figures: list[tuple[str, Any]]) -> None:
+        for name, fig in figures:
+            submit(name, fig)
+        pool.poll()
+
+    token = _HAND_OVER.set(sink)
     try:
         yield submit
     finally:
@@ -528,6 +533,7 @@ def reproduce(
                 sections.append(sec)
                 for name, _caption, fig in sec.figures:
                     submit(name, fig)
+                pool.poll()  # a step without figures: the figure process may want more
             if progress is not None:
                 progress(len(todo), len(todo), "rendering figures")
             rendered = dict(pool.results())
@@ -606,7 +612,8 @@ def _run_beside(todo: Pipeline, ctx: Context, submit: Callable[[str, Any], None]
     head = main[:1] if main and not main[0].inputs else []
     for step in head:
         run_here(step)
-    if not can_fork():  # the step started numba's OpenMP threads: one process after all
+    # nothing to compute apart, or the first step started numba's OpenMP threads: one process
+    if not apart or not can_fork():
         for step in todo:
             if step.key not in mine:
                 run_here(step)
@@ -614,11 +621,14 @@ def _run_beside(todo: Pipeline, ctx: Context, submit: Callable[[str, Any], None]
             submit(name, fig)
         return [mine[s.key] for s in todo], render_mine()
     with BesideProcess(apart, ctx, figures_from_child) as child:
-        def poll_then_submit(name: str, fig: Any) -> None:
-            report([titles[k] for k in child.poll()])
-            submit(name, fig)
+        base = _HAND_OVER.get()
 
-        token = _HAND_OVER.set(poll_then_submit)  # a long step takes the child's figures too
+        def poll_then_hand_over(figures: list[tuple[str, Any]]) -> None:
+            report([titles[k] for k in child.poll()])
+            if base is not None:
+                base(figures)
+
+        token = _HAND_OVER.set(poll_then_hand_over)  # a long step takes the child's figures
         threads = one_numba_thread()  # after the fork (see one_numba_thread)
         try:
             for step in main[len(head):]:
@@ -629,10 +639,10 @@ def _run_beside(todo: Pipeline, ctx: Context, submit: Callable[[str, Any], None]
                     submit(name, fig)
                 waiting.clear()
                 run_here(step)
-                report([titles[k] for k in child.poll()])
                 for name, fig in waiting:
                     submit(name, fig)
                 waiting.clear()
+                hand_over()  # the child's figures so far, and a figure process done takes more
         finally:
             _HAND_OVER.reset(token)
             numba.set_num_threads(threads)

@@ -193,9 +193,11 @@ def tracking_section(ctx: Context, *, tracking_design: TrackingDesign,
     for ref_name, table, zoom in (("staircase", "3.3", (3.9, 5.1)), ("sine", "3.4", None)):
         runs = cached("tracking", {**run_key, "reference": ref_name},
                       lambda ref_name=ref_name: _runs(ctx, design, ref_name))
+        hand_over()  # between long computations: a figure process that is done takes more
         values[ref_name] = {r.controller: r.metrics.__dict__ for r in runs}
         ilcs = cached("ilc", {**run_key, "reference": ref_name},
                       lambda ref_name=ref_name: _ilc_runs(ctx, design, ref_name))
+        hand_over()
         values[f"{ref_name}_ilc"] = {
             _ilc_label(x)[1]: {**x.final.metrics.__dict__, **x.info(),
                                "iterations": [it.as_dict() for it in x.iterations]}
@@ -270,6 +272,7 @@ def tracking_section(ctx: Context, *, tracking_design: TrackingDesign,
     literal_runs = cached("tracking", {**stage_key(ctx), "design": digest_of(literal),
                                        "reference": "staircase"},
                           lambda: _runs(ctx, literal, "staircase"))
+    hand_over()
     values["staircase_literal"] = {r.controller: r.metrics.__dict__ for r in literal_runs}
     rows = []
     for r in literal_runs:

@@ -247,6 +247,16 @@ class FigurePool:
         """
         self._cache = None if folder is None else (Path(folder), str(salt))
 
+    def poll(self) -> None:
+        """Give the figures waiting to a new child if the last has finished (fork mode).
+
+        A child takes the figures waiting when it is forked, at a :meth:`submit`; a caller
+        that computes long between two calls this now and then so that the other core does
+        not wait for the next one. Nothing to do without forked children.
+        """
+        if self.fork and self._next < len(self._names) and self._reap(block=False):
+            self._start_child(len(self._names))
+
     def submit(self, name: str, fig) -> None:
         """Queue ``fig`` (rendered here at once without workers).
 
