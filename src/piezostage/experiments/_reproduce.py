@@ -473,11 +473,14 @@ def reproduce(
         Read back the results and figures of an identical earlier run (same code, libraries,
         seed, twin and settings) instead of computing them (``piezostage reproduce --reuse``).
     jobs : int
-        Processes computing the steps: 1 (default) computes them here in order; 2 forks a
-        child (Linux; elsewhere as 1) that computes the steps of
+        Processes computing the steps: 1 (default) computes them here in order; 2 (or
+        more) forks, after this process's first step, a child that computes the steps of
         :data:`~piezostage.experiments._steps.BESIDE` (those that take nothing from the
-        others) and renders their figures, while this process computes the rest. The same
-        ``results.json``, byte for byte.
+        others) and sends back their sections, outputs and figures as each is done, while
+        this process computes the rest; every figure is drawn through ``workers``. The same
+        ``results.json`` and figures, byte for byte. Computed in one process where a child
+        cannot be forked: not on Linux, or after numba's GNU OpenMP loops ran in this
+        process (a second run in one process: see ``_beside.can_fork``).
 
     Returns
     -------
