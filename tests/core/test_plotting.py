@@ -98,6 +98,33 @@ def test_render_figure_gives_svg_the_full_data():
     assert out["png"][:8] == b"\x89PNG\r\n\x1a\n" and b"<svg" in out["svg"][:500]
 
 
+@pytest.mark.parametrize("legend", ["best", "upper right"])
+def test_render_figure_draws_the_pixels_of_savefig(legend):
+    import io
+    import pickle
+
+    import numpy as np
+
+    # the PNG is laid out and drawn in one pass: the truth is savefig's two passes, at the
+    # same dpi, of the same figure with its lines thinned the same way (envelope_lines keeps
+    # the pixels, tested above); a legend placed "best" is searched on decimated lines
+    fig = _noisy_figure(20_000)
+    fig.axes[0].legend(loc=legend)
+    fig.axes[0].set_title("a title")
+    truth = pickle.loads(pickle.dumps(fig))
+    plotting.envelope_lines(truth, dpi=120)
+    buf = io.BytesIO()
+    truth.savefig(buf, format="png", dpi=120)
+    dpi = fig.dpi
+    got = plotting.render_figure(fig, ("png",))["png"]
+    assert fig.dpi == dpi  # the figure's own dpi given back
+    a, b = _pixels(buf.getvalue()), _pixels(got)
+    assert a.shape == b.shape == (3 * 120, 8 * 120)
+    assert np.array_equal(a, b)  # exactly: same layout, same drawing
+    # a further format reuses the layout: no layout engine left to run again
+    assert fig.get_layout_engine() is None
+
+
 @pytest.mark.parametrize("fork", [True, False])
 def test_figure_pool_gives_every_figure_in_order(fork):
     import sys
@@ -117,6 +144,32 @@ def test_figure_pool_gives_every_figure_in_order(fork):
     assert [n for n, _ in got] == ["f0", "f1", "f2", "f3"]
     for (_, data), ref in zip(got, here, strict=True):
         assert np.array_equal(_pixels(data["png"]), ref)  # the same pixels in any process
+
+
+def test_figure_pool_poll_gives_the_waiting_figures_to_a_new_child():
+    import sys
+    import time
+
+    import numpy as np
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("forked children on Linux only")
+    here = [_pixels(plotting.render_figure(_noisy_figure(3_000, seed=s), ("png",))["png"])
+            for s in range(2)]
+    with plotting.FigurePool(1, ("png",), fork=True) as pool:
+        pool.submit("f0", _noisy_figure(3_000, seed=0))  # a child takes it
+        pool.submit("f1", _noisy_figure(3_000, seed=1))  # waits: the child is busy
+        assert pool._next == 1
+        for _ in range(3000):  # until the first child is done (at most 30 s; not a timing)
+            pool.poll()
+            if pool._next == 2:
+                break
+            time.sleep(0.01)
+        assert pool._next == 2  # a second child took f1 without another submit
+        got = list(pool.results())
+    assert [n for n, _ in got] == ["f0", "f1"]
+    for (_, data), ref in zip(got, here, strict=True):
+        assert np.array_equal(_pixels(data["png"]), ref)
 
 
 def test_figure_pool_reads_an_identical_figure_back(tmp_path, monkeypatch):

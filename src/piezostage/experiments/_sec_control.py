@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ._cache import cached, digest_of, stage_key
-from ._reproduce import Context, Section, comparison
+from ._reproduce import Context, Section, comparison, hand_over
 from ._thesis import THESIS
 
 if TYPE_CHECKING:
@@ -193,9 +193,11 @@ def tracking_section(ctx: Context, *, tracking_design: TrackingDesign,
     for ref_name, table, zoom in (("staircase", "3.3", (3.9, 5.1)), ("sine", "3.4", None)):
         runs = cached("tracking", {**run_key, "reference": ref_name},
                       lambda ref_name=ref_name: _runs(ctx, design, ref_name))
+        hand_over()  # between long computations: a figure process that is done takes more
         values[ref_name] = {r.controller: r.metrics.__dict__ for r in runs}
         ilcs = cached("ilc", {**run_key, "reference": ref_name},
                       lambda ref_name=ref_name: _ilc_runs(ctx, design, ref_name))
+        hand_over()
         values[f"{ref_name}_ilc"] = {
             _ilc_label(x)[1]: {**x.final.metrics.__dict__, **x.info(),
                                "iterations": [it.as_dict() for it in x.iterations]}
@@ -265,10 +267,12 @@ def tracking_section(ctx: Context, *, tracking_design: TrackingDesign,
         if zoom is not None:
             figures.append((f"tracking_{ref_name}_zoom", f"{ref_name}, {zoom[0]:g} to "
                             f"{zoom[1]:g} s (Fig. 3.27)", plot_tracking(runs, zoom=zoom)))
+        hand_over(figures)  # drawn while the next runs compute
     literal = _design(ctx, plant_fit, plant_source, bouc_wen, bouc_wen_source, literal=True)
     literal_runs = cached("tracking", {**stage_key(ctx), "design": digest_of(literal),
                                        "reference": "staircase"},
                           lambda: _runs(ctx, literal, "staircase"))
+    hand_over()
     values["staircase_literal"] = {r.controller: r.metrics.__dict__ for r in literal_runs}
     rows = []
     for r in literal_runs:
