@@ -39,14 +39,19 @@ _jit = numba.njit(cache=True, error_model="numpy", inline="always")
 
 
 @_jit
-def _quantise(v, lsb, full_scale):
-    q = np.floor(v / lsb + 0.5) * lsb
+def _clamp_code(q, lsb, full_scale):
+    # a converter's codes span [-full_scale, full_scale - lsb]
     top = full_scale - lsb
     if q > top:
         q = top
     elif q < -full_scale:
         q = -full_scale
     return q
+
+
+@_jit
+def _quantise(v, lsb, full_scale):
+    return _clamp_code(np.floor(v / lsb + 0.5) * lsb, lsb, full_scale)
 
 
 @_jit
@@ -68,13 +73,7 @@ def _quantise_scaled(x, den, mul, lsb, full_scale):
     tol = 1e-12 * (1.0 + abs(w))
     if not (f > tol and f < 1.0 - tol):
         k = np.floor(x / den * mul / lsb + 0.5)
-    q = k * lsb
-    top = full_scale - lsb
-    if q > top:
-        q = top
-    elif q < -full_scale:
-        q = -full_scale
-    return q
+    return _clamp_code(k * lsb, lsb, full_scale)
 
 
 @_jit
