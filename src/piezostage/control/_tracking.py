@@ -18,6 +18,7 @@ The references are :mod:`piezostage.data`'s (:func:`~piezostage.data.thesis_refe
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import control as ct
@@ -462,7 +463,8 @@ class TrackingResult:
     Attributes
     ----------
     t : ndarray
-        s.
+        Sample times ``k Ts``, s (computed when first read: a caller who needs only the
+        metrics does not fill a record-long array for it).
     r : ndarray
         Reference, m.
     r_loop : ndarray
@@ -490,7 +492,7 @@ class TrackingResult:
         The controller's command before DAC and amplifier, V.
     """
 
-    t: np.ndarray
+    t: np.ndarray = _DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access)
     r: np.ndarray
     r_loop: np.ndarray
     u_ff: np.ndarray = _DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access)
@@ -519,6 +521,12 @@ def stroke_limits(stage: VirtualStage) -> tuple[float, float]:
     p = stage.params
     k0 = p.stroke_at_max_voltage / p.voltage_max
     return k0 * p.voltage_min, p.stroke_at_max_voltage
+
+
+def _sample_times(n: int, sample_time: float) -> np.ndarray:
+    t = np.arange(n, dtype=np.float64)  # in place: no int64 temporary (same values)
+    t *= sample_time
+    return t
 
 
 def track(
@@ -595,12 +603,10 @@ def track(
     lead = design.shaper.advance_steps if design.shaper is not None and use_ff_or_zpetc else 0
     run = run_closed_loop(stage, r, params, seed=seed, progress=progress)
     u, y_true, y_meas = run.u, run.y_true, run.y_meas
-    t = np.arange(r.size, dtype=np.float64)  # in place: no int64 temporary (same values)
-    t *= p.sample_time
-    return TrackingResult(t=t, r=r, r_loop=run.r_loop, u_ff=_DeferredArray.stored(run, "u_ff"),
+    return TrackingResult(t=functools.partial(_sample_times, r.size, p.sample_time), r=r, r_loop=run.r_loop, u_ff=_DeferredArray.stored(run, "u_ff"),
                           u=u, y=y_meas,
                           y_true=y_true, controller=controller,
                           metrics=tracking_metrics(
-                              t, r, y_meas, y_true, lead_steps=lead,
+                              p.sample_time, r, y_meas, y_true, lead_steps=lead,
                               resonance_frequency=design.resonance_frequency),
                           seed=int(seed), u_command=run.u_command)

@@ -14,6 +14,7 @@ import numba
 import numpy as np
 
 from .._errors import ParameterError
+from .._validate import check_positive
 from ._metrics import _mean_abs_error_held, steady_state_error
 
 __all__ = ["SettledError", "TrackingMetrics", "settled_error", "tracking_metrics"]
@@ -196,8 +197,8 @@ def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
 
     Parameters
     ----------
-    t : ndarray
-        Sample times, s (uniform).
+    t : ndarray or float
+        Sample times, s (uniform), or the sample time Ts itself, s (only Ts is used).
     r : ndarray
         Reference, m.
     y_meas : ndarray
@@ -219,7 +220,7 @@ def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
     r = np.asarray(r, dtype=float)
     ym = np.asarray(y_meas, dtype=float)
     yt = np.asarray(y_true, dtype=float)
-    ts = float(t[1] - t[0])
+    ts = check_positive("t", float(t), unit="s") if t.ndim == 0 else float(t[1] - t[0])
     if not (r.ndim == 1 and r.size >= 2 and ym.shape == r.shape and yt.shape == r.shape):
         raise ParameterError("y_meas", f"shape {ym.shape} (y_true {yt.shape})",
                              f"the shape of r, {r.shape}, >= 2 samples")
