@@ -166,3 +166,35 @@ def test_reference_reader_takes_a_record(tmp_path):
     write_record(bad, Record(t=t, u=np.zeros(5), y=np.zeros(5)))
     with pytest.raises(DataFileError, match="'r'"):
         read_reference(bad)
+
+
+def test_model_stage_runs_the_models_play():
+    # a user's Bouc-Wen model with a play: the stage built from it must run that play ahead of
+    # the operator (VirtualStage.from_model passed bw_play = 0 before the play was fitted).
+    # Independent: the operator's own response (bouc_wen_response, the same Heun integration
+    # as the kernel) to the voltage the stack received, through python-control's ZOH
+    # simulation of the unit-DC plant. Tolerance 1e-6 of the ~150 um stroke (the kernel runs
+    # the model in modal form, measured ~1e-9); the play's own effect here is ~2 um (1e-2)
+    from piezostage.hysteresis import bouc_wen_response
+    from piezostage.identification import BoucWenModel
+
+    g = ct.tf([(2 * np.pi * 300) ** 2], [1, 2 * 0.3 * 2 * np.pi * 300, (2 * np.pi * 300) ** 2])
+    common = dict(mass=1.0, stiffness=1.0, damping=1.0, d=1.0e-6, alpha=0.2, beta=0.02,
+                  gamma=0.005, rest_voltage=0.0)
+    u_cmd = np.concatenate([np.linspace(0.0, 100.0, 4000), np.linspace(100.0, 40.0, 2000),
+                            np.linspace(40.0, 80.0, 2000)])
+    runs = {}
+    for play in (0.0, 2.0):
+        model = BoucWenModel(**common, play=play)
+        stage = VirtualStage.from_model(g, hysteresis=model)
+        assert stage.params.bw_play == play
+        res = stage.simulate(u_cmd, seed=0)
+        xh, _ = bouc_wen_response(res.u, model.hysteresis, h0=model.state_at(0.0), u0=0.0,
+                                  play=play)
+        x_rest = model.hysteresis.d * 0.0 - model.state_at(0.0)
+        y = ct.forced_response(ct.c2d(g, TS), T=np.arange(u_cmd.size) * TS,
+                               U=xh - x_rest).outputs
+        np.testing.assert_allclose(res.y_true, y, rtol=0, atol=1e-6 * 150e-6)
+        runs[play] = res.y_true
+    # after the 100 -> 40 V reversal the play holds the state for 2 x 2 V: a visible effect
+    assert np.max(np.abs(runs[2.0] - runs[0.0])) > 1e-7

@@ -404,7 +404,8 @@ class VirtualStage:
         hysteresis : BoucWenModel or BoucWenParameters, optional
             The actuator's Bouc-Wen operator ``x_h = d u - h`` (its gain ``d`` then sets the
             static gain; a BoucWenModel's state at rest at ``voltage_min`` is the initial
-            state). None: linear, ``x_h`` = the plant's DC gain times ``u``.
+            state; its play, if any, runs ahead of the operator as the twin's does). None:
+            linear, ``x_h`` = the plant's DC gain times ``u``.
         params : StageParameters, optional
             DAQ, amplifier and sensor (default the thesis's set-up). Its plant, Bouc-Wen and
             creep entries are replaced by the models' (so that identification caches keyed by
@@ -442,7 +443,7 @@ class _ModelStage(VirtualStage):
         if not (np.isfinite(k0) and k0 > 0):
             raise ParameterError("plant DC gain", k0, "> 0 and finite (u [V] -> x [m])",
                                  unit="m/V")
-        rest = 0.0
+        rest, play = 0.0, 0.0
         if hysteresis is None:
             bw = BoucWenParameters(d=k0, alpha=0.0, beta=0.0, gamma=0.0, n=1.0)
         elif isinstance(hysteresis, BoucWenParameters):
@@ -451,11 +452,12 @@ class _ModelStage(VirtualStage):
         elif hasattr(hysteresis, "state_at") and hasattr(hysteresis, "hysteresis"):
             bw = hysteresis.hysteresis
             rest = float(hysteresis.state_at(params.voltage_min))
+            play = float(getattr(hysteresis, "play", 0.0))
         else:
             raise ParameterError("hysteresis", type(hysteresis).__name__,
                                  "a Bouc-Wen model (the twin's kernel runs a Bouc-Wen operator)")
         lo, hi = params.voltage_min, params.voltage_max
-        xh, _ = bouc_wen_response(np.linspace(lo, hi, 2001), bw, h0=rest, u0=lo)
+        xh, _ = bouc_wen_response(np.linspace(lo, hi, 2001), bw, h0=rest, u0=lo, play=play)
         # the position at voltage_max on the rising branch from rest, measured from rest (the
         # kernel's output is d u - h less its value at rest; unit-DC dynamics, no creep)
         stroke = float(xh[-1] - (bw.d * lo - rest))
@@ -464,7 +466,7 @@ class _ModelStage(VirtualStage):
                                  "a rising branch from rest to voltage_max")
         super().__init__(params.replace(
             plant_num=num, plant_den=den, creep_time_constants=(), creep_per_decade=0.0,
-            bw_alpha=bw.alpha, bw_beta=bw.beta, bw_gamma=bw.gamma, bw_n=bw.n, bw_play=0.0,
+            bw_alpha=bw.alpha, bw_beta=bw.beta, bw_gamma=bw.gamma, bw_n=bw.n, bw_play=play,
             stroke_at_max_voltage=stroke))
         self._bw = bw
         self._rest = rest
