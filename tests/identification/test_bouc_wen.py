@@ -247,3 +247,26 @@ def test_play_fixed_and_bad_values():
     with pytest.raises(ParameterError, match="play_bounds"):
         identify_bouc_wen(u=u, y=x, sample_time=TS, population=10, generations=2,
                           play="fit", play_bounds=(2.0, 1.0))
+
+
+@pytest.mark.slow
+def test_same_numbers_compiled_or_loaded_from_numbas_cache(tmp_path):
+    # same seed, same numbers whether the GA's kernels are compiled in the process (a first
+    # run) or loaded from numba's cache (every later run): with all fast-math flags on the
+    # lanes kernel the quick hysteresis identification's alpha was 0.6470755 compiled and
+    # 0.6470716 loaded. Two fresh processes on one empty cache folder; bit for bit
+    import os
+    import subprocess
+    import sys
+
+    code = ("from piezostage.control import identify_hysteresis_on_stage; "
+            "from piezostage.stage import VirtualStage; "
+            "m = identify_hysteresis_on_stage(VirtualStage(), seed=0, quick=True)"
+            ".identification.model; print(m.alpha.hex(), m.beta.hex(), m.gamma.hex(), "
+            "m.d.hex(), m.rest_state.hex())")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba"),
+           "PIEZOSTAGE_CACHE_DIR": "off"}
+    runs = [subprocess.run([sys.executable, "-c", code], env=env, check=True,
+                           capture_output=True, text=True).stdout for _ in range(2)]
+    assert any((tmp_path / "numba").rglob("*.nbi"))  # the second run loaded the cache
+    assert runs[0] == runs[1]

@@ -130,7 +130,12 @@ def _play_output(u, u0, r):
     return q
 
 
-@numba.njit(cache=True, error_model="numpy", parallel=True, fastmath=True)
+# only the value-safe fast-math flags: with all of them (reassociation, contraction) the sums
+# depended on whether this kernel was compiled in the process or loaded from numba's cache
+# (the quick report's alpha 0.6470755 against 0.6470716, same seed); these keep the
+# vectorisation (1.0 ns per individual and sample, 0.8 with all flags, 2.0 with none)
+@numba.njit(cache=True, error_model="numpy", parallel=True,
+            fastmath={"nnan", "ninf", "nsz"})
 def _projection_sums_lanes(u, qd, yc, P, ab, u0, lo, hi, mode, du_max, out):
     """:func:`_projection_sums` for n = 1, ``_LANES`` individuals at a time.
 
