@@ -19,7 +19,8 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Any, TypeVar
 
-__all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "pickled", "staged"]
+__all__ = ["adopt_staged", "atomic_path", "atomic_write_bytes", "atomic_write_text", "pickled",
+           "stage_in_child", "staged"]
 
 T = TypeVar("T")
 
@@ -108,6 +109,50 @@ def staged() -> Iterator[None]:
     finally:
         for tmp, _ in pending:
             tmp.unlink(missing_ok=True)
+
+
+def stage_in_child(*, hold: bool = True) -> list[tuple[Path, Path]] | None:
+    """Start a forked child's own list of held-back renames.
+
+    A forked child inherits its parent's :func:`staged` list as a copy, which the parent never
+    sees: the child's writes would be neither renamed nor cleaned up. Call this first in the
+    child; it reports the pairs the list collects to the parent, which takes them over with
+    :func:`adopt_staged`.
+
+    Parameters
+    ----------
+    hold : bool
+        False: the child's writes are renamed at once (a cache's entries).
+
+    Returns
+    -------
+    list of (Path, Path) or None
+        The child's (temporary, target) pairs as they are written; None when the parent
+        stages nothing or ``hold`` is False (then the child's writes are renamed at once).
+    """
+    held = hold and _STAGED.get() is not None
+    mine: list[tuple[Path, Path]] | None = [] if held else None
+    _STAGED.set(mine)
+    return mine
+
+
+def adopt_staged(pairs: list[tuple[Path, Path]]) -> None:
+    """Take over the renames a forked child held back (:func:`stage_in_child`).
+
+    Inside a :func:`staged` block they join it (renamed when it succeeds, removed when it
+    fails); outside one they are renamed now.
+
+    Parameters
+    ----------
+    pairs : list of (Path, Path)
+        (temporary, target) pairs, in the order written.
+    """
+    pending = _STAGED.get()
+    for tmp, target in pairs:
+        if pending is None:
+            os.replace(tmp, target)
+        else:
+            pending.append((Path(tmp), Path(target)))
 
 
 def _write(path: str | os.PathLike[str], mode: str, writer: Callable[[IO], None]) -> None:

@@ -173,3 +173,49 @@ def test_an_error_in_a_step_computed_beside_is_raised_here():
             child.finish()
         assert "_fail" in str(err.value.__cause__)  # the child's traceback
         assert child._pid is None  # ended and reaped
+
+
+def _write_file(ctx, *, a: float):
+    from piezostage._atomic import atomic_write_text
+
+    atomic_write_text(ctx.out_file, f"{a}\n")
+    return Section(key="write", title="", thesis_ref="")
+
+
+def test_a_file_written_beside_inside_a_staged_command_is_renamed_with_it(tmp_path):
+    # a forked child inherits the command's held-back renames as a copy the parent never
+    # sees: its writes (the design-model cache, a --reuse entry) were lost and their temporary
+    # files left behind. Now the parent takes them over: renamed when the command succeeds,
+    # removed when it fails
+    import dataclasses
+    import sys
+
+    from piezostage._atomic import staged
+    from piezostage.experiments._beside import BesideProcess
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("forked children on Linux only")
+
+    @dataclasses.dataclass(frozen=True)
+    class _Ctx(Context):
+        out_file: object = None
+
+    for fail in (False, True):
+        target = tmp_path / f"entry-{fail}.txt"
+        ctx = _Ctx(seed=0, quick=True, stage=VirtualStage(), out_file=target)
+        try:
+            with staged():
+                with BesideProcess([MAKE_A, Step("write", "W", _write_file)], ctx,
+                                   lambda figs: None) as child:
+                    child.finish()
+                assert not target.exists()  # held back until the command ends
+                if fail:
+                    raise RuntimeError("the command fails after the child's step")
+        except RuntimeError:
+            assert fail
+        assert target.exists() == (not fail)
+        if not fail:
+            assert target.read_text() == "2.5\n"
+        assert [p.name for p in tmp_path.iterdir() if p.name != target.name
+                and not p.name.startswith("entry-")] == []  # no temporary file left
+        assert not any(".tmp" in p.name for p in tmp_path.iterdir())

@@ -22,6 +22,7 @@ import traceback
 from collections.abc import Callable, Collection, Sequence
 from typing import Any
 
+from .._atomic import adopt_staged, stage_in_child
 from ._reproduce import _HAND_OVER, Context, Section, Step
 
 __all__ = ["BesideProcess", "beside_steps", "can_fork", "one_numba_thread"]
@@ -155,20 +156,27 @@ class BesideProcess:
 
     def _child(self, w: int, ctx: Context) -> None:
         code = 0
-        i = 0
+        i = sent = 0
+        staged: list | None = None
         try:
             signal.signal(signal.SIGINT, signal.SIG_DFL)
             one_numba_thread()
             _HAND_OVER.set(None)  # the parent's renderer is not this process's
+            # files the steps write (caches, outputs) are renamed by the parent, with its own
+            staged = stage_in_child()
             available: dict[str, Any] = {}
             for step in self.steps:
                 sec, outputs = step.execute(ctx, available)
                 values = ({} if outputs is None else
                           {f.name: getattr(outputs, f.name) for f in dataclasses.fields(outputs)})
                 available.update(values)
-                self._send(w, i, ("step", step.key, sec, values))
+                pairs = [] if staged is None else staged[sent:]
+                self._send(w, i, ("step", step.key, sec, values, pairs))
+                sent += len(pairs)
                 i += 1
         except BaseException as exc:  # sent to the parent, which raises it
+            for tmp, _ in ([] if staged is None else staged[sent:]):
+                tmp.unlink(missing_ok=True)
             code = 1
             text = traceback.format_exc()
             try:
@@ -207,7 +215,8 @@ class BesideProcess:
                 _, exc, text = msg
                 self.close()
                 raise exc from RuntimeError(f"in the process computing steps beside:\n{text}")
-            _, key, sec, values = msg
+            _, key, sec, values, pairs = msg
+            adopt_staged(pairs)
             self.sections[key] = sec
             self.outputs.update(values)
             keys.append(key)

@@ -15,7 +15,7 @@ import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
-from .._atomic import pickled
+from .._atomic import pickled, stage_in_child
 from .._errors import ParameterError
 from ._common import _RASTER, envelope_lines, render_figure
 
@@ -217,6 +217,9 @@ class FigurePool:
             code = 0
             try:
                 signal.signal(signal.SIGINT, signal.SIG_DFL)
+                # the figure cache's entries (--reuse) are written here, at once: the parent's
+                # held-back renames are not this process's to complete
+                stage_in_child(hold=False)
                 result: object = [_render(self._figs[i], self.formats, self.dpi, self._cache)
                                   for i in batch]
             except BaseException as exc:  # reported to the parent, which raises
