@@ -238,3 +238,27 @@ def test_play_and_filter_flags_one_line_errors(capsys, argv, needle, tmp_path):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: ") and "\n" not in err and needle in err
+
+
+@pytest.mark.parametrize("order", [1, 2])
+@pytest.mark.parametrize("fc", [1.0, 3.0, 10.0, 4000.0])
+def test_runtime_takes_every_cut_off_low_pass_designs(filtered, order, fc):
+    # from the floor (1e-4 / Ts = 1 Hz) to near Nyquist the runtime's unit-DC-gain check
+    # passes: b is built from a's own sum (the check's 1 + a1 + a2 cancels to ~(2 pi f Ts)^2,
+    # from k^2 / den the sums differed by 4e-8 of it at 0.1 Hz, refused). The filter is still
+    # the pre-warped Butterworth: -3 dB at the cut-off to 1e-9 (the cancellation's rounding)
+    lp = low_pass(fc, order=order, sample_time=TS)
+    assert lp.b[0] + lp.b[1] + lp.b[2] == 1.0 + lp.a[1] + lp.a[2]
+    assert abs(_response(lp.b, lp.a, fc)) ** 2 == pytest.approx(0.5, abs=1e-9)
+    p = controller_params(filtered, "pi+ff+zpetc")
+    for i in range(3):
+        p.struct.p_filter_b[i] = lp.b[i]
+    p.struct.p_filter_a[0], p.struct.p_filter_a[1] = lp.a[1], lp.a[2]
+    assert lib().piezoctl_check(p.struct) == CONSTANTS["PIEZOCTL_OK"]
+
+
+def test_cut_off_below_the_floor_is_refused_by_name(stage):
+    with pytest.raises(ParameterError, match=r"^frequency = 0.5 Hz .* \[1, 5000\)"):
+        low_pass(0.5, sample_time=TS)
+    with pytest.raises(ParameterError, match="^p_filter_frequency = 0.1 Hz"):
+        design_tracking(stage, p_filter_frequency=0.1)

@@ -92,6 +92,15 @@ class LowPass:
     a: np.ndarray
 
 
+def low_pass_floor(sample_time: float) -> float:
+    """Give the lowest cut-off :func:`low_pass` designs, Hz: ``1e-4 / sample_time``.
+
+    Below it (1 Hz at 10 kHz) the second-order filter's ``1 + a1 + a2`` (about
+    ``(2 pi f Ts)^2``) is left with fewer than nine correct digits in double precision.
+    """
+    return 1e-4 / sample_time
+
+
 def low_pass(frequency: float, *, order: int = 2, sample_time: float = 1e-4) -> LowPass:
     """Design a first- or second-order low-pass by Tustin with pre-warping at its cut-off.
 
@@ -102,7 +111,7 @@ def low_pass(frequency: float, *, order: int = 2, sample_time: float = 1e-4) -> 
     Parameters
     ----------
     frequency : float
-        Cut-off, Hz, in (0, Nyquist).
+        Cut-off, Hz, in ``[1e-4 / sample_time, Nyquist)`` (:func:`low_pass_floor`).
     order : {1, 2}
         Filter order.
     sample_time : float
@@ -125,18 +134,22 @@ def low_pass(frequency: float, *, order: int = 2, sample_time: float = 1e-4) -> 
     (0.5, 1.0)
     """
     ts = check_positive("sample_time", sample_time, unit="s")
-    check_range("frequency", frequency, 0.0, 0.5 / ts, unit="Hz", low_open=True,
+    check_range("frequency", frequency, low_pass_floor(ts), 0.5 / ts, unit="Hz",
                 high_open=True)
     check_filter_order("order", order)
     k = float(np.tan(np.pi * frequency * ts))
     if order == 1:
-        b = np.array([k, k, 0.0]) / (1.0 + k)
         a = np.array([1.0, (k - 1.0) / (1.0 + k), 0.0])
     else:
         r2 = np.sqrt(2.0)
         den = 1.0 + r2 * k + k * k
-        b = k * k * np.array([1.0, 2.0, 1.0]) / den
         a = np.array([1.0, 2.0 * (k * k - 1.0) / den, (1.0 - r2 * k + k * k) / den])
+    # b from a's own sum (scaled by powers of two: exact), so that sum(b) = 1 + a1 + a2 to
+    # the last bit, the unit DC gain the runtime checks: from k^2 / den the two sides differ
+    # by the cancellation in 1 + a1 + a2, 4e-8 of it at 0.1 Hz (10 kHz); the same
+    # polynomial either way to that rounding
+    dc = a[0] + a[1] + a[2]
+    b = dc * (np.array([0.5, 0.5, 0.0]) if order == 1 else np.array([0.25, 0.5, 0.25]))
     return LowPass(frequency=float(frequency), order=int(order), sample_time=ts, b=b, a=a)
 
 

@@ -37,7 +37,14 @@ from ..metrics import TrackingMetrics, tracking_metrics
 from ..runtime import controller_params
 from ..signals import Signal
 from ..stage import VirtualStage
-from ._discrete import closed_loop, discretize_pi, low_pass, notch, resonance_notches
+from ._discrete import (
+    closed_loop,
+    discretize_pi,
+    low_pass,
+    low_pass_floor,
+    notch,
+    resonance_notches,
+)
 from ._identified import design_models
 from ._loop import LoopSettings, _DeferredArray, run_closed_loop
 from ._options import FEEDFORWARD_STRUCTURES, TrackingOptions
@@ -302,8 +309,8 @@ def design_tracking(
     zero_radius, minus_one_margin, anti_windup = o.zero_radius, o.minus_one_margin, o.anti_windup
     p_filter = None
     if o.p_filter_frequency is not None:
-        check_range("p_filter_frequency", o.p_filter_frequency, 0.0, 0.5 / p.sample_time,
-                    unit="Hz", low_open=True, high_open=True)
+        check_range("p_filter_frequency", o.p_filter_frequency, low_pass_floor(p.sample_time),
+                    0.5 / p.sample_time, unit="Hz", high_open=True)
         p_filter = low_pass(o.p_filter_frequency, order=o.p_filter_order,
                             sample_time=p.sample_time)
     dpi = discretize_pi(pi.kp, pi.ki, sample_time=p.sample_time, method=method,
