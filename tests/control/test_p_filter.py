@@ -258,7 +258,45 @@ def test_runtime_takes_every_cut_off_low_pass_designs(filtered, order, fc):
 
 
 def test_cut_off_below_the_floor_is_refused_by_name(stage):
-    with pytest.raises(ParameterError, match=r"^frequency = 0.5 Hz .* \[1, 5000\)"):
+    with pytest.raises(ParameterError, match=r"^frequency = 0\.5 Hz .* \[1, 5000\)"):
         low_pass(0.5, sample_time=TS)
-    with pytest.raises(ParameterError, match="^p_filter_frequency = 0.1 Hz"):
+    with pytest.raises(ParameterError, match=r"^p_filter_frequency = 0\.1 Hz"):
         design_tracking(stage, p_filter_frequency=0.1)
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_sensitivity_is_one_over_one_plus_the_feedback_loop(filtered, order):
+    # S = 1 / (1 + P C_y), C_y = kp F + C_I: evaluated from its pieces on the unit circle (a
+    # second derivation of the polynomials); without the filter it is 1 - T (closed_loop). With
+    # the filter 1 - T is not S (the ILC's noise floor used 1 - T: 0.69 x the true floor at
+    # 45 Hz, Q 120 Hz). Tolerance 1e-6 from 10 Hz up: products of degree-7 polynomials with
+    # roots clustered at z = 1 keep about eight digits there (measured 6e-8; 1.2e-5 at 1 Hz,
+    # where |S| is 0.09 and adds nothing to the floor); the wrong S is off by > 0.1
+    from piezostage.control import ilc_noise_floor, sensitivity
+
+    d = filtered
+    lp = low_pass(45.0, order=order, sample_time=TS)
+    f = np.linspace(10.0, 4900.0, 400)
+    plain = discretize_pi(d.pi.kp, d.pi.ki, sample_time=TS)
+    sn, sd = sensitivity(d.plant, plain, delay=d.plant_delay)
+    tn, td = closed_loop(d.plant, plain, delay=d.plant_delay)
+    np.testing.assert_allclose(_response(sn, sd, f), 1.0 - _response(tn, td, f), atol=1e-6)
+    pif = discretize_pi(d.pi.kp, d.pi.ki, sample_time=TS, p_filter=lp)
+    sn, sd = sensitivity(d.plant, pif, delay=d.plant_delay)
+    pn, pd = discrete_plant(d.plant, TS, delay=d.plant_delay)
+    integral = _response([pif.ki * TS * pif.w1, pif.ki * TS * pif.w0], [1.0, -1.0], f)
+    c_y = pif.kp * _response(lp.b, lp.a, f) + integral
+    expected = 1.0 / (1.0 + _response(pn, pd, f) * c_y)
+    np.testing.assert_allclose(_response(sn, sd, f), expected, rtol=1e-6)
+    tn, td = closed_loop(d.plant, pif, delay=d.plant_delay)
+    assert np.max(np.abs(_response(sn, sd, f) - (1.0 - _response(tn, td, f)))) > 0.1
+    # the floor: noise_rms sqrt(mean |Q|^4 |S|^2), with S the one above, not 1 - T
+    floor = ilc_noise_floor(d, noise_rms=5e-7, cutoff_frequency=120.0)
+    grid = np.linspace(0.0, 0.5 / TS, 4001)
+    sos = scipy.signal.butter(2, 120.0, fs=1.0 / TS, output="sos")
+    _, hq = scipy.signal.sosfreqz(sos, worN=grid, fs=1.0 / TS)
+    sn, sd = sensitivity(d.plant, d.settings.pi, notches=d.settings.notches,
+                         delay=d.plant_delay)
+    s = _response(sn, sd, grid)
+    assert floor == pytest.approx(5e-7 * np.sqrt(np.mean(np.abs(hq) ** 4 * np.abs(s) ** 2)),
+                                  rel=1e-3)

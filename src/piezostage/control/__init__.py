@@ -23,6 +23,7 @@ from ._discrete import (
     low_pass,
     notch,
     resonance_notches,
+    sensitivity,
 )
 from ._identified import (
     CACHE_ENV,
@@ -162,6 +163,7 @@ __all__ = [
     "residual_vibration",
     "resonance_notches",
     "run_closed_loop",
+    "sensitivity",
     "sine_band",
     "spec_pi",
     "stroke_limits",

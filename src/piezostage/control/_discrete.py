@@ -40,6 +40,7 @@ __all__ = [
     "notch",
     "poly_add",
     "resonance_notches",
+    "sensitivity",
 ]
 
 _METHODS = ("tustin", "zoh")
@@ -492,6 +493,44 @@ def closed_loop(
     (with feedforward ``P N (C + 1/K0) / (1 + P N C_y)``), all over the common denominator
     ``(1 - z^-1) a_F``.
     """
+    num, den, _ = _loop_polynomials(plant, pi, notches, feedforward_gain, delay)
+    return num, den
+
+
+def sensitivity(
+    plant: ct.TransferFunction,
+    pi: DiscretePI,
+    *,
+    notches: tuple[Notch, ...] = (),
+    delay: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Discrete sensitivity ``S = 1 / (1 + P N C_y)``: sensor noise to measured error, -S n.
+
+    ``C_y`` is what the command takes from the measurement: the PI, or with the PI's
+    ``p_filter`` F, ``kp F + C_I``; then ``S`` is not ``1 - T`` of :func:`closed_loop`.
+
+    Parameters
+    ----------
+    plant : control.TransferFunction
+        Continuous plant u [V] -> x [m] (zero-order hold at ``pi.sample_time``).
+    pi : DiscretePI
+        The discrete PI, with its ``p_filter`` if any.
+    notches : tuple of Notch
+        On the command.
+    delay : float
+        Pure delay of the plant, s.
+
+    Returns
+    -------
+    num, den : ndarray
+        Ascending powers of z^-1, ``den[0] = 1``; ``den`` is the closed loop's.
+    """
+    _, den, s_num = _loop_polynomials(plant, pi, notches, None, delay)
+    return s_num, den
+
+
+def _loop_polynomials(plant, pi, notches, feedforward_gain, delay):
+    """(closed-loop num, den, sensitivity num), normalised by den[0]; refuses an unstable loop."""
     pn, pd = discrete_plant(plant, pi.sample_time, delay=delay)
     nn, nd = _notch_product(notches)
     if feedforward_gain is not None:
@@ -502,6 +541,7 @@ def closed_loop(
         ln, ld = np.convolve(pn, cn), np.convolve(pd, cd)
         den = poly_add(ld, ln)
         num = ln
+        s_num = ld
         if feedforward_gain is not None:
             # u = N (C e + r / K0): the notches filter the whole command, feedforward included
             num = np.convolve(np.convolve(pn, nn), poly_add(pi.den / feedforward_gain, pi.num))
@@ -517,16 +557,18 @@ def closed_loop(
         if feedforward_gain is not None:
             c_ref = poly_add(c_den / feedforward_gain, c_ref)
         num = np.convolve(np.convolve(pn, nn), c_ref)
+        s_num = np.convolve(pd, np.convolve(c_den, nd))
         # a first-order filter's b2 = a2 = 0: no pole or zero at z = 0 from them
         num, den = np.trim_zeros(num, "b"), np.trim_zeros(den, "b")
-    num, den = num / den[0], den / den[0]
+        s_num = np.trim_zeros(s_num, "b")
+    num, den, s_num = num / den[0], den / den[0], s_num / den[0]
     poles = loop_poles(den)
     if poles.size and np.max(np.abs(poles)) >= 1.0:
         worst = poles[np.argmax(np.abs(poles))]
         raise ParameterError("kp, ki", (pi.kp, pi.ki),
                              f"gains giving a stable closed loop (pole at z = {worst:.5g}, "
                              f"|z| = {abs(worst):.5g} >= 1)")
-    return num, den
+    return num, den, s_num
 
 
 def loop_poles(den: np.ndarray) -> np.ndarray:

@@ -88,6 +88,7 @@ from .._json import jsonable
 from .._validate import check_choice, check_integer, check_positive, check_range
 from ..signals import Signal
 from ..stage import VirtualStage
+from ._discrete import sensitivity
 from ._pi import PIDesign
 from ._tracking import CONTROLLERS, TrackingDesign, TrackingResult, design_tracking, track
 
@@ -341,7 +342,8 @@ def ilc_noise_floor(design: TrackingDesign, *, noise_rms: float, cutoff_frequenc
                     filter_order: int = 2) -> float:
     """Compute the RMS that white sensor noise leaves in ``Q[e]``.
 
-    The measured error's noise is ``-S n`` (``S = 1/(1 + C P)`` of the design's loop), filtered
+    The measured error's noise is ``-S n`` (``S = 1/(1 + P N C_y)`` of the design's loop,
+    :func:`~piezostage.control.sensitivity`), filtered
     by the zero-phase Q (power gain ``|H_butter|^4``): ``sqrt(noise_rms^2 mean(|H|^4 |S|^2))``
     over 0 to Nyquist.
 
@@ -361,12 +363,15 @@ def ilc_noise_floor(design: TrackingDesign, *, noise_rms: float, cutoff_frequenc
     float
         The in-band noise floor, m.
     """
-    z = design.zpetc_pi
-    ts = z.sample_time
+    pi = design.settings.pi
+    ts = pi.sample_time
     sos = _q_filter(cutoff_frequency, filter_order, ts)
     f = np.linspace(0.0, 0.5 / ts, _FLOOR_GRID)
     _, hq = scipy.signal.sosfreqz(sos, worN=f, fs=1.0 / ts)
-    s = 1.0 - z.loop_response(f)  # the PI loop C P/(1 + C P): S = 1 - T
+    # S = 1 / (1 + P N C_y): not 1 - T once the proportional path filters the measurement
+    s_num, s_den = sensitivity(design.plant, pi, notches=design.settings.notches,
+                               delay=design.plant_delay)
+    _, s = scipy.signal.freqz(s_num, s_den, worN=f, fs=1.0 / ts)
     return float(noise_rms * np.sqrt(np.mean(np.abs(hq) ** 4 * np.abs(s) ** 2)))
 
 
