@@ -198,3 +198,14 @@ def test_model_stage_runs_the_models_play():
         runs[play] = res.y_true
     # after the 100 -> 40 V reversal the play holds the state for 2 x 2 V: a visible effect
     assert np.max(np.abs(runs[2.0] - runs[0.0])) > 1e-7
+
+
+def test_design_play_errors_name_the_option():
+    from piezostage._errors import ParameterError
+    from piezostage.control import TrackingOptions
+
+    for bad in ("wide", 9.0, -1.0):
+        with pytest.raises(ParameterError, match=r"^design_play = "):
+            TrackingOptions(design_play=bad)
+    assert TrackingOptions(design_play="fit").design_play == "fit"
+    assert TrackingOptions(design_play=2).design_play == 2.0

@@ -71,7 +71,7 @@ def _hysteresis_settings(quick: bool, play: float | str = 0.0) -> dict[str, Any]
     return s
 
 
-def check_design_play(play: float | str) -> float | str:
+def check_design_play(play: float | str, *, name: str = "play") -> float | str:
     """Check the play option of the design's Bouc-Wen identification.
 
     Parameters
@@ -79,6 +79,8 @@ def check_design_play(play: float | str) -> float | str:
     play : float or "fit"
         Half-width of the play ahead of the model's state, V (0: the plain operator), or
         ``"fit"`` (a GA variable, :func:`~piezostage.identification.identify_bouc_wen`).
+    name : str
+        The option's name in an error (``design_play`` for :class:`TrackingOptions`).
 
     Returns
     -------
@@ -89,12 +91,12 @@ def check_design_play(play: float | str) -> float | str:
 
     if isinstance(play, str):
         if play != "fit":
-            raise ParameterError("play", play, "'fit' or a half-width in V, "
+            raise ParameterError(name, play, "'fit' or a half-width in V, "
                                  f"{PLAY_BOUNDS[0]:g} to {PLAY_BOUNDS[1]:g}")
         return play
     from .._validate import check_range
 
-    return float(check_range("play", play, PLAY_BOUNDS[0], PLAY_BOUNDS[1], unit="V"))
+    return float(check_range(name, play, PLAY_BOUNDS[0], PLAY_BOUNDS[1], unit="V"))
 
 
 @dataclass(frozen=True)

@@ -159,7 +159,8 @@ class TrackingOptions:
             raise ParameterError("design_seed", self.design_seed, "an integer >= 0")
         from ._identified import check_design_play
 
-        object.__setattr__(self, "design_play", check_design_play(self.design_play))
+        object.__setattr__(self, "design_play", check_design_play(self.design_play,
+                                                                     name="design_play"))
         object.__setattr__(self, "notches", tuple(self.notches))
         object.__setattr__(self, "notch_frequencies",
                            tuple(float(f) for f in self.notch_frequencies))
