@@ -219,3 +219,25 @@ def test_a_file_written_beside_inside_a_staged_command_is_renamed_with_it(tmp_pa
         assert [p.name for p in tmp_path.iterdir() if p.name != target.name
                 and not p.name.startswith("entry-")] == []  # no temporary file left
         assert not any(".tmp" in p.name for p in tmp_path.iterdir())
+
+
+def test_no_process_to_be_had_leaves_nothing_behind(monkeypatch, tmp_path):
+    # os.fork refused (memory, process limits): BesideProcess raises OSError with its pipe
+    # closed and its folder removed; reproduce then computes everything in one process
+    import os
+    import tempfile
+
+    from piezostage.experiments import _beside
+
+    def refuse():
+        raise OSError(11, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    monkeypatch.setattr(_beside.os, "fork", refuse)
+    fds = len(os.listdir("/proc/self/fd")) if os.path.isdir("/proc/self/fd") else None
+    ctx = Context(seed=0, quick=True, stage=VirtualStage())
+    with pytest.raises(OSError, match="Resource temporarily"):
+        _beside.BesideProcess([MAKE_A], ctx, lambda figs: None)
+    assert list(tmp_path.iterdir()) == []
+    if fds is not None:
+        assert len(os.listdir("/proc/self/fd")) == fds

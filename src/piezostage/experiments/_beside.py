@@ -137,7 +137,13 @@ class BesideProcess:
         r, w = os.pipe()
         sys.stdout.flush()
         sys.stderr.flush()
-        pid = os.fork()
+        try:
+            pid = os.fork()
+        except OSError:  # the caller computes in one process; nothing left behind
+            os.close(r)
+            os.close(w)
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            raise
         if pid == 0:  # the child: never returns
             os.close(r)
             self._child(w, ctx)

@@ -615,15 +615,22 @@ def _run_beside(todo: Pipeline, ctx: Context, submit: Callable[[str, Any], None]
     head = main[:1] if main and not main[0].inputs else []
     for step in head:
         run_here(step)
-    # nothing to compute apart, or the first step started numba's OpenMP threads: one process
-    if not apart or not can_fork():
+    def in_one_process():
         for step in todo:
             if step.key not in mine:
                 run_here(step)
         for name, fig in waiting:
             submit(name, fig)
         return [mine[s.key] for s in todo], render_mine()
-    with BesideProcess(apart, ctx, figures_from_child) as child:
+
+    # nothing to compute apart, or the first step started numba's OpenMP threads: one process
+    if not apart or not can_fork():
+        return in_one_process()
+    try:
+        beside = BesideProcess(apart, ctx, figures_from_child)
+    except OSError:  # no process to be had (memory, limits): all of it here
+        return in_one_process()
+    with beside as child:
         base = _HAND_OVER.get()
 
         def poll_then_hand_over(figures: list[tuple[str, Any]]) -> None:
