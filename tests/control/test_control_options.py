@@ -209,3 +209,21 @@ def test_design_play_errors_name_the_option():
             TrackingOptions(design_play=bad)
     assert TrackingOptions(design_play="fit").design_play == "fit"
     assert TrackingOptions(design_play=2).design_play == 2.0
+
+
+@pytest.mark.parametrize("extra", [["--design-from", "truth"], ["--hysteresis-model", "H"]])
+def test_design_play_without_an_identified_hysteresis_is_refused(tmp_path, capsys, extra):
+    # the play is of the Bouc-Wen model the design identifies: with a model file or the twin's
+    # own model it would be silently unused (review, session 6)
+    from piezostage.hysteresis import BoucWenParameters
+    from piezostage.identification import BoucWenModel, save_model
+
+    if "H" in extra:
+        h = tmp_path / "bw.json"
+        bw = BoucWenParameters(d=1e-6, alpha=0.3, beta=0.01, gamma=0.005, n=1.0)
+        save_model(h, BoucWenModel(mass=0.1, stiffness=76700.0, damping=470.0, d=bw.d,
+                                   alpha=bw.alpha, beta=bw.beta, gamma=bw.gamma))
+        extra = ["--hysteresis-model", str(h)]
+    rc = main(["track", "--design-play-v", "fit", "--duration-s", "0.1", *extra])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and err[0].startswith("error: --design-play-v = ")

@@ -171,3 +171,20 @@ def test_tf_delay_auto_cli(files, capsys):
     assert model.delay == pytest.approx(m["plant_delay"]) and model.phase_lag == m["phase_lag"]
     assert main(["identify", "tf", "--data", str(d / "chirp.csv"), "--delay-s", "soon"]) == 2
     assert "--delay-s" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, flag", [
+    (["--model", "prandtl-ishlinskii", "--population", "10"], "--population"),
+    (["--model", "prandtl-ishlinskii", "--play-v", "fit"], "--play-v"),
+    (["--model", "prandtl-ishlinskii", "--no-refine"], "--no-refine"),
+    (["--model", "prandtl-ishlinskii", "--mass-kg", "0.2"], "--mass-kg"),
+    (["--operators", "8"], "--operators"),
+    (["--dead-zones", "4"], "--dead-zones"),
+])
+def test_the_other_models_options_are_refused(files, capsys, argv, flag):
+    # an option of the other model was silently unused (review, session 6): now one line
+    # naming it, exit 2, before any identification
+    rc = main(["identify", "hysteresis", "--data", str(files / "tri.csv"), *argv])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1
+    assert err[0].startswith(f"error: {flag} = ") and "the other model" in err[0]

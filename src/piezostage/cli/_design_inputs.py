@@ -226,6 +226,13 @@ def tracking_design(stage, *, model=None, hysteresis_model=None, **options):
     # design work: identifying the twin takes seconds
     opts = tracking_options(**options)
     hyst, hsource = None, None
+    if opts.design_play != 0.0 and (hysteresis_model is not None
+                                    or opts.design_from == "truth"):
+        # the play is of the Bouc-Wen model the design identifies: unused otherwise
+        raise ParameterError("--design-play-v", opts.design_play,
+                             "0 (the default) with --hysteresis-model or --design-from truth: "
+                             "the design's hysteresis model is then not identified", unit="V"
+                             if opts.design_play != "fit" else "")
     if hysteresis_model is not None:
         from ..identification import BoucWenModel, PrandtlIshlinskiiModel, load_model
 

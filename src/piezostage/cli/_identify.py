@@ -349,6 +349,16 @@ def tf_command(
     emit(result, as_json=as_json, lines=lines)
 
 
+def _refuse_unused(given: dict[str, tuple[object, object]], *, valid: str) -> None:
+    """Refuse options set to other than their default that the chosen method does not use.
+
+    ``given`` maps each flag to ``(value, default)``.
+    """
+    for flag, (value, default) in given.items():
+        if value != default:
+            raise ParameterError(flag, value, valid)
+
+
 _STATE_HELP = ("State of the actuator at the first sample: fit (estimated with the parameters), "
                "virgin (relaxed at the first voltage) or exercised (cycled over the record's "
                "range, back to its lowest voltage, then to the first). Stored in the model file.")
@@ -423,6 +433,17 @@ def hysteresis_command(
         raise ParameterError("--model", model_kind, "bouc-wen or prandtl-ishlinskii")
     if initial_state not in INITIAL_STATES:
         raise ParameterError("--initial-state", initial_state, ", ".join(INITIAL_STATES))
+    # the other model's options, set: refused rather than silently unused
+    _refuse_unused(
+        {"--population": (population, 200), "--generations": (generations, 20),
+         "--crossover": (crossover, 0.8), "--bound": (bound, 2.0), "--mass-kg": (mass, None),
+         "--stiffness-n-per-m": (stiffness, None), "--damping-n-s-per-m": (damping, None),
+         "--linear-model": (linear_model, None), "--d-m-per-v": (d, None),
+         "--offset-m": (offset, None), "--n": (n, 1.0), "--no-refine": (refine, True),
+         "--play-v": (play.strip(), "0")}
+        if model_kind == "prandtl-ishlinskii" else
+        {"--operators": (operators, 16), "--dead-zones": (dead_zones, 0)},
+        valid=f"its default with --model {model_kind} (an option of the other model)")
     rec = _read(data, **record_format)
     if model_kind == "prandtl-ishlinskii":
         with _flags(n_play="--operators", n_deadzone="--dead-zones",
