@@ -535,32 +535,24 @@ def _loop_polynomials(plant, pi, notches, feedforward_gain, delay):
     nn, nd = _notch_product(notches)
     if feedforward_gain is not None:
         check_positive("feedforward_gain", feedforward_gain, unit="m/V")
+    # without a p_filter F = 1: then C_y = C, c_den = 1 - z^-1 (the same floats as the plain PI)
     f = pi.p_filter
-    if f is None:
-        cn, cd = np.convolve(pi.num, nn), np.convolve(pi.den, nd)  # PI and notches in series
-        ln, ld = np.convolve(pn, cn), np.convolve(pd, cd)
-        den = poly_add(ld, ln)
-        num = ln
-        s_num = ld
-        if feedforward_gain is not None:
-            # u = N (C e + r / K0): the notches filter the whole command, feedforward included
-            num = np.convolve(np.convolve(pn, nn), poly_add(pi.den / feedforward_gain, pi.num))
+    fb, fa = (np.ones(1), np.ones(1)) if f is None else (f.b, f.a)
+    ts = pi.sample_time
+    integral = np.array([pi.ki * ts * pi.w1, pi.ki * ts * pi.w0])  # C_I (1 - z^-1)
+    # reference path C and feedback path C_y over the common denominator (1 - z^-1) a_F
+    c_ref = np.convolve(pi.num, fa)
+    c_fb = poly_add(pi.kp * np.convolve(fb, pi.den), np.convolve(integral, fa))
+    c_den = np.convolve(pi.den, fa)
+    s_num = np.convolve(pd, np.convolve(c_den, nd))
+    den = poly_add(s_num, np.convolve(pn, np.convolve(c_fb, nn)))
+    if feedforward_gain is None:
+        num = np.convolve(pn, np.convolve(c_ref, nn))
     else:
-        ts = pi.sample_time
-        integral = np.array([pi.ki * ts * pi.w1, pi.ki * ts * pi.w0])  # C_I (1 - z^-1)
-        # reference path C and feedback path C_y over the common denominator (1 - z^-1) a_F
-        c_ref = np.convolve(pi.num, f.a)
-        c_fb = poly_add(pi.kp * np.convolve(f.b, pi.den), np.convolve(integral, f.a))
-        c_den = np.convolve(pi.den, f.a)
-        den = poly_add(np.convolve(pd, np.convolve(c_den, nd)),
-                       np.convolve(pn, np.convolve(c_fb, nn)))
-        if feedforward_gain is not None:
-            c_ref = poly_add(c_den / feedforward_gain, c_ref)
-        num = np.convolve(np.convolve(pn, nn), c_ref)
-        s_num = np.convolve(pd, np.convolve(c_den, nd))
-        # a first-order filter's b2 = a2 = 0: no pole or zero at z = 0 from them
-        num, den = np.trim_zeros(num, "b"), np.trim_zeros(den, "b")
-        s_num = np.trim_zeros(s_num, "b")
+        # u = N (C e + r / K0): the notches filter the whole command, feedforward included
+        num = np.convolve(np.convolve(pn, nn), poly_add(c_den / feedforward_gain, c_ref))
+    # a first-order filter's b2 = a2 = 0: no pole or zero at z = 0 from them
+    num, den, s_num = (np.trim_zeros(c, "b") for c in (num, den, s_num))
     num, den, s_num = num / den[0], den / den[0], s_num / den[0]
     poles = loop_poles(den)
     if poles.size and np.max(np.abs(poles)) >= 1.0:
