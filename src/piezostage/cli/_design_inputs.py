@@ -53,7 +53,6 @@ def _floats(text: str, flag: str) -> list[float]:
 
 def play_option(text: str, flag: str) -> float | str:
     """Read a play option (``--play-v``, ``--design-play-v``): ``fit`` or a half-width in V."""
-    from ..control import check_design_play
     from ..identification import PLAY_BOUNDS
 
     valid = f"fit, or a half-width in V from {PLAY_BOUNDS[0]:g} to {PLAY_BOUNDS[1]:g}"
@@ -66,7 +65,7 @@ def play_option(text: str, flag: str) -> float | str:
         raise ParameterError(flag, text, valid) from None
     if not (PLAY_BOUNDS[0] <= value <= PLAY_BOUNDS[1]):
         raise ParameterError(flag, value, valid, unit="V")
-    return check_design_play(value)
+    return value
 
 
 def _choice(flag: str, value: str, name: str) -> str:
