@@ -288,6 +288,7 @@ class _Objective:
         self.qd = _play_output(u, float(u[0]), self.r_fixed) if self.r_fixed > 0 else u
         self.mode = int(mode)
         self.u = u
+        self.span = (float(u[0]), float(u.min()), float(u.max()))  # first, lowest, highest V
         self.y = y
         self.N = u.size
         self.ymean = float(np.mean(y))
@@ -301,14 +302,14 @@ class _Objective:
     def stats(self, X):
         X = np.ascontiguousarray(np.atleast_2d(X), dtype=np.float64)
         out = np.empty((X.shape[0], 3))
-        hi = float(self.u.max()) - self.r_fixed  # what the state sees of the cycle (mode 1)
-        args = (float(self.u[0]), float(self.u.min()), hi, self.mode, BOUC_WEN_DU_MAX, out)
+        u0, lo, hi = self.span
         if self.n == 1.0 and self.lanes and X.shape[0] > 1:
-            _projection_sums_lanes(self.u, self.qd, self.yc, X, self.ab, *args)
-        else:
-            args = (args[0], args[1], float(self.u.max()), *args[3:5])  # hi - r per row
-            _projection_sums(self.u, self.yc, X, self.n, self.ab, *args, self.rcol,
-                             self.r_fixed, out)
+            # the state sees the cycle through the fixed play: lo .. hi - r (mode 1)
+            _projection_sums_lanes(self.u, self.qd, self.yc, X, self.ab, u0, lo,
+                                   hi - self.r_fixed, self.mode, BOUC_WEN_DU_MAX, out)
+        else:  # hi - r per row there
+            _projection_sums(self.u, self.yc, X, self.n, self.ab, u0, lo, hi, self.mode,
+                             BOUC_WEN_DU_MAX, self.rcol, self.r_fixed, out)
         self.evaluations += X.shape[0]
         with np.errstate(all="ignore"):
             mean_s = out[:, 0] / self.N
