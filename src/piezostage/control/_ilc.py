@@ -21,6 +21,24 @@ the learned signal ``l`` (m), added to the loop reference after the shaper and Z
 - ``r_d`` is the shaped reference for the architectures that shape it (the input shaper
   defines the motion the stage can make without ringing), the reference itself otherwise.
 
+Learning law (``law``). ``"inverse"`` is the update above. ``"gradient"`` is the adjoint
+(steepest-descent) law ``l_{j+1} = l_j + (gain / max|G|^2) G^T[e_j]`` (Owens 2016), with ``G``
+the same identified closed loop (the ZPETC's ``loop_num/loop_den``, from ``l`` to ``y``) and
+``G^T`` its adjoint over the record: the same filter run backwards in time from rest at the
+record's end (:func:`ilc_adjoint`, the transpose of the lifted lower-triangular Toeplitz
+matrix of ``G``'s impulse response). ``G^T G`` is real and non-negative at every frequency, so
+the law has zero phase by construction and needs no Q; per frequency the error contracts as
+``1 - (gain / max|G|^2) conj(G_model) G_true``: monotonically for ``0 < gain < 2`` wherever the
+model's phase error is below 90 degrees, fastest where the loop gain is high and not at all
+where ``|G|`` is small (above the loop's band the law learns nothing, the noise and the
+unmodelled dynamics are left alone). It does not spread a corner's error over
+``+-1/(2 f_c)`` as a zero-phase Q does; its correction reaches back before an error by the
+loop's own impulse response (``G^T`` is anti-causal). ``hold`` (s) sets the update to 0 over
+that long before each step of the reference (before the shaper starts it): the correction for
+a step must not move the stage before the step, where it would count as overshoot of the
+level before (the gradient of a corner where the command sits at a rail otherwise rings back
+into the previous dwell). Q still defines the in-band error, the noise floor and the stop.
+
 Saturation (``mask_saturation``, default on). Where the amplifier command sits at a limit and
 the error asks to go further (below ``u_min`` with ``y > r_d``, above ``u_max`` with
 ``y < r_d``), no learned input can act: the amplifier clips it. Those samples' error is set to
@@ -44,7 +62,9 @@ Gain schedule (``gain_schedule``). ``"constant"``: ``gain`` at every update. ``"
 ``gain / j`` for the update after trial j. Near the floor each trial's correction
 ``L[Q[e_j]]`` is the repeating error plus that trial's in-band noise; with ``gain / j`` the
 learned signal is their running mean (stochastic approximation), so the noise learned into it
-falls as ``1 / sqrt(j)`` instead of staying at one trial's worth. The noise-floor stop is not
+falls as ``1 / sqrt(j)`` instead of staying at one trial's worth. With ``harmonic_start`` k
+the gain stays at ``gain`` up to trial k and falls as ``gain k / j`` after it (the slow
+gradient law needs the first trials at full gain). The noise-floor stop is not
 applied then. Measured on the 150 um sine centred in the reachable band (integral feedback, Q
 60 Hz, seeds 0-2): true RMS 46-53 nm from trial 4 on, against 57-101 nm with the constant gain
 (Q 20 Hz) and 61-69 nm (Q 40 Hz).
@@ -71,6 +91,8 @@ References
 D. A. Bristow, M. Tharayil, A. G. Alleyne, "A survey of iterative learning control", IEEE
 Control Systems 26 (2006) 96-114. M. Norrlof, S. Gunnarsson, "Time and frequency domain
 convergence properties in iterative learning control", Int. J. Control 75 (2002) 1114-1126.
+D. H. Owens, "Iterative Learning Control: An Optimization Paradigm", Springer (2016), ch. 7
+(steepest-descent / gradient ILC).
 """
 
 from __future__ import annotations
@@ -92,12 +114,13 @@ from ._discrete import sensitivity
 from ._pi import PIDesign
 from ._tracking import CONTROLLERS, TrackingDesign, TrackingResult, design_tracking, track
 
-__all__ = ["ILC_FEEDBACK", "ILC_GAIN_SCHEDULES", "LEARNED_FORMAT", "ILCIteration", "ILCResult", "LearnedFeedforward",
-           "ilc_learning_design", "ilc_noise_floor", "ilc_trial_seed", "learn_ilc",
+__all__ = ["ILC_FEEDBACK", "ILC_GAIN_SCHEDULES", "ILC_LAWS", "LEARNED_FORMAT", "ILCIteration", "ILCResult", "LearnedFeedforward",
+           "ilc_adjoint", "ilc_learning_design", "ilc_noise_floor", "ilc_trial_seed", "learn_ilc",
            "noise_rms_estimate", "read_learned", "write_learned"]
 
 ILC_FEEDBACK = ("design", "integral")
 ILC_GAIN_SCHEDULES = ("constant", "harmonic")
+ILC_LAWS = ("inverse", "gradient")
 
 LEARNED_FORMAT = "piezostage-learned-feedforward"
 _LEARNED_VERSION = 1
@@ -194,6 +217,12 @@ class ILCResult:
         The design the trials ran with (the learned signal belongs to its loop).
     gain_schedule : {"constant", "harmonic"}
         ``gain`` at every update, or ``gain / j`` after trial j (module docstring).
+    law : {"inverse", "gradient"}
+        The learning law (module docstring).
+    hold : float
+        s, the update held at 0 before each reference step (gradient law).
+    harmonic_start : int
+        Last trial at full gain with the harmonic schedule.
     """
 
     controller: str
@@ -215,6 +244,9 @@ class ILCResult:
     mask_saturation: bool = True
     design: TrackingDesign | None = None
     gain_schedule: str = "constant"
+    law: str = "inverse"
+    hold: float = 0.0
+    harmonic_start: int = 1
 
     def info(self) -> dict:
         """Summarise the learning for a JSON report.
@@ -230,7 +262,8 @@ class ILCResult:
                 "ilc_trials": len(self.iterations), "ilc_best_trial": self.best_trial,
                 "ilc_stop_reason": self.stop_reason, "ilc_feedback": self.feedback,
                 "ilc_mask_saturation": self.mask_saturation,
-                "ilc_gain_schedule": self.gain_schedule,
+                "ilc_gain_schedule": self.gain_schedule, "ilc_law": self.law,
+                "ilc_hold": self.hold, "ilc_harmonic_start": self.harmonic_start,
                 "noise_rms_estimate": self.noise_rms,
                 "inband_noise_floor": self.inband_noise_floor,
                 "white_noise_floor": self.white_noise_floor, "ilc_repeat_seed": self.repeat_seed}
@@ -330,6 +363,46 @@ def ilc_learning_design(design: TrackingDesign, stage: VirtualStage, *,
         plant_delay=design.plant_delay)
 
 
+def ilc_adjoint(num: np.ndarray, den: np.ndarray, signal: np.ndarray) -> np.ndarray:
+    """Apply the adjoint of a causal filter over a finite record: ``G^T x``.
+
+    ``G`` (``num/den``, ascending powers of z^-1) maps a record from rest to its response,
+    the lifted lower-triangular Toeplitz matrix of its impulse response; ``G^T`` is the same
+    filter run backwards in time from rest at the record's end (anti-causal, the phase
+    reversed: ``G^T G`` has zero phase).
+
+    Parameters
+    ----------
+    num, den : array_like
+        The filter, ascending powers of z^-1, ``den[0] != 0``.
+    signal : array_like
+        The record, 1-D (any unit).
+
+    Returns
+    -------
+    ndarray
+        ``G^T x``, the record's length and unit times the filter's.
+    """
+    x = np.ascontiguousarray(signal, dtype=float)
+    return scipy.signal.lfilter(num, den, x[::-1])[::-1]
+
+
+def _step_hold(r: np.ndarray, lead: int, hold_steps: int) -> np.ndarray:
+    """Mask (1 = learn) that is 0 over ``hold_steps`` samples before each step of ``r``."""
+    keep = np.ones(r.size)
+    if hold_steps > 0:
+        for k in np.flatnonzero(np.diff(r)) + 1:
+            end = max(k - lead, 0)
+            keep[max(end - hold_steps, 0):end] = 0.0
+    return keep
+
+
+def _peak_gain(num: np.ndarray, den: np.ndarray, sample_time: float) -> float:
+    f = np.linspace(0.0, 0.5 / sample_time, _FLOOR_GRID)
+    _, h = scipy.signal.freqz(num, den, worN=f, fs=1.0 / sample_time)
+    return float(np.max(np.abs(h)))
+
+
 def _saturated(res: TrackingResult, design: TrackingDesign) -> np.ndarray:
     """Mark the samples where the command sits at a limit and the error asks to go further."""
     u = res.u_command if res.u_command is not None else res.u
@@ -393,6 +466,9 @@ def learn_ilc(
     feedback: str = "design",
     mask_saturation: bool = True,
     gain_schedule: str = "constant",
+    law: str = "inverse",
+    hold: float = 0.0,
+    harmonic_start: int = 1,
 ) -> ILCResult:
     """Learn a feedforward for ``reference`` repeated trial after trial (see the module).
 
@@ -438,6 +514,19 @@ def learn_ilc(
         uses ``gain / j``, so that the learned signal becomes the running mean of the trials'
         corrections and the noise learned into it averages out (module docstring); the
         noise-floor stop is then not applied (all ``iterations`` trials run).
+    law : {"inverse", "gradient"}
+        ``"inverse"``: ``l_{j+1} = Q[l_j] + gain L[Q[e_j]]`` with L the design's ZPETC.
+        ``"gradient"``: ``l_{j+1} = l_j + (gain / max|G|^2) G^T[e_j]`` with G the identified
+        closed loop from ``l`` to ``y`` and ``G^T`` its adjoint (:func:`ilc_adjoint`); no Q
+        in the update (module docstring).
+    hold : float
+        s, >= 0 (gradient law only): the update is held at 0 over this long before each step
+        of the reference (before the shaper's advance), so that no correction moves the stage
+        before a step. 0 (default): no hold.
+    harmonic_start : int
+        With ``gain_schedule="harmonic"``: the update after trial j uses ``gain`` up to
+        ``j = harmonic_start`` and ``gain * harmonic_start / j`` after it (1: ``gain / j``
+        throughout).
 
     Returns
     -------
@@ -447,6 +536,15 @@ def learn_ilc(
     check_choice("controller", controller, CONTROLLERS)
     check_choice("feedback", feedback, ILC_FEEDBACK)
     check_choice("gain_schedule", gain_schedule, ILC_GAIN_SCHEDULES)
+    check_choice("law", law, ILC_LAWS)
+    check_range("hold", hold, 0.0, 1.0, unit="s")
+    if hold > 0.0 and law != "gradient":
+        raise ParameterError("hold", hold, "0 with the inverse law (a hold before the steps is "
+                             "the gradient law's)", unit="s")
+    harmonic_start = check_integer("harmonic_start", harmonic_start, low=1, high=1000)
+    if harmonic_start > 1 and gain_schedule != "harmonic":
+        raise ParameterError("harmonic_start", harmonic_start,
+                             "1 unless gain_schedule='harmonic'")
     iterations = check_integer("iterations", iterations, low=1, high=1000)
     check_range("gain", gain, 0.0, 2.0, low_open=True, high_open=True)
     filter_order = check_integer("filter_order", filter_order, low=1, high=8)
@@ -464,6 +562,10 @@ def learn_ilc(
     shaped = design.shaper is not None and controller != "pi"
     r_d = design.shaper.apply(r) if shaped else r
     inverse = design.zpetc_ff if use_ff else design.zpetc_pi
+    if law == "gradient":
+        step = gain / _peak_gain(inverse.loop_num, inverse.loop_den, ts) ** 2
+        lead = design.shaper.advance_steps if shaped else 0
+        keep = _step_hold(r, lead, int(round(hold / ts)))
     ell = np.zeros_like(r) if initial is None else np.array(initial, dtype=float)
     if ell.shape != r.shape or not np.all(np.isfinite(ell)):
         raise ParameterError("initial", f"array of shape {ell.shape}",
@@ -485,14 +587,14 @@ def learn_ilc(
         e = r_d - res.y
         if mask_saturation:
             e = np.where(_saturated(res, design), 0.0, e)
-        return res, scipy.signal.sosfiltfilt(sos, e)
+        return res, e, scipy.signal.sosfiltfilt(sos, e)
 
     repeat_seed = ilc_trial_seed(seed, 0)
-    _, eq_repeat = run(repeat_seed)
+    _, _, eq_repeat = run(repeat_seed)
     floor = float("nan")
     for j in range(1, iterations + 1):
         sj = ilc_trial_seed(seed, j)
-        res, eq = run(sj)
+        res, e, eq = run(sj)
         if j == 1:
             floor = float(np.sqrt(np.mean((eq - eq_repeat) ** 2) / 2.0))
         noise.append(noise_rms_estimate(r - res.y))
@@ -508,8 +610,12 @@ def learn_ilc(
             stop_reason = "noise floor"
             break
         if j < iterations:
-            gj = gain if gain_schedule == "constant" else gain / j
-            ell = scipy.signal.sosfiltfilt(sos, ell) + gj * inverse.apply(eq)
+            gj = 1.0 if gain_schedule == "constant" else min(1.0, harmonic_start / j)
+            if law == "gradient":
+                ell = ell + (gj * step) * keep * ilc_adjoint(inverse.loop_num,
+                                                             inverse.loop_den, e)
+            else:
+                ell = scipy.signal.sosfiltfilt(sos, ell) + (gj * gain) * inverse.apply(eq)
     if progress is not None:
         progress(total, total)
     sigma = float(np.median(noise))
@@ -524,7 +630,8 @@ def learn_ilc(
                      cutoff_frequency=float(cutoff_frequency), stop_factor=float(stop_factor),
                      filter_order=filter_order, sample_time=float(ts), feedback=feedback,
                      mask_saturation=bool(mask_saturation), design=design,
-                     gain_schedule=gain_schedule)
+                     gain_schedule=gain_schedule, law=law, hold=float(hold),
+                     harmonic_start=harmonic_start)
 
 
 @dataclass(frozen=True)
