@@ -6,11 +6,13 @@ import json
 
 import numpy as np
 import pytest
+import scipy.linalg
 import scipy.signal
 
 from piezostage import DataFileError, ParameterError
 from piezostage.cli._main import main
 from piezostage.control import (
+    ilc_adjoint,
     ilc_learning_design,
     ilc_noise_floor,
     ilc_trial_seed,
@@ -287,3 +289,70 @@ def test_harmonic_gain_schedule(stage, design):
     assert abs(np.sqrt(np.mean(l3c**2)) - its[2].learned_rms) > 1e-9
     with pytest.raises(ParameterError, match="gain_schedule"):
         learn_ilc(ref, "pi", design=design, stage=stage, gain_schedule="1/j")
+
+
+def test_adjoint_is_the_lifted_transpose(design):
+    # ilc_adjoint against the lifted matrix: G's impulse response h (lfilter of a unit
+    # impulse) in a lower-triangular Toeplitz matrix T, so G x = T x from rest and G^T = T^T;
+    # and the defining identity <G x, y> = <x, G^T y>. Rounding only: the recursion through
+    # the lightly damped poles against the Toeplitz sums differs by 1e-11 of the largest value
+    z = design.zpetc_ff
+    n = 600
+    imp = np.zeros(n)
+    imp[0] = 1.0
+    h = scipy.signal.lfilter(z.loop_num, z.loop_den, imp)
+    t = scipy.linalg.toeplitz(h, np.zeros(n))
+    rng = np.random.default_rng(3)
+    x, y = rng.standard_normal(n), rng.standard_normal(n)
+    np.testing.assert_allclose(scipy.signal.lfilter(z.loop_num, z.loop_den, x), t @ x,
+                               rtol=0, atol=1e-10 * np.abs(t @ x).max())
+    gty = ilc_adjoint(z.loop_num, z.loop_den, y)
+    np.testing.assert_allclose(gty, t.T @ y, rtol=0, atol=1e-10 * np.abs(t.T @ y).max())
+    gx = scipy.signal.lfilter(z.loop_num, z.loop_den, x)
+    assert float(gx @ y) == pytest.approx(float(x @ gty), rel=1e-9)
+
+
+def test_gradient_law_update(stage, design):
+    # the gradient law's updates recomputed independently with the lifted matrix of the
+    # identified closed loop (pi+ff+zpetc: the ZPETC's loop, r_d the shaped reference):
+    # l_2 = step hold T^T Q[e_1], l_3 = l_2 + step (2/3) hold T^T Q[e_2] (harmonic from trial
+    # 2 on: gain * 2 / j), step = gain / max|G|^2 on a 20001-point grid, the hold 0 over 20
+    # ms before each reference step less the shaper's advance
+    ref = thesis_reference("staircase", duration=0.25)
+    r = ref.values
+    n = r.size
+    kw = dict(design=design, stage=stage, seed=5, iterations=3, law="gradient", hold=0.02,
+              gain=0.8, gain_schedule="harmonic", harmonic_start=2, cutoff_frequency=120.0,
+              mask_saturation=False, check_stroke=False)
+    res = learn_ilc(ref, "pi+ff+zpetc", **kw)
+    assert res.info()["ilc_law"] == "gradient" and res.hold == 0.02
+    z = design.zpetc_ff
+    imp = np.zeros(n)
+    imp[0] = 1.0
+    t = scipy.linalg.toeplitz(scipy.signal.lfilter(z.loop_num, z.loop_den, imp), np.zeros(n))
+    _, hf = scipy.signal.freqz(z.loop_num, z.loop_den, worN=np.linspace(0, 5000, 20001), fs=1e4)
+    step = 0.8 / np.max(np.abs(hf)) ** 2
+    keep = np.ones(n)
+    lead = design.shaper.advance_steps
+    for k in np.flatnonzero(np.diff(r)) + 1:
+        keep[max(k - lead - 200, 0):k - lead] = 0.0
+    assert keep.sum() < n  # the record has a step
+    sos = scipy.signal.butter(2, 120.0 * 2 * stage.params.sample_time, output="sos")
+    r_d = design.shaper.apply(r)
+    y1 = track(ref, "pi+ff+zpetc", design=design, stage=stage, check_stroke=False,
+               seed=ilc_trial_seed(5, 1)).y
+    l2 = step * keep * (t.T @ scipy.signal.sosfiltfilt(sos, r_d - y1))
+    y2 = track(ref, "pi+ff+zpetc", design=design, stage=stage, check_stroke=False,
+               seed=ilc_trial_seed(5, 2), learned=l2).y
+    l3 = l2 + step * 1.0 * keep * (t.T @ scipy.signal.sosfiltfilt(sos, r_d - y2))
+    its = res.iterations
+    # the same runs to rounding (1e-12 m of RMS, as the harmonic test above)
+    assert its[1].learned_rms == pytest.approx(np.sqrt(np.mean(l2**2)), abs=1e-12)
+    assert its[2].learned_rms == pytest.approx(np.sqrt(np.mean(l3**2)), abs=1e-12)
+    # nothing learned in the hold
+    assert np.all(res.learned[keep == 0.0] == 0.0)
+    for bad, match in ((dict(law="lifted"), "law"), (dict(hold=-0.01), "hold"),
+                       (dict(law="inverse", hold=0.01), "hold"),
+                       (dict(harmonic_start=3), "harmonic_start")):
+        with pytest.raises(ParameterError, match=match):
+            learn_ilc(ref, "pi", design=design, stage=stage, **bad)

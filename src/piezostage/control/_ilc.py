@@ -22,13 +22,15 @@ the learned signal ``l`` (m), added to the loop reference after the shaper and Z
   defines the motion the stage can make without ringing), the reference itself otherwise.
 
 Learning law (``law``). ``"inverse"`` is the update above. ``"gradient"`` is the adjoint
-(steepest-descent) law ``l_{j+1} = l_j + (gain / max|G|^2) G^T[e_j]`` (Owens 2016), with ``G``
+(steepest-descent) law ``l_{j+1} = l_j + (gain / max|G|^2) G^T[Q[e_j]]`` (Owens 2016), with ``G``
 the same identified closed loop (the ZPETC's ``loop_num/loop_den``, from ``l`` to ``y``) and
 ``G^T`` its adjoint over the record: the same filter run backwards in time from rest at the
 record's end (:func:`ilc_adjoint`, the transpose of the lifted lower-triangular Toeplitz
 matrix of ``G``'s impulse response). ``G^T G`` is real and non-negative at every frequency, so
-the law has zero phase by construction and needs no Q; per frequency the error contracts as
-``1 - (gain / max|G|^2) conj(G_model) G_true``: monotonically for ``0 < gain < 2`` wherever the
+the law has zero phase by construction (Q, zero phase too, is kept on the error: the stage's
+resonance moved 20 % down from the model's puts the phase error past 90 degrees between the two
+resonances, where the plain gradient diverges); per frequency the error contracts as
+``1 - (gain / max|G|^2) |H_Q|^2 conj(G_model) G_true``: monotonically for ``0 < gain < 2`` wherever the
 model's phase error is below 90 degrees, fastest where the loop gain is high and not at all
 where ``|G|`` is small (above the loop's band the law learns nothing, the noise and the
 unmodelled dynamics are left alone). It does not spread a corner's error over
@@ -516,9 +518,9 @@ def learn_ilc(
         noise-floor stop is then not applied (all ``iterations`` trials run).
     law : {"inverse", "gradient"}
         ``"inverse"``: ``l_{j+1} = Q[l_j] + gain L[Q[e_j]]`` with L the design's ZPETC.
-        ``"gradient"``: ``l_{j+1} = l_j + (gain / max|G|^2) G^T[e_j]`` with G the identified
-        closed loop from ``l`` to ``y`` and ``G^T`` its adjoint (:func:`ilc_adjoint`); no Q
-        in the update (module docstring).
+        ``"gradient"``: ``l_{j+1} = l_j + (gain / max|G|^2) G^T[Q[e_j]]`` with G the
+        identified closed loop from ``l`` to ``y`` and ``G^T`` its adjoint
+        (:func:`ilc_adjoint`); no Q on ``l`` (module docstring).
     hold : float
         s, >= 0 (gradient law only): the update is held at 0 over this long before each step
         of the reference (before the shaper's advance), so that no correction moves the stage
@@ -587,14 +589,14 @@ def learn_ilc(
         e = r_d - res.y
         if mask_saturation:
             e = np.where(_saturated(res, design), 0.0, e)
-        return res, e, scipy.signal.sosfiltfilt(sos, e)
+        return res, scipy.signal.sosfiltfilt(sos, e)
 
     repeat_seed = ilc_trial_seed(seed, 0)
-    _, _, eq_repeat = run(repeat_seed)
+    _, eq_repeat = run(repeat_seed)
     floor = float("nan")
     for j in range(1, iterations + 1):
         sj = ilc_trial_seed(seed, j)
-        res, e, eq = run(sj)
+        res, eq = run(sj)
         if j == 1:
             floor = float(np.sqrt(np.mean((eq - eq_repeat) ** 2) / 2.0))
         noise.append(noise_rms_estimate(r - res.y))
@@ -613,7 +615,7 @@ def learn_ilc(
             gj = 1.0 if gain_schedule == "constant" else min(1.0, harmonic_start / j)
             if law == "gradient":
                 ell = ell + (gj * step) * keep * ilc_adjoint(inverse.loop_num,
-                                                             inverse.loop_den, e)
+                                                             inverse.loop_den, eq)
             else:
                 ell = scipy.signal.sosfiltfilt(sos, ell) + (gj * gain) * inverse.apply(eq)
     if progress is not None:
