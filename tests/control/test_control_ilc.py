@@ -168,12 +168,26 @@ def test_cli_ilc_json_learned_out_and_in(capsys, tmp_path):
     assert err.startswith("error:") and "10000 samples" in err and len(err.splitlines()) == 1
 
 
+def test_cli_gradient_law(capsys):
+    assert main(["track", "--reference", "staircase", "--duration", "0.4", "--learning", "ilc",
+                 "--iterations", "3", "--ilc-law", "gradient", "--ilc-hold-ms", "20",
+                 "--ilc-gain-schedule", "harmonic", "--ilc-harmonic-from", "2",
+                 "--ilc-cutoff-hz", "90", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["ilc_law"] == "gradient" and doc["ilc_hold"] == pytest.approx(0.02)
+    assert doc["ilc_harmonic_start"] == 2 and len(doc["iterations"]) == 3
+
+
 @pytest.mark.parametrize("argv, needle", [
     (["--learning", "rl"], "--learning"),
     (["--learning", "ilc", "--ilc-gain", "3"], "--ilc-gain"),
     (["--learning", "ilc", "--ilc-cutoff-hz", "-1"], "--ilc-cutoff-hz"),
     (["--learned-out", "x.json"], "--learned-out"),
     (["--ilc-plot", "x.png"], "--ilc-plot"),
+    (["--learning", "ilc", "--ilc-law", "lifted"], "--ilc-law"),
+    (["--learning", "ilc", "--ilc-hold-ms", "5"], "--ilc-hold-ms"),
+    (["--learning", "ilc", "--ilc-law", "gradient", "--ilc-hold-ms", "-1"], "--ilc-hold-ms"),
+    (["--learning", "ilc", "--ilc-harmonic-from", "3"], "--ilc-harmonic-from"),
 ])
 def test_cli_bad_learning_options(capsys, argv, needle):
     assert main(["track", "--reference", "sine", "--duration", "0.5", *argv]) == 2

@@ -286,3 +286,63 @@ def test_staircase_floors_with_the_fitted_play_and_the_p_filter(stage):
     quiet = VirtualStage(stage.params.replace(noise_rms=0.0))
     det = track(ref, "pi+ff+zpetc", design=d, stage=quiet, seed=0).metrics.overshoot_percent
     assert 2.0 < det < 3.5
+
+
+@pytest.fixture(scope="module")
+def stair_design(stage):
+    # issue 13's staircase configuration, from models identified on the twin: the zero-phase
+    # ZV shaper, c = 1, the Bouc-Wen with its play fitted (2.15 V), the 45 Hz P filter
+    return design_tracking(stage, shaper="zv", shaper_phase="zero",
+                           feedforward_gain_from="hysteresis", design_play="fit",
+                           p_filter_frequency=45.0)
+
+
+_GRADIENT = dict(law="gradient", hold=0.03, gain_schedule="harmonic", harmonic_start=10,
+                 cutoff_frequency=90.0, iterations=30)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_staircase_targets_with_the_gradient_law(stage, stair_design, seed):
+    # target VAF >= 99.95 % with overshoot <= 1 %: met with the gradient law (adjoint of the
+    # identified loop, Q 90 Hz on the error, 30 ms hold before each step, gain 1 for 10
+    # trials then 10 / j). Measured (seeds 0, 1, 2): first trial 99.9481 / 99.9484 / 99.9486
+    # %, 2.78 / 3.03 / 2.80 %; best trial (29, 30, 29) 99.9546 / 99.9546 / 99.9547 %, 0.72 /
+    # 0.85 / 0.65 %; trials 21-30: overshoot 0.63-0.93 %, VAF >= 99.9540 %
+    res = learn_ilc(thesis_reference("staircase"), "pi+ff+zpetc", design=stair_design,
+                    stage=stage, seed=seed, **_GRADIENT)
+    m = res.final.metrics
+    assert m.vaf_percent >= 99.95
+    assert m.overshoot_percent <= 1.0
+    late = res.iterations[20:]
+    assert min(it.vaf_percent for it in late) >= 99.95
+    assert max(it.overshoot_percent for it in late) < 1.0
+
+
+@pytest.mark.parametrize("change", ["resonance+20%", "resonance-20%", "hysteresis+30%",
+                                    "hysteresis-30%"])
+def test_gradient_law_stable_with_a_stage_unlike_the_design(stair_design, change):
+    # the design is the nominal identified one. Measured (seed 0, 30 trials): RMS growth
+    # between trials at most 4.9 nm (the noise: the in-band floor is ~80 nm), the VAF of
+    # every later trial above the first's: resonance +20 % 99.9479 -> 99.9564 % (overshoot
+    # 3.3 -> 3.7-4.4 %: the shaper is tuned 20 % off), -20 % 99.9481 -> 99.9531 % (9.7 ->
+    # 3.9 %), hysteresis +30 % 99.9474 -> 99.9550 % (5.5 -> 1.5 %), -30 % 99.9461 ->
+    # 99.9541 % (5.6 -> 0.7 %). Without Q on the error (the plain adjoint) the -20 % case
+    # diverges: VAF 98.3 % at trial 30
+    p0 = StageParameters()
+    sign = 1.0 if "+" in change else -1.0
+    if change.startswith("resonance"):
+        params = p0.replace(plant_den=_shifted_resonance(p0.plant_den, 1.0 + 0.2 * sign))
+    else:
+        k = 1.0 + 0.3 * sign
+        params = p0.replace(bw_alpha=p0.bw_alpha * k, bw_beta=p0.bw_beta * k,
+                            bw_gamma=p0.bw_gamma * k)
+    res = learn_ilc(thesis_reference("staircase"), "pi+ff+zpetc", design=stair_design,
+                    stage=VirtualStage(params), seed=0, **_GRADIENT)
+    its = res.iterations
+    # growth bound: 3 sd of the trial-to-trial spread of the RMS of independent noise
+    # (~2 nm) plus the in-band floor's share; 15 nm is three times the largest measured
+    for a, b in itertools.pairwise(its):
+        assert b.rms_error - a.rms_error < 15e-9
+    for it in its[1:]:
+        assert it.vaf_percent > its[0].vaf_percent
+        assert it.max_error_true < 40e-6

@@ -471,6 +471,16 @@ def _learning_options():
         ilc_gain_schedule=typer.Option("constant", "--ilc-gain-schedule", help="ILC: constant "
                                        "gain, or harmonic (gain / j after trial j: the learned "
                                        "noise averages out; no noise-floor stop)."),
+        ilc_law=typer.Option("inverse", "--ilc-law", help="ILC: learning law: inverse (the "
+                             "identified loop's ZPETC, Q on the learned signal) or gradient "
+                             "(the loop's adjoint, G^T Q e: zero phase, monotone; the "
+                             "staircase's, docs/control.md)."),
+        ilc_hold_ms=typer.Option(0.0, "--ilc-hold-ms", help="ILC, gradient law: hold the "
+                                 "update at 0 over this long before each reference step, ms "
+                                 "(no correction moves the stage before a step)."),
+        ilc_harmonic_from=typer.Option(1, "--ilc-harmonic-from", help="ILC, harmonic "
+                                       "schedule: full gain up to this trial k, then gain k / "
+                                       "j (1: gain / j throughout)."),
         ilc_plot=output_option(FIGURE, None, "--ilc-plot", help="ILC: write the iteration curve (error "
                               "per trial beside the noise floor) to this .png/.svg/.pdf."),
     )
@@ -479,7 +489,8 @@ def _learning_options():
 LEARNING_OPTION_TYPES = {
     "learning": str, "iterations": int, "ilc_gain": float, "ilc_cutoff_hz": float,
     "ilc_filter_order": int, "ilc_stop_factor": float, "ilc_feedback": str,
-    "ilc_gain_schedule": str, "ilc_plot": Path | None,
+    "ilc_gain_schedule": str, "ilc_law": str, "ilc_hold_ms": float, "ilc_harmonic_from": int,
+    "ilc_plot": Path | None,
 }
 #: the ILC options of ``track`` and ``compare``, as the dict ``learning_options``
 with_learning_options = option_group("learning_options", _learning_options(),
@@ -490,7 +501,8 @@ with_learning_options = option_group("learning_options", _learning_options(),
 _ILC_FLAGS = {"iterations": "--iterations", "gain": "--ilc-gain",
               "cutoff_frequency": "--ilc-cutoff-hz", "filter_order": "--ilc-filter-order",
               "stop_factor": "--ilc-stop-factor", "feedback": "--ilc-feedback",
-              "gain_schedule": "--ilc-gain-schedule"}
+              "gain_schedule": "--ilc-gain-schedule", "law": "--ilc-law",
+              "hold": "--ilc-hold-ms", "harmonic_start": "--ilc-harmonic-from"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -505,6 +517,9 @@ class LearningRequest:
     feedback: str
     gain_schedule: str
     plot: Path | None
+    law: str = "inverse"
+    hold: float = 0.0
+    harmonic_start: int = 1
 
     def run(self, sig, controller, *, design, stage, seed, initial=None, progress=None):
         """Run :func:`piezostage.control.learn_ilc` with these settings; errors name the flag."""
@@ -516,8 +531,12 @@ class LearningRequest:
                              cutoff_frequency=self.cutoff_frequency,
                              filter_order=self.filter_order, stop_factor=self.stop_factor,
                              feedback=self.feedback, gain_schedule=self.gain_schedule,
-                             seed=seed, initial=initial, progress=progress)
+                             law=self.law, hold=self.hold,
+                             harmonic_start=self.harmonic_start, seed=seed, initial=initial, progress=progress)
         except ParameterError as exc:
+            if exc.name == "hold":  # the flag is in ms
+                raise ParameterError("--ilc-hold-ms", self.hold * 1e3, "0 to 1000 ms, and 0 "
+                                     "unless --ilc-law gradient") from None
             if exc.name in _ILC_FLAGS:
                 raise ParameterError(_ILC_FLAGS[exc.name], exc.value, exc.valid) from None
             raise
@@ -528,13 +547,14 @@ def learning_request(options: dict) -> LearningRequest | None:
 
     ILC-only options given without ``--learning ilc`` are refused, naming the flag.
     """
-    from ..control import ILC_FEEDBACK, ILC_GAIN_SCHEDULES
+    from ..control import ILC_FEEDBACK, ILC_GAIN_SCHEDULES, ILC_LAWS
 
     learning = options["learning"]
     if learning not in _LEARNING:
         raise ParameterError("--learning", learning, "one of: " + ", ".join(_LEARNING))
     for flag, key, valid in (("--ilc-feedback", "ilc_feedback", ILC_FEEDBACK),
-                             ("--ilc-gain-schedule", "ilc_gain_schedule", ILC_GAIN_SCHEDULES)):
+                             ("--ilc-gain-schedule", "ilc_gain_schedule", ILC_GAIN_SCHEDULES),
+                             ("--ilc-law", "ilc_law", ILC_LAWS)):
         if options[key] not in valid:
             raise ParameterError(flag, options[key], "one of: " + ", ".join(valid))
     if learning != "ilc":
@@ -547,4 +567,6 @@ def learning_request(options: dict) -> LearningRequest | None:
                            filter_order=options["ilc_filter_order"],
                            stop_factor=options["ilc_stop_factor"],
                            feedback=options["ilc_feedback"],
-                           gain_schedule=options["ilc_gain_schedule"], plot=options["ilc_plot"])
+                           gain_schedule=options["ilc_gain_schedule"], plot=options["ilc_plot"],
+                           law=options["ilc_law"], hold=options["ilc_hold_ms"] * 1e-3,
+                           harmonic_start=options["ilc_harmonic_from"])
