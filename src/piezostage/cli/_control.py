@@ -342,7 +342,11 @@ def _iterations_list(ilc) -> list[dict]:
 
 
 def _ilc_lines(ilc) -> list[str]:
-    out = [f"  ILC: {len(ilc.iterations)} trial(s), {ilc.gain_schedule} gain {ilc.gain:g}, "
+    law = ("gradient law" + (f" (hold {ilc.hold * 1e3:g} ms)" if ilc.hold > 0 else "")
+           if ilc.law == "gradient" else "inverse law")
+    sched = (f"{ilc.gain_schedule} gain {ilc.gain:g}" + (f" from trial {ilc.harmonic_start}"
+             if ilc.harmonic_start > 1 else ""))
+    out = [f"  ILC: {len(ilc.iterations)} trial(s), {law}, {sched}, "
            f"{ilc.feedback} feedback, Q cut-off "
            f"{ilc.cutoff_frequency:g} Hz; stopped: {ilc.stop_reason}; best trial "
            f"{ilc.best_trial}",
