@@ -6,7 +6,8 @@ trials plus the repeated first trial of the noise floor); the baseline is one pl
 call of the same reference and design measured in the same run. The difference per trial is the
 learning update (two zero-phase Butterworth passes, one ZPETC filtering) and the figures.
 Compilation is excluded (a warm-up first). The design is the default one (its models do not
-change the timing).
+change the timing). The same for the gradient law (``law="gradient"``: one zero-phase Q pass
+and one adjoint pass of the loop model per update instead of two Q passes and a ZPETC).
 
 Run: ``python benchmarks/ilc_speed.py``
 """
@@ -32,20 +33,22 @@ def main() -> None:
                       REPEATS)
     result = {}
 
-    def learn():
-        result["r"] = learn_ilc(ref, "pi+ff+zpetc", design=design, stage=stage,
-                                iterations=TRIALS, stop_factor=1.0, seed=1)
-
-    t_ilc = best_of(learn, REPEATS)
-    runs = len(result["r"].iterations) + 1
-    per_trial = t_ilc / runs
     dur = ref.values.size * stage.params.sample_time
-    print(f"ILC on the 1 Hz sine ({dur:g} s at 10 kHz), PI+FF+ZPETC, {runs} runs "
-          f"({runs - 1} trials + the repeated first), best of {REPEATS}:")
-    print(f"  learn_ilc total      {t_ilc:7.3f} s wall")
-    print(f"  per trial            {per_trial:7.3f} s wall  -> {dur / per_trial:6.0f} x real time")
     print(f"  baseline: one track() {t_track:7.3f} s wall  -> {dur / t_track:6.0f} x real time")
-    print(f"  ratio per ILC trial / one track(): {per_trial / t_track:.2f}")
+    for law in ("inverse", "gradient"):
+        def learn(law=law):
+            result["r"] = learn_ilc(ref, "pi+ff+zpetc", design=design, stage=stage,
+                                    iterations=TRIALS, stop_factor=1.0, seed=1, law=law)
+
+        t_ilc = best_of(learn, REPEATS)
+        runs = len(result["r"].iterations) + 1
+        per_trial = t_ilc / runs
+        print(f"ILC ({law} law) on the 1 Hz sine ({dur:g} s at 10 kHz), PI+FF+ZPETC, {runs} "
+              f"runs ({runs - 1} trials + the repeated first), best of {REPEATS}:")
+        print(f"  learn_ilc total      {t_ilc:7.3f} s wall")
+        print(f"  per trial            {per_trial:7.3f} s wall  -> {dur / per_trial:6.0f} x "
+              "real time")
+        print(f"  ratio per ILC trial / one track(): {per_trial / t_track:.2f}")
 
 
 if __name__ == "__main__":

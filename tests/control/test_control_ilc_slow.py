@@ -346,3 +346,33 @@ def test_gradient_law_stable_with_a_stage_unlike_the_design(stair_design, change
     for it in its[1:]:
         assert it.vaf_percent > its[0].vaf_percent
         assert it.max_error_true < 40e-6
+
+
+@pytest.mark.parametrize("change", ["resonance+20%", "resonance-20%", "hysteresis+30%",
+                                    "hysteresis-30%"])
+def test_gradient_law_converges_on_the_sine_with_a_stage_unlike_the_design(design, change):
+    # the gradient law on the 1 Hz sine with the default design (Q 20 Hz), 10 trials: the
+    # in-band error it acts on falls at every trial, noise on (measured: by 8-57 nm per
+    # trial, e.g. resonance -20 % 536 -> 334 nm), and noise off the true RMS falls at every
+    # trial (resonance -20 % 344 -> 251 nm). With noise the true RMS of the -20 % stage is
+    # not monotone (845 -> 794 nm, 901 nm at trial 3): the sensor noise excites the moved
+    # resonance, 915-978 nm over seeds 0-5 without learning; the law is slow on the sine
+    # (its step is 1 / max|G|^2; the inverse law is the sine's)
+    p0 = StageParameters()
+    sign = 1.0 if "+" in change else -1.0
+    if change.startswith("resonance"):
+        params = p0.replace(plant_den=_shifted_resonance(p0.plant_den, 1.0 + 0.2 * sign))
+    else:
+        k = 1.0 + 0.3 * sign
+        params = p0.replace(bw_alpha=p0.bw_alpha * k, bw_beta=p0.bw_beta * k,
+                            bw_gamma=p0.bw_gamma * k)
+    kw = dict(design=design, iterations=10, seed=0, law="gradient", cutoff_frequency=20.0)
+    ref = thesis_reference("sine")
+    noisy = learn_ilc(ref, "pi+ff+zpetc", stage=VirtualStage(params), **kw).iterations
+    quiet = learn_ilc(ref, "pi+ff+zpetc", stage=VirtualStage(params.replace(noise_rms=0.0)),
+                      **kw).iterations
+    for a, b in itertools.pairwise(noisy):
+        assert b.inband_error < a.inband_error
+    for a, b in itertools.pairwise(quiet):
+        assert b.rms_error_true < a.rms_error_true
+    assert noisy[-1].inband_error < 0.75 * noisy[0].inband_error
