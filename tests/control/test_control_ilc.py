@@ -365,6 +365,12 @@ def test_gradient_law_update(stage, design):
     assert its[2].learned_rms == pytest.approx(np.sqrt(np.mean(l3**2)), abs=1e-12)
     # nothing learned in the hold
     assert np.all(res.learned[keep == 0.0] == 0.0)
+    # a smooth reference has no steps (the overshoot metric's jumps): the hold changes nothing
+    sine = thesis_reference("sine", duration=0.3)
+    kw_s = dict(design=design, stage=stage, seed=5, iterations=2, law="gradient")
+    with_hold = learn_ilc(sine, "pi+ff+zpetc", hold=0.02, **kw_s).iterations[1].learned_rms
+    assert with_hold == learn_ilc(sine, "pi+ff+zpetc", **kw_s).iterations[1].learned_rms
+    assert with_hold > 0.0
     for bad, match in ((dict(law="lifted"), "law"), (dict(hold=-0.01), "hold"),
                        (dict(law="inverse", hold=0.01), "hold"),
                        (dict(harmonic_start=3), "harmonic_start")):

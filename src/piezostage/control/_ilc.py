@@ -389,11 +389,19 @@ def ilc_adjoint(num: np.ndarray, den: np.ndarray, signal: np.ndarray) -> np.ndar
     return scipy.signal.lfilter(num, den, x[::-1])[::-1]
 
 
+_STEP_FRACTION = 0.01  # a step: a sample-to-sample change above 1 % of r's range (the metrics')
+
+
 def _step_hold(r: np.ndarray, lead: int, hold_steps: int) -> np.ndarray:
-    """Mask (1 = learn) that is 0 over ``hold_steps`` samples before each step of ``r``."""
+    """Mask (1 = learn) that is 0 over ``hold_steps`` samples before each step of ``r``.
+
+    A step is what the overshoot metric calls a jump (``tracking_metrics``): a change from one
+    sample to the next above 1 % of the reference's range; a smooth reference has none.
+    """
     keep = np.ones(r.size)
-    if hold_steps > 0:
-        for k in np.flatnonzero(np.diff(r)) + 1:
+    span = float(np.ptp(r))
+    if hold_steps > 0 and span > 0.0:
+        for k in np.flatnonzero(np.abs(np.diff(r)) > _STEP_FRACTION * span) + 1:
             end = max(k - lead, 0)
             keep[max(end - hold_steps, 0):end] = 0.0
     return keep
@@ -522,9 +530,10 @@ def learn_ilc(
         identified closed loop from ``l`` to ``y`` and ``G^T`` its adjoint
         (:func:`ilc_adjoint`); no Q on ``l`` (module docstring).
     hold : float
-        s, >= 0 (gradient law only): the update is held at 0 over this long before each step
-        of the reference (before the shaper's advance), so that no correction moves the stage
-        before a step. 0 (default): no hold.
+        s, 0 to 1 (gradient law only): the update is held at 0 over this long before each
+        step of the reference (a change between two samples above 1 % of its range, the
+        overshoot metric's jump; less the shaper's advance), so that no correction moves the
+        stage before a step. 0 (default): no hold; a smooth reference has no steps.
     harmonic_start : int
         With ``gain_schedule="harmonic"``: the update after trial j uses ``gain`` up to
         ``j = harmonic_start`` and ``gain * harmonic_start / j`` after it (1: ``gain / j``
