@@ -572,7 +572,7 @@ def compare_command(
               "loop_plant": _loop_plant(**plant_options)}
     if learn is not None:
         result.update(learning="ilc", ilc_gain=learn.gain,
-                      ilc_cutoff_frequency=learn.cutoff_frequency)
+                      ilc_cutoff_frequency=learn.cutoff_frequency, ilc_law=learn.law)
         if learn.plot is not None:
             result["ilc_plot"] = _save_ilc_plot(ilcs, learn.plot)
     for r in runs:
