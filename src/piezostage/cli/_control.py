@@ -342,7 +342,11 @@ def _iterations_list(ilc) -> list[dict]:
 
 
 def _ilc_lines(ilc) -> list[str]:
-    out = [f"  ILC: {len(ilc.iterations)} trial(s), {ilc.gain_schedule} gain {ilc.gain:g}, "
+    law = ("gradient law" + (f" (hold {ilc.hold * 1e3:g} ms)" if ilc.hold > 0 else "")
+           if ilc.law == "gradient" else "inverse law")
+    sched = (f"{ilc.gain_schedule} gain {ilc.gain:g}" + (f" from trial {ilc.harmonic_start}"
+             if ilc.harmonic_start > 1 else ""))
+    out = [f"  ILC: {len(ilc.iterations)} trial(s), {law}, {sched}, "
            f"{ilc.feedback} feedback, Q cut-off "
            f"{ilc.cutoff_frequency:g} Hz; stopped: {ilc.stop_reason}; best trial "
            f"{ilc.best_trial}",
@@ -568,7 +572,7 @@ def compare_command(
               "loop_plant": _loop_plant(**plant_options)}
     if learn is not None:
         result.update(learning="ilc", ilc_gain=learn.gain,
-                      ilc_cutoff_frequency=learn.cutoff_frequency)
+                      ilc_cutoff_frequency=learn.cutoff_frequency, ilc_law=learn.law)
         if learn.plot is not None:
             result["ilc_plot"] = _save_ilc_plot(ilcs, learn.plot)
     for r in runs:
