@@ -464,8 +464,11 @@ def track_command(
         res = ilc.final
     else:
         with progress_bar(f"tracking {sig.name} ({controller})", total=len(sig)) as update:
+            # without --out and --plot only the positions and the figures are read: the
+            # loop then stores no u, u_command, r_loop (same run, same figures)
             res = track(sig, controller, design=design, stage=stage, seed=seed,
-                        progress=update, learned=initial)
+                        progress=update, learned=initial,
+                        outputs_only=out is None and plot is None)
     result = _track_result(res, controller=controller, sig=sig, seed=seed, stage=stage,
                            design=design, plant_options=plant_options, ilc=ilc,
                            learned_in=learned_in)
@@ -560,7 +563,8 @@ def compare_command(
             for i, c in enumerate(CONTROLLERS):
                 runs.append(track(sig, c, design=design, stage=stage, seed=seed,
                                   progress=lambda done, tot, i=i: update(i * tot + done,
-                                                                         4 * tot)))
+                                                                         4 * tot),
+                                  outputs_only=plot is None))
     rows = [_metrics_dict(r) for r in runs]
     for row, x in zip(rows, ilcs, strict=False):
         row.update(x.info(), trial_seed=x.final.seed, iterations=_iterations_list(x))

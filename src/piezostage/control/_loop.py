@@ -113,6 +113,8 @@ class LoopSettings:
 class LoopRun:
     """A closed-loop run's signals (all of length N).
 
+    A run with ``outputs_only`` keeps only ``y_true`` and ``y_meas``; the others are None.
+
     Attributes
     ----------
     u : ndarray
@@ -181,8 +183,9 @@ def _touch(a, k0, k1):
 # nogil: the next block's noise is drawn and its output pages touched in a helper thread
 # while this runs
 @numba.njit(cache=True, error_model="numpy", nogil=True)
-def _loop(step, cbuf, i_rloop, i_uff, r, k0, preview, noise, A, B, C, band, blocks, pv, x, st,
-          u_out, y_true, y_meas, u_cmd, r_loop, u_ff):
+def _loop(step, cbuf, i_rloop, i_uff, keep, r, k0, preview, noise, A, B, C, band, blocks, pv, x,
+          st, u_out, y_true, y_meas, u_cmd, r_loop, u_ff):
+    # keep False: u_out, u_cmd, r_loop and u_ff are not written (zero-length arrays)
     c = ffi.from_buffer(cbuf)
     last = r.shape[0] - 1
     h, u_prev, q = st[0], st[1], st[2]
@@ -195,18 +198,19 @@ def _loop(step, cbuf, i_rloop, i_uff, r, k0, preview, noise, A, B, C, band, bloc
             ka = last
         uc = step(c, r[ka], ym)
         u_prev, h, q = stage_step(x, h, q, u_prev, uc, A, B, band, blocks, pv, work)
-        u_out[j] = u_prev
         y_true[j] = yt
         y_meas[j] = ym
-        u_cmd[j] = uc
-        r_loop[j] = cbuf[i_rloop]
-        if i_uff >= 0:
-            u_ff[j] = cbuf[i_uff]
+        if keep:
+            u_out[j] = u_prev
+            u_cmd[j] = uc
+            r_loop[j] = cbuf[i_rloop]
+            if i_uff >= 0:
+                u_ff[j] = cbuf[i_uff]
     st[0], st[1], st[2] = h, u_prev, q
 
 
 def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, seed: int = 0,
-                    progress=None) -> LoopRun:
+                    progress=None, outputs_only: bool = False) -> LoopRun:
     """Run the C controller against the virtual stage from rest.
 
     Parameters
@@ -222,6 +226,11 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
         Seed of the measurement noise (the stream :meth:`VirtualStage.noise` gives).
     progress : callable, optional
         ``progress(done, total)`` after each block of samples.
+    outputs_only : bool
+        Keep only ``y_true`` and ``y_meas`` (what the tracking figures read): ``u``,
+        ``u_command``, ``r_loop`` and ``u_ff`` are then neither stored per sample nor
+        allocated, and are None in the result. The same run, the same ``y_true`` and
+        ``y_meas`` to the bit.
 
     Returns
     -------
@@ -245,8 +254,10 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
     # first-touch page faults in a fresh process here)
     series = s.feedforward == CONSTANTS["PIEZOCTL_FF_SERIES"]
     parallel = s.feedforward == CONSTANTS["PIEZOCTL_FF_PARALLEL"]
-    out = [np.empty(n) for _ in range(5)] + [np.empty(n if parallel else 0)]
-    i_uff = _SIG["u_ff"] if parallel else -1
+    keep = not outputs_only
+    out = [np.empty(n if keep or i in (1, 2) else 0) for i in range(5)]
+    out.append(np.empty(n if parallel and keep else 0))
+    i_uff = _SIG["u_ff"] if parallel and keep else -1
     step = lib().piezoctl_step
     # block i + 1's noise is drawn (the same stream, in the same order, as drawing it before
     # each block) and its output pages touched in a helper thread while the loop (nogil) runs
@@ -272,11 +283,14 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
             w = pending.result()
             if i + 1 < len(starts):
                 pending = submit(prepare, i + 1)
-            _loop(step, ctl.buffer, _SIG["r_loop"], i_uff, r, k0, ctl.preview,
+            _loop(step, ctl.buffer, _SIG["r_loop"], i_uff, keep, r, k0, ctl.preview,
                   w, A, B, C, band, blocks, pv, x, st, *(a[k0:k1] for a in out))
             if progress is not None:
                 progress(k1, n)
     u, y_true, y_meas, u_cmd, r_loop, u_ff = out
+    if not keep:
+        return LoopRun(u=None, y_true=y_true, y_meas=y_meas, u_command=None, r_loop=None,
+                       u_ff=None)
     if series:
         u_ff = _series_feedforward(s, r_loop)
     elif not parallel:

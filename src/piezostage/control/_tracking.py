@@ -497,6 +497,8 @@ class TrackingResult:
         Noise seed of the run.
     u_command : ndarray or None
         The controller's command before DAC and amplifier, V.
+
+    A run with ``outputs_only`` has ``r_loop``, ``u_ff``, ``u`` and ``u_command`` None.
     """
 
     t: np.ndarray = _DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access)
@@ -546,6 +548,7 @@ def track(
     check_stroke: bool = True,
     progress=None,
     learned: np.ndarray | None = None,
+    outputs_only: bool = False,
 ) -> TrackingResult:
     """Run one architecture on the virtual stage at its sample rate.
 
@@ -570,6 +573,11 @@ def track(
         Learned feedforward (e.g. from ILC), m, of the reference's length: added to the loop
         reference after the input shaper and the ZPETC (so with feedforward it also enters the
         inverse's target); ``TrackingResult.r_loop`` includes it.
+    outputs_only : bool
+        Keep only the positions (``y``, ``y_true``) and the metrics: ``u``, ``u_command``,
+        ``r_loop`` and ``u_ff`` are then None, neither stored nor allocated (a caller who
+        needs only the figures saves their memory and first-touch page faults). The same
+        run: the same positions and metrics, bit for bit.
 
     Returns
     -------
@@ -608,7 +616,8 @@ def track(
     params = controller_params(design, controller, learned=learned)
     use_ff_or_zpetc = controller != "pi"
     lead = design.shaper.advance_steps if design.shaper is not None and use_ff_or_zpetc else 0
-    run = run_closed_loop(stage, r, params, seed=seed, progress=progress)
+    run = run_closed_loop(stage, r, params, seed=seed, progress=progress,
+                          outputs_only=outputs_only)
     u, y_true, y_meas = run.u, run.y_true, run.y_meas
     return TrackingResult(t=functools.partial(_sample_times, r.size, p.sample_time), r=r, r_loop=run.r_loop, u_ff=_DeferredArray.stored(run, "u_ff"),
                           u=u, y=y_meas,
