@@ -199,9 +199,9 @@ def test_integrator_stays_bounded_at_the_rail(tracking_time):
 
 @pytest.mark.parametrize("controller", ["pi", "pi+ff+zpetc"])
 def test_outputs_only_gives_the_same_positions_and_figures(stage, design, controller):
-    # `track` without --out keeps only the positions: the same run (same noise, same
-    # controller) must give the same y, y_true and every metric, bit for bit, over several
-    # blocks (one block boundary inside a jump of the staircase-like reference)
+    # `track` without --out keeps only y_true and scores y_meas block by block: the same run
+    # (same noise, same controller) must give the same y_true and every metric, bit for bit,
+    # over several blocks (a jump, then a sine across the block boundary)
     import piezostage.control._loop as loop_mod
 
     n = loop_mod._BLOCK + 9000
@@ -209,9 +209,8 @@ def test_outputs_only_gives_the_same_positions_and_figures(stage, design, contro
     r = np.where(t < 2.0, 30e-6, 90e-6) + 20e-6 * np.sin(2 * np.pi * t) * (t > 4.0)
     full = track(r, controller, design=design, stage=stage, seed=5)
     lean = track(r, controller, design=design, stage=stage, seed=5, outputs_only=True)
-    np.testing.assert_array_equal(lean.y, full.y)
     np.testing.assert_array_equal(lean.y_true, full.y_true)
     assert lean.metrics.as_dict() == pytest.approx(full.metrics.as_dict(), rel=0, abs=0,
                                                    nan_ok=True)
-    assert lean.u is None and lean.u_command is None and lean.r_loop is None
+    assert lean.u is None and lean.u_command is None and lean.r_loop is None and lean.y is None
     assert lean.u_ff is None

@@ -1,6 +1,8 @@
 """The compiled error figures of tracking_metrics against the metrics module's numpy functions
 (vaf, rms_error, max_abs_error: an independent evaluation of the same definitions)."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -56,3 +58,34 @@ def test_settling_and_jumps_equal_their_numpy_definitions():
     expected = np.flatnonzero(np.abs(np.diff(stairs)) > 0.01 * np.ptp(stairs)) + 1
     np.testing.assert_array_equal(_jumps(stairs), expected)
     assert expected.size == 3
+
+
+@pytest.mark.parametrize("ref", ["sine", "staircase"])
+def test_scored_in_blocks_equals_the_whole_record_bit_for_bit(ref):
+    # the loop scores y_meas block by block (TrackingScore): any split into blocks must give
+    # tracking_metrics' figures exactly (sequential sums in the same order), and the
+    # steady-state error must be steady_state_error's own value (the same samples, the same
+    # numpy mean); the blocks must come in order
+    from piezostage.metrics import TrackingScore, steady_state_error
+
+    rng = np.random.default_rng(12)
+    n = 30_001
+    t = np.arange(n) * 1e-4
+    r = (75e-6 * (1.0 - np.cos(2.0 * np.pi * t)) if ref == "sine"
+         else 30e-6 * np.floor(t / 0.5))
+    y_true = r + 2e-7 * np.sin(40.0 * t) + 1e-8
+    y_meas = y_true + 5e-8 * rng.standard_normal(n)
+    whole = tracking_metrics(t, r, y_meas, y_true, resonance_frequency=130.0)
+    assert whole.steady_state_error == steady_state_error(r, y_meas)
+    for cuts in ([0, n], [0, 1, 7, 14_000, 14_001, n], [*range(0, n, 4096), n]):
+        score = TrackingScore(r)
+        for a, b in itertools.pairwise(cuts):
+            score.add(a, y_meas[a:b].copy())
+        m = score.metrics(1e-4, y_true, resonance_frequency=130.0)
+        assert m.as_dict() == pytest.approx(whole.as_dict(), rel=0, abs=0, nan_ok=True)
+    score = TrackingScore(r)
+    score.add(0, y_meas[:100])
+    with pytest.raises(ParameterError, match="y_meas"):
+        score.add(50, y_meas[50:200])  # not the next block
+    with pytest.raises(ParameterError, match="y_true"):
+        score.metrics(1e-4, y_true)  # not every sample added

@@ -113,7 +113,8 @@ class LoopSettings:
 class LoopRun:
     """A closed-loop run's signals (all of length N).
 
-    A run with ``outputs_only`` keeps only ``y_true`` and ``y_meas``; the others are None.
+    A run with ``outputs_only`` keeps only ``y_true`` and ``y_meas``, the others None;
+    ``y_meas`` is None in a run given a ``y_meas_sink``.
 
     Attributes
     ----------
@@ -210,7 +211,8 @@ def _loop(step, cbuf, i_rloop, i_uff, keep, r, k0, preview, noise, A, B, C, band
 
 
 def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, seed: int = 0,
-                    progress=None, outputs_only: bool = False) -> LoopRun:
+                    progress=None, outputs_only: bool = False,
+                    y_meas_sink=None) -> LoopRun:
     """Run the C controller against the virtual stage from rest.
 
     Parameters
@@ -231,6 +233,11 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
         ``u_command``, ``r_loop`` and ``u_ff`` are then neither stored per sample nor
         allocated, and are None in the result. The same run, the same ``y_true`` and
         ``y_meas`` to the bit.
+    y_meas_sink : callable, optional
+        ``y_meas_sink(k0, block)`` after each block of samples, with the measured position of
+        samples ``k0`` to ``k0 + len(block) - 1`` (m; the block is reused after the call). The
+        record-long ``y_meas`` is then not kept (None in the result): e.g. the ``add`` of a
+        :class:`piezostage.metrics.TrackingScore`.
 
     Returns
     -------
@@ -255,7 +262,9 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
     series = s.feedforward == CONSTANTS["PIEZOCTL_FF_SERIES"]
     parallel = s.feedforward == CONSTANTS["PIEZOCTL_FF_PARALLEL"]
     keep = not outputs_only
-    out = [np.empty(n if keep or i in (1, 2) else 0) for i in range(5)]
+    sink = y_meas_sink is not None  # y_meas through one reused block buffer, not kept
+    out = [np.empty(n if (keep or i in (1, 2)) and not (sink and i == 2) else 0)
+           for i in range(5)]
     out.append(np.empty(n if parallel and keep else 0))
     i_uff = _SIG["u_ff"] if parallel and keep else -1
     step = lib().piezoctl_step
@@ -265,6 +274,7 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
     starts = range(0, n, _BLOCK)
     buffers = [np.empty(min(n, _BLOCK)) for _ in range(min(2, len(starts)))]
     written = [a for a in out if a.size]
+    ym_block = np.empty(min(n, _BLOCK) if sink else 0)
 
     def prepare(i):
         k0 = starts[i]
@@ -283,11 +293,18 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
             w = pending.result()
             if i + 1 < len(starts):
                 pending = submit(prepare, i + 1)
+            blk = [a[k0:k1] for a in out]
+            if sink:
+                blk[2] = ym_block[: k1 - k0]
             _loop(step, ctl.buffer, _SIG["r_loop"], i_uff, keep, r, k0, ctl.preview,
-                  w, A, B, C, band, blocks, pv, x, st, *(a[k0:k1] for a in out))
+                  w, A, B, C, band, blocks, pv, x, st, *blk)
+            if sink:
+                y_meas_sink(k0, blk[2])
             if progress is not None:
                 progress(k1, n)
     u, y_true, y_meas, u_cmd, r_loop, u_ff = out
+    if sink:
+        y_meas = None
     if not keep:
         return LoopRun(u=None, y_true=y_true, y_meas=y_meas, u_command=None, r_loop=None,
                        u_ff=None)

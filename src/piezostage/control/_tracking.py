@@ -33,7 +33,7 @@ from ..hysteresis import (
     exercised_state,
 )
 from ..identification import BoucWenModel, PlantModel, PrandtlIshlinskiiModel
-from ..metrics import TrackingMetrics, tracking_metrics
+from ..metrics import TrackingMetrics, TrackingScore, tracking_metrics
 from ..runtime import controller_params
 from ..signals import Signal
 from ..stage import VirtualStage
@@ -498,7 +498,7 @@ class TrackingResult:
     u_command : ndarray or None
         The controller's command before DAC and amplifier, V.
 
-    A run with ``outputs_only`` has ``r_loop``, ``u_ff``, ``u`` and ``u_command`` None.
+    A run with ``outputs_only`` has ``r_loop``, ``u_ff``, ``u``, ``y`` and ``u_command`` None.
     """
 
     t: np.ndarray = _DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access)
@@ -574,10 +574,12 @@ def track(
         reference after the input shaper and the ZPETC (so with feedforward it also enters the
         inverse's target); ``TrackingResult.r_loop`` includes it.
     outputs_only : bool
-        Keep only the positions (``y``, ``y_true``) and the metrics: ``u``, ``u_command``,
-        ``r_loop`` and ``u_ff`` are then None, neither stored nor allocated (a caller who
-        needs only the figures saves their memory and first-touch page faults). The same
-        run: the same positions and metrics, bit for bit.
+        Keep only the true position ``y_true`` and the metrics: ``y``, ``u``,
+        ``u_command``, ``r_loop`` and ``u_ff`` are then None, neither kept nor allocated
+        record-long (a caller who needs only the figures saves their memory and first-touch
+        page faults; the measured position is scored block by block,
+        :class:`~piezostage.metrics.TrackingScore`). The same run: the same ``y_true`` and
+        metrics, bit for bit.
 
     Returns
     -------
@@ -616,13 +618,21 @@ def track(
     params = controller_params(design, controller, learned=learned)
     use_ff_or_zpetc = controller != "pi"
     lead = design.shaper.advance_steps if design.shaper is not None and use_ff_or_zpetc else 0
+    # outputs_only: the measured position is scored block by block as the loop makes it
+    # (TrackingScore, tracking_metrics's own algorithm: the same figures), not kept
+    score = TrackingScore(r) if outputs_only else None
     run = run_closed_loop(stage, r, params, seed=seed, progress=progress,
-                          outputs_only=outputs_only)
+                          outputs_only=outputs_only,
+                          y_meas_sink=None if score is None else score.add)
     u, y_true, y_meas = run.u, run.y_true, run.y_meas
+    if score is None:
+        metrics = tracking_metrics(p.sample_time, r, y_meas, y_true, lead_steps=lead,
+                                   resonance_frequency=design.resonance_frequency)
+    else:
+        metrics = score.metrics(p.sample_time, y_true, lead_steps=lead,
+                                resonance_frequency=design.resonance_frequency)
     return TrackingResult(t=functools.partial(_sample_times, r.size, p.sample_time), r=r, r_loop=run.r_loop, u_ff=_DeferredArray.stored(run, "u_ff"),
                           u=u, y=y_meas,
                           y_true=y_true, controller=controller,
-                          metrics=tracking_metrics(
-                              p.sample_time, r, y_meas, y_true, lead_steps=lead,
-                              resonance_frequency=design.resonance_frequency),
+                          metrics=metrics,
                           seed=int(seed), u_command=run.u_command)

@@ -12,7 +12,13 @@ from ._metrics import (
     step_info,
     vaf,
 )
-from ._tracking import SettledError, TrackingMetrics, settled_error, tracking_metrics
+from ._tracking import (
+    SettledError,
+    TrackingMetrics,
+    TrackingScore,
+    settled_error,
+    tracking_metrics,
+)
 
-__all__ = ["SettledError", "StepInfo", "TrackingMetrics", "max_abs_error", "rms_error",
+__all__ = ["SettledError", "StepInfo", "TrackingMetrics", "TrackingScore", "max_abs_error", "rms_error",
            "settled_error", "steady_state_error", "step_info", "tracking_metrics", "vaf"]

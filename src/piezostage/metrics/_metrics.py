@@ -160,16 +160,23 @@ def steady_state_error(
     return _mean_abs_error_held(r, yy, starts, ends, window=window, hold_fraction=hold_fraction)
 
 
-def _mean_abs_error_held(r, yy, starts, ends, *, window, hold_fraction) -> float:
-    # steady_state_error's mean over the held runs (starts, ends), or over the record's end
-    # when there is none
+def _held_picks(n: int, starts, ends, *, window, hold_fraction) -> list[tuple[int, int]]:
+    # the sample ranges steady_state_error counts, in increasing order: the end of every held
+    # run (starts, ends), or the record's end when there is none
     picks = []
     for a, b in zip(starts, ends, strict=True):
         m = window if window is not None else max(1, int(hold_fraction * (b - a)))
         picks.append((max(int(a), int(b) - m), int(b)))
     if not picks:
-        m = window if window is not None else max(1, int(hold_fraction * r.size))
-        picks = [(max(0, r.size - m), r.size)]  # (as in a run: at most the whole)
+        m = window if window is not None else max(1, int(hold_fraction * n))
+        picks = [(max(0, n - m), n)]  # (as in a run: at most the whole)
+    return picks
+
+
+def _mean_abs_error_held(r, yy, starts, ends, *, window, hold_fraction) -> float:
+    # steady_state_error's mean over the held runs (starts, ends), or over the record's end
+    # when there is none
+    picks = _held_picks(r.size, starts, ends, window=window, hold_fraction=hold_fraction)
     if len(picks) == 1:  # one range: slices, the same values in the same order, no gather
         a, b = picks[0]
         return float(np.mean(np.abs(r[a:b] - yy[a:b])))

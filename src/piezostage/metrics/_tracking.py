@@ -15,9 +15,10 @@ import numpy as np
 
 from .._errors import ParameterError
 from .._validate import check_positive
-from ._metrics import _mean_abs_error_held, steady_state_error
+from ._metrics import _held_picks, _held_runs
 
-__all__ = ["SettledError", "TrackingMetrics", "settled_error", "tracking_metrics"]
+__all__ = ["SettledError", "TrackingMetrics", "TrackingScore", "settled_error",
+           "tracking_metrics"]
 
 # ringing is measured from this long after a jump (a ZVD shaper's span at 132 Hz is 7.6 ms)
 # until the next jump, at most _RINGING_WINDOW, in the band around the resonance
@@ -85,14 +86,13 @@ class TrackingMetrics:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _first_pass(r, ym, min_run):
-    # the range of r, the sums of r and of r - ym (for their means), and whether r holds one
-    # value for min_run samples or more (steady_state_error's levels; none in a sine)
+def _first_pass(r, min_run):
+    # the range of r, the sum of r (for its mean), and whether r holds one value for min_run
+    # samples or more (steady_state_error's levels; none in a sine)
     n = r.shape[0]
     lo = r[0]
     hi = r[0]
     sr = 0.0
-    se = 0.0
     held = False
     a = 0
     for k in range(n):
@@ -100,27 +100,44 @@ def _first_pass(r, ym, min_run):
         lo = min(lo, rk)
         hi = max(hi, rk)
         sr += rk
-        se += rk - ym[k]
         if k == n - 1 or r[k + 1] - rk != 0.0:
             if k + 1 - a >= min_run:
                 held = True
             a = k + 1
-    return lo, hi, sr, se, held
+    return lo, hi, sr, held
+
+
+@numba.njit(cache=True, error_model="numpy", nogil=True)
+def _measured_block(r, k0, ym, acc, pa, pb, off, i0, picked):
+    # samples k0 .. k0 + len(ym) - 1 of the measured error e = r - ym: acc = (sum of e, sum
+    # of e^2, largest |e|) carried over the blocks (sequential sums: the same bits whatever
+    # the blocks), and |e| of the samples steady_state_error counts (ranges [pa[i], pb[i]),
+    # increasing, from i0 on) into picked[off[i] + k - pa[i]]
+    se, sq, mx = acc[0], acc[1], acc[2]
+    for j in range(ym.shape[0]):
+        e = r[k0 + j] - ym[j]
+        se += e
+        sq += e * e
+        mx = max(mx, abs(e))
+    acc[0], acc[1], acc[2] = se, sq, mx
+    k1 = k0 + ym.shape[0]
+    for i in range(i0, pa.shape[0]):
+        if pa[i] >= k1:
+            break
+        for k in range(max(pa[i], k0), min(pb[i], k1)):
+            picked[off[i] + k - pa[i]] = abs(r[k] - ym[k - k0])
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _second_pass(r, ym, yt, mr, me, jump, band):
+def _second_pass(r, yt, mr, jump, band):
     # the jumps (samples k with |r[k] - r[k-1]| > jump; none for jump < 0), the last sample
-    # with |yt - r| > band (-1 if none), VAF's variances about the means mr and me (the
-    # two-pass variance np.var computes), and the RMS and largest |r - ym| and |r - yt|
+    # with |yt - r| > band (-1 if none), r's variance about its mean mr (the two-pass
+    # variance np.var computes), and the RMS and largest |r - yt|
     n = r.shape[0]
     out = np.empty(n, dtype=np.int64)
     m = 0
     last = -1
     vr = 0.0
-    ve = 0.0
-    sq = 0.0
-    mx = 0.0
     sqt = 0.0
     mxt = 0.0
     for k in range(n):
@@ -131,16 +148,11 @@ def _second_pass(r, ym, yt, mr, me, jump, band):
         if abs(yt[k] - rk) > band:
             last = k
         dr = rk - mr
-        e = rk - ym[k]
         et = rk - yt[k]
         vr += dr * dr
-        ve += (e - me) * (e - me)
-        sq += e * e
         sqt += et * et
-        mx = max(mx, abs(e))
         mxt = max(mxt, abs(et))
-    return (out[:m].copy(), last, vr / n, ve / n, math.sqrt(sq / n), mx, math.sqrt(sqt / n),
-            mxt)
+    return out[:m].copy(), last, vr / n, math.sqrt(sqt / n), mxt
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -190,51 +202,104 @@ def _ringing_percent(yt: np.ndarray, r: np.ndarray, jumps: np.ndarray, ts: float
     return worst
 
 
-def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
-                     y_true: np.ndarray, *, lead_steps: int = 0,
-                     resonance_frequency: float | None = None) -> TrackingMetrics:
-    """Score a run (see :class:`TrackingMetrics` for the definitions).
+class TrackingScore:
+    """The figures of a tracking run, its measured position given block by block.
+
+    What :func:`tracking_metrics` computes, for a run whose measured position is not kept:
+    the closed loop hands each block of ``y_meas`` to :meth:`add` as it is computed, and
+    :meth:`metrics` gives the figures once every sample has been added, from the true position
+    (kept whole: the settling, overshoot and ringing figures read it). The sums run over the
+    samples in order whatever the blocks, so the figures are those of
+    :func:`tracking_metrics` (which is this, fed with one block), bit for bit.
 
     Parameters
     ----------
-    t : ndarray or float
-        Sample times, s (uniform), or the sample time Ts itself, s (only Ts is used).
     r : ndarray
-        Reference, m.
-    y_meas : ndarray
-        Measured position, m.
-    y_true : ndarray
-        True position, m.
-    lead_steps : int
-        Samples before each jump that are left out of the previous level's settling and
-        overshoot, because a previewed (advanced) reference moves the stage there on purpose
-        (an input shaper's advance).
-    resonance_frequency : float, optional
-        The mode whose ringing is measured, Hz (``ringing_percent``; None: not measured).
-
-    Returns
-    -------
-    TrackingMetrics
+        Reference, m, 1-D, >= 2 samples (not copied: keep it unchanged until :meth:`metrics`).
     """
-    t = np.asarray(t, dtype=float)
-    r = np.asarray(r, dtype=float)
-    ym = np.asarray(y_meas, dtype=float)
-    yt = np.asarray(y_true, dtype=float)
-    ts = check_positive("t", float(t), unit="s") if t.ndim == 0 else float(t[1] - t[0])
-    if not (r.ndim == 1 and r.size >= 2 and ym.shape == r.shape and yt.shape == r.shape):
-        raise ParameterError("y_meas", f"shape {ym.shape} (y_true {yt.shape})",
-                             f"the shape of r, {r.shape}, >= 2 samples")
-    r, ym, yt = (np.ascontiguousarray(a) for a in (r, ym, yt))
-    # two compiled passes over the three signals for every figure but the per-jump ones (the
-    # jumps, the settling of a smooth reference, the error figures and whether a level is
-    # held): the same operations in the same order as one pass per figure, so the same bits,
-    # and a third of the memory traffic of a long record
+
+    def __init__(self, r: np.ndarray) -> None:
+        r = np.ascontiguousarray(r, dtype=float)
+        if not (r.ndim == 1 and r.size >= 2):
+            raise ParameterError("r", f"shape {r.shape}", "a 1-D array of >= 2 samples")
+        self._r = r
+        self._lo, self._hi, self._sr, held = _first_pass(r, 10)
+        # steady_state_error's counted samples: the end of every level held >= 10 samples,
+        # else the record's last 20 % (its definition, _held_picks)
+        starts, ends = _held_runs(r, 10) if held else (np.empty(0, np.int64),) * 2
+        picks = _held_picks(r.size, starts, ends, window=None, hold_fraction=0.2)
+        self._pa = np.array([a for a, _ in picks], dtype=np.int64)
+        self._pb = np.array([b for _, b in picks], dtype=np.int64)
+        sizes = self._pb - self._pa
+        self._off = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+        self._picked = np.empty(int(sizes.sum()))
+        self._acc = np.zeros(3)
+        self._done = 0
+
+    def add(self, k0: int, y_meas: np.ndarray) -> None:
+        """Add the measured position of samples ``k0`` to ``k0 + len(y_meas) - 1``.
+
+        Parameters
+        ----------
+        k0 : int
+            Its first sample; blocks come in order, each starting where the last ended.
+        y_meas : ndarray
+            Measured position, m (read during the call only).
+        """
+        ym = np.ascontiguousarray(y_meas, dtype=float)
+        if k0 != self._done or ym.ndim != 1 or k0 + ym.size > self._r.size:
+            raise ParameterError("y_meas", f"block of shape {ym.shape} at sample {k0}",
+                                 f"the next 1-D block, from sample {self._done}, within the "
+                                 f"reference's {self._r.size} samples")
+        i0 = int(np.searchsorted(self._pb, k0, side="right"))
+        _measured_block(self._r, k0, ym, self._acc, self._pa, self._pb, self._off, i0,
+                        self._picked)
+        self._done += ym.size
+
+    def metrics(self, sample_time: float, y_true: np.ndarray, *, lead_steps: int = 0,
+                resonance_frequency: float | None = None) -> TrackingMetrics:
+        """Score the run (see :class:`TrackingMetrics` and :func:`tracking_metrics`).
+
+        Parameters
+        ----------
+        sample_time : float
+            Ts, s.
+        y_true : ndarray
+            True position, m, the reference's shape.
+        lead_steps : int
+            As in :func:`tracking_metrics`.
+        resonance_frequency : float, optional
+            As in :func:`tracking_metrics`, Hz.
+
+        Returns
+        -------
+        TrackingMetrics
+        """
+        r = self._r
+        ts = check_positive("sample_time", float(sample_time), unit="s")
+        yt = np.ascontiguousarray(y_true, dtype=float)
+        if yt.shape != r.shape or self._done != r.size:
+            raise ParameterError("y_true", f"shape {yt.shape} ({self._done} measured samples "
+                                 "added)", f"the shape of r, {r.shape}, every measured "
+                                 "sample added")
+        return _score(ts, r, yt, self._lo, self._hi, self._sr, self._acc, self._picked,
+                      lead_steps, resonance_frequency)
+
+
+def _score(ts, r, yt, lo, hi, sr, acc, picked, lead_steps, resonance_frequency):
+    # every figure from r and y_true (two compiled passes and the per-jump ones) and the
+    # measured error's sums: the same operations in the same order as one pass per figure
     n = r.size
-    lo, hi, sr, se, held = _first_pass(r, ym, 10)
     span = hi - lo
-    jumps, last, var_r, var_e, rms, mx, rms_t, mx_t = _second_pass(
-        r, ym, yt, sr / n, se / n, _JUMP * span if span != 0.0 else -1.0,
-        _SETTLING_BAND * span)
+    jumps, last, var_r, rms_t, mx_t = _second_pass(
+        r, yt, sr / n, _JUMP * span if span != 0.0 else -1.0, _SETTLING_BAND * span)
+    se, sq, mx = (float(v) for v in acc)
+    me = se / n
+    # the variance of the error from its sums, E[e^2] - E[e]^2: its rounding error is
+    # below 4 eps E[e^2], i.e. below 1e-13 % of VAF wherever the mean-square error is below
+    # the reference's variance (VAF > 0); the two-pass form would need the whole y_meas
+    var_e = max(sq / n - me * me, 0.0)
+    rms = math.sqrt(sq / n)
     unsettled = 0
     if jumps.size:
         bounds = np.concatenate([jumps, [r.size]])
@@ -265,15 +330,60 @@ def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
         overshoot = float("nan")
     if var_r == 0:
         raise ParameterError("y_e", "a constant signal", "a signal with non-zero variance")
-    empty = np.empty(0, dtype=np.int64)
-    sse = (steady_state_error(r, ym) if held else
-           _mean_abs_error_held(r, ym, empty, empty, window=None, hold_fraction=0.2))
+    # steady_state_error: the mean (numpy's) of |r - y_meas| over its counted samples, in order
+    sse = float(np.mean(picked))
     return TrackingMetrics(
         vaf_percent=float(100.0 * (1.0 - var_e / var_r)), rms_error=rms, max_error=mx,
         steady_state_error=sse, settling_time=settle,
         overshoot_percent=overshoot, unsettled_steps=unsettled,
         rms_error_true=rms_t, max_error_true=mx_t,
         ringing_percent=_ringing_percent(yt, r, jumps, ts, resonance_frequency))
+
+
+def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
+                     y_true: np.ndarray, *, lead_steps: int = 0,
+                     resonance_frequency: float | None = None) -> TrackingMetrics:
+    """Score a run (see :class:`TrackingMetrics` for the definitions).
+
+    Parameters
+    ----------
+    t : ndarray or float
+        Sample times, s (uniform), or the sample time Ts itself, s (only Ts is used).
+    r : ndarray
+        Reference, m.
+    y_meas : ndarray
+        Measured position, m.
+    y_true : ndarray
+        True position, m.
+    lead_steps : int
+        Samples before each jump that are left out of the previous level's settling and
+        overshoot, because a previewed (advanced) reference moves the stage there on purpose
+        (an input shaper's advance).
+    resonance_frequency : float, optional
+        The mode whose ringing is measured, Hz (``ringing_percent``; None: not measured).
+
+    Returns
+    -------
+    TrackingMetrics
+
+    Notes
+    -----
+    The algorithm of :class:`TrackingScore` with ``y_meas`` as one block: a run scored block
+    by block gets the same figures, bit for bit. The error variance of VAF is
+    ``mean(e^2) - mean(e)^2`` (one pass), within 1e-13 % of VAF of the two-pass form.
+    """
+    t = np.asarray(t, dtype=float)
+    r = np.asarray(r, dtype=float)
+    ym = np.asarray(y_meas, dtype=float)
+    yt = np.asarray(y_true, dtype=float)
+    ts = check_positive("t", float(t), unit="s") if t.ndim == 0 else float(t[1] - t[0])
+    if not (r.ndim == 1 and r.size >= 2 and ym.shape == r.shape and yt.shape == r.shape):
+        raise ParameterError("y_meas", f"shape {ym.shape} (y_true {yt.shape})",
+                             f"the shape of r, {r.shape}, >= 2 samples")
+    score = TrackingScore(r)
+    score.add(0, ym)
+    return score.metrics(ts, yt, lead_steps=lead_steps,
+                         resonance_frequency=resonance_frequency)
 
 
 @dataclass(frozen=True)
