@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
+from piezostage._errors import ParameterError
 from piezostage.control import (
     LoopSettings,
     closed_loop,
@@ -214,3 +215,14 @@ def test_outputs_only_gives_the_same_positions_and_figures(stage, design, contro
                                                    nan_ok=True)
     assert lean.u is None and lean.u_command is None and lean.r_loop is None and lean.y is None
     assert lean.u_ff is None
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_a_non_finite_reference_is_refused(stage, design, bad):
+    # the finiteness check is one compiled pass (no record-long temporary): still a refusal
+    r = np.full(100, 30e-6)
+    r[57] = bad
+    with pytest.raises(ParameterError, match="reference"):
+        track(r, "pi", design=design, stage=stage)
+    with pytest.raises(ParameterError, match="reference"):
+        run_closed_loop(stage, r, controller_params(design, "pi"))

@@ -172,6 +172,20 @@ def _series_inverse(r_loop, ff_scale, ff_offset, bw, options):
     return invert_bouc_wen(x_ff, BoucWenParameters(**bw), **options, integration="exact")
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _finite_range(a):
+    # (every element finite, smallest, largest) in one compiled pass: np.all(np.isfinite(a))
+    # makes a record-long temporary (1 B per sample of fresh pages to fault in)
+    lo = np.inf
+    hi = -np.inf
+    for v in a:
+        if not np.isfinite(v):
+            return False, np.nan, np.nan
+        lo = min(lo, v)
+        hi = max(hi, v)
+    return True, lo, hi
+
+
 @numba.njit(cache=True, error_model="numpy", nogil=True)
 def _touch(a, k0, k1):
     # one write per 4 KiB page of a[k0:k1]: the first-touch page faults are taken here, in
@@ -245,7 +259,7 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
         The run's signals (V and m), one sample per stage sample time.
     """
     r = np.ascontiguousarray(reference, dtype=float)
-    if r.ndim != 1 or r.size < 1 or not np.all(np.isfinite(r)):
+    if r.ndim != 1 or r.size < 1 or not _finite_range(r)[0]:
         raise ParameterError("reference", f"array of shape {r.shape}",
                              "a finite, non-empty 1-D array of positions in m")
     ctl = Controller(params)

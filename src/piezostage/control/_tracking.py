@@ -46,7 +46,7 @@ from ._discrete import (
     resonance_notches,
 )
 from ._identified import design_models
-from ._loop import LoopSettings, _DeferredArray, run_closed_loop
+from ._loop import LoopSettings, _DeferredArray, _finite_range, run_closed_loop
 from ._options import FEEDFORWARD_STRUCTURES, TrackingOptions
 from ._pi import PIDesign, check_plant, design_pi
 from ._shaper import InputShaper, input_shaper, lightly_damped_pair
@@ -596,7 +596,8 @@ def track(
     p = stage.params
     r = np.ascontiguousarray(reference.values if isinstance(reference, Signal) else reference,
                              dtype=float)
-    if r.ndim != 1 or r.size < 2 or not np.all(np.isfinite(r)):
+    finite, r_min, r_max = _finite_range(r) if r.ndim == 1 else (False, 0.0, 0.0)
+    if r.ndim != 1 or r.size < 2 or not finite:
         raise ParameterError("reference", f"array of shape {r.shape}",
                              "a finite 1-D array of >= 2 positions in m")
     if isinstance(reference, Signal) and abs(reference.sample_time - p.sample_time) > 1e-12:
@@ -605,8 +606,8 @@ def track(
     if check_stroke:
         lo, hi = stroke_limits(stage)
         tol = 1e-9
-        if r.min() < lo - tol or r.max() > hi + tol:
-            bad = float(r.min() if r.min() < lo - tol else r.max())
+        if r_min < lo - tol or r_max > hi + tol:
+            bad = float(r_min if r_min < lo - tol else r_max)
             raise ParameterError("reference", bad, f"[{lo:g}, {hi:g}] m (the stage's stroke, "
                                  f"{hi * 1e6:.4g} um at {p.voltage_max:g} V)", unit="m")
     design = design if design is not None else design_tracking(stage)
