@@ -7,8 +7,10 @@ Prints simulated seconds per wall-clock second of the 1 Hz sine (thesis Fig. 3.2
   measured as the time of a 605 s run minus that of a 5 s run (fresh processes; start-up,
   design and compilation cancel), the median of 5 interleaved pairs, with its user and system
   (page-fault) parts, goal >= 500 x real time;
-- ``track()`` and the compiled loop alone (numba loop calling ``piezoctl_step``) in this
-  process, best of 3 after a warm-up;
+- ``track()`` (every signal kept, as ``track --out``), ``track(outputs_only=True)`` (what the
+  command without ``--out`` runs: only ``y_true`` kept, ``y_meas`` scored block by block) and
+  the compiled loop alone (numba loop calling ``piezoctl_step``) in this process, best of 3
+  after a warm-up;
 - the baseline measured in the same run: the open-loop ``VirtualStage.simulate`` of the same
   length (the twin alone, no controller).
 
@@ -70,11 +72,13 @@ def main() -> None:
     stage.simulate(u_open[:1000])
 
     f_track = lambda: track(ref, "pi+ff+zpetc", design=design, stage=stage, seed=1)  # noqa: E731
+    f_lean = lambda: track(ref, "pi+ff+zpetc", design=design, stage=stage, seed=1,  # noqa: E731
+                           outputs_only=True)
     f_loop = lambda: run_closed_loop(stage, ref.values, params, seed=1)  # noqa: E731
     f_open = lambda: stage.simulate(u_open, seed=1)  # noqa: E731
-    t_track, t_loop, t_open = (best_of(f, REPEATS) for f in (f_track, f_loop, f_open))
-    c_track, c_loop, c_open = (best_of(f, REPEATS, clock=time.process_time)
-                                for f in (f_track, f_loop, f_open))
+    fs = (f_track, f_lean, f_loop, f_open)
+    t_track, t_lean, t_loop, t_open = (best_of(f, REPEATS) for f in fs)
+    c_track, c_lean, c_loop, c_open = (best_of(f, REPEATS, clock=time.process_time) for f in fs)
     command_time(SHORT)  # warm the on-disk caches
     # short and long runs interleaved, the median of the pairs' differences: a best-of of each
     # separately pairs a lucky long run with an unlucky short one (a CI run printed 1050 x so,
@@ -98,6 +102,8 @@ def main() -> None:
           f"pairs: {', '.join(f'{ns * (lg[1] + lg[2] - sh[1] - sh[2]):.0f}' for sh, lg in pairs)})")
     print(f"  track() in-process:  wall {DURATION / t_track:5.0f} x, CPU {DURATION / c_track:5.0f}"
           f" x ({per * c_track:.0f} ns CPU per sample)")
+    print(f"  track(outputs_only=True): wall {DURATION / t_lean:5.0f} x, CPU "
+          f"{DURATION / c_lean:5.0f} x ({per * c_lean:.0f} ns CPU per sample)")
     print(f"  compiled loop only:  wall {DURATION / t_loop:5.0f} x, CPU {DURATION / c_loop:5.0f}"
           f" x ({per * c_loop:.0f} ns CPU per sample)")
     print(f"  baseline, open-loop VirtualStage.simulate: wall {DURATION / t_open:5.0f} x, CPU "
