@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
+from piezostage._errors import ParameterError
 from piezostage.control import (
     LoopSettings,
     closed_loop,
@@ -195,3 +196,33 @@ def test_integrator_stays_bounded_at_the_rail(tracking_time):
     v = unlimited("none")
     np.testing.assert_allclose(np.diff(v[1:]), step, rtol=1e-9)
     assert v[-1] > 2000.0
+
+
+@pytest.mark.parametrize("controller", ["pi", "pi+ff+zpetc"])
+def test_outputs_only_gives_the_same_positions_and_figures(stage, design, controller):
+    # `track` without --out keeps only y_true and scores y_meas block by block: the same run
+    # (same noise, same controller) must give the same y_true and every metric, bit for bit,
+    # over several blocks (a jump, then a sine across the block boundary)
+    import piezostage.control._loop as loop_mod
+
+    n = loop_mod._BLOCK + 9000
+    t = np.arange(n) * 1e-4
+    r = np.where(t < 2.0, 30e-6, 90e-6) + 20e-6 * np.sin(2 * np.pi * t) * (t > 4.0)
+    full = track(r, controller, design=design, stage=stage, seed=5)
+    lean = track(r, controller, design=design, stage=stage, seed=5, outputs_only=True)
+    np.testing.assert_array_equal(lean.y_true, full.y_true)
+    assert lean.metrics.as_dict() == pytest.approx(full.metrics.as_dict(), rel=0, abs=0,
+                                                   nan_ok=True)
+    assert lean.u is None and lean.u_command is None and lean.r_loop is None and lean.y is None
+    assert lean.u_ff is None
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_a_non_finite_reference_is_refused(stage, design, bad):
+    # the finiteness check is one compiled pass (no record-long temporary): still a refusal
+    r = np.full(100, 30e-6)
+    r[57] = bad
+    with pytest.raises(ParameterError, match="reference"):
+        track(r, "pi", design=design, stage=stage)
+    with pytest.raises(ParameterError, match="reference"):
+        run_closed_loop(stage, r, controller_params(design, "pi"))

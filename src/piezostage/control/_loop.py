@@ -113,6 +113,9 @@ class LoopSettings:
 class LoopRun:
     """A closed-loop run's signals (all of length N).
 
+    A run with ``outputs_only`` keeps only ``y_true`` and ``y_meas``, the others None;
+    ``y_meas`` is None in a run given a ``y_meas_sink``.
+
     Attributes
     ----------
     u : ndarray
@@ -169,6 +172,20 @@ def _series_inverse(r_loop, ff_scale, ff_offset, bw, options):
     return invert_bouc_wen(x_ff, BoucWenParameters(**bw), **options, integration="exact")
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _finite_range(a):
+    # (every element finite, smallest, largest) in one compiled pass: np.all(np.isfinite(a))
+    # makes a record-long temporary (1 B per sample of fresh pages to fault in)
+    lo = np.inf
+    hi = -np.inf
+    for v in a:
+        if not np.isfinite(v):
+            return False, np.nan, np.nan
+        lo = min(lo, v)
+        hi = max(hi, v)
+    return True, lo, hi
+
+
 @numba.njit(cache=True, error_model="numpy", nogil=True)
 def _touch(a, k0, k1):
     # one write per 4 KiB page of a[k0:k1]: the first-touch page faults are taken here, in
@@ -181,8 +198,9 @@ def _touch(a, k0, k1):
 # nogil: the next block's noise is drawn and its output pages touched in a helper thread
 # while this runs
 @numba.njit(cache=True, error_model="numpy", nogil=True)
-def _loop(step, cbuf, i_rloop, i_uff, r, k0, preview, noise, A, B, C, band, blocks, pv, x, st,
-          u_out, y_true, y_meas, u_cmd, r_loop, u_ff):
+def _loop(step, cbuf, i_rloop, i_uff, keep, r, k0, preview, noise, A, B, C, band, blocks, pv, x,
+          st, u_out, y_true, y_meas, u_cmd, r_loop, u_ff):
+    # keep False: u_out, u_cmd, r_loop and u_ff are not written (zero-length arrays)
     c = ffi.from_buffer(cbuf)
     last = r.shape[0] - 1
     h, u_prev, q = st[0], st[1], st[2]
@@ -195,18 +213,20 @@ def _loop(step, cbuf, i_rloop, i_uff, r, k0, preview, noise, A, B, C, band, bloc
             ka = last
         uc = step(c, r[ka], ym)
         u_prev, h, q = stage_step(x, h, q, u_prev, uc, A, B, band, blocks, pv, work)
-        u_out[j] = u_prev
         y_true[j] = yt
         y_meas[j] = ym
-        u_cmd[j] = uc
-        r_loop[j] = cbuf[i_rloop]
-        if i_uff >= 0:
-            u_ff[j] = cbuf[i_uff]
+        if keep:
+            u_out[j] = u_prev
+            u_cmd[j] = uc
+            r_loop[j] = cbuf[i_rloop]
+            if i_uff >= 0:
+                u_ff[j] = cbuf[i_uff]
     st[0], st[1], st[2] = h, u_prev, q
 
 
 def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, seed: int = 0,
-                    progress=None) -> LoopRun:
+                    progress=None, outputs_only: bool = False,
+                    y_meas_sink=None) -> LoopRun:
     """Run the C controller against the virtual stage from rest.
 
     Parameters
@@ -222,6 +242,16 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
         Seed of the measurement noise (the stream :meth:`VirtualStage.noise` gives).
     progress : callable, optional
         ``progress(done, total)`` after each block of samples.
+    outputs_only : bool
+        Keep only ``y_true`` and ``y_meas`` (what the tracking figures read): ``u``,
+        ``u_command``, ``r_loop`` and ``u_ff`` are then neither stored per sample nor
+        allocated, and are None in the result. The same run, the same ``y_true`` and
+        ``y_meas`` to the bit.
+    y_meas_sink : callable, optional
+        ``y_meas_sink(k0, block)`` after each block of samples, with the measured position of
+        samples ``k0`` to ``k0 + len(block) - 1`` (m; the block is reused after the call). The
+        record-long ``y_meas`` is then not kept (None in the result): e.g. the ``add`` of a
+        :class:`piezostage.metrics.TrackingScore`.
 
     Returns
     -------
@@ -229,7 +259,7 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
         The run's signals (V and m), one sample per stage sample time.
     """
     r = np.ascontiguousarray(reference, dtype=float)
-    if r.ndim != 1 or r.size < 1 or not np.all(np.isfinite(r)):
+    if r.ndim != 1 or r.size < 1 or not _finite_range(r)[0]:
         raise ParameterError("reference", f"array of shape {r.shape}",
                              "a finite, non-empty 1-D array of positions in m")
     ctl = Controller(params)
@@ -245,8 +275,12 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
     # first-touch page faults in a fresh process here)
     series = s.feedforward == CONSTANTS["PIEZOCTL_FF_SERIES"]
     parallel = s.feedforward == CONSTANTS["PIEZOCTL_FF_PARALLEL"]
-    out = [np.empty(n) for _ in range(5)] + [np.empty(n if parallel else 0)]
-    i_uff = _SIG["u_ff"] if parallel else -1
+    keep = not outputs_only
+    sink = y_meas_sink is not None  # y_meas through one reused block buffer, not kept
+    out = [np.empty(n if (keep or i in (1, 2)) and not (sink and i == 2) else 0)
+           for i in range(5)]
+    out.append(np.empty(n if parallel and keep else 0))
+    i_uff = _SIG["u_ff"] if parallel and keep else -1
     step = lib().piezoctl_step
     # block i + 1's noise is drawn (the same stream, in the same order, as drawing it before
     # each block) and its output pages touched in a helper thread while the loop (nogil) runs
@@ -254,6 +288,7 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
     starts = range(0, n, _BLOCK)
     buffers = [np.empty(min(n, _BLOCK)) for _ in range(min(2, len(starts)))]
     written = [a for a in out if a.size]
+    ym_block = np.empty(min(n, _BLOCK) if sink else 0)
 
     def prepare(i):
         k0 = starts[i]
@@ -272,11 +307,21 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
             w = pending.result()
             if i + 1 < len(starts):
                 pending = submit(prepare, i + 1)
-            _loop(step, ctl.buffer, _SIG["r_loop"], i_uff, r, k0, ctl.preview,
-                  w, A, B, C, band, blocks, pv, x, st, *(a[k0:k1] for a in out))
+            blk = [a[k0:k1] for a in out]
+            if sink:
+                blk[2] = ym_block[: k1 - k0]
+            _loop(step, ctl.buffer, _SIG["r_loop"], i_uff, keep, r, k0, ctl.preview,
+                  w, A, B, C, band, blocks, pv, x, st, *blk)
+            if sink:
+                y_meas_sink(k0, blk[2])
             if progress is not None:
                 progress(k1, n)
     u, y_true, y_meas, u_cmd, r_loop, u_ff = out
+    if sink:
+        y_meas = None
+    if not keep:
+        return LoopRun(u=None, y_true=y_true, y_meas=y_meas, u_command=None, r_loop=None,
+                       u_ff=None)
     if series:
         u_ff = _series_feedforward(s, r_loop)
     elif not parallel:

@@ -33,7 +33,7 @@ from ..hysteresis import (
     exercised_state,
 )
 from ..identification import BoucWenModel, PlantModel, PrandtlIshlinskiiModel
-from ..metrics import TrackingMetrics, tracking_metrics
+from ..metrics import TrackingMetrics, TrackingScore, tracking_metrics
 from ..runtime import controller_params
 from ..signals import Signal
 from ..stage import VirtualStage
@@ -46,7 +46,7 @@ from ._discrete import (
     resonance_notches,
 )
 from ._identified import design_models
-from ._loop import LoopSettings, _DeferredArray, run_closed_loop
+from ._loop import LoopSettings, _DeferredArray, _finite_range, run_closed_loop
 from ._options import FEEDFORWARD_STRUCTURES, TrackingOptions
 from ._pi import PIDesign, check_plant, design_pi
 from ._shaper import InputShaper, input_shaper, lightly_damped_pair
@@ -497,6 +497,8 @@ class TrackingResult:
         Noise seed of the run.
     u_command : ndarray or None
         The controller's command before DAC and amplifier, V.
+
+    A run with ``outputs_only`` has ``r_loop``, ``u_ff``, ``u``, ``y`` and ``u_command`` None.
     """
 
     t: np.ndarray = _DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access)
@@ -546,6 +548,7 @@ def track(
     check_stroke: bool = True,
     progress=None,
     learned: np.ndarray | None = None,
+    outputs_only: bool = False,
 ) -> TrackingResult:
     """Run one architecture on the virtual stage at its sample rate.
 
@@ -570,6 +573,13 @@ def track(
         Learned feedforward (e.g. from ILC), m, of the reference's length: added to the loop
         reference after the input shaper and the ZPETC (so with feedforward it also enters the
         inverse's target); ``TrackingResult.r_loop`` includes it.
+    outputs_only : bool
+        Keep only the true position ``y_true`` and the metrics: ``y``, ``u``,
+        ``u_command``, ``r_loop`` and ``u_ff`` are then None, neither kept nor allocated
+        record-long (a caller who needs only the figures saves their memory and first-touch
+        page faults; the measured position is scored block by block,
+        :class:`~piezostage.metrics.TrackingScore`). The same run: the same ``y_true`` and
+        metrics, bit for bit.
 
     Returns
     -------
@@ -586,7 +596,8 @@ def track(
     p = stage.params
     r = np.ascontiguousarray(reference.values if isinstance(reference, Signal) else reference,
                              dtype=float)
-    if r.ndim != 1 or r.size < 2 or not np.all(np.isfinite(r)):
+    finite, r_min, r_max = _finite_range(r) if r.ndim == 1 else (False, 0.0, 0.0)
+    if r.ndim != 1 or r.size < 2 or not finite:
         raise ParameterError("reference", f"array of shape {r.shape}",
                              "a finite 1-D array of >= 2 positions in m")
     if isinstance(reference, Signal) and abs(reference.sample_time - p.sample_time) > 1e-12:
@@ -595,8 +606,8 @@ def track(
     if check_stroke:
         lo, hi = stroke_limits(stage)
         tol = 1e-9
-        if r.min() < lo - tol or r.max() > hi + tol:
-            bad = float(r.min() if r.min() < lo - tol else r.max())
+        if r_min < lo - tol or r_max > hi + tol:
+            bad = float(r_min if r_min < lo - tol else r_max)
             raise ParameterError("reference", bad, f"[{lo:g}, {hi:g}] m (the stage's stroke, "
                                  f"{hi * 1e6:.4g} um at {p.voltage_max:g} V)", unit="m")
     design = design if design is not None else design_tracking(stage)
@@ -608,12 +619,21 @@ def track(
     params = controller_params(design, controller, learned=learned)
     use_ff_or_zpetc = controller != "pi"
     lead = design.shaper.advance_steps if design.shaper is not None and use_ff_or_zpetc else 0
-    run = run_closed_loop(stage, r, params, seed=seed, progress=progress)
+    # outputs_only: the measured position is scored block by block as the loop makes it
+    # (TrackingScore, tracking_metrics's own algorithm: the same figures), not kept
+    score = TrackingScore(r) if outputs_only else None
+    run = run_closed_loop(stage, r, params, seed=seed, progress=progress,
+                          outputs_only=outputs_only,
+                          y_meas_sink=None if score is None else score.add)
     u, y_true, y_meas = run.u, run.y_true, run.y_meas
+    if score is None:
+        metrics = tracking_metrics(p.sample_time, r, y_meas, y_true, lead_steps=lead,
+                                   resonance_frequency=design.resonance_frequency)
+    else:
+        metrics = score.metrics(p.sample_time, y_true, lead_steps=lead,
+                                resonance_frequency=design.resonance_frequency)
     return TrackingResult(t=functools.partial(_sample_times, r.size, p.sample_time), r=r, r_loop=run.r_loop, u_ff=_DeferredArray.stored(run, "u_ff"),
                           u=u, y=y_meas,
                           y_true=y_true, controller=controller,
-                          metrics=tracking_metrics(
-                              p.sample_time, r, y_meas, y_true, lead_steps=lead,
-                              resonance_frequency=design.resonance_frequency),
+                          metrics=metrics,
                           seed=int(seed), u_command=run.u_command)
