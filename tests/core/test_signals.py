@@ -128,5 +128,9 @@ def test_sine_is_the_expression_bit_for_bit(duration):
     # (one in a helper thread, from 2**18 samples): the same elementwise operations, so the
     # same bits as the plain expression, around the split's threshold and at odd lengths
     s = signals.sine(frequency=1.3, amplitude=75e-6, offset=80e-6, duration=duration)
-    want = 80e-6 - 75e-6 * np.cos(2 * np.pi * 1.3 * s.t)
+    assert s.sample_time == 1e-4  # read from the grid, before the time axis is made
+    t = np.arange(round(duration / 1e-4)) * 1e-4  # the time axis, made independently
+    want = 80e-6 - 75e-6 * np.cos(2 * np.pi * 1.3 * t)
     np.testing.assert_array_equal(s.values.view(np.int64), want.view(np.int64))
+    np.testing.assert_array_equal(s.t.view(np.int64), t.view(np.int64))
+    assert s.sample_time == 1e-4 and len(s) == t.size

@@ -27,6 +27,7 @@ import numba
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import DeferredArray
 from .._prefetch import prefetcher
 from .._validate import check_choice
 from ..runtime import CONSTANTS, Controller, ControllerParams, ffi, lib
@@ -35,35 +36,6 @@ from ._discrete import DiscretePI, Notch
 
 __all__ = ["ANTI_WINDUP", "LoopRun", "LoopSettings", "run_closed_loop"]
 
-
-class _DeferredArray:
-    """A dataclass field holding an array, or a function computing it on first access.
-
-    Used for a run's ``u_ff`` in series: the inverse of the target alone costs about 40 ns per
-    sample after the run, spent only by a caller who reads it. A frozen dataclass's
-    ``__init__`` stores the value through :meth:`__set__`; reading the attribute calls a stored
-    function once and keeps its result, so the field reads as a plain ndarray.
-    """
-
-    def __set_name__(self, owner, name: str) -> None:
-        self._key = "_deferred_" + name
-
-    def __get__(self, obj, objtype=None):
-        if obj is None:
-            raise AttributeError(self._key)  # no default value for the dataclass field
-        value = obj.__dict__[self._key]
-        if callable(value):
-            value = value()
-            obj.__dict__[self._key] = value
-        return value
-
-    def __set__(self, obj, value) -> None:
-        obj.__dict__[self._key] = value
-
-    @staticmethod
-    def stored(obj, name: str):
-        """Give what ``obj.name`` holds, the array or the function, without computing it."""
-        return obj.__dict__["_deferred_" + name]
 
 ANTI_WINDUP = ("back-calculation", "clamping", "none")
 _BLOCK = 50_000
@@ -137,7 +109,7 @@ class LoopRun:
     y_meas: np.ndarray
     u_command: np.ndarray
     r_loop: np.ndarray
-    u_ff: np.ndarray = _DeferredArray()  # computed on first access in series
+    u_ff: np.ndarray = DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access in series)
 
 
 def _series_feedforward(s, r_loop: np.ndarray):

@@ -18,13 +18,13 @@ The references are :mod:`piezostage.data`'s (:func:`~piezostage.data.thesis_refe
 from __future__ import annotations
 
 import dataclasses
-import functools
 from dataclasses import dataclass
 
 import control as ct
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import DeferredArray
 from .._validate import check_choice, check_positive, check_range
 from ..hysteresis import (
     BoucWenParameters,
@@ -35,7 +35,7 @@ from ..hysteresis import (
 from ..identification import BoucWenModel, PlantModel, PrandtlIshlinskiiModel
 from ..metrics import TrackingMetrics, TrackingScore, tracking_metrics
 from ..runtime import controller_params
-from ..signals import Signal
+from ..signals import Signal, UniformGrid
 from ..stage import VirtualStage
 from ._discrete import (
     closed_loop,
@@ -46,7 +46,7 @@ from ._discrete import (
     resonance_notches,
 )
 from ._identified import design_models
-from ._loop import LoopSettings, _DeferredArray, _finite_range, run_closed_loop
+from ._loop import LoopSettings, _finite_range, run_closed_loop
 from ._options import FEEDFORWARD_STRUCTURES, TrackingOptions
 from ._pi import PIDesign, check_plant, design_pi
 from ._shaper import InputShaper, input_shaper, lightly_damped_pair
@@ -501,10 +501,10 @@ class TrackingResult:
     A run with ``outputs_only`` has ``r_loop``, ``u_ff``, ``u``, ``y`` and ``u_command`` None.
     """
 
-    t: np.ndarray = _DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access)
+    t: np.ndarray = DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access)
     r: np.ndarray
     r_loop: np.ndarray
-    u_ff: np.ndarray = _DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access)
+    u_ff: np.ndarray = DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access)
     u: np.ndarray
     y: np.ndarray
     y_true: np.ndarray
@@ -530,12 +530,6 @@ def stroke_limits(stage: VirtualStage) -> tuple[float, float]:
     p = stage.params
     k0 = p.stroke_at_max_voltage / p.voltage_max
     return k0 * p.voltage_min, p.stroke_at_max_voltage
-
-
-def _sample_times(n: int, sample_time: float) -> np.ndarray:
-    t = np.arange(n, dtype=np.float64)  # in place: no int64 temporary (same values)
-    t *= sample_time
-    return t
 
 
 def track(
@@ -632,7 +626,8 @@ def track(
     else:
         metrics = score.metrics(p.sample_time, y_true, lead_steps=lead,
                                 resonance_frequency=design.resonance_frequency)
-    return TrackingResult(t=functools.partial(_sample_times, r.size, p.sample_time), r=r, r_loop=run.r_loop, u_ff=_DeferredArray.stored(run, "u_ff"),
+    return TrackingResult(t=UniformGrid(r.size, p.sample_time), r=r, r_loop=run.r_loop,
+                          u_ff=DeferredArray.stored(run, "u_ff"),
                           u=u, y=y_meas,
                           y_true=y_true, controller=controller,
                           metrics=metrics,

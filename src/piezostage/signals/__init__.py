@@ -3,6 +3,16 @@
 The thesis's chirp, triangle, staircase, sine and step, and a random-phase multisine.
 """
 
-from ._signals import LogChirp, Signal, log_chirp, multisine, sine, staircase, step, triangle
+from ._signals import (
+    LogChirp,
+    Signal,
+    UniformGrid,
+    log_chirp,
+    multisine,
+    sine,
+    staircase,
+    step,
+    triangle,
+)
 
-__all__ = ["LogChirp", "Signal", "log_chirp", "multisine", "sine", "staircase", "step", "triangle"]
+__all__ = ["LogChirp", "Signal", "UniformGrid", "log_chirp", "multisine", "sine", "staircase", "step", "triangle"]

@@ -20,11 +20,31 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import DeferredArray
 from .._validate import check_finite, check_integer, check_positive, check_range, check_samples
 
-__all__ = ["LogChirp", "Signal", "log_chirp", "multisine", "sine", "staircase", "step", "triangle"]
+__all__ = ["LogChirp", "Signal", "UniformGrid", "log_chirp", "multisine", "sine", "staircase", "step", "triangle"]
 
 DEFAULT_SAMPLE_TIME = 1e-4
+
+
+@dataclass(frozen=True)
+class UniformGrid:
+    """The sample times ``k * sample_time``, ``k = 0 .. n - 1``, made when first called.
+
+    A :class:`Signal`'s (or a tracking result's) ``t`` may hold one instead of the array: a
+    long record's time axis is 8 bytes per sample of fresh memory that most callers never
+    read. Calling it gives exactly what :func:`numpy.arange` times ``sample_time`` gives.
+    """
+
+    n: int
+    sample_time: float
+
+    def __call__(self) -> np.ndarray:
+        """Give the sample times, s."""
+        t = np.arange(self.n, dtype=np.float64)  # in place: no int64 temporary (same values)
+        t *= self.sample_time
+        return t
 
 
 @dataclass(frozen=True)
@@ -34,7 +54,8 @@ class Signal:
     Attributes
     ----------
     t : ndarray
-        Sample times from 0, s.
+        Sample times from 0, s (given as an array, or as a :class:`UniformGrid` that makes
+        it when first read).
     values : ndarray
         Samples, in ``unit``.
     name : str
@@ -52,7 +73,7 @@ class Signal:
     (5000, 0.0001, 0.0, 120.0)
     """
 
-    t: np.ndarray
+    t: np.ndarray = DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access)
     values: np.ndarray
     name: str
     unit: str = "V"
@@ -61,6 +82,9 @@ class Signal:
     @property
     def sample_time(self) -> float:
         """Sample period, s (NaN for a single sample)."""
+        grid = DeferredArray.stored(self, "t")
+        if isinstance(grid, UniformGrid):  # t[1] - t[0] is exactly the grid's sample time
+            return float(grid.sample_time) if grid.n > 1 else float("nan")
         return float(self.t[1] - self.t[0]) if self.t.size > 1 else float("nan")
 
     def __len__(self) -> int:
@@ -74,10 +98,7 @@ def _grid(duration: float, sample_time: float, *, name: str = "duration",
     ``name``/``value`` are what the user set (the duration, or a dwell it is made of), blamed
     when it is too short or too long.
     """
-    n = _samples(duration, sample_time, name=name, value=value)
-    t = np.arange(n, dtype=np.float64)
-    t *= sample_time
-    return t
+    return UniformGrid(_samples(duration, sample_time, name=name, value=value), sample_time)()
 
 
 def _samples(duration: float, sample_time: float, *, name: str = "duration",
@@ -391,12 +412,12 @@ def sine(
     >>> print(f"{s.values[0]:.3g} {s.values[5000]:.3g}")  # minimum at 0, maximum at 0.5 s
     0 0.00015
     """
-    t = _grid(duration, sample_time)
+    grid = UniformGrid(_samples(duration, sample_time), sample_time)
     check_range("frequency", frequency, 0.0, 0.5 / sample_time, unit="Hz", low_open=True,
                 high_open=True)
     check_positive("amplitude", amplitude)
     check_finite("offset", offset)
-    return Signal(t, _offset_cosine(t, 2 * np.pi * frequency, amplitude, offset), "sine",
+    return Signal(grid, _offset_cosine(grid, 2 * np.pi * frequency, amplitude, offset), "sine",
                   info=dict(frequency=frequency, amplitude=amplitude, offset=offset,
                             duration=duration))
 
@@ -404,27 +425,34 @@ def sine(
 # from this many samples (26 s at 10 kHz) the cosine is computed in two halves, one in a
 # helper thread (numpy's loops release the GIL), on the machine's other core
 _SPLIT_COSINE = 1 << 18
+_COSINE_BLOCK = 1 << 14  # samples per block: the index buffer stays in cache
 
 
-def _offset_cosine(t: np.ndarray, omega: float, amplitude: float, offset: float) -> np.ndarray:
-    """Return ``offset - amplitude * np.cos(omega * t)``, the same operations, in one array.
+def _offset_cosine(grid: UniformGrid, omega: float, amplitude: float,
+                   offset: float) -> np.ndarray:
+    """Return ``offset - amplitude * np.cos(omega * t)`` on ``grid``, the same operations.
 
-    The expression made four record-long arrays (each a fresh mapping whose pages a long
-    record pays to fault in); this makes one, in place, and a long record's first half is done
-    in a helper thread meanwhile (elementwise: the same bits, tested).
+    The expression made four record-long arrays and the time axis a fifth (each a fresh
+    mapping whose pages a long record pays to fault in); this makes one, block by block
+    through a reused buffer of sample times (``k * sample_time``, the grid's own values), and
+    a long record's first half is done in a helper thread meanwhile (elementwise: the same
+    bits, tested).
     """
-    out = np.empty_like(t)
+    n, ts = grid.n, grid.sample_time
+    out = np.empty(n)
 
     def part(lo: int, hi: int) -> None:
-        w = out[lo:hi]
-        np.multiply(t[lo:hi], omega, out=w)
-        np.cos(w, out=w)
-        w *= amplitude
-        np.subtract(offset, w, out=w)
+        for a in range(lo, hi, _COSINE_BLOCK):
+            w = out[a:min(a + _COSINE_BLOCK, hi)]
+            w[:] = np.arange(a, a + w.size, dtype=np.float64)
+            w *= ts
+            w *= omega
+            np.cos(w, out=w)
+            w *= amplitude
+            np.subtract(offset, w, out=w)
 
     from .._prefetch import prefetcher
 
-    n = t.size
     mid = (n // 2) & ~63 if n >= _SPLIT_COSINE else 0
     with prefetcher(mid > 0) as submit:
         first = submit(part, 0, mid)
