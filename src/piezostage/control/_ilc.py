@@ -110,6 +110,7 @@ from .._atomic import atomic_write_text
 from .._errors import DataFileError, ParameterError
 from .._json import jsonable
 from .._validate import check_choice, check_integer, check_positive, check_range
+from ..metrics import reference_jumps
 from ..signals import Signal
 from ..stage import VirtualStage
 from ._discrete import sensitivity
@@ -389,7 +390,6 @@ def ilc_adjoint(num: np.ndarray, den: np.ndarray, signal: np.ndarray) -> np.ndar
     return scipy.signal.lfilter(num, den, x[::-1])[::-1]
 
 
-_STEP_FRACTION = 0.01  # a step: a sample-to-sample change above 1 % of r's range (the metrics')
 
 
 def _step_hold(r: np.ndarray, lead: int, hold_steps: int) -> np.ndarray:
@@ -399,9 +399,8 @@ def _step_hold(r: np.ndarray, lead: int, hold_steps: int) -> np.ndarray:
     sample to the next above 1 % of the reference's range; a smooth reference has none.
     """
     keep = np.ones(r.size)
-    span = float(np.ptp(r))
-    if hold_steps > 0 and span > 0.0:
-        for k in np.flatnonzero(np.abs(np.diff(r)) > _STEP_FRACTION * span) + 1:
+    if hold_steps > 0:
+        for k in reference_jumps(r):
             end = max(k - lead, 0)
             keep[max(end - hold_steps, 0):end] = 0.0
     return keep

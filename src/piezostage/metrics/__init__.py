@@ -16,9 +16,10 @@ from ._tracking import (
     SettledError,
     TrackingMetrics,
     TrackingScore,
+    reference_jumps,
     settled_error,
     tracking_metrics,
 )
 
-__all__ = ["SettledError", "StepInfo", "TrackingMetrics", "TrackingScore", "max_abs_error", "rms_error",
-           "settled_error", "steady_state_error", "step_info", "tracking_metrics", "vaf"]
+__all__ = ["SettledError", "StepInfo", "TrackingMetrics", "TrackingScore", "max_abs_error",
+           "reference_jumps", "rms_error", "settled_error", "steady_state_error", "step_info", "tracking_metrics", "vaf"]

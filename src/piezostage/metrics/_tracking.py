@@ -17,8 +17,8 @@ from .._errors import ParameterError
 from .._validate import check_positive
 from ._metrics import _held_picks, _held_runs
 
-__all__ = ["SettledError", "TrackingMetrics", "TrackingScore", "settled_error",
-           "tracking_metrics"]
+__all__ = ["SettledError", "TrackingMetrics", "TrackingScore", "reference_jumps",
+           "settled_error", "tracking_metrics"]
 
 # ringing is measured from this long after a jump (a ZVD shaper's span at 132 Hz is 7.6 ms)
 # until the next jump, at most _RINGING_WINDOW, in the band around the resonance
@@ -176,7 +176,20 @@ def _jump_indices(r, fraction):
     return out[:m].copy()
 
 
-def _jumps(r: np.ndarray) -> np.ndarray:
+def reference_jumps(r: np.ndarray) -> np.ndarray:
+    """Give the steps of a reference, as the overshoot and settling figures see them.
+
+    Parameters
+    ----------
+    r : ndarray
+        Reference, 1-D.
+
+    Returns
+    -------
+    ndarray of int64
+        The samples ``k`` where ``r[k] - r[k - 1]`` exceeds 1 % of ``r``'s range (none for a
+        constant or smooth reference).
+    """
     return _jump_indices(np.ascontiguousarray(r, dtype=float), _JUMP)
 
 
