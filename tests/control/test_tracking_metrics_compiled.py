@@ -53,10 +53,10 @@ def test_settling_and_jumps_equal_their_numpy_definitions():
     stairs = 30e-6 * np.floor(t / 0.5)
     m = tracking_metrics(t, stairs, stairs, stairs)
     assert m.settling_time == 0.0 and m.unsettled_steps == 0 and m.overshoot_percent == 0.0
-    from piezostage.metrics._tracking import _jumps
+    from piezostage.metrics import reference_jumps
 
     expected = np.flatnonzero(np.abs(np.diff(stairs)) > 0.01 * np.ptp(stairs)) + 1
-    np.testing.assert_array_equal(_jumps(stairs), expected)
+    np.testing.assert_array_equal(reference_jumps(stairs), expected)
     assert expected.size == 3
 
 

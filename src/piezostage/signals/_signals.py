@@ -35,6 +35,13 @@ class UniformGrid:
     A :class:`Signal`'s (or a tracking result's) ``t`` may hold one instead of the array: a
     long record's time axis is 8 bytes per sample of fresh memory that most callers never
     read. Calling it gives exactly what :func:`numpy.arange` times ``sample_time`` gives.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples.
+    sample_time : float
+        Sample period, s.
     """
 
     n: int
