@@ -247,6 +247,10 @@ def test_play_fixed_and_bad_values():
     with pytest.raises(ParameterError, match="play_bounds"):
         identify_bouc_wen(u=u, y=x, sample_time=TS, population=10, generations=2,
                           play="fit", play_bounds=(2.0, 1.0))
+    # a search range with a fixed play would be silently unused: refused
+    with pytest.raises(ParameterError, match=r"play_bounds.*fixed play"):
+        identify_bouc_wen(u=u, y=x, sample_time=TS, population=10, generations=2,
+                          play=1.0, play_bounds=(0.0, 2.0))
 
 
 @pytest.mark.slow

@@ -568,6 +568,9 @@ def identify_bouc_wen(
     mode = {"virgin": 0, "exercised": 1, "fit": 2}[initial_state]
     if mode == 2:  # the initial state's fraction of saturation, c in [-1, 1]
         lo, hi = np.append(lo, -1.0), np.append(hi, 1.0)
+    if play_bounds is not None and not isinstance(play, str):
+        raise ParameterError("play_bounds", tuple(play_bounds),
+                             f'None with a fixed play ({play!r} V): a search range is for play="fit"')
     if play_bounds is None:
         play_bounds = (PLAY_BOUNDS[0], min(PLAY_BOUNDS[1], _PLAY_SPAN_FRACTION * float(np.ptp(u))))
     if isinstance(play, str):
