@@ -83,9 +83,46 @@ def test_scored_in_blocks_equals_the_whole_record_bit_for_bit(ref):
             score.add(a, y_meas[a:b].copy())
         m = score.metrics(1e-4, y_true, resonance_frequency=130.0)
         assert m.as_dict() == pytest.approx(whole.as_dict(), rel=0, abs=0, nan_ok=True)
+        # a reference without steps: the true position block by block as well
+        assert score.streams_true == (ref == "sine")
+        if score.streams_true:
+            for a, b in itertools.pairwise(cuts):
+                score.add_true(a, y_true[a:b].copy())
+            m = score.metrics(1e-4, resonance_frequency=130.0)
+            assert m.as_dict() == pytest.approx(whole.as_dict(), rel=0, abs=0, nan_ok=True)
+        else:  # the per-step figures read the whole true position
+            with pytest.raises(ParameterError, match=r"y_true.*steps"):
+                score.add_true(0, y_true[:10])
     score = TrackingScore(r)
     score.add(0, y_meas[:100])
     with pytest.raises(ParameterError, match="y_meas"):
         score.add(50, y_meas[50:200])  # not the next block
-    with pytest.raises(ParameterError, match="y_true"):
+    with pytest.raises(ParameterError, match="y_meas"):
         score.metrics(1e-4, y_true)  # not every sample added
+    score.add(100, y_meas[100:])
+    with pytest.raises(ParameterError, match="y_true"):
+        score.metrics(1e-4)  # no true position, given or added
+
+
+@pytest.mark.parametrize("start", [0.0, 60e-6])
+def test_settled_error_in_blocks_equals_the_whole_record(start):
+    # SettledScore fed in blocks gives settled_error's figures bit for bit; a run that starts
+    # away from the reference (60 um: a start-up transient) settles where numpy says
+    from piezostage.metrics import SettledScore, settled_error
+
+    n = 20_001
+    t = np.arange(n) * 1e-4
+    r = 75e-6 * (1.0 - np.cos(2.0 * np.pi * t))
+    y = r + 3e-7 * np.sin(30.0 * t) + start * np.exp(-t / 0.01)
+    whole = settled_error(r, y, band=5e-6)
+    k = int(np.flatnonzero(np.abs(r - y) <= 5e-6)[0])
+    assert whole.index == k
+    e = (r - y)[k:]
+    assert whole.vaf_percent == pytest.approx(100 * (1 - np.var(e) / np.var(r[k:])), rel=1e-12)
+    for cuts in ([0, n], sorted({0, 1, k, k + 1, 9_000, n}), [*range(0, n, 512), n]):
+        score = SettledScore(r, band=5e-6)
+        for a, b in itertools.pairwise(cuts):
+            score.add(a, y[a:b].copy())
+        assert score.result() == whole
+    with pytest.raises(ParameterError, match="y"):
+        SettledScore(r, band=5e-6).result()  # nothing added

@@ -138,6 +138,17 @@ def test_limit_cycle_after_settling_warns(capsys):
     msg = _divergence_warning(_run(r, y))
     assert msg is not None and "limit cycle" in msg and "after settling" in msg
     assert capsys.readouterr().err.count("\n") == 1
+    # a run that kept no true position (track without --out) fed its score block by block:
+    # the same warning, word for word
+    from piezostage.cli._control import _settled_score
+    from piezostage.signals import Signal
+
+    score = _settled_score(Signal(t, r, "sine", unit="m"), True)
+    for k0 in range(0, r.size, 7000):
+        score.add(k0, y[k0:k0 + 7000])
+    streamed = _run(r, None)
+    assert _divergence_warning(streamed, score) == msg
+    assert _divergence_warning(_run(r, r), _settled_score(Signal(t, r, "sine"), False)) is None
 
 
 @pytest.mark.parametrize(("extra", "seen"), [

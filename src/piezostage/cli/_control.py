@@ -289,7 +289,22 @@ def _metrics_dict(res) -> dict:
     return {"controller": res.controller, **res.metrics.as_dict()}
 
 
-def _divergence_warning(res) -> str | None:
+def _settled_score(sig, out_only: bool):
+    """Give the divergence check's score, fed block by block by a run that keeps no y_true."""
+    if not out_only:
+        return None
+    from ..metrics import SettledScore
+
+    r = sig.values
+    return SettledScore(r, band=0.05 * _reference_scale(r))
+
+
+def _reference_scale(r) -> float:
+    hi, lo = float(r.max()), float(r.min())
+    return max(hi - lo, abs(hi), abs(lo), 1e-12)  # max |r| without an |r| array
+
+
+def _divergence_warning(res, settled=None) -> str | None:
     """Warn when the loop did not follow.
 
     A limit cycle: the linear design is stable but saturation and the slew-rate limit are not
@@ -305,10 +320,11 @@ def _divergence_warning(res) -> str | None:
     from ..metrics import settled_error
 
     r = np.asarray(res.r, dtype=float)
-    hi, lo = float(r.max()), float(r.min())
-    scale = max(hi - lo, abs(hi), abs(lo), 1e-12)  # max |r| without an |r| array
-    # compiled passes, no record-long temporaries (they cost page faults in a fresh process)
-    fig = settled_error(r, res.y_true, band=0.05 * scale)
+    scale = _reference_scale(r)
+    # compiled passes, no record-long temporaries (they cost page faults in a fresh process);
+    # `settled` (a SettledScore) was fed the true position by a run that did not keep it
+    fig = (settled.result() if settled is not None
+           else settled_error(r, res.y_true, band=0.05 * scale))
     if fig.index < 0:
         seen = (f"never came within 5 % ({0.05 * scale * 1e6:.2g} um) of the reference "
                 f"(max error {fig.max_error * 1e6:.1f} um)")
@@ -460,6 +476,7 @@ def track_command(
                                sample_time=stage.params.sample_time).learned
     design = tracking_design(stage, **design_options)
     ilc = None
+    settled = None
     if learn is not None:
         with progress_bar(f"learning {sig.name} ({controller})",
                           total=learn.iterations + 1) as update:
@@ -470,9 +487,11 @@ def track_command(
         with progress_bar(f"tracking {sig.name} ({controller})", total=len(sig)) as update:
             # without --out and --plot only the positions and the figures are read: the
             # loop then stores no u, u_command, r_loop (same run, same figures)
+            settled = _settled_score(sig, out is None and plot is None)
             res = track(sig, controller, design=design, stage=stage, seed=seed,
                         progress=update, learned=initial,
-                        outputs_only=out is None and plot is None)
+                        outputs_only=settled is not None,
+                        y_true_sink=None if settled is None else settled.add)
     result = _track_result(res, controller=controller, sig=sig, seed=seed, stage=stage,
                            design=design, plant_options=plant_options, ilc=ilc,
                            learned_in=learned_in)
@@ -481,7 +500,7 @@ def track_command(
         result["learned_out"] = str(learned_out)
     if ilc is not None and learn.plot is not None:
         result["ilc_plot"] = _save_ilc_plot([ilc], learn.plot)
-    _divergence_warning(res)  # printed now, and in --json under "warnings"
+    _divergence_warning(res, settled)  # printed now, and in --json under "warnings"
     if out is not None:
         meta = {"controller": controller, "reference": sig.name, "seed": seed,
                 "kp": design.pi.kp, "ki": design.pi.ki}
@@ -554,7 +573,7 @@ def compare_command(
     stage = loop_stage(config, **plant_options)
     sig = _reference(reference, duration, stage, sine_offset_um)
     design = tracking_design(stage, **design_options)
-    runs, ilcs = [], []
+    runs, ilcs, settled = [], [], []
     if learn is not None:
         with progress_bar(f"learning on {sig.name}", total=4 * (learn.iterations + 1)) as update:
             for i, c in enumerate(CONTROLLERS):
@@ -565,10 +584,13 @@ def compare_command(
     else:
         with progress_bar(f"comparing on {sig.name}", total=4 * len(sig)) as update:
             for i, c in enumerate(CONTROLLERS):
+                settled.append(_settled_score(sig, plot is None))
                 runs.append(track(sig, c, design=design, stage=stage, seed=seed,
                                   progress=lambda done, tot, i=i: update(i * tot + done,
                                                                          4 * tot),
-                                  outputs_only=plot is None))
+                                  outputs_only=settled[-1] is not None,
+                                  y_true_sink=None if settled[-1] is None
+                                  else settled[-1].add))
     rows = [_metrics_dict(r) for r in runs]
     for row, x in zip(rows, ilcs, strict=False):
         row.update(x.info(), trial_seed=x.final.seed, iterations=_iterations_list(x))
@@ -579,8 +601,8 @@ def compare_command(
                       ilc_cutoff_frequency=learn.cutoff_frequency, ilc_law=learn.law)
         if learn.plot is not None:
             result["ilc_plot"] = _save_ilc_plot(ilcs, learn.plot)
-    for r in runs:
-        _divergence_warning(r)  # printed now, and in --json under "warnings"
+    for r, score in zip(runs, settled or [None] * len(runs), strict=True):
+        _divergence_warning(r, score)  # printed now, and in --json under "warnings"
     if plot is not None:
         from ..plotting import plot_tracking, save_figure
 

@@ -86,7 +86,7 @@ class LoopRun:
     """A closed-loop run's signals (all of length N).
 
     A run with ``outputs_only`` keeps only ``y_true`` and ``y_meas``, the others None;
-    ``y_meas`` is None in a run given a ``y_meas_sink``.
+    ``y_meas`` (``y_true``) is None in a run given a ``y_meas_sink`` (``y_true_sink``).
 
     Attributes
     ----------
@@ -198,7 +198,7 @@ def _loop(step, cbuf, i_rloop, i_uff, keep, r, k0, preview, noise, A, B, C, band
 
 def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, seed: int = 0,
                     progress=None, outputs_only: bool = False,
-                    y_meas_sink=None) -> LoopRun:
+                    y_meas_sink=None, y_true_sink=None) -> LoopRun:
     """Run the C controller against the virtual stage from rest.
 
     Parameters
@@ -224,6 +224,8 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
         samples ``k0`` to ``k0 + len(block) - 1`` (m; the block is reused after the call). The
         record-long ``y_meas`` is then not kept (None in the result): e.g. the ``add`` of a
         :class:`piezostage.metrics.TrackingScore`.
+    y_true_sink : callable, optional
+        The same for the true position (m): ``y_true`` is then None in the result.
 
     Returns
     -------
@@ -248,9 +250,10 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
     series = s.feedforward == CONSTANTS["PIEZOCTL_FF_SERIES"]
     parallel = s.feedforward == CONSTANTS["PIEZOCTL_FF_PARALLEL"]
     keep = not outputs_only
-    sink = y_meas_sink is not None  # y_meas through one reused block buffer, not kept
-    out = [np.empty(n if (keep or i in (1, 2)) and not (sink and i == 2) else 0)
-           for i in range(5)]
+    # y_meas / y_true through one reused block buffer each, not kept
+    sinks = {2: y_meas_sink, 1: y_true_sink}
+    sinks = {i: f for i, f in sinks.items() if f is not None}
+    out = [np.empty(n if (keep or i in (1, 2)) and i not in sinks else 0) for i in range(5)]
     out.append(np.empty(n if parallel and keep else 0))
     i_uff = _SIG["u_ff"] if parallel and keep else -1
     step = lib().piezoctl_step
@@ -260,7 +263,7 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
     starts = range(0, n, _BLOCK)
     buffers = [np.empty(min(n, _BLOCK)) for _ in range(min(2, len(starts)))]
     written = [a for a in out if a.size]
-    ym_block = np.empty(min(n, _BLOCK) if sink else 0)
+    sink_blocks = {i: np.empty(min(n, _BLOCK)) for i in sinks}
 
     def prepare(i):
         k0 = starts[i]
@@ -280,17 +283,17 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
             if i + 1 < len(starts):
                 pending = submit(prepare, i + 1)
             blk = [a[k0:k1] for a in out]
-            if sink:
-                blk[2] = ym_block[: k1 - k0]
+            for i in sinks:
+                blk[i] = sink_blocks[i][: k1 - k0]
             _loop(step, ctl.buffer, _SIG["r_loop"], i_uff, keep, r, k0, ctl.preview,
                   w, A, B, C, band, blocks, pv, x, st, *blk)
-            if sink:
-                y_meas_sink(k0, blk[2])
+            for i, f in sinks.items():
+                f(k0, blk[i])
             if progress is not None:
                 progress(k1, n)
     u, y_true, y_meas, u_cmd, r_loop, u_ff = out
-    if sink:
-        y_meas = None
+    y_meas = None if 2 in sinks else y_meas
+    y_true = None if 1 in sinks else y_true
     if not keep:
         return LoopRun(u=None, y_true=y_true, y_meas=y_meas, u_command=None, r_loop=None,
                        u_ff=None)

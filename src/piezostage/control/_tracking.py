@@ -18,6 +18,7 @@ The references are :mod:`piezostage.data`'s (:func:`~piezostage.data.thesis_refe
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import control as ct
@@ -498,7 +499,8 @@ class TrackingResult:
     u_command : ndarray or None
         The controller's command before DAC and amplifier, V.
 
-    A run with ``outputs_only`` has ``r_loop``, ``u_ff``, ``u``, ``y`` and ``u_command`` None.
+    A run with ``outputs_only`` has ``r_loop``, ``u_ff``, ``u``, ``y`` and ``u_command`` None,
+    and ``y_true`` too for a reference without steps.
     """
 
     t: np.ndarray = DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access)
@@ -543,6 +545,7 @@ def track(
     progress=None,
     learned: np.ndarray | None = None,
     outputs_only: bool = False,
+    y_true_sink: Callable[[int, np.ndarray], None] | None = None,
 ) -> TrackingResult:
     """Run one architecture on the virtual stage at its sample rate.
 
@@ -572,8 +575,13 @@ def track(
         ``u_command``, ``r_loop`` and ``u_ff`` are then None, neither kept nor allocated
         record-long (a caller who needs only the figures saves their memory and first-touch
         page faults; the measured position is scored block by block,
-        :class:`~piezostage.metrics.TrackingScore`). The same run: the same ``y_true`` and
-        metrics, bit for bit.
+        :class:`~piezostage.metrics.TrackingScore`); for a reference without steps (a sine:
+        no per-step figure reads it) the true position is scored so too and ``y_true`` is
+        None. The same run: the same ``y_true`` and metrics, bit for bit.
+    y_true_sink : callable, optional
+        ``y_true_sink(k0, block)`` with the true position (m) of samples ``k0`` onwards, in
+        order: per block as the loop makes it where ``y_true`` is not kept, else once, whole,
+        after the run (e.g. :class:`~piezostage.metrics.SettledScore`'s ``add``).
 
     Returns
     -------
@@ -616,10 +624,20 @@ def track(
     # outputs_only: the measured position is scored block by block as the loop makes it
     # (TrackingScore, tracking_metrics's own algorithm: the same figures), not kept
     score = TrackingScore(r) if outputs_only else None
+    stream_true = score is not None and score.streams_true
+
+    def true_sink(k0: int, block: np.ndarray) -> None:
+        score.add_true(k0, block)
+        if y_true_sink is not None:
+            y_true_sink(k0, block)
+
     run = run_closed_loop(stage, r, params, seed=seed, progress=progress,
                           outputs_only=outputs_only,
-                          y_meas_sink=None if score is None else score.add)
+                          y_meas_sink=None if score is None else score.add,
+                          y_true_sink=true_sink if stream_true else None)
     u, y_true, y_meas = run.u, run.y_true, run.y_meas
+    if y_true_sink is not None and not stream_true:
+        y_true_sink(0, y_true)
     if score is None:
         metrics = tracking_metrics(p.sample_time, r, y_meas, y_true, lead_steps=lead,
                                    resonance_frequency=design.resonance_frequency)

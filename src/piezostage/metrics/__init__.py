@@ -14,6 +14,7 @@ from ._metrics import (
 )
 from ._tracking import (
     SettledError,
+    SettledScore,
     TrackingMetrics,
     TrackingScore,
     reference_jumps,
@@ -21,5 +22,5 @@ from ._tracking import (
     tracking_metrics,
 )
 
-__all__ = ["SettledError", "StepInfo", "TrackingMetrics", "TrackingScore", "max_abs_error",
+__all__ = ["SettledError", "SettledScore", "StepInfo", "TrackingMetrics", "TrackingScore", "max_abs_error",
            "reference_jumps", "rms_error", "settled_error", "steady_state_error", "step_info", "tracking_metrics", "vaf"]

@@ -17,7 +17,7 @@ from .._errors import ParameterError
 from .._validate import check_positive
 from ._metrics import _held_picks, _held_runs
 
-__all__ = ["SettledError", "TrackingMetrics", "TrackingScore", "reference_jumps",
+__all__ = ["SettledError", "SettledScore", "TrackingMetrics", "TrackingScore", "reference_jumps",
            "settled_error", "tracking_metrics"]
 
 # ringing is measured from this long after a jump (a ZVD shaper's span at 132 Hz is 7.6 ms)
@@ -128,31 +128,30 @@ def _measured_block(r, k0, ym, acc, pa, pb, off, i0, picked):
             picked[off[i] + k - pa[i]] = abs(r[k] - ym[k - k0])
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _second_pass(r, yt, mr, jump, band):
-    # the jumps (samples k with |r[k] - r[k-1]| > jump; none for jump < 0), the last sample
-    # with |yt - r| > band (-1 if none), r's variance about its mean mr (the two-pass
-    # variance np.var computes), and the RMS and largest |r - yt|
-    n = r.shape[0]
-    out = np.empty(n, dtype=np.int64)
-    m = 0
-    last = -1
-    vr = 0.0
-    sqt = 0.0
-    mxt = 0.0
-    for k in range(n):
-        rk = r[k]
-        if jump >= 0.0 and k > 0 and abs(rk - r[k - 1]) > jump:
-            out[m] = k
-            m += 1
-        if abs(yt[k] - rk) > band:
-            last = k
-        dr = rk - mr
-        et = rk - yt[k]
-        vr += dr * dr
+@numba.njit(cache=True, error_model="numpy", nogil=True)
+def _true_block(r, k0, yt, band, acc):
+    # samples k0 .. k0 + len(yt) - 1 of the true position: acc = (the last sample with
+    # |yt - r| > band, -1 if none; the sum of (r - yt)^2; the largest |r - yt|) carried over
+    # the blocks (sequential: the same bits whatever the blocks)
+    last, sqt, mxt = acc[0], acc[1], acc[2]
+    for j in range(yt.shape[0]):
+        rk = r[k0 + j]
+        if abs(yt[j] - rk) > band:
+            last = float(k0 + j)
+        et = rk - yt[j]
         sqt += et * et
         mxt = max(mxt, abs(et))
-    return out[:m].copy(), last, vr / n, math.sqrt(sqt / n), mxt
+    acc[0], acc[1], acc[2] = last, sqt, mxt
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _variance_about(r, mr):
+    # r's variance about its mean mr (the two-pass variance np.var computes)
+    vr = 0.0
+    for k in range(r.shape[0]):
+        dr = r[k] - mr
+        vr += dr * dr
+    return vr / r.shape[0]
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -221,8 +220,9 @@ class TrackingScore:
     What :func:`tracking_metrics` computes, for a run whose measured position is not kept:
     the closed loop hands each block of ``y_meas`` to :meth:`add` as it is computed, and
     :meth:`metrics` gives the figures once every sample has been added, from the true position
-    (kept whole: the settling, overshoot and ringing figures read it). The sums run over the
-    samples in order whatever the blocks, so the figures are those of
+    given whole (the per-step settling, overshoot and ringing figures read it) or, for a
+    reference without steps (:attr:`streams_true`), block by block too (:meth:`add_true`).
+    The sums run over the samples in order whatever the blocks, so the figures are those of
     :func:`tracking_metrics` (which is this, fed with one block), bit for bit.
 
     Parameters
@@ -248,6 +248,17 @@ class TrackingScore:
         self._picked = np.empty(int(sizes.sum()))
         self._acc = np.zeros(3)
         self._done = 0
+        self._jumps = _jump_indices(r, _JUMP)
+        self._true_acc = np.array([-1.0, 0.0, 0.0])
+        self._true_done = 0
+
+    @property
+    def streams_true(self) -> bool:
+        """Whether the true position may be given block by block (:meth:`add_true`).
+
+        True for a reference without steps: no per-step figure reads the true position.
+        """
+        return self._jumps.size == 0
 
     def add(self, k0: int, y_meas: np.ndarray) -> None:
         """Add the measured position of samples ``k0`` to ``k0 + len(y_meas) - 1``.
@@ -269,7 +280,32 @@ class TrackingScore:
                         self._picked)
         self._done += ym.size
 
-    def metrics(self, sample_time: float, y_true: np.ndarray, *, lead_steps: int = 0,
+    def add_true(self, k0: int, y_true: np.ndarray) -> None:
+        """Add the true position of samples ``k0`` to ``k0 + len(y_true) - 1``.
+
+        Only where :attr:`streams_true`; :meth:`metrics` is then called without ``y_true``.
+
+        Parameters
+        ----------
+        k0 : int
+            Its first sample; blocks come in order, each starting where the last ended.
+        y_true : ndarray
+            True position, m (read during the call only).
+        """
+        yt = np.ascontiguousarray(y_true, dtype=float)
+        if not self.streams_true:
+            raise ParameterError("y_true", "given block by block", "the whole record: the "
+                                 f"reference has {self._jumps.size} steps, whose settling, "
+                                 "overshoot and ringing read it")
+        if k0 != self._true_done or yt.ndim != 1 or k0 + yt.size > self._r.size:
+            raise ParameterError("y_true", f"block of shape {yt.shape} at sample {k0}",
+                                 f"the next 1-D block, from sample {self._true_done}, within "
+                                 f"the reference's {self._r.size} samples")
+        _true_block(self._r, k0, yt, _SETTLING_BAND * (self._hi - self._lo), self._true_acc)
+        self._true_done += yt.size
+
+    def metrics(self, sample_time: float, y_true: np.ndarray | None = None, *,
+                lead_steps: int = 0,
                 resonance_frequency: float | None = None) -> TrackingMetrics:
         """Score the run (see :class:`TrackingMetrics` and :func:`tracking_metrics`).
 
@@ -277,8 +313,9 @@ class TrackingScore:
         ----------
         sample_time : float
             Ts, s.
-        y_true : ndarray
-            True position, m, the reference's shape.
+        y_true : ndarray, optional
+            True position, m, the reference's shape; None when every sample was given to
+            :meth:`add_true`.
         lead_steps : int
             As in :func:`tracking_metrics`.
         resonance_frequency : float, optional
@@ -290,22 +327,35 @@ class TrackingScore:
         """
         r = self._r
         ts = check_positive("sample_time", float(sample_time), unit="s")
-        yt = np.ascontiguousarray(y_true, dtype=float)
-        if yt.shape != r.shape or self._done != r.size:
-            raise ParameterError("y_true", f"shape {yt.shape} ({self._done} measured samples "
-                                 "added)", f"the shape of r, {r.shape}, every measured "
-                                 "sample added")
-        return _score(ts, r, yt, self._lo, self._hi, self._sr, self._acc, self._picked,
+        if self._done != r.size:
+            raise ParameterError("y_meas", f"{self._done} samples added",
+                                 f"every one of the reference's {r.size} samples")
+        band = _SETTLING_BAND * (self._hi - self._lo)
+        if y_true is None:
+            if self._true_done != r.size:
+                raise ParameterError("y_true", f"None ({self._true_done} true samples added)",
+                                     f"the true position, shape {r.shape}, or every sample "
+                                     "of it given to add_true")
+            yt, true_acc = None, self._true_acc
+        else:
+            yt = np.ascontiguousarray(y_true, dtype=float)
+            if yt.shape != r.shape:
+                raise ParameterError("y_true", f"shape {yt.shape}", f"the shape of r, {r.shape}")
+            true_acc = np.array([-1.0, 0.0, 0.0])
+            _true_block(r, 0, yt, band, true_acc)
+        return _score(ts, r, yt, self._sr, self._acc, self._picked, self._jumps, true_acc,
                       lead_steps, resonance_frequency)
 
 
-def _score(ts, r, yt, lo, hi, sr, acc, picked, lead_steps, resonance_frequency):
-    # every figure from r and y_true (two compiled passes and the per-jump ones) and the
-    # measured error's sums: the same operations in the same order as one pass per figure
+def _score(ts, r, yt, sr, acc, picked, jumps, true_acc, lead_steps, resonance_frequency):
+    # every figure from r, the true error's sums (and y_true itself for the per-jump ones)
+    # and the measured error's sums: the same operations in the same order as one pass per
+    # figure
     n = r.size
-    span = hi - lo
-    jumps, last, var_r, rms_t, mx_t = _second_pass(
-        r, yt, sr / n, _JUMP * span if span != 0.0 else -1.0, _SETTLING_BAND * span)
+    var_r = _variance_about(r, sr / n)
+    last = int(true_acc[0])
+    rms_t = math.sqrt(true_acc[1] / n)
+    mx_t = float(true_acc[2])
     se, sq, mx = (float(v) for v in acc)
     me = se / n
     # the variance of the error from its sums, E[e^2] - E[e]^2: its rounding error is
@@ -420,39 +470,88 @@ class SettledError:
     max_error: float
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _settled_error(r, y, band):
-    # the first sample within the band, then the means and the two-pass variances of r and of
-    # the error from there, and the largest error: three compiled passes, no temporaries
-    n = r.shape[0]
-    k = -1
-    mx = 0.0
-    for i in range(n):
-        e = abs(r[i] - y[i])
-        if e <= band:
-            k = i
-            break
-        mx = max(mx, e)
-    if k < 0:
-        return -1, np.nan, mx
-    sr = 0.0
-    se = 0.0
-    for i in range(k, n):
-        sr += r[i]
-        se += r[i] - y[i]
-    m = n - k
-    mr = sr / m
-    me = se / m
-    vr = 0.0
-    ve = 0.0
-    mx = 0.0
-    for i in range(k, n):
-        e = r[i] - y[i]
-        vr += (r[i] - mr) * (r[i] - mr)
-        ve += (e - me) * (e - me)
+@numba.njit(cache=True, error_model="numpy", nogil=True)
+def _settled_block(r, k0, y, band, st):
+    # samples k0 .. of y. st = (first sample with |r - y| <= band, -1 before it is seen; the
+    # largest |r - y| before it; from it on: the count, the sums of d and d^2 with d the error
+    # less the first settled sample's (a shift that keeps the one-pass variance's rounding at
+    # a few eps of it), the largest |r - y|; the shift)
+    k, mx_before, m, s1, s2, mx, c = st[0], st[1], st[2], st[3], st[4], st[5], st[6]
+    for j in range(y.shape[0]):
+        e = r[k0 + j] - y[j]
+        if k < 0.0:
+            if abs(e) <= band:
+                k = float(k0 + j)
+                c = e
+            else:
+                mx_before = max(mx_before, abs(e))
+                continue
+        d = e - c
+        m += 1.0
+        s1 += d
+        s2 += d * d
         mx = max(mx, abs(e))
-    vaf = 100.0 * (1.0 - ve / vr) if vr > 0.0 else 100.0
-    return k, vaf, mx
+    st[0], st[1], st[2], st[3], st[4], st[5], st[6] = k, mx_before, m, s1, s2, mx, c
+
+
+class SettledScore:
+    """:func:`settled_error` of a run whose position is given block by block.
+
+    Parameters
+    ----------
+    r : ndarray
+        Reference, 1-D (not copied: keep it unchanged until :meth:`result`).
+    band : float
+        Half-width of the band, in the signals' unit, >= 0.
+    """
+
+    def __init__(self, r: np.ndarray, *, band: float) -> None:
+        r = np.ascontiguousarray(r, dtype=float)
+        if r.ndim != 1 or r.size < 1:
+            raise ParameterError("r", f"shape {r.shape}", "a non-empty 1-D array")
+        if not band >= 0:
+            raise ParameterError("band", band, ">= 0, in the signals' unit")
+        self._r = r
+        self._band = float(band)
+        self._st = np.array([-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        self._done = 0
+
+    def add(self, k0: int, y: np.ndarray) -> None:
+        """Add the position of samples ``k0`` to ``k0 + len(y) - 1``.
+
+        Parameters
+        ----------
+        k0 : int
+            Its first sample; blocks come in order, each starting where the last ended.
+        y : ndarray
+            Position, the reference's unit (read during the call only).
+        """
+        y = np.ascontiguousarray(y, dtype=float)
+        if k0 != self._done or y.ndim != 1 or k0 + y.size > self._r.size:
+            raise ParameterError("y", f"block of shape {y.shape} at sample {k0}",
+                                 f"the next 1-D block, from sample {self._done}, within the "
+                                 f"reference's {self._r.size} samples")
+        _settled_block(self._r, k0, y, self._band, self._st)
+        self._done += y.size
+
+    def result(self) -> SettledError:
+        """Give the figures once every sample has been added.
+
+        Returns
+        -------
+        SettledError
+        """
+        if self._done != self._r.size:
+            raise ParameterError("y", f"{self._done} samples added",
+                                 f"every one of the reference's {self._r.size} samples")
+        k, mx_before, m, s1, s2, mx, _ = (float(v) for v in self._st)
+        if k < 0:
+            return SettledError(index=-1, vaf_percent=float("nan"), max_error=mx_before)
+        rk = self._r[int(k):]
+        vr = _variance_about(rk, float(np.sum(rk)) / rk.size)
+        ve = max(s2 / m - (s1 / m) ** 2, 0.0)
+        vaf = 100.0 * (1.0 - ve / vr) if vr > 0.0 else 100.0
+        return SettledError(index=int(k), vaf_percent=float(vaf), max_error=mx)
 
 
 def settled_error(r: np.ndarray, y: np.ndarray, *, band: float) -> SettledError:
@@ -472,13 +571,18 @@ def settled_error(r: np.ndarray, y: np.ndarray, *, band: float) -> SettledError:
     -------
     SettledError
         The first sample in the band, the VAF and the largest error from there.
+
+    Notes
+    -----
+    The algorithm of :class:`SettledScore` with ``y`` as one block (the same figures, bit for
+    bit, for a run given block by block). The error's variance is a one-pass sum about the
+    first settled sample's error; the reference's is two-pass.
     """
     r = np.ascontiguousarray(r, dtype=float)
     y = np.ascontiguousarray(y, dtype=float)
     if r.ndim != 1 or r.size < 1 or y.shape != r.shape:
         raise ParameterError("y", f"shape {y.shape}", f"the shape of r, {r.shape}, 1-D, "
                              ">= 1 sample")
-    if not band >= 0:
-        raise ParameterError("band", band, ">= 0, in the signals' unit")
-    k, vaf_, mx = _settled_error(r, y, float(band))
-    return SettledError(index=int(k), vaf_percent=float(vaf_), max_error=float(mx))
+    score = SettledScore(r, band=band)
+    score.add(0, y)
+    return score.result()
