@@ -8,6 +8,7 @@ import matplotlib
 import pytest
 
 import piezostage.plotting as plotting
+from piezostage.plotting._layout import text_layout_problems
 
 
 def test_all_lists_every_plot_function():
@@ -235,3 +236,59 @@ def test_figure_pool_rejects_bad_workers():
 
     with pytest.raises(ParameterError, match="workers"):
         plotting.FigurePool(-1)
+
+
+def check_text_layout(fig):
+    problems = text_layout_problems(fig, dpi=120)
+    assert not problems, problems
+
+
+def test_margin_layout_widens_margins_too_narrow_for_the_text():
+    import numpy as np
+
+    from piezostage.plotting._common import margin_layout, new_figure
+
+    # no margins at all, long tick labels, titles and labels on a 2x2 grid: the fit widens
+    # every margin the text needs and the figure's text then lies inside it, clear of the
+    # neighbours
+    fig = new_figure(figsize=(6, 4), layout=margin_layout(left=0, right=0, bottom=0, top=0,
+                                                           wspace=0, hspace=0))
+    for k, ax in enumerate(fig.subplots(2, 2).ravel()):
+        ax.plot(np.arange(5), 1e4 * (k + 1) + np.arange(5))
+        ax.ticklabel_format(useOffset=False, style="plain")
+        ax.set(title=f"panel {k}", xlabel="time [s]", ylabel="value [m]")
+    assert text_layout_problems(fig)  # the check sees the clipped, overlapping text
+    plotting.fit_layout(fig)
+    got = fig.get_layout_engine().get()
+    assert all(got[k] > 0 for k in ("left", "bottom", "top", "wspace", "hspace"))
+    check_text_layout(fig)
+
+
+def test_margin_layout_that_fits_draws_once(monkeypatch):
+    import numpy as np
+
+    from piezostage.plotting import _layout
+    from piezostage.plotting._common import margin_layout, new_figure
+
+    fig = new_figure(figsize=(6, 4), layout=margin_layout(left=1.0, bottom=0.8, top=0.5))
+    ax = fig.subplots()
+    ax.plot(np.arange(5))
+    ax.set(title="t", xlabel="x [s]", ylabel="y [m]")
+    calls = []
+    fit = _layout.fit_margins
+    monkeypatch.setattr(_layout, "fit_margins", lambda *a: calls.append(1) or fit(*a))
+    before = fig.get_layout_engine().get()
+    plotting.render_figure(fig, ("png",))
+    assert calls == [1]  # one draw: the margins given fitted
+    check_text_layout(fig)
+    assert before["left"] == 1.0
+
+
+def test_margin_layout_rejects_bad_margins():
+    from piezostage._errors import ParameterError
+    from piezostage.plotting._common import margin_layout
+
+    with pytest.raises(ParameterError, match="left"):
+        margin_layout(left=-0.1)
+    with pytest.raises(ParameterError, match="margin"):
+        margin_layout(middle=0.1)

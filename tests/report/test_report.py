@@ -240,3 +240,15 @@ def test_sine_table_has_no_settling_time(quick_run):
     tables = {t["caption"].split(":")[0]: t for t in _section(doc, "tracking")["tables"]}
     assert not any("settling" in c for c in tables["Table 3.4"]["columns"])
     assert "settling time [s]" in tables["Table 3.3"]["columns"]
+
+
+def test_report_figures_text_inside_and_clear(quick_run):
+    from piezostage.plotting._layout import text_layout_problems
+
+    # every figure of the report as rendered (its margin layout fitted and kept): each text
+    # inside the figure, clear of the other axes' text and frames
+    res, _ = quick_run
+    figures = [fig for sec in res.sections for _, _, fig in sec.figures]
+    assert len(figures) >= 15
+    problems = [p for fig in figures for p in text_layout_problems(fig, dpi=120)]
+    assert not problems, problems

@@ -15,6 +15,7 @@ Examples
 
 from . import _control, _design, _fem, _identification, _stage
 from ._common import envelope_lines as envelope_lines
+from ._common import fit_layout as fit_layout
 from ._common import render_figure as render_figure
 from ._common import save_figure as save_figure
 from ._control import *  # noqa: F403
@@ -29,5 +30,5 @@ from ._stage import *  # noqa: F403
 # plot_convergence, plot_demo, plot_feedforward, plot_fem_comparison, plot_fem_convergence,
 # plot_fem_frf, plot_fem_modes, plot_fem_static, plot_hinge_models, plot_load_line,
 # plot_tracking, plot_validation, plot_zpetc_bode, ...
-__all__ = sorted({"FigurePool", "envelope_lines", "render_figure", "save_figure", *_control.__all__, *_design.__all__, *_fem.__all__,
+__all__ = sorted({"FigurePool", "envelope_lines", "fit_layout", "render_figure", "save_figure", *_control.__all__, *_design.__all__, *_fem.__all__,
                   *_identification.__all__, *_stage.__all__})

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from .._atomic import atomic_path
 
-__all__ = ["envelope_lines", "new_figure", "render_figure", "save_figure"]
+__all__ = ["envelope_lines", "fit_layout", "new_figure", "render_figure", "save_figure"]
 
 _BEST_SEARCH_POINTS = 2000  # per line, for the placement of loc="best" legends
 _ENVELOPE_COLUMNS_PER_PIXEL = 2  # envelope bins per pixel of the figure's width
@@ -39,6 +39,26 @@ def new_figure(*args, **kwargs):
     return fig
 
 
+def margin_layout(**margins: float):
+    """Return a :class:`~piezostage.plotting._layout.MarginLayout` (margins in inches).
+
+    For ``new_figure(layout=margin_layout(left=0.8))``; imports matplotlib.
+
+    Parameters
+    ----------
+    **margins : float
+        ``left``, ``right``, ``bottom``, ``top``, ``wspace``, ``hspace``, inches (the others
+        at their defaults).
+
+    Returns
+    -------
+    MarginLayout
+    """
+    from ._layout import MarginLayout
+
+    return MarginLayout(**margins)
+
+
 def save_figure(fig, path: str | os.PathLike[str], **kwargs) -> Path:
     """Save ``fig`` atomically; the suffix (.png, .svg, .pdf) picks the format.
 
@@ -61,6 +81,7 @@ def save_figure(fig, path: str | os.PathLike[str], **kwargs) -> Path:
     kwargs.setdefault("dpi", 120)
     if p.suffix.lower() == ".svg":
         kwargs.setdefault("metadata", {"Date": None})  # byte-identical files for the same data
+    fit_layout(fig, dpi=float(kwargs["dpi"]))
     with atomic_path(p) as tmp:
         fig.savefig(tmp, format=p.suffix.lstrip(".") or "png", **kwargs)
     return p
@@ -191,6 +212,13 @@ def _place_best_legends(fig) -> bool:
     return True
 
 
+def _freeze_legends(fig) -> None:
+    """Keep the place every ``loc="best"`` legend of ``fig`` was given at the last layout."""
+    for ax, leg in _best_legends(fig):
+        box = leg.get_window_extent().transformed(ax.transAxes.inverted())
+        leg.set_loc((box.x0, box.y0))
+
+
 def _freeze_layout(fig) -> None:
     """Keep the layout of the last draw.
 
@@ -200,13 +228,64 @@ def _freeze_layout(fig) -> None:
     """
     import matplotlib
 
-    for ax, leg in _best_legends(fig):
-        box = leg.get_window_extent().transformed(ax.transAxes.inverted())
-        leg.set_loc((box.x0, box.y0))
+    _freeze_legends(fig)
     # None would bring back rcParams' default engine when one is set: then "none"
     default = matplotlib.rcParams["figure.autolayout"] or \
         matplotlib.rcParams["figure.constrained_layout.use"]
     fig.set_layout_engine("none" if default else None)
+
+
+def _draw_fitted(fig, canvas) -> None:
+    """Draw ``fig`` on the Agg ``canvas``; with a :class:`MarginLayout`, until its margins fit.
+
+    After each draw the text drawn is checked against the margins (:func:`fit_margins`);
+    margins too narrow are widened and the figure drawn again (at most ``_MAX_FITS`` draws).
+    """
+    from ._layout import _MAX_FITS, MarginLayout, TextRecorder, fit_margins
+
+    if not isinstance(fig.get_layout_engine(), MarginLayout):
+        canvas.draw()
+        return
+    for _ in range(_MAX_FITS):
+        renderer = canvas.get_renderer()
+        with TextRecorder(renderer) as texts:
+            canvas.draw()
+        if fit_margins(fig, texts, renderer):
+            return
+
+
+def fit_layout(fig, *, dpi: float = 120.0) -> None:
+    """Fit the margins of ``fig``'s margin layout to its text as drawn at ``dpi``.
+
+    A figure laid out by :class:`~piezostage.plotting._layout.MarginLayout` (every ``plot_*``
+    figure) is drawn on an Agg canvas (not encoded) until its margins fit the text drawn
+    (:func:`~piezostage.plotting._layout.fit_margins`); the engine keeps the fitted margins. Any
+    other figure is left as it is.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        Changed in place (its layout engine's margins).
+    dpi : float
+        The resolution the figure will be drawn at, dots per inch (text sizes in pixels).
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from ._layout import MarginLayout
+
+    if not isinstance(fig.get_layout_engine(), MarginLayout):
+        return
+    old_canvas, old_dpi = fig.canvas, fig.dpi
+    canvas = FigureCanvasAgg(fig)
+    fig.dpi = dpi
+    decimated = _decimate_for_best_legends(fig)  # the "best" search on every draw: short lines
+    try:
+        _draw_fitted(fig, canvas)
+    finally:
+        for line, x, y in decimated:
+            line.set_data(x, y)
+        fig.dpi = old_dpi
+        fig.set_canvas(old_canvas)
 
 
 # the savefig options the one-draw PNG path honours (any other goes through savefig)
@@ -237,6 +316,8 @@ def _draw_png(fig, *, dpi: float, metadata=None, pil_kwargs=None, decimated=()) 
     import matplotlib.image
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
+    from ._layout import MarginLayout
+
     old_canvas, old_dpi = fig.canvas, fig.dpi
     canvas = old_canvas if isinstance(old_canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
     fig.dpi = dpi
@@ -246,11 +327,14 @@ def _draw_png(fig, *, dpi: float, metadata=None, pil_kwargs=None, decimated=()) 
                 engine = fig.get_layout_engine()
                 if engine is not None:
                     engine.execute(fig)
-                _freeze_layout(fig)  # while the lines are short: the place is searched once more
+                if isinstance(engine, MarginLayout):  # the margins may still widen
+                    _freeze_legends(fig)  # while the lines are short
+                else:
+                    _freeze_layout(fig)  # while the lines are short: searched once more
             finally:
                 for line, x, y in decimated:
                     line.set_data(x, y)
-        canvas.draw()
+        _draw_fitted(fig, canvas)
         buf = io.BytesIO()
         matplotlib.image.imsave(buf, canvas.buffer_rgba(), format="png", origin="upper",
                                 dpi=dpi, metadata=metadata, pil_kwargs=pil_kwargs)
@@ -303,6 +387,7 @@ def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
             _freeze_layout(fig)
         placed = True
     else:
+        fit_layout(fig, dpi=float(kwargs["dpi"]))
         placed = _place_best_legends(fig)
     for i, fmt in enumerate(formats):
         if fast and i == 0:

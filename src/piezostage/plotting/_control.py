@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._common import new_figure
+from ._common import margin_layout, new_figure
 
 __all__ = ["plot_ilc", "plot_tracking", "plot_zpetc_bode"]
 
@@ -28,7 +28,7 @@ def plot_tracking(results, *, zoom: tuple[float, float] | None = None):
     matplotlib.figure.Figure
         Two axes: true position and error, in um, against time in s.
     """
-    fig = new_figure(figsize=(10, 6), layout="constrained")
+    fig = new_figure(figsize=(10, 6), layout=margin_layout(left=0.85, hspace=0.15))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     r0 = results[0]
     sel = slice(None)
@@ -67,7 +67,7 @@ def plot_zpetc_bode(filt, *, f_min: float = 0.1):
     f = np.logspace(np.log10(f_min), np.log10(0.5 / filt.sample_time), 600)[:-1]
     gz = filt.frequency_response(f)
     gc = filt.loop_response(f)
-    fig = new_figure(figsize=(8, 6), layout="constrained")
+    fig = new_figure(figsize=(8, 6), layout=margin_layout(left=0.85, bottom=0.6, hspace=0.15))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     for g, label in ((gz, "ZPETC"), (gc, "closed loop"), (gz * gc, "ZPETC x closed loop")):
         ax1.semilogx(f, 20 * np.log10(np.abs(g)), label=label)
@@ -100,7 +100,7 @@ def plot_ilc(results):
     """
     if not isinstance(results, (list, tuple)):
         results = [results]
-    fig = new_figure(figsize=(9, 6), layout="constrained")
+    fig = new_figure(figsize=(9, 6), layout=margin_layout(left=0.85, hspace=0.15))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     for i, res in enumerate(results):
         color = f"C{i}"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._common import new_figure
+from ._common import margin_layout, new_figure
 
 __all__ = ["plot_convergence", "plot_hinge_models", "plot_load_line"]
 
@@ -23,7 +23,7 @@ def plot_load_line(analysis):
         Stack force (N) against its elongation (um), with the working point.
     """
     m = analysis.match
-    fig = new_figure(figsize=(6, 4.5), layout="constrained")
+    fig = new_figure(figsize=(6, 4.5), layout=margin_layout(top=0.35))
     ax = fig.subplots()
     x = np.linspace(0.0, m.free_stroke, 50)
     ax.plot(x * 1e6, m.blocked_force * (1 - x / m.free_stroke), label="stack (full voltage)")
@@ -57,7 +57,7 @@ def plot_convergence(result):
         Ratio against generation, with the SLSQP polish's ratio when there is one.
     """
     h = result.history
-    fig = new_figure(figsize=(6, 4), layout="constrained")
+    fig = new_figure(figsize=(6, 4), layout=margin_layout())
     ax = fig.subplots()
     ax.plot(h["generation"], h["best_ratio"], "o-", label="best feasible")
     ax.plot(h["generation"], h["mean_ratio"], ".--", label="population mean (feasible)")
@@ -85,7 +85,7 @@ def plot_hinge_models(t_over_r, errors: dict):
     matplotlib.figure.Figure
         Error in percent against t/R, one line per model.
     """
-    fig = new_figure(figsize=(6, 4), layout="constrained")
+    fig = new_figure(figsize=(6, 4), layout=margin_layout())
     ax = fig.subplots()
     for name, err in errors.items():
         ax.plot(t_over_r, 100 * np.asarray(err), label=name)

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from ._common import new_figure
+from ._common import margin_layout, new_figure
 
 __all__ = ["plot_fem_comparison", "plot_fem_convergence", "plot_fem_frf", "plot_fem_modes",
            "plot_fem_static"]
@@ -74,7 +74,7 @@ def plot_fem_static(result):
     np.add.at(vm_v, t3.ravel(), result.von_mises[:, :3].T.ravel())
     np.add.at(count, t3.ravel(), 1.0)
     vm_v = np.divide(vm_v, count, out=np.zeros(nv), where=count > 0) / 1e6
-    fig = new_figure(figsize=(11, 8), layout="constrained")
+    fig = new_figure(figsize=(11, 8), layout=margin_layout(left=0.8, bottom=0.3, top=0.35, hspace=0.6))
     ax1, ax2 = fig.subplots(2, 1)
     _draw_shape(ax1, fm, u, scale)
     ax1.set_title(f"deformed shape x{scale:.0f} at {result.voltage:g} V: ratio "
@@ -102,7 +102,7 @@ def plot_fem_modes(modal, *, n: int = 4):
         One panel per mode with its frequency (Hz).
     """
     k = min(n, len(modal.frequencies))
-    fig = new_figure(figsize=(11, 2.6 * k), layout="constrained")
+    fig = new_figure(figsize=(11, 2.6 * k), layout=margin_layout(left=0.2, top=0.35, hspace=0.8))
     axes = np.atleast_1d(fig.subplots(k, 1))
     for i, ax in enumerate(axes):
         phi = modal.modes[:, i]
@@ -132,7 +132,7 @@ def plot_fem_frf(harmonic, *, identified=None, extra=None):
         Magnitude (dB re 1 m/V) and phase (deg) against frequency (Hz).
     """
     f = harmonic.frequency
-    fig = new_figure(figsize=(8, 6), layout="constrained")
+    fig = new_figure(figsize=(8, 6), layout=margin_layout(left=0.85, hspace=0.15))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     label0 = f"FEM ({harmonic.modal.model}, {harmonic.modal.mounting}; {harmonic.damping})"
     curves = [(label0, harmonic), *(extra or [])]
@@ -167,7 +167,7 @@ def plot_fem_convergence(conv):
     matplotlib.figure.Figure
         Two axes: ratio and stress (MPa) against the neck element size (um).
     """
-    fig = new_figure(figsize=(9, 4), layout="constrained")
+    fig = new_figure(figsize=(9, 4), layout=margin_layout(top=0.35))
     ax1, ax2 = fig.subplots(1, 2)
     h = conv.neck_sizes * 1e3
     ax1.semilogx(h, conv.ratios, "o-")
@@ -200,7 +200,7 @@ def plot_fem_comparison(comp):
     matplotlib.figure.Figure
         Ratio error (percent) against t/R and against alpha (deg), one series per model.
     """
-    fig = new_figure(figsize=(11, 4), layout="constrained")
+    fig = new_figure(figsize=(11, 4), layout=margin_layout(top=0.35))
     ax1, ax2, ax3 = fig.subplots(1, 3)
     alpha = np.degrees([g.alpha for g in comp.geometries])
     for j, m in enumerate(comp.models):

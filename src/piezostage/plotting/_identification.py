@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._common import new_figure
+from ._common import margin_layout, new_figure
 
 __all__ = ["plot_bode", "plot_bouc_wen_identification", "plot_feedforward",
            "plot_hysteresis_fit", "plot_validation"]
@@ -31,7 +31,7 @@ def plot_bode(frf, *, fits=()):
     matplotlib.figure.Figure
         Magnitude and phase against frequency (Hz).
     """
-    fig = new_figure(figsize=(8, 6), layout="constrained")
+    fig = new_figure(figsize=(8, 6), layout=margin_layout(left=0.85, bottom=0.6, top=0.35, hspace=0.15))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     f = frf.frequency
     ax1.semilogx(f, 20 * np.log10(frf.magnitude), lw=0.6, color="0.4", label=f"measured ({frf.method})")
@@ -67,7 +67,7 @@ def plot_bouc_wen_identification(result, record):
     matplotlib.figure.Figure
         Three axes: GA objective per generation, displacement (um) against time and voltage.
     """
-    fig = new_figure(figsize=(13, 4), layout="constrained")
+    fig = new_figure(figsize=(13, 4), layout=margin_layout(left=0.8, top=0.35, wspace=0.75))
     ax1, ax2, ax3 = fig.subplots(1, 3)
     ax1.plot(np.arange(1, result.history.size + 1), result.history, "o-", label="GA best")
     ax1.axhline(result.objective, color="k", ls="--", lw=0.8,
@@ -107,7 +107,7 @@ def plot_validation(result):
     matplotlib.figure.Figure
         Measured and model displacement (um) against time, with the VAF.
     """
-    fig = new_figure(figsize=(8, 4), layout="constrained")
+    fig = new_figure(figsize=(8, 4), layout=margin_layout(top=0.35))
     ax = fig.subplots()
     ax.plot(result.t, result.y * 1e6, lw=0.6, label="measured")
     ax.plot(result.t, result.y_model * 1e6, lw=1.0, label="model")
@@ -132,7 +132,7 @@ def plot_feedforward(result):
     matplotlib.figure.Figure
         Displacement (um) against the desired one, with the loop widths.
     """
-    fig = new_figure(figsize=(6, 5), layout="constrained")
+    fig = new_figure(figsize=(6, 5), layout=margin_layout())
     ax = fig.subplots()
     last = result.evaluated
     x = result.x_desired[last] * 1e6
@@ -164,7 +164,7 @@ def plot_hysteresis_fit(record, y_model, *, title: str = "model"):
     -------
     matplotlib.figure.Figure
     """
-    fig = new_figure(figsize=(11, 4), layout="constrained")
+    fig = new_figure(figsize=(11, 4), layout=margin_layout(top=0.35))
     ax1, ax2 = fig.subplots(1, 2)
     u, y, ym = record.u, record.y, np.asarray(y_model)
     ax1.plot(u, y * 1e6, lw=0.6, color="0.4", label="measured")

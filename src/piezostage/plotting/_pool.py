@@ -29,9 +29,9 @@ def _warm_up() -> None:
     log tick labels), paid once: by a spawned worker while the caller still imports or
     computes, or by the caller before it forks (its children inherit them).
     """
-    from ._common import new_figure
+    from ._common import margin_layout, new_figure
 
-    fig = new_figure(figsize=(2, 2), layout="constrained")
+    fig = new_figure(figsize=(2, 2), layout=margin_layout())
     ax = fig.subplots()
     ax.semilogy([1, 2, 3], [1, 10, 100], label="a")
     ax.set_xlabel("x [s]")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import new_figure
+from ._common import margin_layout, new_figure
 
 __all__ = ["plot_demo"]
 
@@ -20,7 +20,7 @@ def plot_demo(result):
     matplotlib.figure.Figure
         Two axes: displacement (um) against time, and against the stack voltage (V).
     """
-    fig = new_figure(figsize=(10, 4), layout="constrained")
+    fig = new_figure(figsize=(10, 4), layout=margin_layout(top=0.35, wspace=0.75))
     ax1, ax2 = fig.subplots(1, 2)
     st = result.step
     ax1.plot(st.t, st.y * 1e6, lw=0.6, label="measured")
