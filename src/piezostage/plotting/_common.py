@@ -11,6 +11,7 @@ __all__ = ["envelope_lines", "fit_layout", "new_figure", "render_figure", "save_
 
 _BEST_SEARCH_POINTS = 2000  # per line, for the placement of loc="best" legends
 _ENVELOPE_COLUMNS_PER_PIXEL = 2  # envelope bins per pixel of the figure's width
+_PNG_COMPRESS_LEVEL = 3  # zlib level of the one-draw PNGs (see _encode_png)
 _RASTER = ("png", "jpg", "jpeg", "tif", "tiff", "webp", "raw", "rgba")
 
 
@@ -311,9 +312,6 @@ def _draw_png(fig, *, dpi: float, metadata=None, pil_kwargs=None, decimated=()) 
     them, and frozen; the lines are given back their data before the drawing. The pixels are
     those of ``savefig(format="png", dpi=dpi)``; the figure's own dpi and canvas are restored.
     """
-    import io
-
-    import matplotlib.image
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     from ._layout import MarginLayout
@@ -335,13 +333,45 @@ def _draw_png(fig, *, dpi: float, metadata=None, pil_kwargs=None, decimated=()) 
                 for line, x, y in decimated:
                     line.set_data(x, y)
         _draw_fitted(fig, canvas)
-        buf = io.BytesIO()
-        matplotlib.image.imsave(buf, canvas.buffer_rgba(), format="png", origin="upper",
-                                dpi=dpi, metadata=metadata, pil_kwargs=pil_kwargs)
+        png = _encode_png(canvas.buffer_rgba(), dpi=dpi, metadata=metadata,
+                          pil_kwargs=pil_kwargs)
     finally:
         fig.dpi = old_dpi
         if canvas is not old_canvas:
             fig.set_canvas(old_canvas)
+    return png
+
+
+def _encode_png(rgba, *, dpi: float, metadata=None, pil_kwargs=None) -> bytes:
+    """Encode an Agg canvas' RGBA buffer as PNG, as ``savefig`` would, only faster.
+
+    An opaque image (every alpha 255: the figure's default white face) is written as RGB
+    (the same pixels, a quarter fewer bytes to compress) at zlib level
+    :data:`_PNG_COMPRESS_LEVEL` (PIL's default 6 takes twice the time for files 6 % smaller);
+    ``pil_kwargs`` (e.g. ``{"compress_level": 9}``) override it. The metadata are
+    ``savefig``'s (the Software key, and ``metadata``).
+    """
+    import io
+
+    import matplotlib
+    import numpy as np
+    from PIL import Image, PngImagePlugin
+
+    arr = np.asarray(rgba)
+    opaque = bool(np.all(arr[..., 3] == 255))
+    img = Image.fromarray(np.ascontiguousarray(arr[..., :3]) if opaque else arr,
+                          "RGB" if opaque else "RGBA")
+    kwargs = {"compress_level": _PNG_COMPRESS_LEVEL, **(pil_kwargs or {})}
+    if "pnginfo" not in kwargs:
+        info = PngImagePlugin.PngInfo()
+        meta = {"Software": f"Matplotlib version{matplotlib.__version__}, "
+                            "https://matplotlib.org/", **(metadata or {})}
+        for key, value in meta.items():
+            if value is not None:
+                info.add_text(key, value)
+        kwargs["pnginfo"] = info
+    buf = io.BytesIO()
+    img.save(buf, format="png", dpi=(dpi, dpi), **kwargs)
     return buf.getvalue()
 
 
