@@ -104,9 +104,15 @@ def _envelope_indices(col, y):
     start = np.flatnonzero(np.diff(col)) + 1
     first = np.concatenate(([0], start))
     last = np.concatenate((start - 1, [col.size - 1]))
-    order = np.lexsort((y, col))  # by column, then by value: a column's min first, max last
-    keep = np.concatenate((first, last, order[first], order[last]))
-    return np.unique(keep)
+    seg = np.repeat(np.arange(first.size), last - first + 1)  # each point's column
+    idx = np.arange(y.size)
+    # per column: the first index at its lowest value and the last at its highest (those a
+    # stable sort by column, then value, puts first and last), in O(n)
+    lowest = np.minimum.reduceat(np.where(y == np.minimum.reduceat(y, first)[seg], idx, y.size),
+                                 first)
+    highest = np.maximum.reduceat(np.where(y == np.maximum.reduceat(y, first)[seg], idx, -1),
+                                  first)
+    return np.unique(np.concatenate((first, last, lowest, highest)))
 
 
 def envelope_lines(fig, *, dpi: float = 120.0) -> list:
@@ -358,9 +364,9 @@ def _encode_png(rgba, *, dpi: float, metadata=None, pil_kwargs=None) -> bytes:
     from PIL import Image, PngImagePlugin
 
     arr = np.asarray(rgba)
-    opaque = bool(np.all(arr[..., 3] == 255))
-    img = Image.fromarray(np.ascontiguousarray(arr[..., :3]) if opaque else arr,
-                          "RGB" if opaque else "RGBA")
+    img = Image.frombuffer("RGBA", (arr.shape[1], arr.shape[0]), arr, "raw", "RGBA", 0, 1)
+    if img.getchannel("A").getextrema() == (255, 255):  # opaque
+        img = img.convert("RGB")
     kwargs = {"compress_level": _PNG_COMPRESS_LEVEL, **(pil_kwargs or {})}
     if "pnginfo" not in kwargs:
         info = PngImagePlugin.PngInfo()
