@@ -16,11 +16,14 @@ process (on an idle 2-core machine the critical path: the figures are drawn or r
 a child on the other core) and of all processes. Then the computation of every step in fresh
 processes with the BLAS library's default threads and with one thread (what reproduce() uses:
 the matrices are small, extra BLAS threads only spin). Then per step: the computation, and its
-figures rendered the old way (a PNG and an SVG ``savefig`` each, every call laying the figure
-out and placing "best" legends again), the new way (``plotting.render_figure``: laid out once,
+figures rendered the old way (a PNG and an SVG ``savefig`` each, with constrained layout, every
+call laying the figure out and placing "best" legends again), the new way
+(``plotting.render_figure``: laid out once, by the figure's margin layout (fixed margins in
+inches checked against the text drawn; no layout solver),
 long lines drawn as their envelope per pixel column, the PNG laid out and drawn in one canvas
-draw where ``savefig`` makes two, PNG and SVG; and PNG only, as ``--quick`` does), and read back from the figure cache (the key: the figure's pickled state, hashed; and
-the file read). Last, ``reproduce(quick=True)`` in fresh processes with the figures rendered
+draw where ``savefig`` makes two, PNG and SVG; and PNG only, as ``--quick`` does, against the same with matplotlib's
+constrained layout, as before the margin layout, alternated; the figures without a colorbar), and read back from the figure
+cache (the key: the figure's pickled state, hashed; and the file read). Last, ``reproduce(quick=True)`` in fresh processes with the figures rendered
 here (``workers=0``), in a forked child (``workers=1``), and with the steps in two processes
 (``workers=1, jobs=2``). On a loaded machine compare the
 ratios and CPU times, not the wall times.
@@ -44,6 +47,19 @@ import threadpoolctl
 from piezostage.experiments import STEPS, Context
 from piezostage.plotting import FigurePool, render_figure
 from piezostage.stage import VirtualStage
+
+
+def _constrained(fig) -> bool:
+    """Lay the figure out as before the margin layout (matplotlib's constrained layout).
+
+    False (unchanged) for a figure with a colorbar: made in the margin layout's grid, which
+    constrained layout does not take.
+    """
+    if any(hasattr(ax, "_colorbar") for ax in fig.axes):
+        return False
+    fig.set_layout_engine(None)
+    fig.set_layout_engine("constrained")
+    return True
 
 
 def _old(fig) -> None:
@@ -176,19 +192,21 @@ def main() -> None:
               f"threads, {one:.2f} s with one ({one / dflt:.2f}x)")
     blas = threadpoolctl.threadpool_limits(limits=1, user_api="blas")  # as reproduce() does
     ctx = Context(seed=0, quick=True, stage=VirtualStage())
-    compute = old = new = quick = hit = 0.0
+    compute = old = new = quick = hit = constrained = same = 0.0
     print(f"{'step':<22}{'compute s':>10}{'2x savefig s':>14}{'render PNG+SVG':>17}"
-          f"{'PNG only':>10}{'cached':>8}")
+          f"{'PNG only':>10}{'constrained':>13}{'cached':>8}")
     run = STEPS.sections(ctx)
     with tempfile.TemporaryDirectory() as figure_cache:
         for _ in STEPS:
             t0 = time.perf_counter()
             step, sec = next(run)
             c = time.perf_counter() - t0
-            o = n = q = h = 0.0
+            o = n = q = h = k = 0.0
             for name, _cap, fig in sec.figures:
                 # the same figure, untouched, for each way
-                twin, one, again = (pickle.loads(pickle.dumps(fig)) for _ in range(3))
+                twin, one, again, cl = (pickle.loads(pickle.dumps(fig)) for _ in range(4))
+                _constrained(twin)
+                comparable = _constrained(cl)
                 t0 = time.perf_counter()
                 _old(twin)
                 o += time.perf_counter() - t0
@@ -203,18 +221,34 @@ def main() -> None:
                     pool.use_cache(figure_cache)
                     pool.submit(name, again)
                 h += time.perf_counter() - t0
+                # PNG only, the margin layout against constrained layout, alternated
+                # (figures with a colorbar: margins only, not in the ratio)
                 one = pickle.loads(pickle.dumps(fig))
-                t0 = time.perf_counter()
-                render_figure(one, ("png",))
-                q += time.perf_counter() - t0
+                ways = (("constrained", cl), ("margins", one)) if comparable else \
+                    (("margins", one),)
+                for way, f in ways[::1 if len(name) % 2 else -1]:
+                    t0 = time.perf_counter()
+                    render_figure(f, ("png",))
+                    if way == "margins":
+                        q += time.perf_counter() - t0
+                        if comparable:
+                            same += time.perf_counter() - t0
+                    else:
+                        k += time.perf_counter() - t0
             compute, old, new, quick, hit = compute + c, old + o, new + n, quick + q, hit + h
-            print(f"{step.key:<22}{c:>10.2f}{o:>14.2f}{n:>17.2f}{q:>10.2f}{h:>8.2f}")
-    print(f"{'all':<22}{compute:>10.2f}{old:>14.2f}{new:>17.2f}{quick:>10.2f}{hit:>8.2f}")
+            constrained += k
+            print(f"{step.key:<22}{c:>10.2f}{o:>14.2f}{n:>17.2f}{q:>10.2f}{k:>13.2f}{h:>8.2f}")
+    print(f"{'all':<22}{compute:>10.2f}{old:>14.2f}{new:>17.2f}{quick:>10.2f}{constrained:>13.2f}"
+          f"{hit:>8.2f}")
+    print(f"PNG only, the figures without a colorbar: margin layout {same:.2f} s, constrained "
+          f"layout {constrained:.2f} s ({same / constrained:.2f})")
     print(f"rendering / old: PNG+SVG {new / old:.2f}, PNG only (--quick) {quick / old:.2f}, "
           f"read back from the figure cache {hit / old:.3f}; rendering / compute: old "
           f"{old / compute:.2f}, PNG+SVG {new / compute:.2f}, PNG only {quick / compute:.2f}")
     out.update({"compute": compute, "render_old": old, "render_new": new,
-                "render_quick": quick, "render_cached": hit})
+                "render_quick": quick, "render_quick_comparable": same,
+                "render_quick_constrained": constrained,
+                "render_cached": hit})
     blas.restore_original_limits()
     if not args.no_total:
         for w, j in ((0, 1), (1, 1), (1, 2)):
