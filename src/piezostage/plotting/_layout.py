@@ -200,30 +200,33 @@ def needed_margins(fig, texts, renderer) -> dict[str, float]:
         r[2] = max(r[2], cell.y0 - box.y0)
         r[3] = max(r[3], box.y1 - cell.y1)
     need = dict.fromkeys(_MARGINS, 0.0)
-    gaps_w: dict[int, list[float]] = {}  # column boundary -> [reach right, reach left]
-    gaps_h: dict[int, list[float]] = {}  # row boundary (from the top) -> [below, above]
+    # per boundary between two columns (rows): how far the text reaches into the gap from
+    # the cells before it (right of, below) and after it (left of, above)
+    gaps_w: dict[int, list[float]] = {}
+    gaps_h: dict[int, list[float]] = {}
+
+    def into(gaps, boundary, side, value):
+        gap = gaps.setdefault(boundary, [0.0, 0.0])
+        gap[side] = max(gap[side], value)
+
     for (gs, rows, cols), (left, right, bottom, top_) in reach.items():
         nrows, ncols = gs.get_geometry()
         if cols.start == 0:
             need["left"] = max(need["left"], left)
         else:
-            gaps_w.setdefault(cols.start, [0.0, 0.0])[1] = max(
-                gaps_w.get(cols.start, [0.0, 0.0])[1], left)
+            into(gaps_w, cols.start, 1, left)
         if cols.stop == ncols:
             need["right"] = max(need["right"], right)
         else:
-            gaps_w.setdefault(cols.stop, [0.0, 0.0])[0] = max(
-                gaps_w.get(cols.stop, [0.0, 0.0])[0], right)
-        if rows.start == 0:
+            into(gaps_w, cols.stop, 0, right)
+        if rows.start == 0:  # rows count from the top
             need["top"] = max(need["top"], top_)
         else:
-            gaps_h.setdefault(rows.start, [0.0, 0.0])[1] = max(
-                gaps_h.get(rows.start, [0.0, 0.0])[1], top_)
+            into(gaps_h, rows.start, 1, top_)
         if rows.stop == nrows:
             need["bottom"] = max(need["bottom"], bottom)
         else:
-            gaps_h.setdefault(rows.stop, [0.0, 0.0])[0] = max(
-                gaps_h.get(rows.stop, [0.0, 0.0])[0], bottom)
+            into(gaps_h, rows.stop, 0, bottom)
     pad = _PAD_IN * dpi
     for name in ("left", "right", "bottom", "top"):
         need[name] = (need[name] + pad) / dpi if need[name] > 0 else 0.0
@@ -249,7 +252,7 @@ def fit_margins(fig, texts, renderer) -> bool:
     -------
     bool
         True when every margin fitted (nothing changed); False when some were widened (the
-        figure must be drawn again).
+        figure must be drawn again: the caller draws it at most ``_MAX_FITS`` times).
     """
     engine = fig.get_layout_engine()
     if not isinstance(engine, MarginLayout):
