@@ -7,10 +7,11 @@ from pathlib import Path
 
 from .._atomic import atomic_path
 
-__all__ = ["envelope_lines", "new_figure", "render_figure", "save_figure"]
+__all__ = ["envelope_lines", "fit_layout", "new_figure", "render_figure", "save_figure"]
 
 _BEST_SEARCH_POINTS = 2000  # per line, for the placement of loc="best" legends
 _ENVELOPE_COLUMNS_PER_PIXEL = 2  # envelope bins per pixel of the figure's width
+_PNG_COMPRESS_LEVEL = 3  # zlib level of the one-draw PNGs (see _encode_png)
 _RASTER = ("png", "jpg", "jpeg", "tif", "tiff", "webp", "raw", "rgba")
 
 
@@ -39,6 +40,26 @@ def new_figure(*args, **kwargs):
     return fig
 
 
+def margin_layout(**margins: float):
+    """Return a :class:`~piezostage.plotting._layout.MarginLayout` (margins in inches).
+
+    For ``new_figure(layout=margin_layout(left=0.8))``; imports matplotlib.
+
+    Parameters
+    ----------
+    **margins : float
+        ``left``, ``right``, ``bottom``, ``top``, ``wspace``, ``hspace``, inches (the others
+        at their defaults).
+
+    Returns
+    -------
+    MarginLayout
+    """
+    from ._layout import MarginLayout
+
+    return MarginLayout(**margins)
+
+
 def save_figure(fig, path: str | os.PathLike[str], **kwargs) -> Path:
     """Save ``fig`` atomically; the suffix (.png, .svg, .pdf) picks the format.
 
@@ -61,6 +82,7 @@ def save_figure(fig, path: str | os.PathLike[str], **kwargs) -> Path:
     kwargs.setdefault("dpi", 120)
     if p.suffix.lower() == ".svg":
         kwargs.setdefault("metadata", {"Date": None})  # byte-identical files for the same data
+    fit_layout(fig, dpi=float(kwargs["dpi"]))
     with atomic_path(p) as tmp:
         fig.savefig(tmp, format=p.suffix.lstrip(".") or "png", **kwargs)
     return p
@@ -82,9 +104,15 @@ def _envelope_indices(col, y):
     start = np.flatnonzero(np.diff(col)) + 1
     first = np.concatenate(([0], start))
     last = np.concatenate((start - 1, [col.size - 1]))
-    order = np.lexsort((y, col))  # by column, then by value: a column's min first, max last
-    keep = np.concatenate((first, last, order[first], order[last]))
-    return np.unique(keep)
+    seg = np.repeat(np.arange(first.size), last - first + 1)  # each point's column
+    idx = np.arange(y.size)
+    # per column: the first index at its lowest value and the last at its highest (those a
+    # stable sort by column, then value, puts first and last), in O(n)
+    lowest = np.minimum.reduceat(np.where(y == np.minimum.reduceat(y, first)[seg], idx, y.size),
+                                 first)
+    highest = np.maximum.reduceat(np.where(y == np.maximum.reduceat(y, first)[seg], idx, -1),
+                                  first)
+    return np.unique(np.concatenate((first, last, lowest, highest)))
 
 
 def envelope_lines(fig, *, dpi: float = 120.0) -> list:
@@ -191,6 +219,13 @@ def _place_best_legends(fig) -> bool:
     return True
 
 
+def _freeze_legends(fig) -> None:
+    """Keep the place every ``loc="best"`` legend of ``fig`` was given at the last layout."""
+    for ax, leg in _best_legends(fig):
+        box = leg.get_window_extent().transformed(ax.transAxes.inverted())
+        leg.set_loc((box.x0, box.y0))
+
+
 def _freeze_layout(fig) -> None:
     """Keep the layout of the last draw.
 
@@ -200,13 +235,64 @@ def _freeze_layout(fig) -> None:
     """
     import matplotlib
 
-    for ax, leg in _best_legends(fig):
-        box = leg.get_window_extent().transformed(ax.transAxes.inverted())
-        leg.set_loc((box.x0, box.y0))
+    _freeze_legends(fig)
     # None would bring back rcParams' default engine when one is set: then "none"
     default = matplotlib.rcParams["figure.autolayout"] or \
         matplotlib.rcParams["figure.constrained_layout.use"]
     fig.set_layout_engine("none" if default else None)
+
+
+def _draw_fitted(fig, canvas) -> None:
+    """Draw ``fig`` on the Agg ``canvas``; with a :class:`MarginLayout`, until its margins fit.
+
+    After each draw the text drawn is checked against the margins (:func:`fit_margins`);
+    margins too narrow are widened and the figure drawn again (at most ``_MAX_FITS`` draws).
+    """
+    from ._layout import _MAX_FITS, MarginLayout, TextRecorder, fit_margins
+
+    if not isinstance(fig.get_layout_engine(), MarginLayout):
+        canvas.draw()
+        return
+    for _ in range(_MAX_FITS):
+        renderer = canvas.get_renderer()
+        with TextRecorder(renderer) as texts:
+            canvas.draw()
+        if fit_margins(fig, texts, renderer):
+            return
+
+
+def fit_layout(fig, *, dpi: float = 120.0) -> None:
+    """Fit the margins of ``fig``'s margin layout to its text as drawn at ``dpi``.
+
+    A figure laid out by :class:`~piezostage.plotting._layout.MarginLayout` (every ``plot_*``
+    figure) is drawn on an Agg canvas (not encoded) until its margins fit the text drawn
+    (:func:`~piezostage.plotting._layout.fit_margins`); the engine keeps the fitted margins. Any
+    other figure is left as it is.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        Changed in place (its layout engine's margins).
+    dpi : float
+        The resolution the figure will be drawn at, dots per inch (text sizes in pixels).
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from ._layout import MarginLayout
+
+    if not isinstance(fig.get_layout_engine(), MarginLayout):
+        return
+    old_canvas, old_dpi = fig.canvas, fig.dpi
+    canvas = FigureCanvasAgg(fig)
+    fig.dpi = dpi
+    decimated = _decimate_for_best_legends(fig)  # the "best" search on every draw: short lines
+    try:
+        _draw_fitted(fig, canvas)
+    finally:
+        for line, x, y in decimated:
+            line.set_data(x, y)
+        fig.dpi = old_dpi
+        fig.set_canvas(old_canvas)
 
 
 # the savefig options the one-draw PNG path honours (any other goes through savefig)
@@ -232,10 +318,9 @@ def _draw_png(fig, *, dpi: float, metadata=None, pil_kwargs=None, decimated=()) 
     them, and frozen; the lines are given back their data before the drawing. The pixels are
     those of ``savefig(format="png", dpi=dpi)``; the figure's own dpi and canvas are restored.
     """
-    import io
-
-    import matplotlib.image
     from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from ._layout import MarginLayout
 
     old_canvas, old_dpi = fig.canvas, fig.dpi
     canvas = old_canvas if isinstance(old_canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
@@ -246,18 +331,53 @@ def _draw_png(fig, *, dpi: float, metadata=None, pil_kwargs=None, decimated=()) 
                 engine = fig.get_layout_engine()
                 if engine is not None:
                     engine.execute(fig)
-                _freeze_layout(fig)  # while the lines are short: the place is searched once more
+                if isinstance(engine, MarginLayout):  # the margins may still widen
+                    _freeze_legends(fig)  # while the lines are short
+                else:
+                    _freeze_layout(fig)  # while the lines are short: searched once more
             finally:
                 for line, x, y in decimated:
                     line.set_data(x, y)
-        canvas.draw()
-        buf = io.BytesIO()
-        matplotlib.image.imsave(buf, canvas.buffer_rgba(), format="png", origin="upper",
-                                dpi=dpi, metadata=metadata, pil_kwargs=pil_kwargs)
+        _draw_fitted(fig, canvas)
+        png = _encode_png(canvas.buffer_rgba(), dpi=dpi, metadata=metadata,
+                          pil_kwargs=pil_kwargs)
     finally:
         fig.dpi = old_dpi
         if canvas is not old_canvas:
             fig.set_canvas(old_canvas)
+    return png
+
+
+def _encode_png(rgba, *, dpi: float, metadata=None, pil_kwargs=None) -> bytes:
+    """Encode an Agg canvas' RGBA buffer as PNG, as ``savefig`` would, only faster.
+
+    An opaque image (every alpha 255: the figure's default white face) is written as RGB
+    (the same pixels, a quarter fewer bytes to compress) at zlib level
+    :data:`_PNG_COMPRESS_LEVEL` (PIL's default 6 takes twice the time for files 6 % smaller);
+    ``pil_kwargs`` (e.g. ``{"compress_level": 9}``) override it. The metadata are
+    ``savefig``'s (the Software key, and ``metadata``).
+    """
+    import io
+
+    import matplotlib
+    import numpy as np
+    from PIL import Image, PngImagePlugin
+
+    arr = np.asarray(rgba)
+    img = Image.frombuffer("RGBA", (arr.shape[1], arr.shape[0]), arr, "raw", "RGBA", 0, 1)
+    if img.getchannel("A").getextrema() == (255, 255):  # opaque
+        img = img.convert("RGB")
+    kwargs = {"compress_level": _PNG_COMPRESS_LEVEL, **(pil_kwargs or {})}
+    if "pnginfo" not in kwargs:
+        info = PngImagePlugin.PngInfo()
+        meta = {"Software": f"Matplotlib version{matplotlib.__version__}, "
+                            "https://matplotlib.org/", **(metadata or {})}
+        for key, value in meta.items():
+            if value is not None:
+                info.add_text(key, value)
+        kwargs["pnginfo"] = info
+    buf = io.BytesIO()
+    img.save(buf, format="png", dpi=(dpi, dpi), **kwargs)
     return buf.getvalue()
 
 
@@ -303,6 +423,7 @@ def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
             _freeze_layout(fig)
         placed = True
     else:
+        fit_layout(fig, dpi=float(kwargs["dpi"]))
         placed = _place_best_legends(fig)
     for i, fmt in enumerate(formats):
         if fast and i == 0:
