@@ -25,7 +25,6 @@ import sys
 import tempfile
 import types
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +32,7 @@ import typer
 
 from .._atomic import staged
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._json import jsonable
 
 __all__ = [
@@ -307,7 +307,7 @@ def seed_option(default: int = 0):
 # output files
 
 
-@dataclass(frozen=True)
+@frozen
 class OutputKind:
     """A kind of file a command writes: its metavar in ``--help`` and the suffixes it takes.
 

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 import typer
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_positive, check_samples
 from ._common import FIGURE, api_flags, output_option, renamed
 from ._groups import option_group
@@ -505,7 +506,7 @@ _ILC_FLAGS = {"iterations": "--iterations", "gain": "--ilc-gain",
               "hold": "--ilc-hold-ms", "harmonic_start": "--ilc-harmonic-from"}
 
 
-@dataclasses.dataclass(frozen=True)
+@frozen
 class LearningRequest:
     """The ILC settings of ``--learning ilc`` and its options (see :func:`learning_request`)."""
 

@@ -17,18 +17,17 @@ with a margin, since its voltage then swings less than the open-loop test's.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_positive
 from ..stage import VirtualStage
 
 __all__ = ["SineBand", "sine_band"]
 
 
-@dataclass(frozen=True)
+@frozen
 class SineBand:
     """The positions a full-range voltage sine reaches, period by period (m).
 

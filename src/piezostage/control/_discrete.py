@@ -18,12 +18,11 @@ Polynomials here are in **ascending powers of z^-1** (``[b0, b1, ...]`` means
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import control as ct
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_choice, check_positive, check_range
 
 __all__ = [
@@ -68,7 +67,7 @@ def check_filter_order(name: str, order) -> int:
     return int(order)
 
 
-@dataclass(frozen=True)
+@frozen
 class LowPass:
     """A discrete low-pass ``(b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)``, DC gain 1.
 
@@ -154,7 +153,7 @@ def low_pass(frequency: float, *, order: int = 2, sample_time: float = 1e-4) -> 
     return LowPass(frequency=float(frequency), order=int(order), sample_time=ts, b=b, a=a)
 
 
-@dataclass(frozen=True)
+@frozen
 class DiscretePI:
     """A discrete PI ``u_k = kp e_k + I_k``, ``I_k = I_{k-1} + ki Ts (w1 e_k + w0 e_{k-1})``.
 
@@ -243,7 +242,7 @@ def discretize_pi(kp: float, ki: float, *, sample_time: float = 1e-4,
                       w1=w1, w0=w0, p_filter=p_filter)
 
 
-@dataclass(frozen=True)
+@frozen
 class Notch:
     """A discrete notch biquad ``(b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)``.
 

@@ -25,7 +25,6 @@ import dataclasses
 import hashlib
 import json
 import os
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +32,7 @@ import numpy as np
 
 from .. import __version__
 from .._errors import DataFileError, ParameterError
+from .._frozen import frozen
 from ..stage import VirtualStage
 
 __all__ = [
@@ -99,7 +99,7 @@ def check_design_play(play: float | str, *, name: str = "play") -> float | str:
     return float(check_range(name, play, PLAY_BOUNDS[0], PLAY_BOUNDS[1], unit="V"))
 
 
-@dataclass(frozen=True)
+@frozen
 class PlantIdentification:
     """The chirp experiment and its fits.
 
@@ -124,7 +124,7 @@ class PlantIdentification:
     source: str
 
 
-@dataclass(frozen=True)
+@frozen
 class HysteresisIdentification:
     """The triangle experiment and its Bouc-Wen identification.
 
@@ -240,7 +240,7 @@ def identify_hysteresis_on_stage(stage: VirtualStage, *, seed: int = 0, quick: b
                                                               ident.model.play))
 
 
-@dataclass(frozen=True)
+@frozen
 class DesignModels:
     """Identified design models and where they came from.
 

@@ -100,7 +100,6 @@ D. H. Owens, "Iterative Learning Control: An Optimization Paradigm", Springer (2
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -108,6 +107,7 @@ import scipy.signal
 
 from .._atomic import atomic_write_text
 from .._errors import DataFileError, ParameterError
+from .._frozen import frozen
 from .._json import jsonable
 from .._validate import check_choice, check_integer, check_positive, check_range
 from ..metrics import reference_jumps
@@ -132,7 +132,7 @@ _MAD_TO_SIGMA = 1.482602218505602  # 1 / Phi^-1(3/4): MAD of a normal sample -> 
 _FLOOR_GRID = 20001  # frequency points from 0 to Nyquist for the in-band noise floor
 
 
-@dataclass(frozen=True)
+@frozen
 class ILCIteration:
     """Figures of one trial (m; VAF in percent).
 
@@ -176,7 +176,7 @@ class ILCIteration:
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
 
 
-@dataclass(frozen=True)
+@frozen
 class ILCResult:
     """Outcome of :func:`learn_ilc`.
 
@@ -644,7 +644,7 @@ def learn_ilc(
                      harmonic_start=harmonic_start)
 
 
-@dataclass(frozen=True)
+@frozen
 class LearnedFeedforward:
     """A learned feedforward as stored in a file (:func:`write_learned`, :func:`read_learned`).
 

@@ -21,13 +21,13 @@ With feedforward on, the ZPETC filter is designed for the loop it actually prece
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numba
 import numpy as np
 
 from .._errors import ParameterError
-from .._frozen import DeferredArray
+from .._frozen import DeferredArray, frozen
 from .._prefetch import prefetcher
 from .._validate import check_choice
 from ..runtime import CONSTANTS, Controller, ControllerParams, ffi, lib
@@ -44,7 +44,7 @@ _SIG = {name: (ffi.offsetof("piezoctl_t", "sig") + ffi.offsetof("piezoctl_signal
         for name, _ in ffi.typeof("piezoctl_signals_t").fields}
 
 
-@dataclass(frozen=True)
+@frozen
 class LoopSettings:
     """Discrete controller of the loop.
 
@@ -81,7 +81,7 @@ class LoopSettings:
             raise ParameterError("tracking_time", self.tracking_time, "> 0", unit="s")
 
 
-@dataclass(frozen=True)
+@frozen
 class LoopRun:
     """A closed-loop run's signals (all of length N).
 
@@ -109,7 +109,7 @@ class LoopRun:
     y_meas: np.ndarray
     u_command: np.ndarray
     r_loop: np.ndarray
-    u_ff: np.ndarray = DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access in series)
+    u_ff: np.ndarray = DeferredArray()
 
 
 def _series_feedforward(s, r_loop: np.ndarray):

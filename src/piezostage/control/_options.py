@@ -10,11 +10,12 @@ to :func:`~piezostage.control.design_tracking` beside the options.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, fields
+from dataclasses import fields
 
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_choice, check_positive, check_range
 from ._discrete import Notch, check_filter_order
 from ._loop import ANTI_WINDUP
@@ -38,7 +39,7 @@ SHAPER_CHOICES = ("auto", "none", "zv", "zvd")
 _MAX_NOTCHES = 2  # the C runtime's notch slots
 
 
-@dataclass(frozen=True)
+@frozen
 class TrackingOptions:
     """How to design the tracking controllers (everything but the models).
 

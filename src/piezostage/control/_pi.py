@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from dataclasses import dataclass
 
 import control as ct
 import numpy as np
@@ -31,6 +30,7 @@ import scipy.optimize
 import scipy.signal
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_positive, check_range
 from ..metrics import StepInfo, step_info
 from ._discrete import closed_loop, discretize_pi
@@ -61,7 +61,7 @@ PI_METHODS = ("spec", "ziegler-nichols", "thesis")
 DISCRETISATIONS = ("tustin", "zoh")
 
 
-@dataclass(frozen=True)
+@frozen
 class FOPDT:
     """First-order-plus-dead-time process model ``gain e^{-dead_time s} / (time_constant s + 1)``.
 
@@ -89,7 +89,7 @@ class FOPDT:
     max_slope: float
 
 
-@dataclass(frozen=True)
+@frozen
 class PIDesign:
     """A PI controller ``kp + ki / s`` and how it was obtained.
 

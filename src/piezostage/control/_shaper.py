@@ -38,12 +38,11 @@ centroid ZVD's 0.036 % (``tests/control/test_control_shaper.py``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import control as ct
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_choice, check_positive, check_range
 
 __all__ = ["SHAPERS", "SHAPER_PHASES", "InputShaper", "input_shaper", "lightly_damped_pair", "residual_vibration"]
@@ -53,7 +52,7 @@ SHAPER_PHASES = ("centroid", "zero")
 _SMOOTHING_FRACTION = 0.25  # Hann window of the zero-phase shaper: T_d / 4
 
 
-@dataclass(frozen=True)
+@frozen
 class InputShaper:
     """A ZV or ZVD shaper.
 

@@ -19,13 +19,12 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import control as ct
 import numpy as np
 
 from .._errors import ParameterError
-from .._frozen import DeferredArray
+from .._frozen import DeferredArray, frozen
 from .._validate import check_choice, check_positive, check_range
 from ..hysteresis import (
     BoucWenParameters,
@@ -72,7 +71,7 @@ TRUTH_HYSTERESIS_SOURCE = ("the twin's true parameters (design_from='truth'): th
 _AUTO_SHAPER_DAMPING = 0.3  # "auto" shapes for a pole pair less damped than this
 
 
-@dataclass(frozen=True)
+@frozen
 class TrackingDesign:
     """Everything the four architectures need, computed once.
 
@@ -464,7 +463,7 @@ def _design_label(design_from: str, plant_given: bool, hysteresis_given: bool) -
             f"hysteresis: {'user model' if hysteresis_given else design_from}")
 
 
-@dataclass(frozen=True)
+@frozen
 class TrackingResult:
     """A closed-loop run.
 
@@ -503,10 +502,10 @@ class TrackingResult:
     and ``y_true`` too for a reference without steps.
     """
 
-    t: np.ndarray = DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access)
+    t: np.ndarray = DeferredArray()
     r: np.ndarray
     r_loop: np.ndarray
-    u_ff: np.ndarray = DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access)
+    u_ff: np.ndarray = DeferredArray()
     u: np.ndarray
     y: np.ndarray
     y_true: np.ndarray

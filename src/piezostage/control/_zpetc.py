@@ -28,19 +28,18 @@ Control 109 (1987) 65-68.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import scipy.signal
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_positive, check_range
 from ._discrete import loop_poles
 
 __all__ = ["ZPETC", "zero_damping_ratio", "zpetc"]
 
 
-@dataclass(frozen=True)
+@frozen
 class ZPETC:
     """A ZPETC filter ``G_zpetc(z) = z^preview_steps num(z^-1) / den(z^-1)``.
 

@@ -33,13 +33,14 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 
 import numpy as np
 
 from .._atomic import atomic_path
 from .._errors import DataFileError
+from .._frozen import frozen
 
 __all__ = ["UNITS", "Record", "RecordWriter", "parse_columns", "read_csv_table", "read_record",
            "write_record"]
@@ -55,7 +56,7 @@ _CHECK_BLOCK = 1 << 16  # samples per block of the time-step check
 _MAT_HEADER = b"MATLAB 5.0 MAT-file, written by piezostage"
 
 
-@dataclass(frozen=True)
+@frozen
 class Record:
     """A sampled experiment: time, stack voltage, measured displacement, optional reference.
 

@@ -26,10 +26,11 @@ yield / safety factor.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
 
+from .._frozen import frozen
 from .._validate import check_choice, check_positive
 from ._geometry import THESIS_DESIGN, BridgeGeometry
 from ._hinges import (
@@ -229,7 +230,7 @@ def optimum_angle(k_r, k_a):
     return (a[()] if a.ndim == 0 else a), (r[()] if r.ndim == 0 else r)
 
 
-@dataclass(frozen=True)
+@frozen
 class BridgeAnalysis:
     """Figures of one bridge design (SI units; angles in rad).
 

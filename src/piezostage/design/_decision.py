@@ -16,19 +16,19 @@ TOML format::
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._toml import read_toml
 from .._validate import check_finite
 
 __all__ = ["THESIS_DECISION", "DecisionMatrix", "DecisionResult", "load_decision_toml"]
 
 
-@dataclass(frozen=True)
+@frozen
 class DecisionResult:
     """Totals of a decision matrix, best first.
 
@@ -52,7 +52,7 @@ class DecisionResult:
         return self.ranking[0]
 
 
-@dataclass(frozen=True)
+@frozen
 class DecisionMatrix:
     """Criteria, weights and scores (alternatives x criteria).
 

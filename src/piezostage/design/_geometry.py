@@ -10,15 +10,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_positive, check_range
 
 __all__ = ["THESIS_DESIGN", "BridgeGeometry"]
 
 
-@dataclass(frozen=True)
+@frozen
 class BridgeGeometry:
     """Design variables of the bridge amplifier, SI units.
 

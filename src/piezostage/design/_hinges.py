@@ -43,11 +43,11 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
 
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_choice, check_positive
 
 __all__ = [
@@ -71,7 +71,7 @@ class HingeValidityWarning(UserWarning):
     """A hinge model is used outside the t/R range its authors give it."""
 
 
-@dataclass(frozen=True)
+@frozen
 class HingeModel:
     """What a hinge model provides and where it is valid.
 
@@ -133,7 +133,7 @@ AXIAL_MODELS = tuple(k for k, m in HINGE_MODELS.items() if "axial" in m.provides
 SCHOTBORGH_COEFFICIENTS = (-0.0089, 1.3556, -0.5227)
 
 
-@dataclass(frozen=True)
+@frozen
 class HingeCompliance:
     """Compliances of one circular notch hinge (SI).
 

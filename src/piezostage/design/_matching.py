@@ -16,11 +16,10 @@ reported. Eq. (2.27), K_in < K_pzt, is checked.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_range
 from ._materials import StackActuator
 
@@ -30,7 +29,7 @@ STANDARD_GRAVITY = 9.80665
 """g in m/s^2 (the thesis uses 9.81)."""
 
 
-@dataclass(frozen=True)
+@frozen
 class ActuatorMatch:
     """Working point of a stack in a mechanism (SI units).
 

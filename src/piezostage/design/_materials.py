@@ -13,10 +13,10 @@ both are parameters, not facts.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
 from pathlib import Path
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._toml import check_keys, read_toml
 from .._validate import check_positive, check_range
 
@@ -31,7 +31,7 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
+@frozen
 class Material:
     """An isotropic linear-elastic material.
 
@@ -85,7 +85,7 @@ class Material:
         return dataclasses.replace(self, **changes)
 
 
-@dataclass(frozen=True)
+@frozen
 class StackActuator:
     """A multilayer piezo stack seen as a force source with internal stiffness (load line).
 

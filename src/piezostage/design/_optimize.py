@@ -20,11 +20,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._ga import run_ga
 from .._validate import check_choice, check_integer, check_memory, check_positive, check_range
 from ._bridge import (
@@ -51,7 +51,7 @@ VARIABLES = ("notch_radius", "neck_thickness", "width", "alpha", "arm_length")
 LOCAL_OPTIMUM_TOLERANCE = 1e-3
 
 
-@dataclass(frozen=True)
+@frozen
 class DesignBounds:
     """Box bounds of the design variables (SI, rad), low < high each.
 
@@ -101,7 +101,7 @@ THESIS_BOUNDS = DesignBounds()
 THESIS_T_OVER_R = (0.05, 0.65)
 
 
-@dataclass(frozen=True)
+@frozen
 class OptimizationResult:
     """Outcome of :func:`optimize_bridge` (SI units).
 

@@ -5,18 +5,17 @@ The 150 V step (stroke, thesis 3.8) and the triangle test (hysteresis loop, Fig.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from .. import signals
+from .._frozen import frozen
 from ..hysteresis import loop_width
 from ..stage import StageResponse, VirtualStage
 
 __all__ = ["DemoResult", "run_demo"]
 
 
-@dataclass(frozen=True)
+@frozen
 class DemoResult:
     """Results of :func:`run_demo` (SI units).
 

@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from .._frozen import frozen
 from ..stage import StageParameters, VirtualStage
 
 __all__ = ["TWIN_VARIATIONS", "RankingSpread", "ranking_spread", "twin_variation"]
@@ -84,7 +84,7 @@ def twin_variation(name: str, params: StageParameters | None = None) -> StagePar
     return p
 
 
-@dataclass(frozen=True)
+@frozen
 class RankingSpread:
     """Metrics of every run and their summary.
 

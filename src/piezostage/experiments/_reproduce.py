@@ -22,7 +22,7 @@ import json
 import math
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +31,7 @@ import threadpoolctl
 from .. import __version__
 from .._atomic import atomic_write_bytes, atomic_write_text
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._json import jsonable
 from ..plotting import FigurePool
 from ..stage import VirtualStage
@@ -47,7 +48,7 @@ PROVENANCE = (
 )
 
 
-@dataclass(frozen=True)
+@frozen
 class Section:
     """One section of the report (numbers in SI units).
 
@@ -208,7 +209,7 @@ def _handing_over_to(pool: FigurePool) -> Iterator[Callable[[str, Any], None]]:
         _HAND_OVER.reset(token)
 
 
-@dataclass(frozen=True)
+@frozen
 class Context:
     """The settings every step sees (results between steps pass as their declared outputs).
 
@@ -235,7 +236,7 @@ class PipelineError(ValueError):
     """
 
 
-@dataclass(frozen=True)
+@frozen
 class Step:
     """One section of the report and the results it passes on.
 
@@ -312,7 +313,7 @@ def _annotation(a: Any) -> str:
     return a if isinstance(a, str) else getattr(a, "__name__", repr(a))
 
 
-@dataclass(frozen=True)
+@frozen
 class Pipeline:
     """Steps in run order, checked when built.
 
@@ -391,7 +392,7 @@ class Pipeline:
             yield step, section
 
 
-@dataclass(frozen=True)
+@frozen
 class Reproduction:
     """Result of :func:`reproduce`: the results document, the sections, and the files.
 

@@ -9,11 +9,11 @@ rows, iteration curves).
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._frozen import frozen
 from ._cache import cached, digest_of, stage_key
 from ._reproduce import Context, Section, comparison, hand_over
 from ._thesis import THESIS
@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 __all__ = ["DesignOutputs", "pi_zpetc_section", "ranking_section", "tracking_section"]
 
 
-@dataclass(frozen=True)
+@frozen
 class DesignOutputs:
     tracking_design: TrackingDesign  # the default design from the identified models
 

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from .._frozen import frozen
 from ._reproduce import Context, Section, comparison
 
 if TYPE_CHECKING:
@@ -41,7 +41,7 @@ def mechanism_section(ctx: Context) -> Section:
     )
 
 
-@dataclass(frozen=True)
+@frozen
 class BridgeOutputs:
     bridge: BridgeAnalysis  # the thesis design with the default hinge model
 

@@ -6,11 +6,11 @@ verification (3.8, Table 3.5, Fig. 3.32).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._frozen import frozen
 from ._cache import cached
 from ._reproduce import Context, Section, comparison
 from ._thesis import THESIS
@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 __all__ = ["FemOutputs", "fem_section", "verification_section"]
 
 
-@dataclass(frozen=True)
+@frozen
 class FemOutputs:
     fem_static: StaticResult  # the thesis design at the thesis's voltage
 

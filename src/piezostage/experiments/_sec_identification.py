@@ -7,13 +7,13 @@ feedforward (Table 3.2, Fig. 3.14-3.16).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import control as ct
 import numpy as np
 
 from .. import signals
+from .._frozen import frozen
 from ..data import Record
 from ..metrics import vaf
 from ..stage import StageParameters
@@ -27,13 +27,13 @@ __all__ = ["HysteresisOutputs", "IdentificationOutputs", "hysteresis_section",
            "identification_section"]
 
 
-@dataclass(frozen=True)
+@frozen
 class IdentificationOutputs:
     plant_fit: TransferFunctionFit  # the 3rd-order fit the controllers are designed from
     plant_source: str  # how it was identified, in words
 
 
-@dataclass(frozen=True)
+@frozen
 class HysteresisOutputs:
     bouc_wen: BoucWenModel  # the GA-identified model the feedforward inverts
     bouc_wen_source: str

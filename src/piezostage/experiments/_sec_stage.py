@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from .. import signals
+from .._frozen import frozen
 from ..hysteresis import loop_width
 from ._reproduce import Context, Section, comparison
 from ._thesis import THESIS
@@ -14,7 +13,7 @@ from ._thesis import THESIS
 __all__ = ["StageOutputs", "stage_section"]
 
 
-@dataclass(frozen=True)
+@frozen
 class StageOutputs:
     stage_stroke: float  # m, the twin's stroke at 150 V
 

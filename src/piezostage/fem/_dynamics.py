@@ -19,11 +19,11 @@ structural damping was available), which is why its FRF misses the measured reso
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_integer, check_positive
 from ..design import BridgeGeometry, Material, StackActuator
 from ._layout import FemLayout
@@ -38,7 +38,7 @@ IDENTIFIED_DAMPING_RATIO = 0.086
 """Damping ratio of the complex pole pair of Eq. 3.1 (poles -71.4 +- 827.4j rad/s: 0.0860)."""
 
 
-@dataclass(frozen=True)
+@frozen
 class ModalResult:
     """Natural frequencies and mode shapes.
 
@@ -97,7 +97,7 @@ class ModalResult:
         }
 
 
-@dataclass(frozen=True)
+@frozen
 class HarmonicResult:
     """Frequency response, stack voltage to closing of the output blocks.
 

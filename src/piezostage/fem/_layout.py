@@ -27,16 +27,16 @@ the arm clears the tongue by ``gap``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_positive
 from ..design import BridgeGeometry, StackActuator
 
 __all__ = ["BridgeLayout", "FemLayout", "bridge_layout"]
 
 
-@dataclass(frozen=True)
+@frozen
 class FemLayout:
     """Sizes of the parts the PRBM treats as rigid, SI units (m).
 
@@ -78,7 +78,7 @@ class FemLayout:
         check_positive("gap", self.gap, unit="m")
 
 
-@dataclass(frozen=True)
+@frozen
 class BridgeLayout:
     """Coordinates of one quarter of the bridge (x >= 0, y >= 0), m.
 

@@ -13,11 +13,11 @@ from __future__ import annotations
 import contextlib
 import math
 from collections.abc import Iterator
-from dataclasses import dataclass
 
 import numpy as np
 
 from .._errors import PiezostageError
+from .._frozen import frozen
 from .._validate import check_choice, check_memory, check_positive
 from ._layout import BridgeLayout
 
@@ -30,7 +30,7 @@ class FemError(PiezostageError, RuntimeError):
     """gmsh or the finite-element solution failed (the message says where)."""
 
 
-@dataclass(frozen=True)
+@frozen
 class FemMesh:
     """A scikit-fem mesh with the region of every element.
 

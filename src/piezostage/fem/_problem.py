@@ -16,12 +16,11 @@ lower output block (``mounting="output-fixed"``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import scipy.sparse as sp
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_choice, check_positive
 from ..design import Material, StackActuator
 from ._layout import BridgeLayout
@@ -33,7 +32,7 @@ MOUNTINGS = ("symmetric", "output-fixed")
 PLANES = ("stress", "strain")
 
 
-@dataclass(frozen=True)
+@frozen
 class Lame:
     lam: float
     mu: float

@@ -15,11 +15,11 @@ block held, as on the test bench); see docs/fem.md.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_finite
 from ..design import BridgeGeometry, Material, StackActuator
 from ._layout import BridgeLayout, FemLayout, bridge_layout
@@ -29,7 +29,7 @@ from ._problem import BridgeProblem
 __all__ = ["StaticResult", "build_bridge_mesh", "static_analysis"]
 
 
-@dataclass(frozen=True)
+@frozen
 class StaticResult:
     """Result of :func:`static_analysis` (SI units).
 

@@ -14,11 +14,11 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_integer
 from ..design import (
     DEFAULT_AXIAL_MODEL,
@@ -42,7 +42,7 @@ COMPARED_MODELS = ("exact", "paros-weisbord", "schotborgh")
 """Rotational hinge models compared with the FEM (the issue's three)."""
 
 
-@dataclass(frozen=True)
+@frozen
 class ConvergenceResult:
     """Mesh refinement study.
 
@@ -217,7 +217,7 @@ def sample_designs(n: int, *, seed: int = 0, bounds: DesignBounds = THESIS_BOUND
     raise ParameterError("bounds", bounds, f"a region where {n} designs can be built")
 
 
-@dataclass(frozen=True)
+@frozen
 class ComparisonResult:
     """FEM vs PRBM over many designs.
 

@@ -16,12 +16,12 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import quad
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_positive
 from ._mesh import mesh_notch_hinge, mesh_rectangle
 from ._problem import elastic_form, lame
@@ -30,7 +30,7 @@ __all__ = ["CantileverResult", "HingeResult", "beam_integral_compliance", "canti
            "notch_hinge_compliance"]
 
 
-@dataclass(frozen=True)
+@frozen
 class CantileverResult:
     """Tip deflection of a cantilever by FEM and by beam theories.
 
@@ -52,7 +52,7 @@ class CantileverResult:
     n_nodes: int
 
 
-@dataclass(frozen=True)
+@frozen
 class HingeResult:
     """Rotational compliance of one notch hinge, rad/(N m).
 

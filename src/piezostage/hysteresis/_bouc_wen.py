@@ -23,12 +23,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
 
 import numba
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_finite, check_positive
 
 __all__ = [
@@ -45,7 +45,7 @@ _INTEGRATIONS = ("heun", "exact")
 _DU_MAX = 0.25  # V: sub-step size; the error is O(du_max^2 (beta + gamma)^2) per reversal
 
 
-@dataclass(frozen=True)
+@frozen
 class BoucWenParameters:
     """Parameters of the Bouc-Wen operator in piezostage's sign convention.
 

@@ -38,12 +38,13 @@ Mechatronics 16 (2011) 734-744.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numba
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 
 __all__ = [
     "PrandtlIshlinskii",
@@ -212,7 +213,7 @@ def _inverse_dead_zone(d, s):
     return img, np.concatenate([[inv[0]], np.diff(inv)])
 
 
-@dataclass(frozen=True)
+@frozen
 class PrandtlIshlinskiiInverse:
     """The exact inverse of a (modified) Prandtl-Ishlinskii operator, position (m) -> voltage (V).
 
@@ -332,7 +333,7 @@ class PrandtlIshlinskiiInverse:
             "deadzone_weights", "u_offset", "x_offset")}
 
 
-@dataclass(frozen=True)
+@frozen
 class PrandtlIshlinskii:
     """A (modified) Prandtl-Ishlinskii operator ``y = y_offset + S[H[u - u_offset]]``.
 

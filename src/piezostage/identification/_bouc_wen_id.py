@@ -23,13 +23,14 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numba
 import numpy as np
 import scipy.optimize
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._ga import run_ga
 from .._validate import check_choice, check_finite, check_integer, check_positive, check_range
 from ..data import Record
@@ -329,7 +330,7 @@ class _Objective:
         return self.stats(X)[0]
 
 
-@dataclass(frozen=True)
+@frozen
 class BoucWenIdentification:
     """Result of :func:`identify_bouc_wen`.
 

@@ -18,11 +18,11 @@ gap between the rising and the falling branch of y against x_d, in % of the rang
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
 
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_integer, check_positive, check_range
 from ..hysteresis import invert_bouc_wen, loop_width
 from ._model_file import BoucWenModel, PrandtlIshlinskiiModel
@@ -96,7 +96,7 @@ def hysteresis_feedforward(
     return np.concatenate([u[1:], u[-1:]])
 
 
-@dataclass(frozen=True)
+@frozen
 class FeedforwardComparison:
     """Open-loop tracking of a desired sine on the virtual stage, without and with feedforward.
 

@@ -16,12 +16,12 @@ Before estimating, the input is checked to excite the requested band.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
 
 import numpy as np
 import scipy.signal
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_choice, check_integer, check_positive, check_range
 from ..data import Record
 from ._data import record_arrays
@@ -34,7 +34,7 @@ _COVERAGE_DB = 40.0     # a sub-band counts as excited within this many dB of th
 _BAND_POWER_MIN = 0.01  # share of the input's variance that must lie inside the band
 
 
-@dataclass(frozen=True)
+@frozen
 class FrequencyResponse:
     """An estimated frequency response.
 

@@ -35,7 +35,6 @@ import dataclasses
 import json
 import math
 import os
-from dataclasses import dataclass
 from pathlib import Path
 
 import control as ct
@@ -43,6 +42,7 @@ import numpy as np
 
 from .._atomic import atomic_write_text
 from .._errors import DataFileError, ParameterError
+from .._frozen import frozen
 from ..hysteresis import BoucWenParameters, PrandtlIshlinskii, PrandtlIshlinskiiInverse
 from ._plant_model import PlantModel
 
@@ -79,7 +79,7 @@ _BW_KEYS = ("kind", "mass", "stiffness", "damping", "d", "alpha", "beta", "gamma
             "vaf_percent", "source")
 
 
-@dataclass(frozen=True)
+@frozen
 class BoucWenModel:
     """Bouc-Wen structure model, thesis Eq. (3.2)-(3.3).
 
@@ -237,7 +237,7 @@ class BoucWenModel:
                 "rest_voltage": self.rest_voltage, "play": self.play}
 
 
-@dataclass(frozen=True)
+@frozen
 class PrandtlIshlinskiiModel:
     """A Prandtl-Ishlinskii hysteresis model u [V] -> y [m] as stored in a model file.
 

@@ -7,15 +7,16 @@ instead of attributes on the transfer function (which any arithmetic on it drops
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import control as ct
 import numpy as np
 
+from .._frozen import frozen
+
 __all__ = ["PlantModel"]
 
 
-@dataclass(frozen=True)
+@frozen
 class PlantModel:
     """A linear plant model u [V] -> y [m] and where it came from.
 

@@ -25,7 +25,7 @@ each step solving the convex weight problem, and the exercised states are tried 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numba
 import numpy as np
@@ -33,6 +33,7 @@ import scipy.linalg
 import scipy.optimize
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_choice, check_integer, check_positive
 from ..data import Record
 from ..hysteresis import PrandtlIshlinskii, inverse_dead_zone, play_operators
@@ -45,7 +46,7 @@ __all__ = ["PrandtlIshlinskiiIdentification", "identify_prandtl_ishlinskii"]
 MIN_SAMPLES = 20
 
 
-@dataclass(frozen=True)
+@frozen
 class PrandtlIshlinskiiIdentification:
     """Result of :func:`identify_prandtl_ishlinskii`.
 

@@ -28,13 +28,13 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import control as ct
 import numpy as np
 import scipy.optimize
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_finite, check_integer, check_positive
 from ._frf import FrequencyResponse
 
@@ -51,7 +51,7 @@ _SK_ITER = 30
 _EPS = 1e-9  # lower bound of a constrained section coefficient (scaled axis)
 
 
-@dataclass(frozen=True)
+@frozen
 class TransferFunctionFit:
     """A fitted continuous-time model and its figures.
 

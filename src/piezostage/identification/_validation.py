@@ -12,13 +12,13 @@ and of the model are compared too.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
 
 import control as ct
 import numpy as np
 import scipy.signal
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from ..data import Record
 from ..metrics import StepInfo, max_abs_error, rms_error, step_info, vaf
 from ._bouc_wen_id import simulate_bouc_wen_model
@@ -29,7 +29,7 @@ __all__ = ["ValidationResult", "detect_step", "min_validation_samples", "simulat
            "validate_model"]
 
 
-@dataclass(frozen=True)
+@frozen
 class ValidationResult:
     """A model against a record.
 

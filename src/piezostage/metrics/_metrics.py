@@ -9,12 +9,11 @@ python-control's ``step_info``, which computes them): rise time 10 to 90 %, sett
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numba
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_range
 
 __all__ = [
@@ -211,7 +210,7 @@ def _held_runs(r, min_length):
     return starts, ends
 
 
-@dataclass(frozen=True)
+@frozen
 class StepInfo:
     """Figures of a step response, as :func:`step_info` returns them.
 

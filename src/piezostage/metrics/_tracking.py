@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
 
 import numba
 import numpy as np
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._validate import check_positive
 from ._metrics import _held_picks, _held_runs
 
@@ -29,7 +29,7 @@ _SETTLING_BAND = 0.02  # fraction of the jump (or of the reference range for smo
 _JUMP = 0.01  # a sample-to-sample change above this fraction of the range is a jump
 
 
-@dataclass(frozen=True)
+@frozen
 class TrackingMetrics:
     """Figures of a tracking run (m and s; VAF in percent).
 
@@ -449,7 +449,7 @@ def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
                          resonance_frequency=resonance_frequency)
 
 
-@dataclass(frozen=True)
+@frozen
 class SettledError:
     """The error of a run after it first came within a band of the reference.
 

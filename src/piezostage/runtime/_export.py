@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import json
 import re
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .. import __version__
 from .._atomic import atomic_write_text
+from .._frozen import frozen
 from .._json import jsonable
 from ..signals import Signal
 from ._build import c_sources, ffi
@@ -27,7 +27,7 @@ from ._params import ControllerParams, controller_params, params_fields
 __all__ = ["ExportResult", "export_controller", "field_meanings", "vectors_reference"]
 
 
-@dataclass(frozen=True)
+@frozen
 class ExportResult:
     """What :func:`export_controller` wrote.
 

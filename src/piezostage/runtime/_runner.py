@@ -31,7 +31,7 @@ import shlex
 import shutil
 import subprocess
 import tempfile
-from dataclasses import dataclass, field, replace
+from dataclasses import field, replace
 from pathlib import Path
 
 import numba
@@ -40,6 +40,7 @@ from numba import types
 
 from .._atomic import atomic_path
 from .._errors import DataFileError, ParameterError
+from .._frozen import frozen
 from .._validate import check_finite, check_integer, check_positive
 from ..stage import VirtualStage, modal_blocks, output, sensor_reading, stage_step
 from ._build import CFLAGS, compile_c
@@ -67,7 +68,7 @@ STOP_REASONS = ("completed", "interrupted", "measurement-nan", "measurement-rang
 _AREF = {"ground": 0, "common": 1, "diff": 2, "other": 3}
 
 
-@dataclass(frozen=True)
+@frozen
 class RunnerSettings:
     """Timing and safety settings of the loop runner (SI; timing in s).
 
@@ -132,7 +133,7 @@ class RunnerSettings:
         check_integer("priority", self.priority, low=0, high=99)
 
 
-@dataclass(frozen=True)
+@frozen
 class ComediSettings:
     """The DAQ channels of the ``comedi`` backend.
 
@@ -182,7 +183,7 @@ class ComediSettings:
             raise ParameterError("ai_aref", self.ai_aref, "one of: " + ", ".join(_AREF))
 
 
-@dataclass(frozen=True)
+@frozen
 class RunResult:
     """A run of the loop runner: the log and its timing summary.
 

@@ -15,12 +15,12 @@ and the height for steps and staircases.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
 
 from .._errors import ParameterError
-from .._frozen import DeferredArray
+from .._frozen import DeferredArray, frozen
 from .._validate import check_finite, check_integer, check_positive, check_range, check_samples
 
 __all__ = ["LogChirp", "Signal", "UniformGrid", "log_chirp", "multisine", "sine", "staircase", "step", "triangle"]
@@ -28,7 +28,7 @@ __all__ = ["LogChirp", "Signal", "UniformGrid", "log_chirp", "multisine", "sine"
 DEFAULT_SAMPLE_TIME = 1e-4
 
 
-@dataclass(frozen=True)
+@frozen
 class UniformGrid:
     """The sample times ``k * sample_time``, ``k = 0 .. n - 1``, made when first called.
 
@@ -54,7 +54,7 @@ class UniformGrid:
         return t
 
 
-@dataclass(frozen=True)
+@frozen
 class Signal:
     """A sampled signal.
 
@@ -80,7 +80,7 @@ class Signal:
     (5000, 0.0001, 0.0, 120.0)
     """
 
-    t: np.ndarray = DeferredArray()  # noqa: RUF009 (a descriptor: computed on first access)
+    t: np.ndarray = DeferredArray()
     values: np.ndarray
     name: str
     unit: str = "V"
@@ -175,7 +175,7 @@ def log_chirp(
     return Signal(t, x, "chirp", info=chirp.info)
 
 
-@dataclass(frozen=True)
+@frozen
 class LogChirp:
     """The logarithmic chirp of :func:`log_chirp`, made block by block on demand.
 

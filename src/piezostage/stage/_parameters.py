@@ -13,10 +13,11 @@ Numbers the thesis does not give (DAQ ranges, sensor sensitivity, slew rate, cre
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._toml import check_keys, closest, read_toml
 from .._validate import check_integer, check_positive, check_range
 
@@ -55,7 +56,7 @@ PARAMETER_DOCS: dict[str, tuple[str, str]] = {
 }
 
 
-@dataclass(frozen=True)
+@frozen
 class StageParameters:
     """All parameters of the virtual stage (SI units; see :data:`PARAMETER_DOCS`).
 

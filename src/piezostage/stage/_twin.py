@@ -22,7 +22,6 @@ to data scaled by the sensor gain once too often; see docs/virtual_stage.md.
 from __future__ import annotations
 
 import collections
-from dataclasses import dataclass
 from functools import cached_property
 
 import control as ct
@@ -30,6 +29,7 @@ import numpy as np
 import scipy.linalg
 
 from .._errors import ParameterError
+from .._frozen import frozen
 from .._prefetch import prefetcher
 from ..hysteresis import BOUC_WEN_DU_MAX, BoucWenParameters, bouc_wen_response, exercised_state
 from ._kernel import N_PV, run_open_loop
@@ -41,7 +41,7 @@ _BLOCK = 10_000  # samples per compiled call, so that long runs can report progr
 _NOISE_CHUNK = 8 * _BLOCK  # noise drawn at a time (0.64 MB): few hand-offs to the helper thread
 
 
-@dataclass(frozen=True)
+@frozen
 class StageResponse:
     """An open-loop run of the virtual stage.
 
