@@ -237,18 +237,22 @@ def test_sine_centred_in_the_reachable_band(stage, design):
     assert max(it.rms_error_true for it in res.iterations[3:]) < 57e-9
 
 
+def _unlike_design(change: str) -> StageParameters:
+    # the twin with its resonance moved +-20 % or its Bouc-Wen alpha, beta, gamma +-30 %
+    p0 = StageParameters()
+    sign = 1.0 if "+" in change else -1.0
+    if change.startswith("resonance"):
+        return p0.replace(plant_den=_shifted_resonance(p0.plant_den, 1.0 + 0.2 * sign))
+    k = 1.0 + 0.3 * sign
+    return p0.replace(bw_alpha=p0.bw_alpha * k, bw_beta=p0.bw_beta * k,
+                      bw_gamma=p0.bw_gamma * k)
+
+
 @pytest.mark.parametrize("change", ["resonance+20%", "resonance-20%", "hysteresis+30%",
                                     "hysteresis-30%"])
 @pytest.mark.parametrize("controller", ["pi", "pi+ff+zpetc", "pi+ff+zpetc integral"])
 def test_stable_with_a_stage_unlike_the_design(design, change, controller):
-    p0 = StageParameters()
-    sign = 1.0 if "+" in change else -1.0
-    if change.startswith("resonance"):
-        params = p0.replace(plant_den=_shifted_resonance(p0.plant_den, 1.0 + 0.2 * sign))
-    else:
-        k = 1.0 + 0.3 * sign
-        params = p0.replace(bw_alpha=p0.bw_alpha * k, bw_beta=p0.bw_beta * k,
-                            bw_gamma=p0.bw_gamma * k)
+    params = _unlike_design(change)
     controller, _, feedback = controller.partition(" ")
     extra = dict(feedback="integral", cutoff_frequency=20.0) if feedback else {}
     res = learn_ilc(thesis_reference("sine"), controller, design=design,
@@ -328,14 +332,7 @@ def test_gradient_law_stable_with_a_stage_unlike_the_design(stair_design, change
     # 3.9 %), hysteresis +30 % 99.9474 -> 99.9550 % (5.5 -> 1.5 %), -30 % 99.9461 ->
     # 99.9541 % (5.6 -> 0.7 %). Without Q on the error (the plain adjoint) the -20 % case
     # diverges: VAF 98.3 % at trial 30
-    p0 = StageParameters()
-    sign = 1.0 if "+" in change else -1.0
-    if change.startswith("resonance"):
-        params = p0.replace(plant_den=_shifted_resonance(p0.plant_den, 1.0 + 0.2 * sign))
-    else:
-        k = 1.0 + 0.3 * sign
-        params = p0.replace(bw_alpha=p0.bw_alpha * k, bw_beta=p0.bw_beta * k,
-                            bw_gamma=p0.bw_gamma * k)
+    params = _unlike_design(change)
     res = learn_ilc(thesis_reference("staircase"), "pi+ff+zpetc", design=stair_design,
                     stage=VirtualStage(params), seed=0, **_GRADIENT)
     its = res.iterations
@@ -358,14 +355,7 @@ def test_gradient_law_converges_on_the_sine_with_a_stage_unlike_the_design(desig
     # not monotone (845 -> 794 nm, 901 nm at trial 3): the sensor noise excites the moved
     # resonance, 915-978 nm over seeds 0-5 without learning; the law is slow on the sine
     # (its step is 1 / max|G|^2; the inverse law is the sine's)
-    p0 = StageParameters()
-    sign = 1.0 if "+" in change else -1.0
-    if change.startswith("resonance"):
-        params = p0.replace(plant_den=_shifted_resonance(p0.plant_den, 1.0 + 0.2 * sign))
-    else:
-        k = 1.0 + 0.3 * sign
-        params = p0.replace(bw_alpha=p0.bw_alpha * k, bw_beta=p0.bw_beta * k,
-                            bw_gamma=p0.bw_gamma * k)
+    params = _unlike_design(change)
     kw = dict(design=design, iterations=10, seed=0, law="gradient", cutoff_frequency=20.0)
     ref = thesis_reference("sine")
     noisy = learn_ilc(ref, "pi+ff+zpetc", stage=VirtualStage(params), **kw).iterations

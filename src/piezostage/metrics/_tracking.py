@@ -214,6 +214,16 @@ def _ringing_percent(yt: np.ndarray, r: np.ndarray, jumps: np.ndarray, ts: float
     return worst
 
 
+def _next_block(name: str, k0: int, block, done: int, n: int) -> np.ndarray:
+    # a block of a streamed signal: 1-D, starting where the last ended, within the record
+    b = np.ascontiguousarray(block, dtype=float)
+    if k0 != done or b.ndim != 1 or k0 + b.size > n:
+        raise ParameterError(name, f"block of shape {b.shape} at sample {k0}",
+                             f"the next 1-D block, from sample {done}, within the "
+                             f"reference's {n} samples")
+    return b
+
+
 class TrackingScore:
     """The figures of a tracking run, its measured position given block by block.
 
@@ -270,11 +280,7 @@ class TrackingScore:
         y_meas : ndarray
             Measured position, m (read during the call only).
         """
-        ym = np.ascontiguousarray(y_meas, dtype=float)
-        if k0 != self._done or ym.ndim != 1 or k0 + ym.size > self._r.size:
-            raise ParameterError("y_meas", f"block of shape {ym.shape} at sample {k0}",
-                                 f"the next 1-D block, from sample {self._done}, within the "
-                                 f"reference's {self._r.size} samples")
+        ym = _next_block("y_meas", k0, y_meas, self._done, self._r.size)
         i0 = int(np.searchsorted(self._pb, k0, side="right"))
         _measured_block(self._r, k0, ym, self._acc, self._pa, self._pb, self._off, i0,
                         self._picked)
@@ -292,15 +298,11 @@ class TrackingScore:
         y_true : ndarray
             True position, m (read during the call only).
         """
-        yt = np.ascontiguousarray(y_true, dtype=float)
         if not self.streams_true:
             raise ParameterError("y_true", "given block by block", "the whole record: the "
                                  f"reference has {self._jumps.size} steps, whose settling, "
                                  "overshoot and ringing read it")
-        if k0 != self._true_done or yt.ndim != 1 or k0 + yt.size > self._r.size:
-            raise ParameterError("y_true", f"block of shape {yt.shape} at sample {k0}",
-                                 f"the next 1-D block, from sample {self._true_done}, within "
-                                 f"the reference's {self._r.size} samples")
+        yt = _next_block("y_true", k0, y_true, self._true_done, self._r.size)
         _true_block(self._r, k0, yt, _SETTLING_BAND * (self._hi - self._lo), self._true_acc)
         self._true_done += yt.size
 
@@ -526,11 +528,7 @@ class SettledScore:
         y : ndarray
             Position, the reference's unit (read during the call only).
         """
-        y = np.ascontiguousarray(y, dtype=float)
-        if k0 != self._done or y.ndim != 1 or k0 + y.size > self._r.size:
-            raise ParameterError("y", f"block of shape {y.shape} at sample {k0}",
-                                 f"the next 1-D block, from sample {self._done}, within the "
-                                 f"reference's {self._r.size} samples")
+        y = _next_block("y", k0, y, self._done, self._r.size)
         _settled_block(self._r, k0, y, self._band, self._st)
         self._done += y.size
 
