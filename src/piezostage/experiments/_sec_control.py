@@ -155,7 +155,30 @@ def _ilc_runs(ctx: Context, design, ref_name: str):
             shaper="zv", shaper_phase="zero")
         runs.append(learn_ilc(ref, "pi+ff+zpetc", design=zero, stage=ctx.stage,
                               iterations=trials, seed=seed, cutoff_frequency=120.0))
+        if not ctx.quick:
+            runs.append(_gradient_staircase(ctx, design, ref, seed + 1))
     return runs
+
+
+def _gradient_staircase(ctx: Context, design, ref, seed: int):
+    """Learn the staircase as issue 13's target run does.
+
+    As in docs/control.md, "Staircase with the gradient law": the play fitted in the Bouc-Wen
+    model, the P path low-passed at 45 Hz, the zero-phase ZV shaper, c = 1, and the gradient
+    law (Q 90 Hz, a 30 ms hold, harmonic gain from trial 10, 30 trials). The plant and PI are the report's; the Bouc-Wen model
+    with its play is the commands' (``--design-play-v fit``, identified on the twin and cached
+    on disk). Full report only: 30 trials and the identification take 15-45 s.
+    """
+    from ..control import TrackingOptions, design_tracking, learn_ilc
+
+    options = TrackingOptions(shaper="zv", shaper_phase="zero",
+                              feedforward_gain_from="hysteresis", design_play="fit",
+                              p_filter_frequency=45.0, design_seed=ctx.seed)
+    fitted = design_tracking(ctx.stage, options, plant=design.plant,
+                             plant_source=design.plant_source, pi=design.pi)
+    return learn_ilc(ref, "pi+ff+zpetc", design=fitted, stage=ctx.stage, iterations=30,
+                     seed=seed, law="gradient", cutoff_frequency=90.0, hold=0.03,
+                     gain_schedule="harmonic", harmonic_start=10)
 
 
 def _ilc_label(x) -> tuple[str, str]:
@@ -174,6 +197,14 @@ def _ilc_label(x) -> tuple[str, str]:
         key += "/centred"
     if x.gain_schedule != "constant":
         extra.append(f"{x.gain_schedule} gain")
+    if x.law != "inverse":
+        st = x.design.settings if x.design is not None else None
+        extra.append(f"{x.law} law, {x.hold * 1e3:g} ms hold")
+        key += f"/{x.law}"
+        if st is not None and st.pi.p_filter is not None:
+            extra.append(f"P path low-passed at {st.pi.p_filter.frequency:g} Hz")
+        if x.design is not None and x.design.hysteresis_play:
+            extra.append(f"fitted play {x.design.hysteresis_play:.2f} V")
     return label + (f" ({', '.join(extra)})" if extra else ""), key
 
 
