@@ -3,7 +3,7 @@
 A plain ``@dataclass(frozen=True)`` compares its fields as a tuple, so two objects holding
 arrays raise "the truth value of an array ... is ambiguous" on ``==``. :func:`frozen` makes
 the same immutable dataclass with an ``__eq__`` that compares arrays by shape and value
-(``NaN`` equal to ``NaN``, as the same float object is in a tuple), recursing into tuples,
+(``NaN`` equal to ``NaN``, in arrays and in float fields), recursing into tuples,
 lists, dicts and nested dataclasses, and a ``__hash__`` consistent with it.
 :class:`DeferredArray` is a field of such a class computed on first access.
 """
@@ -39,6 +39,8 @@ def values_equal(a: Any, b: Any) -> bool:
     if isinstance(a, dict):
         return (isinstance(b, dict) and a.keys() == b.keys()
                 and all(values_equal(a[k], b[k]) for k in a))
+    if isinstance(a, float) and isinstance(b, float) and a != a and b != b:
+        return True  # NaN equals NaN, as in arrays (a sine's overshoot is NaN)
     return bool(a == b)
 
 
@@ -51,6 +53,8 @@ def _hash_key(value: Any) -> Any:
         return (type(value).__name__, tuple(_hash_key(v) for v in value))
     if isinstance(value, dict):
         return ("dict", tuple(sorted((str(k), _hash_key(v)) for k, v in value.items())))
+    if isinstance(value, float) and value != value:
+        return "nan"  # hash(nan) is by identity: equal NaNs must hash alike
     return value
 
 

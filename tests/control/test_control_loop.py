@@ -217,6 +217,29 @@ def test_outputs_only_gives_the_same_positions_and_figures(stage, design, contro
     assert lean.u_ff is None
 
 
+@pytest.mark.parametrize("controller", ["pi", "pi+ff+zpetc"])
+def test_outputs_only_scores_a_smooth_reference_block_by_block(stage, design, controller):
+    # a reference without steps: the true position too is scored block by block and not
+    # kept; every figure equals the full run's bit for bit, and the streamed settled score
+    # (the divergence check) equals settled_error on the kept y_true. Over several blocks, so
+    # a sink that scored the measured position as the true one (one shared buffer) fails
+    import piezostage.control._loop as loop_mod
+    from piezostage.metrics import SettledScore, settled_error
+
+    n = 2 * loop_mod._BLOCK + 9000
+    t = np.arange(n) * 1e-4
+    r = 76e-6 - 60e-6 * np.cos(2 * np.pi * t)
+    full = track(r, controller, design=design, stage=stage, seed=5)
+    score = SettledScore(r, band=6e-6)
+    lean = track(r, controller, design=design, stage=stage, seed=5, outputs_only=True,
+                 y_true_sink=score.add)
+    assert lean.y_true is None and lean.y is None
+    assert lean.metrics.as_dict() == pytest.approx(full.metrics.as_dict(), rel=0, abs=0,
+                                                   nan_ok=True)
+    assert full.metrics.rms_error_true != full.metrics.rms_error  # they tell the two apart
+    assert score.result() == settled_error(r, full.y_true, band=6e-6)
+
+
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
 def test_a_non_finite_reference_is_refused(stage, design, bad):
     # the finiteness check is one compiled pass (no record-long temporary): still a refusal
@@ -226,3 +249,31 @@ def test_a_non_finite_reference_is_refused(stage, design, bad):
         track(r, "pi", design=design, stage=stage)
     with pytest.raises(ParameterError, match="reference"):
         run_closed_loop(stage, r, controller_params(design, "pi"))
+
+
+def test_a_constant_reference_is_refused_before_the_run(stage, design):
+    # VAF divides by the reference's variance: a constant one gave -1.7e28 % (its mean's
+    # rounding left a variance of ~1e-40); refused with the reference named
+    with pytest.raises(ParameterError, match="reference = 'constant at 3e-05 m'"):
+        track(np.full(1000, 30e-6), "pi", design=design, stage=stage)
+    from piezostage.metrics import tracking_metrics
+
+    r = np.full(100, 30e-6)
+    with pytest.raises(ParameterError, match="constant reference"):
+        tracking_metrics(1e-4, r, r, r)
+
+
+def test_short_records_score_without_ringing(stage, design):
+    # ringing needs the band-pass's padding (15 samples): NaN below it, not scipy's error
+    m = track(np.array([0.0, 30e-6, 30e-6]), "pi", design=design, stage=stage).metrics
+    assert np.isnan(m.ringing_percent) and np.isfinite(m.vaf_percent)
+
+
+def test_plotting_a_run_without_its_true_position_is_refused(stage, design):
+    from piezostage.plotting import plot_tracking
+
+    lean = track(np.linspace(0.0, 30e-6, 500), "pi", design=design, stage=stage,
+                 outputs_only=True)
+    assert lean.y_true is None
+    with pytest.raises(ParameterError, match="y_true None"):
+        plot_tracking([lean])

@@ -46,6 +46,15 @@ def test_nan_equals_nan_in_arrays_and_the_object_stays_frozen():
     assert dataclasses.replace(a, name="y").name == "y"
 
 
+def test_nan_float_fields_compare_equal_and_hash_alike():
+    import pickle
+
+    a = _Holder("x", np.zeros(1), (float("nan"),))
+    b = pickle.loads(pickle.dumps(a))  # another NaN object
+    assert a == b and hash(a) == hash(b)
+    assert a != _Holder("x", np.zeros(1), (1.0,))
+
+
 def test_designed_filters_compare():
     # the case that raised: two designs of the same notch / low-pass
     assert notch(600.0) == notch(600.0)

@@ -134,3 +134,16 @@ def test_sine_is_the_expression_bit_for_bit(duration):
     np.testing.assert_array_equal(s.values.view(np.int64), want.view(np.int64))
     np.testing.assert_array_equal(s.t.view(np.int64), t.view(np.int64))
     assert s.sample_time == 1e-4 and len(s) == t.size
+
+
+def test_uniform_grid_is_checked():
+    from piezostage.signals import Signal, UniformGrid
+
+    np.testing.assert_array_equal(UniformGrid(3, 0.5)(), [0.0, 0.5, 1.0])
+    for n in (2.5, -3, True):
+        with pytest.raises(ParameterError, match="n ="):
+            UniformGrid(n, 1e-4)
+    with pytest.raises(ParameterError, match="sample_time"):
+        UniformGrid(3, 0.0)
+    with pytest.raises(ParameterError, match="as many as values"):
+        Signal(UniformGrid(5, 1e-4), np.zeros(3), "x")

@@ -283,12 +283,12 @@ def run_closed_loop(stage, reference: np.ndarray, params: ControllerParams, *, s
             if i + 1 < len(starts):
                 pending = submit(prepare, i + 1)
             blk = [a[k0:k1] for a in out]
-            for i in sinks:
-                blk[i] = sink_blocks[i][: k1 - k0]
+            for j in sinks:
+                blk[j] = sink_blocks[j][: k1 - k0]
             _loop(step, ctl.buffer, _SIG["r_loop"], i_uff, keep, r, k0, ctl.preview,
                   w, A, B, C, band, blocks, pv, x, st, *blk)
-            for i, f in sinks.items():
-                f(k0, blk[i])
+            for j, f in sinks.items():
+                f(k0, blk[j])
             if progress is not None:
                 progress(k1, n)
     u, y_true, y_meas, u_cmd, r_loop, u_ff = out

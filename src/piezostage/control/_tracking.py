@@ -601,6 +601,9 @@ def track(
     if r.ndim != 1 or r.size < 2 or not finite:
         raise ParameterError("reference", f"array of shape {r.shape}",
                              "a finite 1-D array of >= 2 positions in m")
+    if r_min == r_max:
+        raise ParameterError("reference", f"constant at {r_min:g} m",
+                             "a reference that varies (VAF divides by its variance)")
     if isinstance(reference, Signal) and abs(reference.sample_time - p.sample_time) > 1e-12:
         raise ParameterError("reference sample time", reference.sample_time,
                              f"{p.sample_time:g} s (the loop's)", unit="s")

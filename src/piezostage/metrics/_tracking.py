@@ -202,6 +202,8 @@ def _ringing_percent(yt: np.ndarray, r: np.ndarray, jumps: np.ndarray, ts: float
     if hi >= 1.0:
         return float("nan")
     sos = scipy.signal.butter(2, [lo, hi], btype="bandpass", output="sos")
+    if yt.size <= 6 * sos.shape[0] + 3:  # sosfiltfilt's default padding: too short to filter
+        return float("nan")
     band = scipy.signal.sosfiltfilt(sos, yt)
     d0 = round(_RINGING_DELAY / ts)
     w = round(_RINGING_WINDOW / ts)
@@ -345,11 +347,12 @@ class TrackingScore:
                 raise ParameterError("y_true", f"shape {yt.shape}", f"the shape of r, {r.shape}")
             true_acc = np.array([-1.0, 0.0, 0.0])
             _true_block(r, 0, yt, band, true_acc)
-        return _score(ts, r, yt, self._sr, self._acc, self._picked, self._jumps, true_acc,
-                      lead_steps, resonance_frequency)
+        return _score(ts, r, yt, self._lo, self._hi, self._sr, self._acc, self._picked,
+                      self._jumps, true_acc, lead_steps, resonance_frequency)
 
 
-def _score(ts, r, yt, sr, acc, picked, jumps, true_acc, lead_steps, resonance_frequency):
+def _score(ts, r, yt, lo, hi, sr, acc, picked, jumps, true_acc, lead_steps,
+           resonance_frequency):
     # every figure from r, the true error's sums (and y_true itself for the per-jump ones)
     # and the measured error's sums: the same operations in the same order as one pass per
     # figure
@@ -393,8 +396,9 @@ def _score(ts, r, yt, sr, acc, picked, jumps, true_acc, lead_steps, resonance_fr
         else:
             settle = float((last + 1) * ts)
         overshoot = float("nan")
-    if var_r == 0:
-        raise ParameterError("y_e", "a constant signal", "a signal with non-zero variance")
+    if var_r == 0 or hi == lo:  # a constant r: the rounding of its mean can leave var_r > 0
+        raise ParameterError("r", "a constant reference", "a reference that varies (VAF "
+                             "divides by its variance)")
     # steady_state_error: the mean (numpy's) of |r - y_meas| over its counted samples, in order
     sse = float(np.mean(picked))
     return TrackingMetrics(

@@ -28,6 +28,13 @@ def plot_tracking(results, *, zoom: tuple[float, float] | None = None):
     matplotlib.figure.Figure
         Two axes: true position and error, in um, against time in s.
     """
+    from .._errors import ParameterError
+
+    for res in results:
+        if res.y_true is None:
+            raise ParameterError("results", f"a {res.controller} run with y_true None",
+                                 "runs that kept the true position (track without "
+                                 "outputs_only=True)")
     fig = new_figure(figsize=(10, 6), layout=margin_layout(left=0.85, hspace=0.15))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     r0 = results[0]

@@ -47,6 +47,11 @@ class UniformGrid:
     n: int
     sample_time: float
 
+    def __post_init__(self) -> None:
+        if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)) or self.n < 0:
+            raise ParameterError("n", self.n, "an integer number of samples >= 0")
+        check_positive("sample_time", self.sample_time, unit="s")
+
     def __call__(self) -> np.ndarray:
         """Give the sample times, s."""
         t = np.arange(self.n, dtype=np.float64)  # in place: no int64 temporary (same values)
@@ -85,6 +90,12 @@ class Signal:
     name: str
     unit: str = "V"
     info: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        grid = DeferredArray.stored(self, "t")
+        if isinstance(grid, UniformGrid) and grid.n != np.size(self.values):
+            raise ParameterError("t", f"a grid of {grid.n} samples",
+                                 f"{np.size(self.values)} samples, as many as values")
 
     @property
     def sample_time(self) -> float:
