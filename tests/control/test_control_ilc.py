@@ -329,13 +329,14 @@ def test_adjoint_is_the_lifted_transpose(design):
 def test_gradient_law_update(stage, design):
     # the gradient law's updates recomputed independently with the lifted matrix of the
     # identified closed loop (pi+ff+zpetc: the ZPETC's loop, r_d the shaped reference):
-    # l_2 = step hold T^T Q[e_1], l_3 = l_2 + step (2/3) hold T^T Q[e_2] (harmonic from trial
-    # 2 on: gain * 2 / j), step = gain / max|G|^2 on a 20001-point grid, the hold 0 over 20
+    # l_2 = step hold T^T Q[e_1], l_3 = l_2 + step hold T^T Q[e_2], l_4 = l_3 + step (2/3)
+    # hold T^T Q[e_3] (harmonic from trial 2: full gain after trials 1 and 2, gain * 2 / j
+    # after trial j > 2), step = gain / max|G|^2 on a 20001-point grid, the hold 0 over 20
     # ms before each reference step less the shaper's advance
     ref = thesis_reference("staircase", duration=0.25)
     r = ref.values
     n = r.size
-    kw = dict(design=design, stage=stage, seed=5, iterations=3, law="gradient", hold=0.02,
+    kw = dict(design=design, stage=stage, seed=5, iterations=4, law="gradient", hold=0.02,
               gain=0.8, gain_schedule="harmonic", harmonic_start=2, cutoff_frequency=120.0,
               mask_saturation=False, check_stroke=False)
     res = learn_ilc(ref, "pi+ff+zpetc", **kw)
@@ -359,10 +360,14 @@ def test_gradient_law_update(stage, design):
     y2 = track(ref, "pi+ff+zpetc", design=design, stage=stage, check_stroke=False,
                seed=ilc_trial_seed(5, 2), learned=l2).y
     l3 = l2 + step * 1.0 * keep * (t.T @ scipy.signal.sosfiltfilt(sos, r_d - y2))
+    y3 = track(ref, "pi+ff+zpetc", design=design, stage=stage, check_stroke=False,
+               seed=ilc_trial_seed(5, 3), learned=l3).y
+    l4 = l3 + step * (2.0 / 3.0) * keep * (t.T @ scipy.signal.sosfiltfilt(sos, r_d - y3))
     its = res.iterations
     # the same runs to rounding (1e-12 m of RMS, as the harmonic test above)
     assert its[1].learned_rms == pytest.approx(np.sqrt(np.mean(l2**2)), abs=1e-12)
     assert its[2].learned_rms == pytest.approx(np.sqrt(np.mean(l3**2)), abs=1e-12)
+    assert its[3].learned_rms == pytest.approx(np.sqrt(np.mean(l4**2)), abs=1e-12)
     # nothing learned in the hold
     assert np.all(res.learned[keep == 0.0] == 0.0)
     # a smooth reference has no steps (the overshoot metric's jumps): the hold changes nothing

@@ -126,3 +126,21 @@ def test_settled_error_in_blocks_equals_the_whole_record(start):
         assert score.result() == whole
     with pytest.raises(ParameterError, match="y"):
         SettledScore(r, band=5e-6).result()  # nothing added
+
+
+@pytest.mark.parametrize("offset", [0.0, 10e-6, 50e-6])
+def test_one_pass_vaf_keeps_its_digits_with_a_large_mean_error(offset):
+    # the error's variance is one pass over the blocks, about the first sample's error: a
+    # large mean error (an offset of 50 um against 1 um of noise, 1e6 samples) must not cost
+    # the digits E[e]^2 - E[e^2] would (5.7e-12 % of VAF without the shift). Truth: numpy's
+    # two-pass variances in long double. Band 5e-14 %: 3.5 ulp of a VAF near 100 % (measured
+    # 0 to 7.2e-15)
+    rng = np.random.default_rng(3)
+    n = 1_000_000
+    t = np.arange(n) * 1e-4
+    r = 75e-6 - 75e-6 * np.cos(2 * np.pi * t)
+    y = r - offset - 1e-6 * rng.standard_normal(n)
+    m = tracking_metrics(1e-4, r, y, y)
+    e = (r - y).astype(np.longdouble)
+    exact = 100 * (1 - np.var(e) / np.var(r.astype(np.longdouble)))
+    assert abs(m.vaf_percent - float(exact)) <= 5e-14

@@ -559,9 +559,11 @@ def learning_request(options: dict) -> LearningRequest | None:
         if options[key] not in valid:
             raise ParameterError(flag, options[key], "one of: " + ", ".join(valid))
     if learning != "ilc":
-        if options["ilc_plot"] is not None:
-            raise ParameterError("--ilc-plot", str(options["ilc_plot"]),
-                                 "only with --learning ilc")
+        # any ILC option moved from its default would be silently unused
+        for key, opt in _learning_options().items():
+            if key != "learning" and options[key] != opt.default:
+                raise ParameterError(opt.param_decls[0], str(options[key]),
+                                     "only with --learning ilc")
         return None
     return LearningRequest(iterations=options["iterations"], gain=options["ilc_gain"],
                            cutoff_frequency=options["ilc_cutoff_hz"],

@@ -109,17 +109,22 @@ def _first_pass(r, min_run):
 
 @numba.njit(cache=True, error_model="numpy", nogil=True)
 def _measured_block(r, k0, ym, acc, pa, pb, off, i0, picked):
-    # samples k0 .. k0 + len(ym) - 1 of the measured error e = r - ym: acc = (sum of e, sum
-    # of e^2, largest |e|) carried over the blocks (sequential sums: the same bits whatever
-    # the blocks), and |e| of the samples steady_state_error counts (ranges [pa[i], pb[i]),
-    # increasing, from i0 on) into picked[off[i] + k - pa[i]]
-    se, sq, mx = acc[0], acc[1], acc[2]
+    # samples k0 .. k0 + len(ym) - 1 of the measured error e = r - ym: acc = (the shift c,
+    # the first sample's error; the sums of d = e - c and of d^2; the sum of e^2; the largest
+    # |e|) carried over the blocks (sequential sums: the same bits whatever the blocks), and
+    # |e| of the samples steady_state_error counts (ranges [pa[i], pb[i]), increasing, from i0
+    # on) into picked[off[i] + k - pa[i]]
+    if k0 == 0 and ym.shape[0] > 0:
+        acc[0] = r[0] - ym[0]
+    c, sd, sd2, sq, mx = acc[0], acc[1], acc[2], acc[3], acc[4]
     for j in range(ym.shape[0]):
         e = r[k0 + j] - ym[j]
-        se += e
+        d = e - c
+        sd += d
+        sd2 += d * d
         sq += e * e
         mx = max(mx, abs(e))
-    acc[0], acc[1], acc[2] = se, sq, mx
+    acc[1], acc[2], acc[3], acc[4] = sd, sd2, sq, mx
     k1 = k0 + ym.shape[0]
     for i in range(i0, pa.shape[0]):
         if pa[i] >= k1:
@@ -258,7 +263,7 @@ class TrackingScore:
         sizes = self._pb - self._pa
         self._off = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
         self._picked = np.empty(int(sizes.sum()))
-        self._acc = np.zeros(3)
+        self._acc = np.zeros(5)
         self._done = 0
         self._jumps = _jump_indices(r, _JUMP)
         self._true_acc = np.array([-1.0, 0.0, 0.0])
@@ -361,12 +366,13 @@ def _score(ts, r, yt, lo, hi, sr, acc, picked, jumps, true_acc, lead_steps,
     last = int(true_acc[0])
     rms_t = math.sqrt(true_acc[1] / n)
     mx_t = float(true_acc[2])
-    se, sq, mx = (float(v) for v in acc)
-    me = se / n
-    # the variance of the error from its sums, E[e^2] - E[e]^2: its rounding error is
-    # below 4 eps E[e^2], i.e. below 1e-13 % of VAF wherever the mean-square error is below
-    # the reference's variance (VAF > 0); the two-pass form would need the whole y_meas
-    var_e = max(sq / n - me * me, 0.0)
+    _, sd, sd2, sq, mx = (float(v) for v in acc)
+    md = sd / n
+    # the variance of the error in one pass (the two-pass form would need the whole y_meas),
+    # about the first sample's error: E[d^2] - E[d]^2 with d = e - e_0 loses only the digits
+    # of E[d]^2 / var(e), not those of a large mean error (E[e]^2 / var(e)); within ~1e-14 %
+    # of VAF of the two-pass value for a record whose error is near its start's (tested)
+    var_e = max(sd2 / n - md * md, 0.0)
     rms = math.sqrt(sq / n)
     unsettled = 0
     if jumps.size:
@@ -438,8 +444,9 @@ def tracking_metrics(t: np.ndarray, r: np.ndarray, y_meas: np.ndarray,
     Notes
     -----
     The algorithm of :class:`TrackingScore` with ``y_meas`` as one block: a run scored block
-    by block gets the same figures, bit for bit. The error variance of VAF is
-    ``mean(e^2) - mean(e)^2`` (one pass), within 1e-13 % of VAF of the two-pass form.
+    by block gets the same figures, bit for bit. The error variance of VAF is one pass,
+    ``mean(d^2) - mean(d)^2`` with ``d = e - e[0]``: within 1e-14 % of VAF of the two-pass
+    form even with an error's mean 50 times its spread (tested).
     """
     t = np.asarray(t, dtype=float)
     r = np.asarray(r, dtype=float)
