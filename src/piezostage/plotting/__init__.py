@@ -4,6 +4,12 @@ Each ``plot_*`` function takes a result object and returns a :class:`matplotlib.
 drawn on its own non-interactive canvas (``matplotlib.use`` is never called, so the user's
 backend is untouched); :func:`save_figure` writes it atomically.
 
+The figures are laid out with fixed margins in inches, chosen per figure type for its labels
+(no constrained-layout solver). :func:`save_figure` and :func:`render_figure` check them
+against the text as drawn and widen those too narrow; a figure saved with its own
+``fig.savefig`` or shown in a notebook keeps the chosen margins, so call :func:`fit_layout`
+first when its labels are longer than usual (long tick labels in other units, say).
+
 Examples
 --------
 >>> from piezostage.design import analyze_bridge
