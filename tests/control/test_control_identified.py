@@ -158,3 +158,15 @@ def test_ranking_spread_reidentifies_an_unphysical_quick_model(monkeypatch, stag
     assert calls == [True, False]
     assert {run["identification"] for run in r.runs} == {
         "full (the quick GA gave an unphysical loop)"}
+
+
+def test_cache_key_holds_the_code_digest(monkeypatch, stage):
+    # a model identified by other code (another GA, another twin) may differ in its last
+    # digits: an entry written by an earlier version of the source must not be read back
+    import piezostage._digest
+    from piezostage.control._identified import _key
+
+    here = _key("hysteresis", stage, 0, {"play": "fit"})
+    assert here == _key("hysteresis", stage, 0, {"play": "fit"})
+    monkeypatch.setattr(piezostage._digest, "source_digest", lambda: "0" * 64)
+    assert _key("hysteresis", stage, 0, {"play": "fit"}) != here

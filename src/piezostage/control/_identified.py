@@ -294,8 +294,12 @@ def cache_directory(cache: bool | str | os.PathLike[str] | None = None) -> Path 
 
 
 def _key(kind: str, stage: VirtualStage, seed: int, settings: dict) -> str:
+    from .._digest import source_digest
+
+    # the code's own digest: a model identified by other code (its GA, its twin) may differ
+    # in its last digits, and the same seed must give the same numbers
     doc = {"kind": kind, "seed": int(seed), "version": __version__,
-           "revision": _EXPERIMENT_REVISION, "settings": settings,
+           "revision": _EXPERIMENT_REVISION, "source": source_digest(), "settings": settings,
            "stage": dataclasses.asdict(stage.params)}
     digest = hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:20]
     return f"{kind}-seed{int(seed)}-{digest}"

@@ -395,13 +395,14 @@ def _spec_entry(request: dict):
     import json
 
     from .. import __version__
+    from .._digest import source_digest
     from ._identified import cache_directory
 
     folder = cache_directory()
     if folder is None:
         return None, None
     doc = {"kind": "spec-pi", "version": __version__, "revision": _SPEC_SEARCH_REVISION,
-           **request}
+           "source": source_digest(), **request}
     text = json.dumps(doc, sort_keys=True)  # floats as repr: exact
     digest = hashlib.sha256(text.encode()).hexdigest()[:20]
     return folder / f"spec-pi-{digest}.json", doc

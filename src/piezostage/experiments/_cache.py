@@ -34,12 +34,12 @@ from typing import Any, TypeVar
 
 from .. import __version__
 from .._atomic import pickled
+from .._digest import source_digest
 
 __all__ = ["cache_folder", "cached", "digest_of", "reusing", "source_digest", "stage_key"]
 
 T = TypeVar("T")
 
-_PACKAGE = Path(__file__).resolve().parent.parent
 # the libraries whose results the entries hold (a new version is a new entry)
 _LIBRARIES = ("numpy", "scipy", "control", "scikit-fem", "gmsh", "numba", "pymoo", "polars",
               "matplotlib", "pillow")
@@ -63,26 +63,6 @@ def library_versions() -> dict[str, str]:
         except metadata.PackageNotFoundError:
             out[name] = ""
     return out
-
-
-@functools.lru_cache(maxsize=1)
-def source_digest() -> str:
-    """Return a SHA-256 of every file of the package (paths and bytes; caches excluded).
-
-    Returns
-    -------
-    str
-        Hex digest: a changed source file changes it.
-    """
-    h = hashlib.sha256()
-    for path in sorted(_PACKAGE.rglob("*")):
-        if "__pycache__" in path.parts or not path.is_file() or path.suffix in (".pyc", ".so"):
-            continue
-        h.update(str(path.relative_to(_PACKAGE)).encode())
-        h.update(b"\0")
-        h.update(path.read_bytes())
-        h.update(b"\0")
-    return h.hexdigest()
 
 
 # on only inside reproduce(reuse=True): a context variable, not a module flag, so that
