@@ -143,12 +143,12 @@ def test_limit_cycle_after_settling_warns(capsys):
     from piezostage.cli._control import _settled_score
     from piezostage.signals import Signal
 
-    score = _settled_score(Signal(t, r, "sine", unit="m"), True)
+    score = _settled_score(Signal(t, r, "sine", unit="m"))
     for k0 in range(0, r.size, 7000):
         score.add(k0, y[k0:k0 + 7000])
     streamed = _run(r, None)
     assert _divergence_warning(streamed, score) == msg
-    assert _divergence_warning(_run(r, r), _settled_score(Signal(t, r, "sine"), False)) is None
+    assert _divergence_warning(_run(r, r)) is None
 
 
 @pytest.mark.parametrize(("extra", "seen"), [

@@ -289,10 +289,8 @@ def _metrics_dict(res) -> dict:
     return {"controller": res.controller, **res.metrics.as_dict()}
 
 
-def _settled_score(sig, out_only: bool):
+def _settled_score(sig):
     """Give the divergence check's score, fed block by block by a run that keeps no y_true."""
-    if not out_only:
-        return None
     from ..metrics import SettledScore
 
     r = sig.values
@@ -487,7 +485,7 @@ def track_command(
         with progress_bar(f"tracking {sig.name} ({controller})", total=len(sig)) as update:
             # without --out and --plot only the positions and the figures are read: the
             # loop then stores no u, u_command, r_loop (same run, same figures)
-            settled = _settled_score(sig, out is None and plot is None)
+            settled = _settled_score(sig) if out is None and plot is None else None
             res = track(sig, controller, design=design, stage=stage, seed=seed,
                         progress=update, learned=initial,
                         outputs_only=settled is not None,
@@ -584,7 +582,7 @@ def compare_command(
     else:
         with progress_bar(f"comparing on {sig.name}", total=4 * len(sig)) as update:
             for i, c in enumerate(CONTROLLERS):
-                settled.append(_settled_score(sig, plot is None))
+                settled.append(_settled_score(sig) if plot is None else None)
                 runs.append(track(sig, c, design=design, stage=stage, seed=seed,
                                   progress=lambda done, tot, i=i: update(i * tot + done,
                                                                          4 * tot),

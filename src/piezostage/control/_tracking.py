@@ -33,7 +33,7 @@ from ..hysteresis import (
     exercised_state,
 )
 from ..identification import BoucWenModel, PlantModel, PrandtlIshlinskiiModel
-from ..metrics import TrackingMetrics, TrackingScore, tracking_metrics
+from ..metrics import TrackingMetrics, TrackingScore
 from ..runtime import controller_params
 from ..signals import Signal, UniformGrid
 from ..stage import VirtualStage
@@ -623,10 +623,11 @@ def track(
     params = controller_params(design, controller, learned=learned)
     use_ff_or_zpetc = controller != "pi"
     lead = design.shaper.advance_steps if design.shaper is not None and use_ff_or_zpetc else 0
-    # outputs_only: the measured position is scored block by block as the loop makes it
-    # (TrackingScore, tracking_metrics's own algorithm: the same figures), not kept
-    score = TrackingScore(r) if outputs_only else None
-    stream_true = score is not None and score.streams_true
+    # outputs_only: the measured position is scored block by block as the loop makes it, not
+    # kept; else it is scored whole after the run (what tracking_metrics does: the same
+    # figures either way)
+    score = TrackingScore(r)
+    stream_true = outputs_only and score.streams_true
 
     def true_sink(k0: int, block: np.ndarray) -> None:
         score.add_true(k0, block)
@@ -635,17 +636,15 @@ def track(
 
     run = run_closed_loop(stage, r, params, seed=seed, progress=progress,
                           outputs_only=outputs_only,
-                          y_meas_sink=None if score is None else score.add,
+                          y_meas_sink=score.add if outputs_only else None,
                           y_true_sink=true_sink if stream_true else None)
     u, y_true, y_meas = run.u, run.y_true, run.y_meas
     if y_true_sink is not None and not stream_true:
         y_true_sink(0, y_true)
-    if score is None:
-        metrics = tracking_metrics(p.sample_time, r, y_meas, y_true, lead_steps=lead,
-                                   resonance_frequency=design.resonance_frequency)
-    else:
-        metrics = score.metrics(p.sample_time, y_true, lead_steps=lead,
-                                resonance_frequency=design.resonance_frequency)
+    if not outputs_only:
+        score.add(0, y_meas)
+    metrics = score.metrics(p.sample_time, y_true, lead_steps=lead,
+                            resonance_frequency=design.resonance_frequency)
     return TrackingResult(t=UniformGrid(r.size, p.sample_time), r=r, r_loop=run.r_loop,
                           u_ff=DeferredArray.stored(run, "u_ff"),
                           u=u, y=y_meas,

@@ -165,9 +165,10 @@ def _gradient_staircase(ctx: Context, design, ref, seed: int):
 
     As in docs/control.md, "Staircase with the gradient law": the play fitted in the Bouc-Wen
     model, the P path low-passed at 45 Hz, the zero-phase ZV shaper, c = 1, and the gradient
-    law (Q 90 Hz, a 30 ms hold, harmonic gain from trial 10, 30 trials). The plant and PI are the report's; the Bouc-Wen model
-    with its play is the commands' (``--design-play-v fit``, identified on the twin and cached
-    on disk). Full report only: 30 trials and the identification take 15-45 s.
+    law (Q 90 Hz, a 30 ms hold, harmonic gain from trial 10, 30 trials). The plant and PI
+    are the report's; the Bouc-Wen model with its play is the commands'
+    (``--design-play-v fit``, identified on the twin and cached on disk). Full report only:
+    30 trials and the identification take 15-45 s.
     """
     from ..control import TrackingOptions, design_tracking, learn_ilc
 
@@ -198,13 +199,13 @@ def _ilc_label(x) -> tuple[str, str]:
     if x.gain_schedule != "constant":
         extra.append(f"{x.gain_schedule} gain")
     if x.law != "inverse":
-        st = x.design.settings if x.design is not None else None
         extra.append(f"{x.law} law, {x.hold * 1e3:g} ms hold")
         key += f"/{x.law}"
-        if st is not None and st.pi.p_filter is not None:
-            extra.append(f"P path low-passed at {st.pi.p_filter.frequency:g} Hz")
-        if x.design is not None and x.design.hysteresis_play:
-            extra.append(f"fitted play {x.design.hysteresis_play:.2f} V")
+        d = x.design
+        if d is not None and d.settings.pi.p_filter is not None:
+            extra.append(f"P path low-passed at {d.settings.pi.p_filter.frequency:g} Hz")
+        if d is not None and d.hysteresis_play:
+            extra.append(f"fitted play {d.hysteresis_play:.2f} V")
     return label + (f" ({', '.join(extra)})" if extra else ""), key
 
 

@@ -451,18 +451,19 @@ def _offset_cosine(grid: UniformGrid, omega: float, amplitude: float,
     """Return ``offset - amplitude * np.cos(omega * t)`` on ``grid``, the same operations.
 
     The expression made four record-long arrays and the time axis a fifth (each a fresh
-    mapping whose pages a long record pays to fault in); this makes one, block by block
-    through a reused buffer of sample times (``k * sample_time``, the grid's own values), and
+    mapping whose pages a long record pays to fault in); this makes one, block by block from
+    one cache-sized buffer of sample indices (times ``k * sample_time``, the grid's own), and
     a long record's first half is done in a helper thread meanwhile (elementwise: the same
     bits, tested).
     """
     n, ts = grid.n, grid.sample_time
     out = np.empty(n)
+    steps = np.arange(min(n, _COSINE_BLOCK), dtype=np.float64)  # read only, by both threads
 
     def part(lo: int, hi: int) -> None:
         for a in range(lo, hi, _COSINE_BLOCK):
             w = out[a:min(a + _COSINE_BLOCK, hi)]
-            w[:] = np.arange(a, a + w.size, dtype=np.float64)
+            np.add(steps[:w.size], a, out=w)  # the indices a .. exactly (integers < 2^53)
             w *= ts
             w *= omega
             np.cos(w, out=w)
