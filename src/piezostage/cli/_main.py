@@ -7,6 +7,7 @@ without a traceback; usage errors from the parser are shortened to one line the 
 from __future__ import annotations
 
 import functools
+import gc
 import importlib
 import sys
 
@@ -21,6 +22,15 @@ __all__ = ["app", "leaf_commands", "main"]
 # typer vendors click from 0.2x on; reach its exception classes through a public name
 _UsageError = typer.BadParameter.__mro__[1]
 _ClickException = _UsageError.__mro__[1]
+
+# the cycle collector's first threshold for a command's process (Python's default: 700). A
+# command imports about a million objects (scipy, python-control, matplotlib, numba) that live
+# as long as the process, and every collection of the oldest generation walks them all: at the
+# default thresholds `reproduce --quick` spent 1.1 s of its 7.5 s main-process CPU in 720
+# collections, `track` 13 % of a short run. After 100,000 net new container objects, a
+# collection is about one per second of Python work: cycles still go, and the memory waiting
+# for them stays small (benchmarks/reproduce_speed.py)
+_GC_THRESHOLD = (100_000, 10, 10)
 
 app = typer.Typer(
     name="piezostage",
@@ -133,6 +143,7 @@ def leaf_commands(command=None):
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
+    gc.set_threshold(*_GC_THRESHOLD)
     command = _command()
     try:
         rc = command.main(args=argv if argv is not None else sys.argv[1:],

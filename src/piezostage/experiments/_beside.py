@@ -23,6 +23,7 @@ from collections.abc import Callable, Collection, Sequence
 from typing import Any
 
 from .._atomic import adopt_staged, stage_in_child
+from .._fork import fork
 from ._reproduce import _HAND_OVER, Context, Section, Step
 
 __all__ = ["BesideProcess", "beside_steps", "can_fork", "one_numba_thread"]
@@ -135,10 +136,8 @@ class BesideProcess:
         self._pending = 0  # notifications read, their files not yet loaded
         self._eof = False
         r, w = os.pipe()
-        sys.stdout.flush()
-        sys.stderr.flush()
         try:
-            pid = os.fork()
+            pid = fork()
         except OSError:  # the caller computes in one process; nothing left behind
             os.close(r)
             os.close(w)
@@ -165,7 +164,6 @@ class BesideProcess:
         i = sent = 0
         staged: list | None = None
         try:
-            signal.signal(signal.SIGINT, signal.SIG_DFL)
             one_numba_thread()
             _HAND_OVER.set(None)  # the parent's renderer is not this process's
             # files the steps write (caches, outputs) are renamed by the parent, with its own

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from .._atomic import pickled, stage_in_child
 from .._errors import ParameterError
+from .._fork import fork
 from ._common import _RASTER, envelope_lines, render_figure
 
 __all__ = ["FigurePool"]
@@ -204,10 +205,8 @@ class FigurePool:
         if self._tmp is None:
             self._tmp = tempfile.mkdtemp(prefix="piezostage-figures-")
         path = os.path.join(self._tmp, f"{batch[0]}.pickle")
-        sys.stdout.flush()
-        sys.stderr.flush()
         try:
-            pid = os.fork()
+            pid = fork()
         except OSError:  # no process to be had (memory, limits): rendered here instead
             for i in batch:
                 self._render(i)
@@ -216,7 +215,6 @@ class FigurePool:
         if pid == 0:  # the child: render, write the bytes, leave without the parent's exit
             code = 0
             try:
-                signal.signal(signal.SIGINT, signal.SIG_DFL)
                 # the figure cache's entries (--reuse) are written here, at once: the parent's
                 # held-back renames are not this process's to complete
                 stage_in_child(hold=False)
