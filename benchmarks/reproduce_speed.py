@@ -7,7 +7,8 @@ computing (every run after the first: the design models read back, everything th
 shows computed; the goal, <= 5 s on an idle machine, is judged on it), alternated with the same
 run computing in one process (``--jobs 1``: the steps in order here, the figures in a forked
 child; the default ``--jobs 2`` on Linux computes the design, FEM, hysteresis and ranking steps
-in a second process), with the floor of each on two cores (the CPU time of all its processes /
+in a second process) and with Python's own cycle-collector thresholds (700, 10, 10; the command
+raises the first, ``piezostage.cli._main._GC_THRESHOLD``), with the floor of each on two cores (the CPU time of all its processes /
 2: what it takes with both cores busy throughout), then with ``--reuse``
 (the results and figures of an identical earlier ``--reuse`` run read back, nothing
 computed; the first such run fills the cache), then ``--reuse`` with only the figure cache
@@ -93,23 +94,31 @@ if __name__ == "__main__":
 
 
 _CLI = """
-import atexit, sys, time
+import atexit, gc, sys, time
 atexit.register(lambda: print("MAINCPU", time.process_time(), file=sys.stderr))
+import piezostage.cli._main
+if sys.argv[1] == "default-gc":  # Python's own collector thresholds, not the command's
+    piezostage.cli._main._GC_THRESHOLD = gc.get_threshold()
 from piezostage.cli import main
-sys.argv = ["piezostage", "reproduce", "--quick", "--out", *sys.argv[1:]]
+sys.argv = ["piezostage", "reproduce", "--quick", "--out", *sys.argv[2:]]
 main()
 """
 
 
-def _command(cache_dir: str, out_dir: str, *extra: str) -> tuple[float, float, float]:
+def _command(cache_dir: str, out_dir: str, *extra: str, gc_default: bool = False,
+             ) -> tuple[float, float, float]:
     """``piezostage reproduce --quick`` in a fresh process: wall time (imports included), the
-    CPU time of its main process, and of all its processes (the forked figure children)."""
+    CPU time of its main process, and of all its processes (the forked figure children).
+    ``gc_default``: with Python's own cycle-collector thresholds (700, 10, 10), not the
+    command's."""
     import resource
 
     env = dict(os.environ, PIEZOSTAGE_CACHE_DIR=cache_dir)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    res = subprocess.run([sys.executable, "-c", _CLI, out_dir, *extra], env=env, capture_output=True,
+    gc_arg = "default-gc" if gc_default else "command-gc"
+    res = subprocess.run([sys.executable, "-c", _CLI, gc_arg, out_dir, *extra], env=env,
+                         capture_output=True,
                          text=True, check=True)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -150,7 +159,8 @@ def main() -> None:
             # built from results read back (their pickles, the figure cache's key, differ)
             # computed with --jobs 1 alternated with the default (--jobs 2 on Linux): the same
             # minutes of a shared machine for both
-            states = ("cold", *("computed", "computed, one process") * 3, "reused (filling)",
+            states = ("cold", *("computed", "computed, one process", "computed, Python's GC")
+                                * 3, "reused (filling)",
                       "reused", "reused", "reused", "reused, figures drawn")
             for state in states:
                 if state == "reused, figures drawn":
@@ -159,11 +169,12 @@ def main() -> None:
                 extra = (("--reuse",) if state.startswith("reused") else
                          ("--jobs", "1") if state.endswith("one process") else ())
                 runs.setdefault(state, []).append(
-                    _command(cache, os.path.join(rep, "out"), *extra))
+                    _command(cache, os.path.join(rep, "out"), *extra,
+                             gc_default=state.endswith("GC")))
             for state, res in runs.items():
                 wall, main_cpu, cpu = (statistics.median(r[i] for r in res) for i in range(3))
                 tag = state.replace(", figures drawn", "_draw").replace(" (filling)", "_fill") \
-                    .replace(", one process", "_jobs1")
+                    .replace(", one process", "_jobs1").replace(", Python's GC", "_default_gc")
                 out[f"command_{tag}_wall"], out[f"command_{tag}_main_cpu"] = wall, main_cpu
                 out[f"command_{tag}_cpu"] = cpu
                 many = f" (median of {len(res)}: " + ", ".join(f"{r[0]:.2f}" for r in res) + \
@@ -177,6 +188,10 @@ def main() -> None:
                       f"{out['command_computed_wall'] / out['command_computed_jobs1_wall']:.2f}, "
                       f"CPU of all processes "
                       f"{out['command_computed_cpu'] / out['command_computed_jobs1_cpu']:.2f}")
+            if "command_computed_default_gc_cpu" in out:
+                print(f"computed, the command's GC thresholds / Python's: CPU of all processes "
+                      f"{out['command_computed_cpu'] / out['command_computed_default_gc_cpu']:.2f}"
+                      f", main process {out['command_computed_main_cpu'] / out['command_computed_default_gc_main_cpu']:.2f}")
     warnings.simplefilter("ignore")  # matplotlib's "best legend is slow" on the old path
     import pickle
 
