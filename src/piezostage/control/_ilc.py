@@ -111,6 +111,7 @@ from .._frozen import frozen
 from .._json import jsonable
 from .._validate import check_choice, check_integer, check_positive, check_range
 from ..metrics import reference_jumps
+from ..metrics._zero_phase import ZeroPhaseFilter, zero_phase_butter
 from ..signals import Signal
 from ..stage import VirtualStage
 from ._discrete import sensitivity
@@ -315,10 +316,10 @@ def noise_rms_estimate(error: np.ndarray) -> float:
     return float(_MAD_TO_SIGMA * np.median(np.abs(d - np.median(d))) / np.sqrt(2.0))
 
 
-def _q_filter(cutoff: float, order: int, sample_time: float) -> np.ndarray:
+def _q_filter(cutoff: float, order: int, sample_time: float) -> ZeroPhaseFilter:
     nyq = 0.5 / sample_time
     check_range("cutoff_frequency", cutoff, 0.0, nyq, unit="Hz", low_open=True, high_open=True)
-    return scipy.signal.butter(order, cutoff / nyq, output="sos")
+    return zero_phase_butter(order, cutoff / nyq)
 
 
 def ilc_learning_design(design: TrackingDesign, stage: VirtualStage, *,
@@ -447,9 +448,9 @@ def ilc_noise_floor(design: TrackingDesign, *, noise_rms: float, cutoff_frequenc
     """
     pi = design.settings.pi
     ts = pi.sample_time
-    sos = _q_filter(cutoff_frequency, filter_order, ts)
+    q = _q_filter(cutoff_frequency, filter_order, ts)
     f = np.linspace(0.0, 0.5 / ts, _FLOOR_GRID)
-    _, hq = scipy.signal.sosfreqz(sos, worN=f, fs=1.0 / ts)
+    _, hq = scipy.signal.sosfreqz(q.sos, worN=f, fs=1.0 / ts)
     # S = 1 / (1 + P N C_y): not 1 - T once the proportional path filters the measurement
     s_num, s_den = sensitivity(design.plant, pi, notches=design.settings.notches,
                                delay=design.plant_delay)
@@ -563,7 +564,7 @@ def learn_ilc(
         raise ParameterError("stop_factor", stop_factor, ">= 1 (the floor is noise alone)")
     stage = stage if stage is not None else VirtualStage()
     ts = stage.params.sample_time
-    sos = _q_filter(cutoff_frequency, filter_order, ts)
+    q = _q_filter(cutoff_frequency, filter_order, ts)
     design = design if design is not None else design_tracking(stage)
     design = ilc_learning_design(design, stage, feedback=feedback)
     r = np.ascontiguousarray(reference.values if isinstance(reference, Signal) else reference,
@@ -597,7 +598,7 @@ def learn_ilc(
         e = r_d - res.y
         if mask_saturation:
             e = np.where(_saturated(res, design), 0.0, e)
-        return res, scipy.signal.sosfiltfilt(sos, e)
+        return res, q.apply(e)
 
     repeat_seed = ilc_trial_seed(seed, 0)
     _, eq_repeat = run(repeat_seed)
@@ -625,7 +626,7 @@ def learn_ilc(
                 ell = ell + (gj * step) * keep * ilc_adjoint(inverse.loop_num,
                                                              inverse.loop_den, eq)
             else:
-                ell = scipy.signal.sosfiltfilt(sos, ell) + (gj * gain) * inverse.apply(eq)
+                ell = q.apply(ell) + (gj * gain) * inverse.apply(eq)
     if progress is not None:
         progress(total, total)
     sigma = float(np.median(noise))

@@ -16,6 +16,7 @@ from .._errors import ParameterError
 from .._frozen import frozen
 from .._validate import check_positive
 from ._metrics import _held_picks, _held_runs
+from ._zero_phase import zero_phase_butter
 
 __all__ = ["SettledError", "SettledScore", "TrackingMetrics", "TrackingScore", "reference_jumps",
            "settled_error", "tracking_metrics"]
@@ -201,15 +202,13 @@ def _ringing_percent(yt: np.ndarray, r: np.ndarray, jumps: np.ndarray, ts: float
                      frequency: float | None) -> float:
     if frequency is None or jumps.size == 0:
         return float("nan")
-    import scipy.signal
-
     lo, hi = (c * frequency * 2.0 * ts for c in _RINGING_BAND)  # fractions of Nyquist
     if hi >= 1.0:
         return float("nan")
-    sos = scipy.signal.butter(2, [lo, hi], btype="bandpass", output="sos")
-    if yt.size <= 6 * sos.shape[0] + 3:  # sosfiltfilt's default padding: too short to filter
+    bandpass = zero_phase_butter(2, (lo, hi), btype="bandpass")
+    if yt.size <= bandpass.edge:  # sosfiltfilt's default padding: too short to filter
         return float("nan")
-    band = scipy.signal.sosfiltfilt(sos, yt)
+    band = bandpass.apply(yt)
     d0 = round(_RINGING_DELAY / ts)
     w = round(_RINGING_WINDOW / ts)
     bounds = np.concatenate([jumps, [r.size]])
