@@ -381,3 +381,22 @@ def test_gradient_law_update(stage, design):
                        (dict(harmonic_start=3), "harmonic_start")):
         with pytest.raises(ParameterError, match=match):
             learn_ilc(ref, "pi", design=design, stage=stage, **bad)
+
+
+def test_final_run_is_its_trial_rerun_with_every_figure(stage, design):
+    # the trials are scored without the ringing figure, the best one's measured at the end:
+    # the final run is the best trial run again with its learned signal and seed, every
+    # figure equal (ringing included), its signals too
+    ref = thesis_reference("staircase").values[:30_000]
+    res = learn_ilc(ref, "pi+ff", design=design, stage=stage, iterations=2, seed=3)
+    again = track(ref, "pi+ff", design=design, stage=stage, seed=res.final.seed,
+                  learned=res.learned)
+    assert np.isfinite(again.metrics.ringing_percent)
+    assert res.final.metrics == again.metrics
+    for name in ("r", "r_loop", "u", "y", "y_true", "u_command", "u_ff", "t"):
+        np.testing.assert_array_equal(getattr(res.final, name), getattr(again, name))
+    unscored = track(ref, "pi+ff", design=design, stage=stage, seed=res.final.seed,
+                     learned=res.learned, ringing=False).metrics
+    assert np.isnan(unscored.ringing_percent)
+    assert unscored.__dict__ | {"ringing_percent": again.metrics.ringing_percent} == \
+        again.metrics.__dict__

@@ -5,7 +5,7 @@ import pytest
 import scipy.signal
 
 from piezostage._errors import ParameterError
-from piezostage.metrics._zero_phase import zero_phase_butter
+from piezostage._zero_phase import zero_phase_butter
 
 
 @pytest.mark.parametrize(("order", "wn", "btype"), [

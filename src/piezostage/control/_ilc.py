@@ -110,13 +110,20 @@ from .._errors import DataFileError, ParameterError
 from .._frozen import frozen
 from .._json import jsonable
 from .._validate import check_choice, check_integer, check_positive, check_range
+from .._zero_phase import ZeroPhaseFilter, zero_phase_butter
 from ..metrics import reference_jumps
-from ..metrics._zero_phase import ZeroPhaseFilter, zero_phase_butter
 from ..signals import Signal
 from ..stage import VirtualStage
 from ._discrete import sensitivity
 from ._pi import PIDesign
-from ._tracking import CONTROLLERS, TrackingDesign, TrackingResult, design_tracking, track
+from ._tracking import (
+    CONTROLLERS,
+    TrackingDesign,
+    TrackingResult,
+    _with_ringing,
+    design_tracking,
+    track,
+)
 
 __all__ = ["ILC_FEEDBACK", "ILC_GAIN_SCHEDULES", "ILC_LAWS", "LEARNED_FORMAT", "ILCIteration", "ILCResult", "LearnedFeedforward",
            "ilc_adjoint", "ilc_learning_design", "ilc_noise_floor", "ilc_trial_seed", "learn_ilc",
@@ -590,8 +597,9 @@ def learn_ilc(
 
     def run(sj):
         nonlocal runs
+        # the ringing of the best trial alone is reported: measured once, at the end
         res = track(reference, controller, design=design, stage=stage, seed=sj,
-                    check_stroke=check_stroke, learned=ell)
+                    check_stroke=check_stroke, learned=ell, ringing=False)
         runs += 1
         if progress is not None:
             progress(runs, total)
@@ -635,7 +643,7 @@ def learn_ilc(
     assert best is not None
     best_trial = next(i for i, row in enumerate(rows, 1) if row.inband_error == best[0])
     return ILCResult(controller=controller, iterations=tuple(rows), learned=best[2],
-                     final=best[1], best_trial=best_trial, noise_rms=sigma,
+                     final=_with_ringing(best[1], design, ts), best_trial=best_trial, noise_rms=sigma,
                      inband_noise_floor=floor, white_noise_floor=white,
                      repeat_seed=repeat_seed, stop_reason=stop_reason, gain=float(gain),
                      cutoff_frequency=float(cutoff_frequency), stop_factor=float(stop_factor),

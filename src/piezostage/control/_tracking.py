@@ -33,7 +33,7 @@ from ..hysteresis import (
     exercised_state,
 )
 from ..identification import BoucWenModel, PlantModel, PrandtlIshlinskiiModel
-from ..metrics import TrackingMetrics, TrackingScore
+from ..metrics import TrackingMetrics, TrackingScore, ringing_percent
 from ..runtime import controller_params
 from ..signals import Signal, UniformGrid
 from ..stage import VirtualStage
@@ -515,6 +515,20 @@ class TrackingResult:
     u_command: np.ndarray | None = None
 
 
+def _with_ringing(res: TrackingResult, design: TrackingDesign,
+                  sample_time: float) -> TrackingResult:
+    """Give a run scored with ``track(..., ringing=False)`` with its ringing measured.
+
+    The same result otherwise: its deferred fields stay deferred.
+    """
+    metrics = dataclasses.replace(res.metrics, ringing_percent=ringing_percent(
+        res.r, res.y_true, sample_time=sample_time,
+        resonance_frequency=design.resonance_frequency))
+    kept = {f.name: DeferredArray.stored(res, f.name) if f.name in ("t", "u_ff")
+            else getattr(res, f.name) for f in dataclasses.fields(res)}
+    return TrackingResult(**{**kept, "metrics": metrics})
+
+
 def stroke_limits(stage: VirtualStage) -> tuple[float, float]:
     """Give the positions the stage reaches quasi-statically.
 
@@ -545,6 +559,7 @@ def track(
     learned: np.ndarray | None = None,
     outputs_only: bool = False,
     y_true_sink: Callable[[int, np.ndarray], None] | None = None,
+    ringing: bool = True,
 ) -> TrackingResult:
     """Run one architecture on the virtual stage at its sample rate.
 
@@ -581,6 +596,10 @@ def track(
         ``y_true_sink(k0, block)`` with the true position (m) of samples ``k0`` onwards, in
         order: per block as the loop makes it where ``y_true`` is not kept, else once, whole,
         after the run (e.g. :class:`~piezostage.metrics.SettledScore`'s ``add``).
+    ringing : bool
+        Measure the metrics' ``ringing_percent`` (False: NaN; one zero-phase band-pass of the
+        true position less, for a run whose ringing nobody reads, such as an ILC trial that
+        is not the best: :func:`~piezostage.metrics.ringing_percent` gives it later).
 
     Returns
     -------
@@ -644,7 +663,7 @@ def track(
     if not outputs_only:
         score.add(0, y_meas)
     metrics = score.metrics(p.sample_time, y_true, lead_steps=lead,
-                            resonance_frequency=design.resonance_frequency)
+                            resonance_frequency=design.resonance_frequency, ringing=ringing)
     return TrackingResult(t=UniformGrid(r.size, p.sample_time), r=r, r_loop=run.r_loop,
                           u_ff=DeferredArray.stored(run, "u_ff"),
                           u=u, y=y_meas,

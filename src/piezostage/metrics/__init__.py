@@ -18,9 +18,10 @@ from ._tracking import (
     TrackingMetrics,
     TrackingScore,
     reference_jumps,
+    ringing_percent,
     settled_error,
     tracking_metrics,
 )
 
 __all__ = ["SettledError", "SettledScore", "StepInfo", "TrackingMetrics", "TrackingScore", "max_abs_error",
-           "reference_jumps", "rms_error", "settled_error", "steady_state_error", "step_info", "tracking_metrics", "vaf"]
+           "reference_jumps", "ringing_percent", "rms_error", "settled_error", "steady_state_error", "step_info", "tracking_metrics", "vaf"]

@@ -15,11 +15,11 @@ import numpy as np
 from .._errors import ParameterError
 from .._frozen import frozen
 from .._validate import check_positive
+from .._zero_phase import zero_phase_butter
 from ._metrics import _held_picks, _held_runs
-from ._zero_phase import zero_phase_butter
 
 __all__ = ["SettledError", "SettledScore", "TrackingMetrics", "TrackingScore", "reference_jumps",
-           "settled_error", "tracking_metrics"]
+           "ringing_percent", "settled_error", "tracking_metrics"]
 
 # ringing is measured from this long after a jump (a ZVD shaper's span at 132 Hz is 7.6 ms)
 # until the next jump, at most _RINGING_WINDOW, in the band around the resonance
@@ -220,6 +220,34 @@ def _ringing_percent(yt: np.ndarray, r: np.ndarray, jumps: np.ndarray, ts: float
     return worst
 
 
+def ringing_percent(r: np.ndarray, y_true: np.ndarray, *, sample_time: float,
+                    resonance_frequency: float | None) -> float:
+    """Measure a run's ringing after the reference's jumps (:class:`TrackingMetrics`).
+
+    Parameters
+    ----------
+    r, y_true : ndarray
+        Reference and true position, m, 1-D, the same shape.
+    sample_time : float
+        Ts, s.
+    resonance_frequency : float or None
+        The mode whose ringing is measured, Hz (None: not measured).
+
+    Returns
+    -------
+    float
+        ``ringing_percent`` as :func:`tracking_metrics` gives it, percent (NaN without jumps
+        or without a resonance).
+    """
+    r = np.ascontiguousarray(r, dtype=float)
+    yt = np.ascontiguousarray(y_true, dtype=float)
+    if r.ndim != 1 or r.size < 2 or yt.shape != r.shape:
+        raise ParameterError("y_true", f"shape {yt.shape}", f"the shape of r, {r.shape}, 1-D, "
+                             ">= 2 samples")
+    ts = check_positive("sample_time", float(sample_time), unit="s")
+    return _ringing_percent(yt, r, _jump_indices(r, _JUMP), ts, resonance_frequency)
+
+
 def _shifted_variance(s1: float, s2: float, m: float) -> float:
     # the variance from one-pass sums of d = x - c, c a shift near the data (its first
     # value): E[d^2] - E[d]^2 loses only the digits of E[d]^2 / var, not those of a large mean
@@ -321,8 +349,8 @@ class TrackingScore:
         self._true_done += yt.size
 
     def metrics(self, sample_time: float, y_true: np.ndarray | None = None, *,
-                lead_steps: int = 0,
-                resonance_frequency: float | None = None) -> TrackingMetrics:
+                lead_steps: int = 0, resonance_frequency: float | None = None,
+                ringing: bool = True) -> TrackingMetrics:
         """Score the run (see :class:`TrackingMetrics` and :func:`tracking_metrics`).
 
         Parameters
@@ -336,6 +364,10 @@ class TrackingScore:
             As in :func:`tracking_metrics`.
         resonance_frequency : float, optional
             As in :func:`tracking_metrics`, Hz.
+        ringing : bool
+            Measure ``ringing_percent`` (False: NaN, one zero-phase band-pass of the true
+            position less, for a run whose ringing nobody reads; :func:`ringing_percent`
+            gives it later).
 
         Returns
         -------
@@ -359,7 +391,8 @@ class TrackingScore:
             true_acc = np.array([-1.0, 0.0, 0.0])
             _true_block(r, 0, yt, self._band, true_acc)
         return _score(ts, r, yt, self._lo, self._hi, self._sr, self._acc, self._picked,
-                      self._jumps, true_acc, lead_steps, resonance_frequency)
+                      self._jumps, true_acc, lead_steps,
+                      resonance_frequency if ringing else None)
 
 
 def _score(ts, r, yt, lo, hi, sr, acc, picked, jumps, true_acc, lead_steps,

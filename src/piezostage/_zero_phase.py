@@ -16,8 +16,8 @@ import functools
 import numba
 import numpy as np
 
-from .._errors import ParameterError
-from .._frozen import frozen
+from ._errors import ParameterError
+from ._frozen import frozen
 
 __all__ = ["ZeroPhaseFilter", "zero_phase_butter"]
 
