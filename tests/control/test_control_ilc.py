@@ -55,6 +55,34 @@ def test_noise_estimate_ignores_the_signal():
     assert est == pytest.approx(0.5e-6, rel=0.02)
 
 
+def test_noise_estimate_is_numpys_median_formula():
+    # the compiled selection against numpy's definition, value for value: odd and even
+    # lengths, ties, sorted and organ-pipe orders (a quickselect's bad cases), inf and NaN
+    rng = np.random.default_rng(3)
+
+    def numpy_form(e):
+        d = np.diff(e)
+        return 1.482602218505602 * np.median(np.abs(d - np.median(d))) / np.sqrt(2.0)
+
+    cases = []
+    for n in (3, 4, 5, 6, 7, 10, 11, 100, 101, 5000, 5001):
+        cases += [rng.standard_normal(n), np.round(3 * rng.standard_normal(n)) / 7,
+                  np.cumsum(rng.standard_normal(n)), np.cumsum(np.cumsum(np.ones(n))),
+                  np.repeat(rng.standard_normal(n // 3 + 1), 3)[:n], np.zeros(n),
+                  np.cumsum(np.concatenate([np.arange(n // 2), np.arange(n - n // 2)[::-1]]))]
+    for value in (np.inf, -np.inf, np.nan):
+        e = rng.standard_normal(50)
+        e[17] = value
+        cases.append(e)
+    with np.errstate(invalid="ignore"):
+        for e in cases:
+            expected = numpy_form(e)
+            got = noise_rms_estimate(e)
+            assert got == expected or (np.isnan(got) and np.isnan(expected))
+    with pytest.raises(ParameterError, match="3 samples"):
+        noise_rms_estimate(np.ones(2))
+
+
 def test_white_noise_floor_matches_a_time_domain_simulation(design):
     # independent check of ilc_noise_floor: white noise through S = 1 - T of the design's
     # loop (lfilter of its num/den) and the zero-phase Q (sosfiltfilt)

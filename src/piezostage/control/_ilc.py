@@ -317,10 +317,33 @@ def noise_rms_estimate(error: np.ndarray) -> float:
     float
         Noise RMS, m.
     """
-    d = np.diff(np.asarray(error, dtype=float))
-    if d.size < 2:
-        raise ParameterError("error", f"{d.size + 1} samples", ">= 3 samples")
-    return float(_MAD_TO_SIGMA * np.median(np.abs(d - np.median(d))) / np.sqrt(2.0))
+    e = np.ascontiguousarray(error, dtype=float)
+    if e.ndim != 1 or e.size < 3:
+        raise ParameterError("error", f"shape {e.shape}", "a 1-D array of >= 3 samples")
+    return float(_MAD_TO_SIGMA * _mad_of_differences(e) / np.sqrt(2.0))
+
+
+def _median_in_place(a: np.ndarray) -> float:
+    # np.median(a)'s value, a reordered: one selection (numpy's introselect) of the middle
+    # order statistic, the lower middle one for an even size the largest below it, their
+    # mean (a + b) / 2 as np.median takes it; NaN if any element is. np.median selects three
+    # (the two middle ones and the largest, its NaN check) in a copy
+    if np.isnan(a.max()):
+        return float("nan")
+    h = a.size // 2
+    a.partition(h)
+    if a.size % 2:
+        return float(a[h])
+    return float((a[:h].max() + a[h]) / 2.0)
+
+
+def _mad_of_differences(e: np.ndarray) -> float:
+    # median(|d - median(d)|) with d = diff(e), in one buffer
+    d = np.diff(e)
+    m = _median_in_place(d)
+    np.subtract(d, m, out=d)
+    np.abs(d, out=d)
+    return _median_in_place(d)
 
 
 def _q_filter(cutoff: float, order: int, sample_time: float) -> ZeroPhaseFilter:
