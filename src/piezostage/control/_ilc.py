@@ -99,9 +99,11 @@ D. H. Owens, "Iterative Learning Control: An Optimization Paradigm", Springer (2
 
 from __future__ import annotations
 
+import functools
 import json
 from pathlib import Path
 
+import numba
 import numpy as np
 import scipy.signal
 
@@ -443,12 +445,18 @@ def _peak_gain(num: np.ndarray, den: np.ndarray, sample_time: float) -> float:
     return float(np.max(np.abs(h)))
 
 
-def _saturated(res: TrackingResult, design: TrackingDesign) -> np.ndarray:
-    """Mark the samples where the command sits at a limit and the error asks to go further."""
-    u = res.u_command if res.u_command is not None else res.u
-    s = design.settings
-    e = res.r - res.y
-    return ((u <= s.u_min) & (e < 0)) | ((u >= s.u_max) & (e > 0))
+@numba.njit(cache=True, error_model="numpy")
+def _masked_error(r_d, r, y, u, u_min, u_max):
+    # r_d - y, zero where the command u sits at a limit and the error r - y asks to go
+    # further (module docstring, "Saturation"), in one pass
+    e = np.empty(y.shape[0])
+    for k in range(y.shape[0]):
+        ek = r[k] - y[k]
+        if (u[k] <= u_min and ek < 0) or (u[k] >= u_max and ek > 0):
+            e[k] = 0.0
+        else:
+            e[k] = r_d[k] - y[k]
+    return e
 
 
 def ilc_noise_floor(design: TrackingDesign, *, noise_rms: float, cutoff_frequency: float,
@@ -479,13 +487,21 @@ def ilc_noise_floor(design: TrackingDesign, *, noise_rms: float, cutoff_frequenc
     pi = design.settings.pi
     ts = pi.sample_time
     q = _q_filter(cutoff_frequency, filter_order, ts)
-    f = np.linspace(0.0, 0.5 / ts, _FLOOR_GRID)
-    _, hq = scipy.signal.sosfreqz(q.sos, worN=f, fs=1.0 / ts)
     # S = 1 / (1 + P N C_y): not 1 - T once the proportional path filters the measurement
     s_num, s_den = sensitivity(design.plant, pi, notches=design.settings.notches,
                                delay=design.plant_delay)
-    _, s = scipy.signal.freqz(s_num, s_den, worN=f, fs=1.0 / ts)
-    return float(noise_rms * np.sqrt(np.mean(np.abs(hq) ** 4 * np.abs(s) ** 2)))
+    key = (np.ascontiguousarray(v, dtype=float).tobytes() for v in (s_num, s_den))
+    return float(noise_rms * np.sqrt(_inband_gain(q, *key, ts)))
+
+
+@functools.lru_cache(maxsize=32)
+def _inband_gain(q: ZeroPhaseFilter, s_num: bytes, s_den: bytes, ts: float) -> float:
+    # mean(|H_Q|^4 |S|^2) over 0 to Nyquist: the same for every learning on one loop and Q
+    # (the four architectures share the design's S)
+    f = np.linspace(0.0, 0.5 / ts, _FLOOR_GRID)
+    _, hq = scipy.signal.sosfreqz(q.sos, worN=f, fs=1.0 / ts)
+    _, s = scipy.signal.freqz(np.frombuffer(s_num), np.frombuffer(s_den), worN=f, fs=1.0 / ts)
+    return np.mean(np.abs(hq) ** 4 * np.abs(s) ** 2)
 
 
 def learn_ilc(
@@ -626,9 +642,11 @@ def learn_ilc(
         runs += 1
         if progress is not None:
             progress(runs, total)
-        e = r_d - res.y
         if mask_saturation:
-            e = np.where(_saturated(res, design), 0.0, e)
+            u = res.u_command if res.u_command is not None else res.u
+            e = _masked_error(r_d, r, res.y, u, design.settings.u_min, design.settings.u_max)
+        else:
+            e = r_d - res.y
         return res, q.apply(e)
 
     repeat_seed = ilc_trial_seed(seed, 0)
