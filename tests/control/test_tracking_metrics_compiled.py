@@ -144,3 +144,32 @@ def test_one_pass_vaf_keeps_its_digits_with_a_large_mean_error(offset):
     e = (r - y).astype(np.longdouble)
     exact = 100 * (1 - np.var(e) / np.var(r.astype(np.longdouble)))
     assert abs(m.vaf_percent - float(exact)) <= 5e-14
+
+
+@pytest.mark.parametrize("lead", [0, 40])
+def test_per_level_figures_equal_their_numpy_definitions(lead):
+    # settling, overshoot and unsettled levels of a staircase (some never settle)
+    # against the definitions evaluated with numpy, level by level
+    rng = np.random.default_rng(4)
+    n = 12_000
+    t = np.arange(n) * 1e-4
+    r = 20e-6 * np.floor(t / 0.2) % 100e-6
+    r[4000:6000] = 0.0
+    y_true = r + 3e-7 * rng.standard_normal(n)
+    y_true[5950:6000] += 5e-6  # the level at 0.4 s ends outside its band
+    m = tracking_metrics(t, r, y_true, y_true, lead_steps=lead)
+    jumps = np.flatnonzero(np.abs(np.diff(r)) > 0.01 * np.ptp(r)) + 1
+    bounds = [*jumps, n]
+    settle, overshoot, unsettled = 0.0, 0.0, 0
+    for a, b in itertools.pairwise(bounds):
+        b = max(b - lead if b < n else b, a + 1)
+        step = r[a] - r[a - 1]
+        out = np.flatnonzero(np.abs(y_true[a:b] - r[a:b]) > 0.02 * abs(step))
+        if out.size and out[-1] == b - a - 1:
+            unsettled += 1
+        elif out.size:
+            settle = max(settle, (out[-1] + 1) * 1e-4)
+        overshoot = max(overshoot, 100.0 * np.max(np.sign(step) * (y_true[a:b] - r[a:b]))
+                        / abs(step))
+    assert unsettled == m.unsettled_steps >= 1
+    assert m.settling_time == settle and m.overshoot_percent == overshoot

@@ -395,6 +395,41 @@ class TrackingScore:
                       resonance_frequency if ringing else None)
 
 
+def _level_ends(bounds: np.ndarray, n: int, lead_steps: int) -> np.ndarray:
+    # the end of each level's settling and overshoot window: the next jump less the preview
+    # (lead_steps), at least one sample after the jump; the last level runs to the end
+    ends = bounds[1:] - lead_steps
+    ends[-1] = n
+    return np.maximum(ends, bounds[:-1] + 1)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _level_figures(r, yt, bounds, ends, band_fraction):
+    # per level i (samples bounds[i] to ends[i] - 1, after the jump at bounds[i]): the last
+    # sample (from the jump) with |yt - r| beyond band_fraction times the jump, -1 if none;
+    # the largest sign(jump) (yt - r), NaN if any is
+    m = bounds.shape[0] - 1
+    last_out = np.full(m, -1, dtype=np.int64)
+    past_max = np.empty(m)
+    for i in range(m):
+        a = bounds[i]
+        step = r[a] - r[a - 1]
+        band = band_fraction * abs(step)
+        sign = np.sign(step)
+        top = -np.inf
+        for k in range(a, ends[i]):
+            d = yt[k] - r[k]
+            if abs(d) > band:
+                last_out[i] = k - a
+            v = sign * d
+            if np.isnan(v):
+                top = np.nan
+            elif v > top:
+                top = v
+        past_max[i] = top
+    return last_out, past_max
+
+
 def _score(ts, r, yt, lo, hi, sr, acc, picked, jumps, true_acc, lead_steps,
            resonance_frequency):
     # every figure from r, the true error's sums (and y_true itself for the per-jump ones)
@@ -413,20 +448,18 @@ def _score(ts, r, yt, lo, hi, sr, acc, picked, jumps, true_acc, lead_steps,
     unsettled = 0
     if jumps.size:
         bounds = np.concatenate([jumps, [r.size]])
+        ends = _level_ends(bounds, r.size, lead_steps)
+        last_out, past_max = _level_figures(r, yt, bounds, ends, _SETTLING_BAND)
         settle = 0.0
         overshoot = 0.0
-        for a, b_next in itertools.pairwise(bounds):
-            b = b_next - lead_steps if b_next < r.size else b_next
-            b = max(b, a + 1)
+        for i in range(jumps.size):
+            a, b = bounds[i], ends[i]
             step = r[a] - r[a - 1]
-            band = _SETTLING_BAND * abs(step)
-            out = np.flatnonzero(np.abs(yt[a:b] - r[a:b]) > band)
-            if out.size and out[-1] == b - a - 1:
+            if last_out[i] >= 0 and last_out[i] == b - a - 1:
                 unsettled += 1
-            elif out.size:
-                settle = max(settle, (out[-1] + 1) * ts)
-            past = np.sign(step) * (yt[a:b] - r[a:b])
-            overshoot = max(overshoot, 100.0 * float(past.max()) / abs(step))
+            elif last_out[i] >= 0:
+                settle = max(settle, (last_out[i] + 1) * ts)
+            overshoot = max(overshoot, 100.0 * float(past_max[i]) / abs(step))
         if unsettled == jumps.size:
             settle = float("nan")
     else:
