@@ -16,7 +16,7 @@ from .._errors import ParameterError
 from .._frozen import frozen
 from .._validate import check_positive
 from .._zero_phase import zero_phase_butter
-from ._metrics import _held_picks, _held_runs
+from ._metrics import _held_picks
 
 __all__ = ["SettledError", "SettledScore", "TrackingMetrics", "TrackingScore", "reference_jumps",
            "ringing_percent", "settled_error", "tracking_metrics"]
@@ -87,14 +87,20 @@ class TrackingMetrics:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _first_pass(r, min_run):
-    # the range of r, the sum of r (for its mean), and whether r holds one value for min_run
-    # samples or more (steady_state_error's levels; none in a sine)
+def _reference_passes(r, min_run, fraction):
+    # what the figures need of the reference alone, in two passes: its range, its variance
+    # about its mean (two-pass, as np.var), the runs of one held value of min_run samples or
+    # more (steady_state_error's levels: split where r[k + 1] - r[k] != 0, as np.diff(r) != 0
+    # splits them; none in a sine) and the jumps, the samples k whose change r[k] - r[k-1]
+    # exceeds fraction times the range (np.flatnonzero(np.abs(np.diff(r)) > fraction * span)
+    # + 1; none for a constant r)
     n = r.shape[0]
     lo = r[0]
     hi = r[0]
     sr = 0.0
-    held = False
+    starts = np.empty(n // min_run + 1, dtype=np.int64)
+    ends = np.empty(n // min_run + 1, dtype=np.int64)
+    runs = 0
     a = 0
     for k in range(n):
         rk = r[k]
@@ -103,9 +109,22 @@ def _first_pass(r, min_run):
         sr += rk
         if k == n - 1 or r[k + 1] - rk != 0.0:
             if k + 1 - a >= min_run:
-                held = True
+                starts[runs] = a
+                ends[runs] = k + 1
+                runs += 1
             a = k + 1
-    return lo, hi, sr, held
+    mr = sr / n
+    vr = 0.0
+    span = hi - lo
+    jumps = np.empty(n, dtype=np.int64)
+    m = 0
+    for k in range(n):
+        dr = r[k] - mr
+        vr += dr * dr
+        if k > 0 and span != 0.0 and abs(r[k] - r[k - 1]) > fraction * span:
+            jumps[m] = k
+            m += 1
+    return lo, hi, vr / n, starts[:runs].copy(), ends[:runs].copy(), jumps[:m].copy()
 
 
 @numba.njit(cache=True, error_model="numpy", nogil=True)
@@ -287,10 +306,10 @@ class TrackingScore:
         if not (r.ndim == 1 and r.size >= 2):
             raise ParameterError("r", f"shape {r.shape}", "a 1-D array of >= 2 samples")
         self._r = r
-        self._lo, self._hi, self._sr, held = _first_pass(r, 10)
+        self._lo, self._hi, self._var_r, starts, ends, self._jumps = _reference_passes(
+            r, 10, _JUMP)
         # steady_state_error's counted samples: the end of every level held >= 10 samples,
         # else the record's last 20 % (its definition, _held_picks)
-        starts, ends = _held_runs(r, 10) if held else (np.empty(0, np.int64),) * 2
         picks = _held_picks(r.size, starts, ends, window=None, hold_fraction=0.2)
         self._pa = np.array([a for a, _ in picks], dtype=np.int64)
         self._pb = np.array([b for _, b in picks], dtype=np.int64)
@@ -299,7 +318,6 @@ class TrackingScore:
         self._picked = np.empty(int(sizes.sum()))
         self._acc = np.zeros(5)
         self._done = 0
-        self._jumps = _jump_indices(r, _JUMP)
         self._band = _SETTLING_BAND * (self._hi - self._lo)  # a smooth reference's settling
         self._true_acc = np.array([-1.0, 0.0, 0.0])
         self._true_done = 0
@@ -390,7 +408,7 @@ class TrackingScore:
                 raise ParameterError("y_true", f"shape {yt.shape}", f"the shape of r, {r.shape}")
             true_acc = np.array([-1.0, 0.0, 0.0])
             _true_block(r, 0, yt, self._band, true_acc)
-        return _score(ts, r, yt, self._lo, self._hi, self._sr, self._acc, self._picked,
+        return _score(ts, r, yt, self._lo, self._hi, self._var_r, self._acc, self._picked,
                       self._jumps, true_acc, lead_steps,
                       resonance_frequency if ringing else None)
 
@@ -430,13 +448,12 @@ def _level_figures(r, yt, bounds, ends, band_fraction):
     return last_out, past_max
 
 
-def _score(ts, r, yt, lo, hi, sr, acc, picked, jumps, true_acc, lead_steps,
+def _score(ts, r, yt, lo, hi, var_r, acc, picked, jumps, true_acc, lead_steps,
            resonance_frequency):
-    # every figure from r, the true error's sums (and y_true itself for the per-jump ones)
+    # every figure from r's, the true error's sums (and y_true itself for the per-jump ones)
     # and the measured error's sums: the same operations in the same order as one pass per
     # figure
     n = r.size
-    var_r = _variance_about(r, sr / n)
     last = int(true_acc[0])
     rms_t = math.sqrt(true_acc[1] / n)
     mx_t = float(true_acc[2])
