@@ -636,7 +636,7 @@ def track(
     design = design if design is not None else design_tracking(stage)
     if learned is not None:
         learned = np.ascontiguousarray(learned, dtype=float)
-        if learned.shape != r.shape or not np.all(np.isfinite(learned)):
+        if learned.shape != r.shape or not _finite_range(learned)[0]:
             raise ParameterError("learned", f"array of shape {learned.shape}",
                                  f"a finite 1-D array of the reference's length {r.size} (m)")
     params = controller_params(design, controller, learned=learned)
