@@ -23,6 +23,21 @@ def test_apply_equals_scipy_sosfiltfilt_bit_for_bit(order, wn, btype):
         np.testing.assert_array_equal(q.apply(x), scipy.signal.sosfiltfilt(sos, x))
 
 
+@pytest.mark.parametrize(("order", "wn", "btype"), [(2, 0.002, "lowpass"),
+                                                    (2, (0.0185, 0.037), "bandpass")])
+def test_records_filtered_together_as_alone(order, wn, btype):
+    # the rows of a 2-D record, filtered in one pass, each give scipy's result for it alone
+    rng = np.random.default_rng(9)
+    q = zero_phase_butter(order, wn, btype=btype)
+    sos = scipy.signal.butter(order, wn, btype=btype, output="sos")
+    for rows in (1, 2, 3):
+        x = np.cumsum(rng.standard_normal((rows, 5000)), axis=1) * [[1e-6], [3.0], [-2e-9]][:rows]
+        y = q.apply(x)
+        assert y.shape == x.shape
+        for row, out in zip(x, y, strict=True):
+            np.testing.assert_array_equal(out, scipy.signal.sosfiltfilt(sos, row))
+
+
 def test_designed_once_and_read_only():
     q = zero_phase_butter(2, 0.004)
     assert zero_phase_butter(2, np.float64(0.004)) is q
@@ -34,7 +49,9 @@ def test_short_or_2d_record_is_refused():
     with pytest.raises(ParameterError, match="padding"):
         q.apply(np.ones(q.edge))
     with pytest.raises(ParameterError, match="padding"):
-        q.apply(np.ones((2, 100)))
+        q.apply(np.ones((2, q.edge)))
+    with pytest.raises(ParameterError, match="padding"):
+        q.apply(np.ones((2, 2, 100)))
     scipy.signal.sosfiltfilt(q.sos.copy(), np.ones(q.edge + 1))  # the same bound as scipy's
     with pytest.raises(ValueError):
         scipy.signal.sosfiltfilt(q.sos.copy(), np.ones(q.edge))

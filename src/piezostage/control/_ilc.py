@@ -647,16 +647,23 @@ def learn_ilc(
             e = _masked_error(r_d, r, res.y, u, design.settings.u_min, design.settings.u_max)
         else:
             e = r_d - res.y
-        return res, q.apply(e)
+        return res, e
 
     repeat_seed = ilc_trial_seed(seed, 0)
-    _, eq_repeat = run(repeat_seed)
+    _, e_repeat = run(repeat_seed)
     floor = float("nan")
     for j in range(1, iterations + 1):
         sj = ilc_trial_seed(seed, j)
-        res, eq = run(sj)
+        res, e = run(sj)
+        # Q of what this trial needs in one pass (each record as alone, two for about the
+        # time of one): its error, the repeated first trial's, the learned signal to update
+        records = [e, e_repeat] if j == 1 else [e]
+        if law == "inverse" and j < iterations:
+            records.append(ell)
+        filtered = q.apply(np.stack(records))
+        eq = filtered[0]
         if j == 1:
-            floor = float(np.sqrt(np.mean((eq - eq_repeat) ** 2) / 2.0))
+            floor = float(np.sqrt(np.mean((eq - filtered[1]) ** 2) / 2.0))
         noise.append(noise_rms_estimate(r - res.y))
         m = res.metrics
         rows.append(ILCIteration(
@@ -675,7 +682,7 @@ def learn_ilc(
                 ell = ell + (gj * step) * keep * ilc_adjoint(inverse.loop_num,
                                                              inverse.loop_den, eq)
             else:
-                ell = q.apply(ell) + (gj * gain) * inverse.apply(eq)
+                ell = filtered[-1] + (gj * gain) * inverse.apply(eq)
     if progress is not None:
         progress(total, total)
     sigma = float(np.median(noise))
@@ -684,8 +691,8 @@ def learn_ilc(
     assert best is not None
     best_trial = next(i for i, row in enumerate(rows, 1) if row.inband_error == best[0])
     return ILCResult(controller=controller, iterations=tuple(rows), learned=best[2],
-                     final=_with_ringing(best[1], design, ts), best_trial=best_trial, noise_rms=sigma,
-                     inband_noise_floor=floor, white_noise_floor=white,
+                     final=_with_ringing(best[1], design, ts), best_trial=best_trial,
+                     noise_rms=sigma, inband_noise_floor=floor, white_noise_floor=white,
                      repeat_seed=repeat_seed, stop_reason=stop_reason, gain=float(gain),
                      cutoff_frequency=float(cutoff_frequency), stop_factor=float(stop_factor),
                      filter_order=filter_order, sample_time=float(ts), feedback=feedback,
