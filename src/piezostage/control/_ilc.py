@@ -99,9 +99,11 @@ D. H. Owens, "Iterative Learning Control: An Optimization Paradigm", Springer (2
 
 from __future__ import annotations
 
+import functools
 import json
 from pathlib import Path
 
+import numba
 import numpy as np
 import scipy.signal
 
@@ -110,12 +112,20 @@ from .._errors import DataFileError, ParameterError
 from .._frozen import frozen
 from .._json import jsonable
 from .._validate import check_choice, check_integer, check_positive, check_range
+from .._zero_phase import ZeroPhaseFilter, zero_phase_butter
 from ..metrics import reference_jumps
 from ..signals import Signal
 from ..stage import VirtualStage
 from ._discrete import sensitivity
 from ._pi import PIDesign
-from ._tracking import CONTROLLERS, TrackingDesign, TrackingResult, design_tracking, track
+from ._tracking import (
+    CONTROLLERS,
+    TrackingDesign,
+    TrackingResult,
+    _with_ringing,
+    design_tracking,
+    track,
+)
 
 __all__ = ["ILC_FEEDBACK", "ILC_GAIN_SCHEDULES", "ILC_LAWS", "LEARNED_FORMAT", "ILCIteration", "ILCResult", "LearnedFeedforward",
            "ilc_adjoint", "ilc_learning_design", "ilc_noise_floor", "ilc_trial_seed", "learn_ilc",
@@ -309,16 +319,39 @@ def noise_rms_estimate(error: np.ndarray) -> float:
     float
         Noise RMS, m.
     """
-    d = np.diff(np.asarray(error, dtype=float))
-    if d.size < 2:
-        raise ParameterError("error", f"{d.size + 1} samples", ">= 3 samples")
-    return float(_MAD_TO_SIGMA * np.median(np.abs(d - np.median(d))) / np.sqrt(2.0))
+    e = np.ascontiguousarray(error, dtype=float)
+    if e.ndim != 1 or e.size < 3:
+        raise ParameterError("error", f"shape {e.shape}", "a 1-D array of >= 3 samples")
+    return float(_MAD_TO_SIGMA * _mad_of_differences(e) / np.sqrt(2.0))
 
 
-def _q_filter(cutoff: float, order: int, sample_time: float) -> np.ndarray:
+def _median_in_place(a: np.ndarray) -> float:
+    # np.median(a)'s value, a reordered: one selection (numpy's introselect) of the middle
+    # order statistic, the lower middle one for an even size the largest below it, their
+    # mean (a + b) / 2 as np.median takes it; NaN if any element is. np.median selects three
+    # (the two middle ones and the largest, its NaN check) in a copy
+    if np.isnan(a.max()):
+        return float("nan")
+    h = a.size // 2
+    a.partition(h)
+    if a.size % 2:
+        return float(a[h])
+    return float((a[:h].max() + a[h]) / 2.0)
+
+
+def _mad_of_differences(e: np.ndarray) -> float:
+    # median(|d - median(d)|) with d = diff(e), in one buffer
+    d = np.diff(e)
+    m = _median_in_place(d)
+    np.subtract(d, m, out=d)
+    np.abs(d, out=d)
+    return _median_in_place(d)
+
+
+def _q_filter(cutoff: float, order: int, sample_time: float) -> ZeroPhaseFilter:
     nyq = 0.5 / sample_time
     check_range("cutoff_frequency", cutoff, 0.0, nyq, unit="Hz", low_open=True, high_open=True)
-    return scipy.signal.butter(order, cutoff / nyq, output="sos")
+    return zero_phase_butter(order, cutoff / nyq)
 
 
 def ilc_learning_design(design: TrackingDesign, stage: VirtualStage, *,
@@ -412,12 +445,18 @@ def _peak_gain(num: np.ndarray, den: np.ndarray, sample_time: float) -> float:
     return float(np.max(np.abs(h)))
 
 
-def _saturated(res: TrackingResult, design: TrackingDesign) -> np.ndarray:
-    """Mark the samples where the command sits at a limit and the error asks to go further."""
-    u = res.u_command if res.u_command is not None else res.u
-    s = design.settings
-    e = res.r - res.y
-    return ((u <= s.u_min) & (e < 0)) | ((u >= s.u_max) & (e > 0))
+@numba.njit(cache=True, error_model="numpy")
+def _masked_error(r_d, r, y, u, u_min, u_max):
+    # r_d - y, zero where the command u sits at a limit and the error r - y asks to go
+    # further (module docstring, "Saturation"), in one pass
+    e = np.empty(y.shape[0])
+    for k in range(y.shape[0]):
+        ek = r[k] - y[k]
+        if (u[k] <= u_min and ek < 0) or (u[k] >= u_max and ek > 0):
+            e[k] = 0.0
+        else:
+            e[k] = r_d[k] - y[k]
+    return e
 
 
 def ilc_noise_floor(design: TrackingDesign, *, noise_rms: float, cutoff_frequency: float,
@@ -447,14 +486,22 @@ def ilc_noise_floor(design: TrackingDesign, *, noise_rms: float, cutoff_frequenc
     """
     pi = design.settings.pi
     ts = pi.sample_time
-    sos = _q_filter(cutoff_frequency, filter_order, ts)
-    f = np.linspace(0.0, 0.5 / ts, _FLOOR_GRID)
-    _, hq = scipy.signal.sosfreqz(sos, worN=f, fs=1.0 / ts)
+    q = _q_filter(cutoff_frequency, filter_order, ts)
     # S = 1 / (1 + P N C_y): not 1 - T once the proportional path filters the measurement
     s_num, s_den = sensitivity(design.plant, pi, notches=design.settings.notches,
                                delay=design.plant_delay)
-    _, s = scipy.signal.freqz(s_num, s_den, worN=f, fs=1.0 / ts)
-    return float(noise_rms * np.sqrt(np.mean(np.abs(hq) ** 4 * np.abs(s) ** 2)))
+    key = (np.ascontiguousarray(v, dtype=float).tobytes() for v in (s_num, s_den))
+    return float(noise_rms * np.sqrt(_inband_gain(q, *key, ts)))
+
+
+@functools.lru_cache(maxsize=32)
+def _inband_gain(q: ZeroPhaseFilter, s_num: bytes, s_den: bytes, ts: float) -> float:
+    # mean(|H_Q|^4 |S|^2) over 0 to Nyquist: the same for every learning on one loop and Q
+    # (the four architectures share the design's S)
+    f = np.linspace(0.0, 0.5 / ts, _FLOOR_GRID)
+    _, hq = scipy.signal.sosfreqz(q.sos, worN=f, fs=1.0 / ts)
+    _, s = scipy.signal.freqz(np.frombuffer(s_num), np.frombuffer(s_den), worN=f, fs=1.0 / ts)
+    return np.mean(np.abs(hq) ** 4 * np.abs(s) ** 2)
 
 
 def learn_ilc(
@@ -563,7 +610,7 @@ def learn_ilc(
         raise ParameterError("stop_factor", stop_factor, ">= 1 (the floor is noise alone)")
     stage = stage if stage is not None else VirtualStage()
     ts = stage.params.sample_time
-    sos = _q_filter(cutoff_frequency, filter_order, ts)
+    q = _q_filter(cutoff_frequency, filter_order, ts)
     design = design if design is not None else design_tracking(stage)
     design = ilc_learning_design(design, stage, feedback=feedback)
     r = np.ascontiguousarray(reference.values if isinstance(reference, Signal) else reference,
@@ -589,24 +636,34 @@ def learn_ilc(
 
     def run(sj):
         nonlocal runs
+        # the ringing of the best trial alone is reported: measured once, at the end
         res = track(reference, controller, design=design, stage=stage, seed=sj,
-                    check_stroke=check_stroke, learned=ell)
+                    check_stroke=check_stroke, learned=ell, ringing=False)
         runs += 1
         if progress is not None:
             progress(runs, total)
-        e = r_d - res.y
         if mask_saturation:
-            e = np.where(_saturated(res, design), 0.0, e)
-        return res, scipy.signal.sosfiltfilt(sos, e)
+            u = res.u_command if res.u_command is not None else res.u
+            e = _masked_error(r_d, r, res.y, u, design.settings.u_min, design.settings.u_max)
+        else:
+            e = r_d - res.y
+        return res, e
 
     repeat_seed = ilc_trial_seed(seed, 0)
-    _, eq_repeat = run(repeat_seed)
+    _, e_repeat = run(repeat_seed)
     floor = float("nan")
     for j in range(1, iterations + 1):
         sj = ilc_trial_seed(seed, j)
-        res, eq = run(sj)
+        res, e = run(sj)
+        # Q of what this trial needs in one pass (each record as alone, two for about the
+        # time of one): its error, the repeated first trial's, the learned signal to update
+        records = [e, e_repeat] if j == 1 else [e]
+        if law == "inverse" and j < iterations:
+            records.append(ell)
+        filtered = q.apply(np.stack(records))
+        eq = filtered[0]
         if j == 1:
-            floor = float(np.sqrt(np.mean((eq - eq_repeat) ** 2) / 2.0))
+            floor = float(np.sqrt(np.mean((eq - filtered[1]) ** 2) / 2.0))
         noise.append(noise_rms_estimate(r - res.y))
         m = res.metrics
         rows.append(ILCIteration(
@@ -625,7 +682,7 @@ def learn_ilc(
                 ell = ell + (gj * step) * keep * ilc_adjoint(inverse.loop_num,
                                                              inverse.loop_den, eq)
             else:
-                ell = scipy.signal.sosfiltfilt(sos, ell) + (gj * gain) * inverse.apply(eq)
+                ell = filtered[-1] + (gj * gain) * inverse.apply(eq)
     if progress is not None:
         progress(total, total)
     sigma = float(np.median(noise))
@@ -634,8 +691,8 @@ def learn_ilc(
     assert best is not None
     best_trial = next(i for i, row in enumerate(rows, 1) if row.inband_error == best[0])
     return ILCResult(controller=controller, iterations=tuple(rows), learned=best[2],
-                     final=best[1], best_trial=best_trial, noise_rms=sigma,
-                     inband_noise_floor=floor, white_noise_floor=white,
+                     final=_with_ringing(best[1], design, ts), best_trial=best_trial,
+                     noise_rms=sigma, inband_noise_floor=floor, white_noise_floor=white,
                      repeat_seed=repeat_seed, stop_reason=stop_reason, gain=float(gain),
                      cutoff_frequency=float(cutoff_frequency), stop_factor=float(stop_factor),
                      filter_order=filter_order, sample_time=float(ts), feedback=feedback,

@@ -15,10 +15,11 @@ import numpy as np
 from .._errors import ParameterError
 from .._frozen import frozen
 from .._validate import check_positive
-from ._metrics import _held_picks, _held_runs
+from .._zero_phase import zero_phase_butter
+from ._metrics import _held_picks
 
 __all__ = ["SettledError", "SettledScore", "TrackingMetrics", "TrackingScore", "reference_jumps",
-           "settled_error", "tracking_metrics"]
+           "ringing_percent", "settled_error", "tracking_metrics"]
 
 # ringing is measured from this long after a jump (a ZVD shaper's span at 132 Hz is 7.6 ms)
 # until the next jump, at most _RINGING_WINDOW, in the band around the resonance
@@ -86,14 +87,20 @@ class TrackingMetrics:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _first_pass(r, min_run):
-    # the range of r, the sum of r (for its mean), and whether r holds one value for min_run
-    # samples or more (steady_state_error's levels; none in a sine)
+def _reference_passes(r, min_run, fraction):
+    # what the figures need of the reference alone, in two passes: its range, its variance
+    # about its mean (two-pass, as np.var), the runs of one held value of min_run samples or
+    # more (steady_state_error's levels: split where r[k + 1] - r[k] != 0, as np.diff(r) != 0
+    # splits them; none in a sine) and the jumps, the samples k whose change r[k] - r[k-1]
+    # exceeds fraction times the range (np.flatnonzero(np.abs(np.diff(r)) > fraction * span)
+    # + 1; none for a constant r)
     n = r.shape[0]
     lo = r[0]
     hi = r[0]
     sr = 0.0
-    held = False
+    starts = np.empty(n // min_run + 1, dtype=np.int64)
+    ends = np.empty(n // min_run + 1, dtype=np.int64)
+    runs = 0
     a = 0
     for k in range(n):
         rk = r[k]
@@ -102,9 +109,22 @@ def _first_pass(r, min_run):
         sr += rk
         if k == n - 1 or r[k + 1] - rk != 0.0:
             if k + 1 - a >= min_run:
-                held = True
+                starts[runs] = a
+                ends[runs] = k + 1
+                runs += 1
             a = k + 1
-    return lo, hi, sr, held
+    mr = sr / n
+    vr = 0.0
+    span = hi - lo
+    jumps = np.empty(n, dtype=np.int64)
+    m = 0
+    for k in range(n):
+        dr = r[k] - mr
+        vr += dr * dr
+        if k > 0 and span != 0.0 and abs(r[k] - r[k - 1]) > fraction * span:
+            jumps[m] = k
+            m += 1
+    return lo, hi, vr / n, starts[:runs].copy(), ends[:runs].copy(), jumps[:m].copy()
 
 
 @numba.njit(cache=True, error_model="numpy", nogil=True)
@@ -201,15 +221,13 @@ def _ringing_percent(yt: np.ndarray, r: np.ndarray, jumps: np.ndarray, ts: float
                      frequency: float | None) -> float:
     if frequency is None or jumps.size == 0:
         return float("nan")
-    import scipy.signal
-
     lo, hi = (c * frequency * 2.0 * ts for c in _RINGING_BAND)  # fractions of Nyquist
     if hi >= 1.0:
         return float("nan")
-    sos = scipy.signal.butter(2, [lo, hi], btype="bandpass", output="sos")
-    if yt.size <= 6 * sos.shape[0] + 3:  # sosfiltfilt's default padding: too short to filter
+    bandpass = zero_phase_butter(2, (lo, hi), btype="bandpass")
+    if yt.size <= bandpass.edge:  # sosfiltfilt's default padding: too short to filter
         return float("nan")
-    band = scipy.signal.sosfiltfilt(sos, yt)
+    band = bandpass.apply(yt)
     d0 = round(_RINGING_DELAY / ts)
     w = round(_RINGING_WINDOW / ts)
     bounds = np.concatenate([jumps, [r.size]])
@@ -219,6 +237,34 @@ def _ringing_percent(yt: np.ndarray, r: np.ndarray, jumps: np.ndarray, ts: float
         if seg.size:
             worst = max(worst, 100.0 * float(np.ptp(seg)) / abs(r[a] - r[a - 1]))
     return worst
+
+
+def ringing_percent(r: np.ndarray, y_true: np.ndarray, *, sample_time: float,
+                    resonance_frequency: float | None) -> float:
+    """Measure a run's ringing after the reference's jumps (:class:`TrackingMetrics`).
+
+    Parameters
+    ----------
+    r, y_true : ndarray
+        Reference and true position, m, 1-D, the same shape.
+    sample_time : float
+        Ts, s.
+    resonance_frequency : float or None
+        The mode whose ringing is measured, Hz (None: not measured).
+
+    Returns
+    -------
+    float
+        ``ringing_percent`` as :func:`tracking_metrics` gives it, percent (NaN without jumps
+        or without a resonance).
+    """
+    r = np.ascontiguousarray(r, dtype=float)
+    yt = np.ascontiguousarray(y_true, dtype=float)
+    if r.ndim != 1 or r.size < 2 or yt.shape != r.shape:
+        raise ParameterError("y_true", f"shape {yt.shape}", f"the shape of r, {r.shape}, 1-D, "
+                             ">= 2 samples")
+    ts = check_positive("sample_time", float(sample_time), unit="s")
+    return _ringing_percent(yt, r, _jump_indices(r, _JUMP), ts, resonance_frequency)
 
 
 def _shifted_variance(s1: float, s2: float, m: float) -> float:
@@ -260,10 +306,10 @@ class TrackingScore:
         if not (r.ndim == 1 and r.size >= 2):
             raise ParameterError("r", f"shape {r.shape}", "a 1-D array of >= 2 samples")
         self._r = r
-        self._lo, self._hi, self._sr, held = _first_pass(r, 10)
+        self._lo, self._hi, self._var_r, starts, ends, self._jumps = _reference_passes(
+            r, 10, _JUMP)
         # steady_state_error's counted samples: the end of every level held >= 10 samples,
         # else the record's last 20 % (its definition, _held_picks)
-        starts, ends = _held_runs(r, 10) if held else (np.empty(0, np.int64),) * 2
         picks = _held_picks(r.size, starts, ends, window=None, hold_fraction=0.2)
         self._pa = np.array([a for a, _ in picks], dtype=np.int64)
         self._pb = np.array([b for _, b in picks], dtype=np.int64)
@@ -272,7 +318,6 @@ class TrackingScore:
         self._picked = np.empty(int(sizes.sum()))
         self._acc = np.zeros(5)
         self._done = 0
-        self._jumps = _jump_indices(r, _JUMP)
         self._band = _SETTLING_BAND * (self._hi - self._lo)  # a smooth reference's settling
         self._true_acc = np.array([-1.0, 0.0, 0.0])
         self._true_done = 0
@@ -322,8 +367,8 @@ class TrackingScore:
         self._true_done += yt.size
 
     def metrics(self, sample_time: float, y_true: np.ndarray | None = None, *,
-                lead_steps: int = 0,
-                resonance_frequency: float | None = None) -> TrackingMetrics:
+                lead_steps: int = 0, resonance_frequency: float | None = None,
+                ringing: bool = True) -> TrackingMetrics:
         """Score the run (see :class:`TrackingMetrics` and :func:`tracking_metrics`).
 
         Parameters
@@ -337,6 +382,10 @@ class TrackingScore:
             As in :func:`tracking_metrics`.
         resonance_frequency : float, optional
             As in :func:`tracking_metrics`, Hz.
+        ringing : bool
+            Measure ``ringing_percent`` (False: NaN, one zero-phase band-pass of the true
+            position less, for a run whose ringing nobody reads; :func:`ringing_percent`
+            gives it later).
 
         Returns
         -------
@@ -359,17 +408,52 @@ class TrackingScore:
                 raise ParameterError("y_true", f"shape {yt.shape}", f"the shape of r, {r.shape}")
             true_acc = np.array([-1.0, 0.0, 0.0])
             _true_block(r, 0, yt, self._band, true_acc)
-        return _score(ts, r, yt, self._lo, self._hi, self._sr, self._acc, self._picked,
-                      self._jumps, true_acc, lead_steps, resonance_frequency)
+        return _score(ts, r, yt, self._lo, self._hi, self._var_r, self._acc, self._picked,
+                      self._jumps, true_acc, lead_steps,
+                      resonance_frequency if ringing else None)
 
 
-def _score(ts, r, yt, lo, hi, sr, acc, picked, jumps, true_acc, lead_steps,
+def _level_ends(bounds: np.ndarray, n: int, lead_steps: int) -> np.ndarray:
+    # the end of each level's settling and overshoot window: the next jump less the preview
+    # (lead_steps), at least one sample after the jump; the last level runs to the end
+    ends = bounds[1:] - lead_steps
+    ends[-1] = n
+    return np.maximum(ends, bounds[:-1] + 1)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _level_figures(r, yt, bounds, ends, band_fraction):
+    # per level i (samples bounds[i] to ends[i] - 1, after the jump at bounds[i]): the last
+    # sample (from the jump) with |yt - r| beyond band_fraction times the jump, -1 if none;
+    # the largest sign(jump) (yt - r), NaN if any is
+    m = bounds.shape[0] - 1
+    last_out = np.full(m, -1, dtype=np.int64)
+    past_max = np.empty(m)
+    for i in range(m):
+        a = bounds[i]
+        step = r[a] - r[a - 1]
+        band = band_fraction * abs(step)
+        sign = np.sign(step)
+        top = -np.inf
+        for k in range(a, ends[i]):
+            d = yt[k] - r[k]
+            if abs(d) > band:
+                last_out[i] = k - a
+            v = sign * d
+            if np.isnan(v):
+                top = np.nan
+            elif v > top:
+                top = v
+        past_max[i] = top
+    return last_out, past_max
+
+
+def _score(ts, r, yt, lo, hi, var_r, acc, picked, jumps, true_acc, lead_steps,
            resonance_frequency):
-    # every figure from r, the true error's sums (and y_true itself for the per-jump ones)
+    # every figure from r's, the true error's sums (and y_true itself for the per-jump ones)
     # and the measured error's sums: the same operations in the same order as one pass per
     # figure
     n = r.size
-    var_r = _variance_about(r, sr / n)
     last = int(true_acc[0])
     rms_t = math.sqrt(true_acc[1] / n)
     mx_t = float(true_acc[2])
@@ -381,20 +465,18 @@ def _score(ts, r, yt, lo, hi, sr, acc, picked, jumps, true_acc, lead_steps,
     unsettled = 0
     if jumps.size:
         bounds = np.concatenate([jumps, [r.size]])
+        ends = _level_ends(bounds, r.size, lead_steps)
+        last_out, past_max = _level_figures(r, yt, bounds, ends, _SETTLING_BAND)
         settle = 0.0
         overshoot = 0.0
-        for a, b_next in itertools.pairwise(bounds):
-            b = b_next - lead_steps if b_next < r.size else b_next
-            b = max(b, a + 1)
+        for i in range(jumps.size):
+            a, b = bounds[i], ends[i]
             step = r[a] - r[a - 1]
-            band = _SETTLING_BAND * abs(step)
-            out = np.flatnonzero(np.abs(yt[a:b] - r[a:b]) > band)
-            if out.size and out[-1] == b - a - 1:
+            if last_out[i] >= 0 and last_out[i] == b - a - 1:
                 unsettled += 1
-            elif out.size:
-                settle = max(settle, (out[-1] + 1) * ts)
-            past = np.sign(step) * (yt[a:b] - r[a:b])
-            overshoot = max(overshoot, 100.0 * float(past.max()) / abs(step))
+            elif last_out[i] >= 0:
+                settle = max(settle, (last_out[i] + 1) * ts)
+            overshoot = max(overshoot, 100.0 * float(past_max[i]) / abs(step))
         if unsettled == jumps.size:
             settle = float("nan")
     else:
