@@ -126,6 +126,36 @@ def test_render_figure_draws_the_pixels_of_savefig(legend):
     assert fig.get_layout_engine() is None
 
 
+@pytest.mark.parametrize("face", ["white", "none"])
+def test_render_figure_png_is_the_canvas_with_savefig_metadata(face):
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    from piezostage.plotting._common import new_figure
+
+    # the PNG written without PIL: decoded by PIL, the canvas' pixels exactly (RGB when
+    # opaque, RGBA with a transparent face), savefig's resolution and text, Latin-1 or not
+    fig = new_figure(figsize=(2, 1.5), facecolor=face)
+    fig.subplots().plot([0, 1, 3], [0, 2, 1])
+    meta = {"Title": "caf\u00e9", "Author": "\u03bc-stage", "Description": None}
+    png = plotting.render_figure(fig, ("png",), dpi=100, metadata=meta)["png"]
+    img = Image.open(io.BytesIO(png))
+    img.load()
+    assert img.mode == ("RGB" if face == "white" else "RGBA")
+    assert img.size == (200, 150)
+    assert np.allclose(img.info["dpi"], 100, atol=0.01)
+    assert img.text["Title"] == "caf\u00e9" and img.text["Author"] == "\u03bc-stage"
+    assert img.text["Software"].startswith("Matplotlib version")
+    assert "Description" not in img.text
+    canvas = np.asarray(fig.canvas.buffer_rgba())  # the draw at 100 dpi, kept by the canvas
+    assert np.array_equal(np.asarray(img), canvas[..., :len(img.mode)])
+    # pil_kwargs hand the encoding to PIL: the same pixels
+    via_pil = plotting.render_figure(fig, ("png",), dpi=100, pil_kwargs={"compress_level": 9})
+    assert np.array_equal(np.asarray(Image.open(io.BytesIO(via_pil["png"]))), np.asarray(img))
+
+
 @pytest.mark.parametrize("fork", [True, False])
 def test_figure_pool_gives_every_figure_in_order(fork):
     import sys

@@ -348,37 +348,75 @@ def _draw_png(fig, *, dpi: float, metadata=None, pil_kwargs=None, decimated=()) 
     return png
 
 
+def _png_chunk(tag: bytes, data: bytes) -> bytes:
+    import struct
+    import zlib
+
+    return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
+
+
+def _png_text(key: str, value: str) -> bytes:
+    """Return a tEXt chunk, or an iTXt chunk (UTF-8) for text Latin-1 cannot hold (as PIL)."""
+    try:
+        return _png_chunk(b"tEXt", key.encode("latin-1") + b"\0" + value.encode("latin-1"))
+    except UnicodeError:
+        return _png_chunk(b"iTXt", key.encode("latin-1", "replace") + b"\0\0\0\0\0"
+                          + value.encode("utf-8"))
+
+
 def _encode_png(rgba, *, dpi: float, metadata=None, pil_kwargs=None) -> bytes:
     """Encode an Agg canvas' RGBA buffer as PNG, as ``savefig`` would, only faster.
 
     An opaque image (every alpha 255: the figure's default white face) is written as RGB
-    (the same pixels, a quarter fewer bytes to compress) at zlib level
-    :data:`_PNG_COMPRESS_LEVEL` (PIL's default 6 takes twice the time for files 6 % smaller);
-    ``pil_kwargs`` (e.g. ``{"compress_level": 9}``) override it. The metadata are
-    ``savefig``'s (the Software key, and ``metadata``).
+    (the same pixels, a quarter fewer bytes to compress). The rows are written unfiltered
+    (PNG filter 0) at zlib level :data:`_PNG_COMPRESS_LEVEL`: PIL tries the five PNG filters
+    on every row, which takes twice the time of the compression itself and, for the flat
+    areas and thin lines of a plot, gives files no smaller (the report's 17 quick figures:
+    0.10 s against 0.36 s of CPU, 3 % smaller). ``pil_kwargs`` (e.g.
+    ``{"compress_level": 9}``) hand the encoding to PIL with those options. The metadata
+    are ``savefig``'s (the Software key, and ``metadata``) and the resolution ``dpi``.
     """
     import io
+    import struct
+    import zlib
 
     import matplotlib
     import numpy as np
-    from PIL import Image, PngImagePlugin
 
     arr = np.asarray(rgba)
-    img = Image.frombuffer("RGBA", (arr.shape[1], arr.shape[0]), arr, "raw", "RGBA", 0, 1)
-    if img.getchannel("A").getextrema() == (255, 255):  # opaque
-        img = img.convert("RGB")
-    kwargs = {"compress_level": _PNG_COMPRESS_LEVEL, **(pil_kwargs or {})}
-    if "pnginfo" not in kwargs:
-        info = PngImagePlugin.PngInfo()
-        meta = {"Software": f"Matplotlib version{matplotlib.__version__}, "
-                            "https://matplotlib.org/", **(metadata or {})}
-        for key, value in meta.items():
-            if value is not None:
-                info.add_text(key, value)
-        kwargs["pnginfo"] = info
-    buf = io.BytesIO()
-    img.save(buf, format="png", dpi=(dpi, dpi), **kwargs)
-    return buf.getvalue()
+    h, w = arr.shape[:2]
+    opaque = bool(arr[..., 3].min() == 255)
+    meta = {"Software": f"Matplotlib version{matplotlib.__version__}, "
+                        "https://matplotlib.org/", **(metadata or {})}
+    if pil_kwargs:
+        from PIL import Image, PngImagePlugin
+
+        img = Image.frombuffer("RGBA", (w, h), arr, "raw", "RGBA", 0, 1)
+        if opaque:
+            img = img.convert("RGB")
+        kwargs = {"compress_level": _PNG_COMPRESS_LEVEL, **pil_kwargs}
+        if "pnginfo" not in kwargs:
+            info = PngImagePlugin.PngInfo()
+            for key, value in meta.items():
+                if value is not None:
+                    info.add_text(key, value)
+            kwargs["pnginfo"] = info
+        buf = io.BytesIO()
+        img.save(buf, format="png", dpi=(dpi, dpi), **kwargs)
+        return buf.getvalue()
+    channels = 3 if opaque else 4
+    rows = np.empty((h, 1 + w * channels), np.uint8)
+    rows[:, 0] = 0  # filter type None
+    rows[:, 1:].reshape(h, w, channels)[...] = arr[..., :channels]
+    per_metre = int(dpi / 0.0254 + 0.5)
+    return b"".join((
+        b"\x89PNG\r\n\x1a\n",
+        _png_chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2 if opaque else 6, 0, 0, 0)),
+        *(_png_text(key, value) for key, value in meta.items() if value is not None),
+        _png_chunk(b"pHYs", struct.pack(">IIB", per_metre, per_metre, 1)),
+        _png_chunk(b"IDAT", zlib.compress(rows, _PNG_COMPRESS_LEVEL)),
+        _png_chunk(b"IEND", b""),
+    ))
 
 
 def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
@@ -397,8 +435,8 @@ def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
     formats : sequence of {"png", "svg", "pdf"}
         The formats, in the order rendered.
     **kwargs
-        Passed to ``Figure.savefig`` (e.g. ``dpi``; ``pil_kwargs={"compress_level": 1}``
-        for a faster, larger PNG).
+        Passed to ``Figure.savefig`` (e.g. ``dpi``; ``pil_kwargs={"compress_level": 9}``
+        for a smaller PNG, encoded by PIL: slower).
 
     Returns
     -------
