@@ -126,6 +126,35 @@ def test_render_figure_draws_the_pixels_of_savefig(legend):
     assert fig.get_layout_engine() is None
 
 
+@pytest.mark.parametrize("case", ["clear", "offset text", "ticks on top"])
+def test_render_figure_places_titles_as_savefig(case):
+    import io
+    import pickle
+
+    import numpy as np
+
+    from piezostage.plotting._common import margin_layout, new_figure
+
+    # titles are drawn without matplotlib's search for decorations in their way unless the
+    # draw shows one there (the y offset text under a left title, x ticks on top): the
+    # truth is savefig's auto-placed titles, with margins wide enough for every case
+    fig = new_figure(figsize=(4, 3), layout=margin_layout(left=1.0, bottom=0.7, top=0.8))
+    ax = fig.subplots()
+    ax.plot(np.arange(5), (1e6 if case == "offset text" else 0) + np.arange(5))
+    ax.set_title("left title", loc="left")
+    ax.set_title("right", loc="right")
+    if case == "ticks on top":
+        ax.xaxis.tick_top()
+    truth = pickle.loads(pickle.dumps(fig))
+    buf = io.BytesIO()
+    truth.savefig(buf, format="png", dpi=120)
+    lifted = truth.axes[0]._left_title.get_position()[1] > 1.0
+    assert lifted == (case != "clear")  # the cases are what they say
+    assert np.array_equal(_pixels(plotting.render_figure(fig, ("png",))["png"]),
+                          _pixels(buf.getvalue()))
+    assert fig.axes[0]._autotitlepos  # the figure's own setting given back
+
+
 @pytest.mark.parametrize("face", ["white", "none"])
 def test_render_figure_png_is_the_canvas_with_savefig_metadata(face):
     import io

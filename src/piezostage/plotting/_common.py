@@ -242,23 +242,81 @@ def _freeze_layout(fig) -> None:
     fig.set_layout_engine("none" if default else None)
 
 
+def _fix_titles(fig) -> list:
+    """Switch off matplotlib's search for a place of the titles above each axes' decorations.
+
+    At every draw, for each title, matplotlib lays out the axes' y ticks and labels once more
+    to see whether their offset text (or x ticks on top) reaches the title, and lifts the
+    title above it. Where nothing but that offset text can be in the way (x ticks and label
+    below, no twin, child or aligned axes), the titles are left at their place (where the
+    search leaves them when nothing is in the way); :func:`_titles_in_the_way` then tells,
+    from the draw, where the search would have lifted them. Returns the axes changed.
+    """
+    fixed = []
+    for ax in fig.axes:
+        titles = (ax.title, ax._left_title, ax._right_title)
+        if (getattr(ax, "_autotitlepos", None) is not True
+                or not any(t.get_text() for t in titles) or ax.child_axes
+                or len(ax._twinned_axes.get_siblings(ax)) > 1
+                or len(fig._align_label_groups["title"].get_siblings(ax)) > 1
+                or ax.xaxis.get_ticks_position() in ("top", "unknown")
+                or ax.xaxis.get_label_position() == "top"):
+            continue
+        ax._autotitlepos = False
+        fixed.append(ax)
+    return fixed
+
+
+def _titles_in_the_way(axes, renderer) -> list:
+    """Return the axes of ``axes`` (titles fixed) whose titles matplotlib would have lifted.
+
+    Its test, on the texts as drawn: a title lower than the top of the axes, or one that the
+    y axis' offset text overlaps.
+    """
+    lifted = []
+    for ax in axes:
+        top = ax.get_window_extent().ymax
+        offset = ax.yaxis.offsetText
+        for title in (ax.title, ax._left_title, ax._right_title):
+            if not title.get_text():
+                continue
+            box = title.get_window_extent(renderer)
+            if (box.ymin < top or (offset.get_visible() and offset.get_text()
+                                   and offset.get_window_extent(renderer).overlaps(box))):
+                lifted.append(ax)
+                break
+    return lifted
+
+
 def _draw_fitted(fig, canvas) -> None:
     """Draw ``fig`` on the Agg ``canvas``; with a :class:`MarginLayout`, until its margins fit.
 
     After each draw the text drawn is checked against the margins (:func:`fit_margins`);
     margins too narrow are widened and the figure drawn again (at most ``_MAX_FITS`` draws).
+    The titles are placed without matplotlib's search (:func:`_fix_titles`) unless the draw
+    shows that it would have lifted them: then they are searched for and drawn again.
     """
     from ._layout import _MAX_FITS, MarginLayout, TextRecorder, fit_margins
 
-    if not isinstance(fig.get_layout_engine(), MarginLayout):
-        canvas.draw()
-        return
-    for _ in range(_MAX_FITS):
-        renderer = canvas.get_renderer()
-        with TextRecorder(renderer) as texts:
-            canvas.draw()
-        if fit_margins(fig, texts, renderer):
-            return
+    margins = isinstance(fig.get_layout_engine(), MarginLayout)
+    fixed = _fix_titles(fig)
+    fits = 0
+    try:
+        while True:
+            renderer = canvas.get_renderer()
+            with TextRecorder(renderer) as texts:
+                canvas.draw()
+            lifted = _titles_in_the_way(fixed, renderer)
+            for ax in lifted:
+                ax._autotitlepos = True
+                fixed.remove(ax)
+            fits += 1
+            fitted = not margins or fit_margins(fig, texts, renderer)
+            if (fitted or fits >= _MAX_FITS) and not lifted:
+                return
+    finally:
+        for ax in fixed:
+            ax._autotitlepos = True
 
 
 def fit_layout(fig, *, dpi: float = 120.0) -> None:
