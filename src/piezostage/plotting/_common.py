@@ -219,23 +219,35 @@ def _place_best_legends(fig) -> bool:
     return True
 
 
-def _freeze_legends(fig) -> None:
-    """Keep the place every ``loc="best"`` legend of ``fig`` was given at the last layout."""
+def _freeze_legends(fig, *, drawn: bool = False) -> None:
+    """Keep the place every ``loc="best"`` legend of ``fig`` was given at the last layout.
+
+    ``drawn``: the figure has just been drawn (at its dpi); a legend drawn then is kept where
+    its frame was drawn, instead of laid out and searched for once more.
+    """
+    from matplotlib.transforms import Bbox
+
     for ax, leg in _best_legends(fig):
-        box = leg.get_window_extent().transformed(ax.transAxes.inverted())
-        leg.set_loc((box.x0, box.y0))
+        if drawn and ax.get_visible() and leg.get_visible() and not leg.stale:
+            patch = leg.legendPatch  # set to the legend's box, in pixels, by its draw
+            box = Bbox.from_bounds(patch.get_x(), patch.get_y(), patch.get_width(),
+                                   patch.get_height())
+        else:
+            box = leg.get_window_extent()
+        leg.set_loc(tuple(box.transformed(ax.transAxes.inverted()).p0))
 
 
-def _freeze_layout(fig) -> None:
+def _freeze_layout(fig, *, drawn: bool = False) -> None:
     """Keep the layout of the last draw.
 
     The layout engine's axes positions and the place every ``loc="best"`` legend was given are
     kept, so that a further format does not redo them. The layout engine is removed (not only
     switched off), so that ``savefig`` makes no layout pass of its own before drawing.
+    ``drawn``: the figure has just been drawn (:func:`_freeze_legends`).
     """
     import matplotlib
 
-    _freeze_legends(fig)
+    _freeze_legends(fig, drawn=drawn)
     # None would bring back rcParams' default engine when one is set: then "none"
     default = matplotlib.rcParams["figure.autolayout"] or \
         matplotlib.rcParams["figure.constrained_layout.use"]
@@ -373,8 +385,9 @@ def _draw_png(fig, *, dpi: float, metadata=None, pil_kwargs=None, decimated=()) 
     layout, then the drawing): here the layout engine runs inside the one draw, as at any
     ``canvas.draw()``. With ``decimated`` lines (``(line, x, y)``: shortened for the
     ``loc="best"`` search, see :func:`_place_best_legends`) the layout is computed first, on
-    them, and frozen; the lines are given back their data before the drawing. The pixels are
-    those of ``savefig(format="png", dpi=dpi)``; the figure's own dpi and canvas are restored.
+    them, and frozen; the lines are given back their data before the drawing. The layout
+    drawn is kept (:func:`_freeze_layout`) for a further format. The pixels are those of
+    ``savefig(format="png", dpi=dpi)``; the figure's own dpi and canvas are restored.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
@@ -397,6 +410,8 @@ def _draw_png(fig, *, dpi: float, metadata=None, pil_kwargs=None, decimated=()) 
                 for line, x, y in decimated:
                     line.set_data(x, y)
         _draw_fitted(fig, canvas)
+        if fig.get_layout_engine() is not None:  # not frozen before the draw
+            _freeze_layout(fig, drawn=True)
         png = _encode_png(canvas.buffer_rgba(), dpi=dpi, metadata=metadata,
                           pil_kwargs=pil_kwargs)
     finally:
@@ -515,8 +530,6 @@ def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
         out["png"] = _draw_png(fig, dpi=float(kwargs["dpi"]), metadata=kwargs.get("metadata"),
                                pil_kwargs=kwargs.get("pil_kwargs"),
                                decimated=_decimate_for_best_legends(fig))
-        if fig.get_layout_engine() is not None:  # not frozen before the draw
-            _freeze_layout(fig)
         placed = True
     else:
         fit_layout(fig, dpi=float(kwargs["dpi"]))
