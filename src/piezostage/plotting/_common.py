@@ -445,7 +445,7 @@ def _encode_png(rgba, *, dpi: float, metadata=None, pil_kwargs=None) -> bytes:
     (PNG filter 0) at zlib level :data:`_PNG_COMPRESS_LEVEL`: PIL tries the five PNG filters
     on every row, which takes twice the time of the compression itself and, for the flat
     areas and thin lines of a plot, gives files no smaller (the report's 17 quick figures:
-    0.10 s against 0.36 s of CPU, 3 % smaller). ``pil_kwargs`` (e.g.
+    0.13 s against 0.32 s of CPU, 3 % smaller). ``pil_kwargs`` (e.g.
     ``{"compress_level": 9}``) hand the encoding to PIL with those options. The metadata
     are ``savefig``'s (the Software key, and ``metadata``) and the resolution ``dpi``.
     """
@@ -455,18 +455,19 @@ def _encode_png(rgba, *, dpi: float, metadata=None, pil_kwargs=None) -> bytes:
 
     import matplotlib
     import numpy as np
+    from PIL import Image
 
-    arr = np.asarray(rgba)
+    arr = np.ascontiguousarray(rgba)
     h, w = arr.shape[:2]
-    opaque = bool(arr[..., 3].min() == 255)
+    opaque = bool(arr.view("<u4").min() >= 0xFF000000)  # every alpha 255 (the high byte)
+    img = Image.frombuffer("RGBA", (w, h), arr, "raw", "RGBA", 0, 1)
+    if opaque:
+        img = img.convert("RGB")
     meta = {"Software": f"Matplotlib version{matplotlib.__version__}, "
                         "https://matplotlib.org/", **(metadata or {})}
     if pil_kwargs:
-        from PIL import Image, PngImagePlugin
+        from PIL import PngImagePlugin
 
-        img = Image.frombuffer("RGBA", (w, h), arr, "raw", "RGBA", 0, 1)
-        if opaque:
-            img = img.convert("RGB")
         kwargs = {"compress_level": _PNG_COMPRESS_LEVEL, **pil_kwargs}
         if "pnginfo" not in kwargs:
             info = PngImagePlugin.PngInfo()
@@ -480,7 +481,7 @@ def _encode_png(rgba, *, dpi: float, metadata=None, pil_kwargs=None) -> bytes:
     channels = 3 if opaque else 4
     rows = np.empty((h, 1 + w * channels), np.uint8)
     rows[:, 0] = 0  # filter type None
-    rows[:, 1:].reshape(h, w, channels)[...] = arr[..., :channels]
+    rows[:, 1:] = np.frombuffer(img.tobytes(), np.uint8).reshape(h, w * channels)
     per_metre = int(dpi / 0.0254 + 0.5)
     return b"".join((
         b"\x89PNG\r\n\x1a\n",
