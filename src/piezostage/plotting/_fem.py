@@ -18,10 +18,12 @@ __all__ = ["plot_fem_comparison", "plot_fem_convergence", "plot_fem_frf", "plot_
 
 def _vertex_field(fmesh, u):
     """Vertex displacements (2, n_vertices) of a P2 vector solution."""
-    from skfem import Basis, ElementTriP2, ElementVector
+    from skfem import ElementTriP2, ElementVector
+    from skfem.assembly import Dofs
 
-    basis = Basis(fmesh.mesh, ElementVector(ElementTriP2()))
-    nd = basis.nodal_dofs
+    # the numbering of the degrees of freedom only (a Basis would evaluate the element's
+    # functions at every quadrature point too: 20 times the time)
+    nd = Dofs(fmesh.mesh, ElementVector(ElementTriP2())).nodal_dofs
     return np.vstack([u[nd[0]], u[nd[1]]])
 
 
