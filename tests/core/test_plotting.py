@@ -290,6 +290,36 @@ def test_figure_pool_renders_here_when_it_cannot_fork(monkeypatch):
     assert all(d["png"][:8] == b"\x89PNG\r\n\x1a\n" for _, d in got)
 
 
+def test_figure_pool_renders_with_the_older_objects_frozen(monkeypatch):
+    import gc
+
+    from piezostage.plotting import _pool
+    from piezostage.plotting._common import new_figure
+    from piezostage.plotting._pool import _older_objects_frozen
+
+    # the garbage collector leaves the caller's objects alone while a figure is drawn, and
+    # gets them back after (an outer freeze, a forked child's, is left as it is)
+    during = []
+    render = _pool.render_figure
+    monkeypatch.setattr(_pool, "render_figure",
+                        lambda *a, **k: during.append(gc.get_freeze_count()) or render(*a, **k))
+    fig = new_figure(figsize=(2, 2))
+    fig.subplots().plot([0, 1], [1, 0])
+    assert gc.get_freeze_count() == 0
+    with plotting.FigurePool(0, ("png",)) as pool:
+        pool.submit("a", fig)
+    assert during[0] > 0 and gc.get_freeze_count() == 0
+    seen = []
+    with _older_objects_frozen():
+        seen.append(gc.get_freeze_count())
+        with plotting.FigurePool(0, ("png",)) as pool:
+            pool.submit("a", fig)
+            assert [name for name, _ in pool.results()] == ["a"]
+        seen.append(gc.get_freeze_count())
+    assert seen[0] > 0 and seen[1] > 0  # the inner render kept the outer freeze
+    assert gc.get_freeze_count() == 0
+
+
 def test_figure_pool_rejects_bad_workers():
     from piezostage import ParameterError
 

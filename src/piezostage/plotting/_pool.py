@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
+import gc
 import hashlib
 import io
 import multiprocessing
@@ -70,15 +72,35 @@ def _figure_key(fig, formats: tuple[str, ...], dpi: float, salt: str) -> str:
     return h.hexdigest()
 
 
+@contextlib.contextmanager
+def _older_objects_frozen() -> Iterator[None]:
+    """Leave the objects that exist now out of the garbage collector's passes meanwhile.
+
+    Drawing a figure makes and drops some 10^5 objects: the collections it sets off would
+    otherwise walk the whole heap of the caller (its results and every figure) again and
+    again (``reproduce --quick``: 10-15 % of the figures' CPU time). Nothing is done when
+    objects are frozen already (a forked child freezes its inherited heap once).
+    """
+    if gc.get_freeze_count():
+        yield
+        return
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
+
+
 def _render(fig, formats: tuple[str, ...], dpi: float, cache: tuple[Path, str] | None,
             ) -> dict[str, bytes]:
     """Render ``fig``, or read the bytes of an identical figure rendered before."""
-    if cache is None:
-        return render_figure(fig, formats, dpi=dpi)
-    folder, salt = cache
-    return pickled(folder / f"{_figure_key(fig, formats, dpi, salt)[:32]}.pickle",
-                   lambda: render_figure(fig, formats, dpi=dpi),
-                   valid=lambda data: isinstance(data, dict) and set(data) == set(formats))
+    with _older_objects_frozen():
+        if cache is None:
+            return render_figure(fig, formats, dpi=dpi)
+        folder, salt = cache
+        return pickled(folder / f"{_figure_key(fig, formats, dpi, salt)[:32]}.pickle",
+                       lambda: render_figure(fig, formats, dpi=dpi),
+                       valid=lambda data: isinstance(data, dict) and set(data) == set(formats))
 
 
 def _can_fork() -> bool:
@@ -216,6 +238,7 @@ class FigurePool:
         if pid == 0:  # the child: render, write the bytes, leave without the parent's exit
             code = 0
             try:
+                gc.freeze()  # the parent's heap, never collected here (_older_objects_frozen)
                 signal.signal(signal.SIGINT, signal.SIG_DFL)
                 # the figure cache's entries (--reuse) are written here, at once: the parent's
                 # held-back renames are not this process's to complete
