@@ -112,7 +112,10 @@ def _envelope_indices(col, y):
                                  first)
     highest = np.maximum.reduceat(np.where(y == np.maximum.reduceat(y, first)[seg], idx, -1),
                                   first)
-    return np.unique(np.concatenate((first, last, lowest, highest)))
+    keep = np.zeros(y.size, bool)  # sorted and unique without a sort (np.unique: 40 % here)
+    for kept in (first, last, lowest, highest):
+        keep[kept] = True
+    return np.flatnonzero(keep)
 
 
 def envelope_lines(fig, *, dpi: float = 120.0) -> list:
