@@ -273,7 +273,8 @@ def _fix_titles(fig) -> list:
         if (getattr(ax, "_autotitlepos", None) is not True
                 or not any(t.get_text() for t in titles) or ax.child_axes
                 or len(ax._twinned_axes.get_siblings(ax)) > 1
-                or len(fig._align_label_groups["title"].get_siblings(ax)) > 1
+                or len(ax.get_figure(root=False)._align_label_groups["title"]
+                       .get_siblings(ax)) > 1
                 or ax.xaxis.get_ticks_position() in ("top", "unknown")
                 or ax.xaxis.get_label_position() == "top"):
             continue
@@ -286,8 +287,10 @@ def _titles_in_the_way(axes, renderer) -> list:
     """Return the axes of ``axes`` (titles fixed) whose titles matplotlib would have lifted.
 
     Its test, on the texts as drawn: a title lower than the top of the axes, or one that the
-    y axis' offset text overlaps.
+    y axis' offset text touches.
     """
+    from matplotlib.transforms import Bbox
+
     lifted = []
     for ax in axes:
         top = ax.get_window_extent().ymax
@@ -296,8 +299,8 @@ def _titles_in_the_way(axes, renderer) -> list:
             if not title.get_text():
                 continue
             box = title.get_window_extent(renderer)
-            if (box.ymin < top or (offset.get_visible() and offset.get_text()
-                                   and offset.get_window_extent(renderer).overlaps(box))):
+            if box.ymin < top or (offset.get_visible() and offset.get_text() and Bbox.intersection(
+                    offset.get_window_extent(renderer), box) is not None):
                 lifted.append(ax)
                 break
     return lifted
@@ -425,6 +428,7 @@ def _draw_png(fig, *, dpi: float, metadata=None, pil_kwargs=None, decimated=()) 
 
 
 def _png_chunk(tag: bytes, data: bytes) -> bytes:
+    """Return a PNG chunk: length, tag, data and CRC."""
     import struct
     import zlib
 
