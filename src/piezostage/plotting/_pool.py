@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import concurrent.futures
 import contextlib
-import functools
 import gc
 import hashlib
 import io
@@ -40,16 +39,6 @@ def _warm_up() -> None:
     ax.set_xlabel("x [s]")
     ax.legend()
     render_figure(fig, ("png",))
-
-
-@functools.cache
-def _warmed_up() -> None:
-    """Run :func:`_warm_up` once per process.
-
-    Before the first fork: every child inherits the loaded fonts, the mathtext parser and the
-    text metrics instead of paying for them.
-    """
-    _warm_up()
 
 
 def _figure_key(fig, formats: tuple[str, ...], dpi: float, salt: str) -> str:
@@ -237,7 +226,6 @@ class FigurePool:
         if self._tmp is None:
             self._tmp = tempfile.mkdtemp(prefix="piezostage-figures-")
         path = os.path.join(self._tmp, f"{batch[0]}.pickle")
-        _warmed_up()
         sys.stdout.flush()
         sys.stderr.flush()
         try:
