@@ -126,6 +126,65 @@ def test_render_figure_draws_the_pixels_of_savefig(legend):
     assert fig.get_layout_engine() is None
 
 
+@pytest.mark.parametrize("case", ["clear", "offset text", "ticks on top"])
+def test_render_figure_places_titles_as_savefig(case):
+    import io
+    import pickle
+
+    import numpy as np
+
+    from piezostage.plotting._common import margin_layout, new_figure
+
+    # titles are drawn without matplotlib's search for decorations in their way unless the
+    # draw shows one there (the y offset text under a left title, x ticks on top): the
+    # truth is savefig's auto-placed titles, with margins wide enough for every case
+    fig = new_figure(figsize=(4, 3), layout=margin_layout(left=1.0, bottom=0.7, top=0.8))
+    ax = fig.subplots()
+    ax.plot(np.arange(5), (1e6 if case == "offset text" else 0) + np.arange(5))
+    ax.set_title("left title", loc="left")
+    ax.set_title("right", loc="right")
+    if case == "ticks on top":
+        ax.xaxis.tick_top()
+    truth = pickle.loads(pickle.dumps(fig))
+    buf = io.BytesIO()
+    truth.savefig(buf, format="png", dpi=120)
+    lifted = truth.axes[0]._left_title.get_position()[1] > 1.0
+    assert lifted == (case != "clear")  # the cases are what they say
+    assert np.array_equal(_pixels(plotting.render_figure(fig, ("png",))["png"]),
+                          _pixels(buf.getvalue()))
+    assert fig.axes[0]._autotitlepos  # the figure's own setting given back
+
+
+@pytest.mark.parametrize("face", ["white", "none"])
+def test_render_figure_png_is_the_canvas_with_savefig_metadata(face):
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    from piezostage.plotting._common import new_figure
+
+    # the PNG written without PIL: decoded by PIL, the canvas' pixels exactly (RGB when
+    # opaque, RGBA with a transparent face), savefig's resolution and text, Latin-1 or not
+    fig = new_figure(figsize=(2, 1.5), facecolor=face)
+    fig.subplots().plot([0, 1, 3], [0, 2, 1])
+    meta = {"Title": "caf\u00e9", "Author": "\u03bc-stage", "Description": None}
+    png = plotting.render_figure(fig, ("png",), dpi=100, metadata=meta)["png"]
+    img = Image.open(io.BytesIO(png))
+    img.load()
+    assert img.mode == ("RGB" if face == "white" else "RGBA")
+    assert img.size == (200, 150)
+    assert np.allclose(img.info["dpi"], 100, atol=0.01)
+    assert img.text["Title"] == "caf\u00e9" and img.text["Author"] == "\u03bc-stage"
+    assert img.text["Software"].startswith("Matplotlib version")
+    assert "Description" not in img.text
+    canvas = np.asarray(fig.canvas.buffer_rgba())  # the draw at 100 dpi, kept by the canvas
+    assert np.array_equal(np.asarray(img), canvas[..., :len(img.mode)])
+    # pil_kwargs hand the encoding to PIL: the same pixels
+    via_pil = plotting.render_figure(fig, ("png",), dpi=100, pil_kwargs={"compress_level": 9})
+    assert np.array_equal(np.asarray(Image.open(io.BytesIO(via_pil["png"]))), np.asarray(img))
+
+
 @pytest.mark.parametrize("fork", [True, False])
 def test_figure_pool_gives_every_figure_in_order(fork):
     import sys
@@ -229,6 +288,36 @@ def test_figure_pool_renders_here_when_it_cannot_fork(monkeypatch):
         got = list(pool.results())
     assert [n for n, _ in got] == ["f0", "f1", "f2"]
     assert all(d["png"][:8] == b"\x89PNG\r\n\x1a\n" for _, d in got)
+
+
+def test_figure_pool_renders_with_the_older_objects_frozen(monkeypatch):
+    import gc
+
+    from piezostage.plotting import _pool
+    from piezostage.plotting._common import new_figure
+    from piezostage.plotting._pool import _older_objects_frozen
+
+    # the garbage collector leaves the caller's objects alone while a figure is drawn, and
+    # gets them back after (an outer freeze, a forked child's, is left as it is)
+    during = []
+    render = _pool.render_figure
+    monkeypatch.setattr(_pool, "render_figure",
+                        lambda *a, **k: during.append(gc.get_freeze_count()) or render(*a, **k))
+    fig = new_figure(figsize=(2, 2))
+    fig.subplots().plot([0, 1], [1, 0])
+    assert gc.get_freeze_count() == 0
+    with plotting.FigurePool(0, ("png",)) as pool:
+        pool.submit("a", fig)
+    assert during[0] > 0 and gc.get_freeze_count() == 0
+    seen = []
+    with _older_objects_frozen():
+        seen.append(gc.get_freeze_count())
+        with plotting.FigurePool(0, ("png",)) as pool:
+            pool.submit("a", fig)
+            assert [name for name, _ in pool.results()] == ["a"]
+        seen.append(gc.get_freeze_count())
+    assert seen[0] > 0 and seen[1] > 0  # the inner render kept the outer freeze
+    assert gc.get_freeze_count() == 0
 
 
 def test_figure_pool_rejects_bad_workers():

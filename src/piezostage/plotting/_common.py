@@ -112,7 +112,10 @@ def _envelope_indices(col, y):
                                  first)
     highest = np.maximum.reduceat(np.where(y == np.maximum.reduceat(y, first)[seg], idx, -1),
                                   first)
-    return np.unique(np.concatenate((first, last, lowest, highest)))
+    keep = np.zeros(y.size, bool)  # sorted and unique without a sort (np.unique: 40 % here)
+    for kept in (first, last, lowest, highest):
+        keep[kept] = True
+    return np.flatnonzero(keep)
 
 
 def envelope_lines(fig, *, dpi: float = 120.0) -> list:
@@ -219,27 +222,88 @@ def _place_best_legends(fig) -> bool:
     return True
 
 
-def _freeze_legends(fig) -> None:
-    """Keep the place every ``loc="best"`` legend of ``fig`` was given at the last layout."""
+def _freeze_legends(fig, *, drawn: bool = False) -> None:
+    """Keep the place every ``loc="best"`` legend of ``fig`` was given at the last layout.
+
+    ``drawn``: the figure has just been drawn (at its dpi); a legend drawn then is kept where
+    its frame was drawn, instead of laid out and searched for once more.
+    """
+    from matplotlib.transforms import Bbox
+
     for ax, leg in _best_legends(fig):
-        box = leg.get_window_extent().transformed(ax.transAxes.inverted())
-        leg.set_loc((box.x0, box.y0))
+        if drawn and ax.get_visible() and leg.get_visible() and not leg.stale:
+            patch = leg.legendPatch  # set to the legend's box, in pixels, by its draw
+            box = Bbox.from_bounds(patch.get_x(), patch.get_y(), patch.get_width(),
+                                   patch.get_height())
+        else:
+            box = leg.get_window_extent()
+        leg.set_loc(tuple(box.transformed(ax.transAxes.inverted()).p0))
 
 
-def _freeze_layout(fig) -> None:
+def _freeze_layout(fig, *, drawn: bool = False) -> None:
     """Keep the layout of the last draw.
 
     The layout engine's axes positions and the place every ``loc="best"`` legend was given are
     kept, so that a further format does not redo them. The layout engine is removed (not only
     switched off), so that ``savefig`` makes no layout pass of its own before drawing.
+    ``drawn``: the figure has just been drawn (:func:`_freeze_legends`).
     """
     import matplotlib
 
-    _freeze_legends(fig)
+    _freeze_legends(fig, drawn=drawn)
     # None would bring back rcParams' default engine when one is set: then "none"
     default = matplotlib.rcParams["figure.autolayout"] or \
         matplotlib.rcParams["figure.constrained_layout.use"]
     fig.set_layout_engine("none" if default else None)
+
+
+def _fix_titles(fig) -> list:
+    """Switch off matplotlib's search for a place of the titles above each axes' decorations.
+
+    At every draw, for each title, matplotlib lays out the axes' y ticks and labels once more
+    to see whether their offset text (or x ticks on top) reaches the title, and lifts the
+    title above it. Where nothing but that offset text can be in the way (x ticks and label
+    below, no twin, child or aligned axes), the titles are left at their place (where the
+    search leaves them when nothing is in the way); :func:`_titles_in_the_way` then tells,
+    from the draw, where the search would have lifted them. Returns the axes changed.
+    """
+    fixed = []
+    for ax in fig.axes:
+        titles = (ax.title, ax._left_title, ax._right_title)
+        if (getattr(ax, "_autotitlepos", None) is not True
+                or not any(t.get_text() for t in titles) or ax.child_axes
+                or len(ax._twinned_axes.get_siblings(ax)) > 1
+                or len(ax.get_figure(root=False)._align_label_groups["title"]
+                       .get_siblings(ax)) > 1
+                or ax.xaxis.get_ticks_position() in ("top", "unknown")
+                or ax.xaxis.get_label_position() == "top"):
+            continue
+        ax._autotitlepos = False
+        fixed.append(ax)
+    return fixed
+
+
+def _titles_in_the_way(axes, renderer) -> list:
+    """Return the axes of ``axes`` (titles fixed) whose titles matplotlib would have lifted.
+
+    Its test, on the texts as drawn: a title lower than the top of the axes, or one that the
+    y axis' offset text touches.
+    """
+    from matplotlib.transforms import Bbox
+
+    lifted = []
+    for ax in axes:
+        top = ax.get_window_extent().ymax
+        offset = ax.yaxis.offsetText
+        for title in (ax.title, ax._left_title, ax._right_title):
+            if not title.get_text():
+                continue
+            box = title.get_window_extent(renderer)
+            if box.ymin < top or (offset.get_visible() and offset.get_text() and Bbox.intersection(
+                    offset.get_window_extent(renderer), box) is not None):
+                lifted.append(ax)
+                break
+    return lifted
 
 
 def _draw_fitted(fig, canvas) -> None:
@@ -247,18 +311,30 @@ def _draw_fitted(fig, canvas) -> None:
 
     After each draw the text drawn is checked against the margins (:func:`fit_margins`);
     margins too narrow are widened and the figure drawn again (at most ``_MAX_FITS`` draws).
+    The titles are placed without matplotlib's search (:func:`_fix_titles`) unless the draw
+    shows that it would have lifted them: then they are searched for and drawn again.
     """
     from ._layout import _MAX_FITS, MarginLayout, TextRecorder, fit_margins
 
-    if not isinstance(fig.get_layout_engine(), MarginLayout):
-        canvas.draw()
-        return
-    for _ in range(_MAX_FITS):
-        renderer = canvas.get_renderer()
-        with TextRecorder(renderer) as texts:
-            canvas.draw()
-        if fit_margins(fig, texts, renderer):
-            return
+    margins = isinstance(fig.get_layout_engine(), MarginLayout)
+    fixed = _fix_titles(fig)
+    fits = 0
+    try:
+        while True:
+            renderer = canvas.get_renderer()
+            with TextRecorder(renderer) as texts:
+                canvas.draw()
+            lifted = _titles_in_the_way(fixed, renderer)
+            for ax in lifted:
+                ax._autotitlepos = True
+                fixed.remove(ax)
+            fits += 1
+            fitted = not margins or fit_margins(fig, texts, renderer)
+            if (fitted or fits >= _MAX_FITS) and not lifted:
+                return
+    finally:
+        for ax in fixed:
+            ax._autotitlepos = True
 
 
 def fit_layout(fig, *, dpi: float = 120.0) -> None:
@@ -315,8 +391,9 @@ def _draw_png(fig, *, dpi: float, metadata=None, pil_kwargs=None, decimated=()) 
     layout, then the drawing): here the layout engine runs inside the one draw, as at any
     ``canvas.draw()``. With ``decimated`` lines (``(line, x, y)``: shortened for the
     ``loc="best"`` search, see :func:`_place_best_legends`) the layout is computed first, on
-    them, and frozen; the lines are given back their data before the drawing. The pixels are
-    those of ``savefig(format="png", dpi=dpi)``; the figure's own dpi and canvas are restored.
+    them, and frozen; the lines are given back their data before the drawing. The layout
+    drawn is kept (:func:`_freeze_layout`) for a further format. The pixels are those of
+    ``savefig(format="png", dpi=dpi)``; the figure's own dpi and canvas are restored.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
@@ -339,6 +416,8 @@ def _draw_png(fig, *, dpi: float, metadata=None, pil_kwargs=None, decimated=()) 
                 for line, x, y in decimated:
                     line.set_data(x, y)
         _draw_fitted(fig, canvas)
+        if fig.get_layout_engine() is not None:  # not frozen before the draw
+            _freeze_layout(fig, drawn=True)
         png = _encode_png(canvas.buffer_rgba(), dpi=dpi, metadata=metadata,
                           pil_kwargs=pil_kwargs)
     finally:
@@ -348,37 +427,77 @@ def _draw_png(fig, *, dpi: float, metadata=None, pil_kwargs=None, decimated=()) 
     return png
 
 
+def _png_chunk(tag: bytes, data: bytes) -> bytes:
+    """Return a PNG chunk: length, tag, data and CRC."""
+    import struct
+    import zlib
+
+    return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
+
+
+def _png_text(key: str, value: str) -> bytes:
+    """Return a tEXt chunk, or an iTXt chunk (UTF-8) for text Latin-1 cannot hold (as PIL)."""
+    try:
+        return _png_chunk(b"tEXt", key.encode("latin-1") + b"\0" + value.encode("latin-1"))
+    except UnicodeError:
+        return _png_chunk(b"iTXt", key.encode("latin-1", "replace") + b"\0\0\0\0\0"
+                          + value.encode("utf-8"))
+
+
 def _encode_png(rgba, *, dpi: float, metadata=None, pil_kwargs=None) -> bytes:
     """Encode an Agg canvas' RGBA buffer as PNG, as ``savefig`` would, only faster.
 
     An opaque image (every alpha 255: the figure's default white face) is written as RGB
-    (the same pixels, a quarter fewer bytes to compress) at zlib level
-    :data:`_PNG_COMPRESS_LEVEL` (PIL's default 6 takes twice the time for files 6 % smaller);
-    ``pil_kwargs`` (e.g. ``{"compress_level": 9}``) override it. The metadata are
-    ``savefig``'s (the Software key, and ``metadata``).
+    (the same pixels, a quarter fewer bytes to compress). The rows are written unfiltered
+    (PNG filter 0) at zlib level :data:`_PNG_COMPRESS_LEVEL`: PIL tries the five PNG filters
+    on every row, which takes twice the time of the compression itself and, for the flat
+    areas and thin lines of a plot, gives files no smaller (the report's 17 quick figures:
+    0.13 s against 0.32 s of CPU, 3 % smaller). ``pil_kwargs`` (e.g.
+    ``{"compress_level": 9}``) hand the encoding to PIL with those options. The metadata
+    are ``savefig``'s (the Software key, and ``metadata``) and the resolution ``dpi``.
     """
     import io
+    import struct
+    import zlib
 
     import matplotlib
     import numpy as np
-    from PIL import Image, PngImagePlugin
+    from PIL import Image
 
-    arr = np.asarray(rgba)
-    img = Image.frombuffer("RGBA", (arr.shape[1], arr.shape[0]), arr, "raw", "RGBA", 0, 1)
-    if img.getchannel("A").getextrema() == (255, 255):  # opaque
+    arr = np.ascontiguousarray(rgba)
+    h, w = arr.shape[:2]
+    opaque = bool(arr.view("<u4").min() >= 0xFF000000)  # every alpha 255 (the high byte)
+    img = Image.frombuffer("RGBA", (w, h), arr, "raw", "RGBA", 0, 1)
+    if opaque:
         img = img.convert("RGB")
-    kwargs = {"compress_level": _PNG_COMPRESS_LEVEL, **(pil_kwargs or {})}
-    if "pnginfo" not in kwargs:
-        info = PngImagePlugin.PngInfo()
-        meta = {"Software": f"Matplotlib version{matplotlib.__version__}, "
-                            "https://matplotlib.org/", **(metadata or {})}
-        for key, value in meta.items():
-            if value is not None:
-                info.add_text(key, value)
-        kwargs["pnginfo"] = info
-    buf = io.BytesIO()
-    img.save(buf, format="png", dpi=(dpi, dpi), **kwargs)
-    return buf.getvalue()
+    meta = {"Software": f"Matplotlib version{matplotlib.__version__}, "
+                        "https://matplotlib.org/", **(metadata or {})}
+    if pil_kwargs:
+        from PIL import PngImagePlugin
+
+        kwargs = {"compress_level": _PNG_COMPRESS_LEVEL, **pil_kwargs}
+        if "pnginfo" not in kwargs:
+            info = PngImagePlugin.PngInfo()
+            for key, value in meta.items():
+                if value is not None:
+                    info.add_text(key, value)
+            kwargs["pnginfo"] = info
+        buf = io.BytesIO()
+        img.save(buf, format="png", dpi=(dpi, dpi), **kwargs)
+        return buf.getvalue()
+    channels = 3 if opaque else 4
+    rows = np.empty((h, 1 + w * channels), np.uint8)
+    rows[:, 0] = 0  # filter type None
+    rows[:, 1:] = np.frombuffer(img.tobytes(), np.uint8).reshape(h, w * channels)
+    per_metre = int(dpi / 0.0254 + 0.5)
+    return b"".join((
+        b"\x89PNG\r\n\x1a\n",
+        _png_chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2 if opaque else 6, 0, 0, 0)),
+        *(_png_text(key, value) for key, value in meta.items() if value is not None),
+        _png_chunk(b"pHYs", struct.pack(">IIB", per_metre, per_metre, 1)),
+        _png_chunk(b"IDAT", zlib.compress(rows, _PNG_COMPRESS_LEVEL)),
+        _png_chunk(b"IEND", b""),
+    ))
 
 
 def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
@@ -397,8 +516,8 @@ def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
     formats : sequence of {"png", "svg", "pdf"}
         The formats, in the order rendered.
     **kwargs
-        Passed to ``Figure.savefig`` (e.g. ``dpi``; ``pil_kwargs={"compress_level": 1}``
-        for a faster, larger PNG).
+        Passed to ``Figure.savefig`` (e.g. ``dpi``; ``pil_kwargs={"compress_level": 9}``
+        for a smaller PNG, encoded by PIL: slower).
 
     Returns
     -------
@@ -419,8 +538,6 @@ def render_figure(fig, formats=("png", "svg"), **kwargs) -> dict[str, bytes]:
         out["png"] = _draw_png(fig, dpi=float(kwargs["dpi"]), metadata=kwargs.get("metadata"),
                                pil_kwargs=kwargs.get("pil_kwargs"),
                                decimated=_decimate_for_best_legends(fig))
-        if fig.get_layout_engine() is not None:  # not frozen before the draw
-            _freeze_layout(fig)
         placed = True
     else:
         fit_layout(fig, dpi=float(kwargs["dpi"]))
