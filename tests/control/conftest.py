@@ -58,3 +58,21 @@ def assert_settles_at(t, y, settling_time, band=0.02):
     k = int(round(settling_time / (t[1] - t[0])))
     assert np.max(np.abs(1.0 - y[k:])) <= band + 1e-6
     assert abs(1.0 - y[k - 1]) > band - 1e-6
+
+
+def assert_rises_at(t, y, rise_time, limits=(0.1, 0.9), tol=1e-6):
+    """The 10-90 % rise time as its definition, on an independent response (as
+    :func:`assert_settles_at`): between the first crossings of the limits read ``tol`` lower
+    and higher on the response, one sample either way. Not compared as a number: a ringing peak
+    of the rise can touch the upper limit (python-control's response 4e-7 above 0.9 at 33.7 ms
+    where ours, 4.5e-7 lower, stays below until 39.4 ms: 5.7 ms apart on one processor's
+    identified plant), and 1e-6 on the response is the two simulations' agreement."""
+    ts = t[1] - t[0]
+
+    def first(level):
+        return t[np.argmax(y >= level)]
+
+    (lo, hi) = limits
+    shortest = first(hi - tol) - first(lo + tol)
+    longest = first(hi + tol) - first(lo - tol)
+    assert shortest - 1.5 * ts <= rise_time <= longest + 1.5 * ts

@@ -8,7 +8,7 @@ import pytest
 from piezostage.cli._main import main
 from piezostage.data import read_record
 
-from .conftest import assert_settles_at
+from .conftest import assert_rises_at, assert_settles_at
 
 
 def _json(capsys, argv):
@@ -54,12 +54,12 @@ def test_pi_spec_json_for_the_stage(capsys, stage):
                        * ct.c2d(g, ts, "zoh"), 1)
     t = np.arange(20001) * ts
     y = ct.step_response(loop, T=t).outputs
-    info = ct.step_info(y, T=t, SettlingTimeThreshold=0.02)
-    assert d["rise_time"] == pytest.approx(info["RiseTime"], abs=1.5 * ts)
+    assert_rises_at(t, y, d["rise_time"])
     # the settling time by its definition, not as a number (a near-tie: see
     # conftest.assert_settles_at; python-control's step_info reads 0.0882 s here)
     assert_settles_at(t, y, d["settling_time"])
-    assert info["RiseTime"] == pytest.approx(0.04, rel=0.05)  # the thesis's target, within 5 %
+    # the thesis's target, within 5 %, on the printed figure (checked above by its definition)
+    assert d["rise_time"] == pytest.approx(0.04, rel=0.05)
     # Eq. (3.7) as printed, 8721 V/mm, in SI
     assert d["thesis_kp"] == pytest.approx(8.721e6, rel=1e-12)
 

@@ -150,7 +150,10 @@ def test_lightly_damped_zeros_by_damping(design):
     g = _product(f)
     np.testing.assert_allclose(g.real, expect, rtol=1e-6)
     assert np.max(np.abs(g.imag)) < 1e-6 * np.max(np.abs(g.real))
-    assert abs(g[0] - 1.0) < 1e-8
+    # 1 at DC to the closed form's own rtol: the loop's numerator at z = 1 is 1.5e5 times
+    # smaller than its coefficients (the PI's integrator), so the factored filter's DC gain
+    # carries the root-finding's rounding (measured 1e-7 on one processor, < 1e-8 on another)
+    assert abs(g[0] - 1.0) < 1e-6
     # why it is not used on this stage: the factor of a pair near z = 1 (its frequency far
     # below Nyquist) is 0.49 at 100 Hz (the shaped staircase corner's band) and ~1e5 at
     # Nyquist (measured: the staircase overshoot 65-68 % with it, docs/control.md "ZPETC")
