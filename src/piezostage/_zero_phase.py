@@ -1,63 +1,22 @@
-"""Zero-phase Butterworth filtering of a record: ``scipy.signal.sosfiltfilt``, compiled.
+"""Zero-phase Butterworth filtering of records (``scipy.signal.sosfiltfilt``), designed once.
 
 The tracking metrics' ringing band-pass and the ILC's Q filter run a few Butterworth filters
-over many records. :func:`zero_phase_butter` designs each once; its :meth:`ZeroPhaseFilter.apply`
-is scipy's ``sosfiltfilt`` of one record or of several at once (odd extension of ``3 * ntaps``
-samples at each end, the forward pass from the steady state of the first sample, the backward
-pass from that of the last, the same operations in the same order as scipy's ``_sosfilt``: its
-result bit for bit, tested) in one compiled call, without scipy's per-call validation,
-steady-state solve and record-long temporaries.
+over many records: :func:`zero_phase_butter` designs each once (``scipy.signal.butter``, the
+sections read-only), and :meth:`ZeroPhaseFilter.apply` runs scipy's ``sosfiltfilt`` (odd
+extension of ``3 * ntaps`` samples at each end, forward and backward from the end states) on a
+record or on several.
 """
 
 from __future__ import annotations
 
 import functools
 
-import numba
 import numpy as np
 
 from ._errors import ParameterError
 from ._frozen import frozen
 
 __all__ = ["ZeroPhaseFilter", "zero_phase_butter"]
-
-
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def _step(sos, z, y, k):
-    # sample k of every record (row of y) in place: scipy's _sosfilt (direct form II
-    # transposed, a0 = 1), each record its own state z[i]; the records' recursions are
-    # independent, so the processor overlaps them
-    for i in range(y.shape[0]):
-        x_cur = y[i, k]
-        for s in range(sos.shape[0]):
-            x_new = sos[s, 0] * x_cur + z[i, s, 0]
-            z[i, s, 0] = sos[s, 1] * x_cur - sos[s, 4] * x_new + z[i, s, 1]
-            z[i, s, 1] = sos[s, 2] * x_cur - sos[s, 5] * x_new
-            x_cur = x_new
-        y[i, k] = x_cur
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _filtfilt(sos, zi, x, edge):
-    p, n = x.shape
-    m = n + 2 * edge
-    y = np.empty((p, m))
-    z = np.empty((p, sos.shape[0], 2))
-    for i in range(p):
-        # the odd extension: 2 x[0] - x[edge:0:-1], x, 2 x[-1] - x[-2:-(edge + 2):-1]
-        for j in range(edge):
-            y[i, j] = 2.0 * x[i, 0] - x[i, edge - j]
-        y[i, edge:edge + n] = x[i]
-        for j in range(edge):
-            y[i, edge + n + j] = 2.0 * x[i, n - 1] - x[i, n - 2 - j]
-        z[i] = zi * y[i, 0]
-    for k in range(m):
-        _step(sos, z, y, k)
-    for i in range(p):
-        z[i] = zi * y[i, m - 1]
-    for k in range(m - 1, -1, -1):
-        _step(sos, z, y, k)
-    return y[:, edge:edge + n]
 
 
 @frozen
@@ -68,22 +27,16 @@ class ZeroPhaseFilter:
     ----------
     sos : ndarray
         ``scipy.signal.butter(..., output="sos")``, read-only.
-    zi : ndarray
-        ``scipy.signal.sosfilt_zi(sos)``: the steady state for a unit input, read-only.
     edge : int
-        Samples of odd extension at each end (scipy's default padding, ``3 ntaps``).
+        Samples of odd extension at each end (scipy's default padding, ``3 ntaps``): a record
+        must be longer.
     """
 
     sos: np.ndarray
-    zi: np.ndarray
     edge: int
 
     def apply(self, x: np.ndarray) -> np.ndarray:
-        """Filter a record, or several of one length: ``scipy.signal.sosfiltfilt``, bit for bit.
-
-        Several records (the rows of a 2-D ``x``) are filtered in one pass, each as alone
-        (``sosfiltfilt(self.sos, row)``): their recursions overlap in the processor, two take
-        about the time of one.
+        """Filter a record, or several of one length (the rows of a 2-D ``x``), each as alone.
 
         Parameters
         ----------
@@ -95,12 +48,17 @@ class ZeroPhaseFilter:
         ndarray
             The zero-phase filtered record(s), ``x``'s shape.
         """
-        x = np.ascontiguousarray(x, dtype=float)
+        import scipy.signal
+
+        x = np.asarray(x, dtype=float)
         if x.ndim not in (1, 2) or x.shape[-1] <= self.edge:
             raise ParameterError("x", f"shape {x.shape}", f"a 1-D record, or records as rows, "
                                  f"of more than {self.edge} samples (the filter's padding)")
-        y = _filtfilt(self.sos, self.zi, x.reshape(-1, x.shape[-1]), self.edge)
-        return y[0] if x.ndim == 1 else y
+        sos = np.array(self.sos)  # scipy's compiled filter takes a writeable array
+        if x.ndim == 1:
+            return scipy.signal.sosfiltfilt(sos, x)
+        # row by row: scipy filters a 2-D record along its last axis five times slower
+        return np.stack([scipy.signal.sosfiltfilt(sos, row) for row in x])
 
 
 @functools.lru_cache(maxsize=64)
@@ -109,12 +67,11 @@ def _design(order: int, wn: tuple[float, ...], btype: str) -> ZeroPhaseFilter:
 
     sos = scipy.signal.butter(order, wn[0] if len(wn) == 1 else list(wn), btype=btype,
                               output="sos")
-    zi = scipy.signal.sosfilt_zi(sos)
+    # sosfiltfilt's default padding
     ntaps = 2 * sos.shape[0] + 1
     ntaps -= min(int(np.sum(sos[:, 2] == 0)), int(np.sum(sos[:, 5] == 0)))
     sos.flags.writeable = False
-    zi.flags.writeable = False
-    return ZeroPhaseFilter(sos=sos, zi=zi, edge=3 * ntaps)
+    return ZeroPhaseFilter(sos=sos, edge=3 * ntaps)
 
 
 def zero_phase_butter(order: int, wn: float | tuple[float, float], *,

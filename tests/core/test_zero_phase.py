@@ -1,50 +1,50 @@
-"""The compiled zero-phase Butterworth filter against scipy.signal.sosfiltfilt, bit for bit."""
+"""The zero-phase Butterworth filter: its gain and phase against the Butterworth closed form."""
 
 import numpy as np
 import pytest
-import scipy.signal
 
 from piezostage._errors import ParameterError
 from piezostage._zero_phase import zero_phase_butter
 
-
-@pytest.mark.parametrize(("order", "wn", "btype"), [
-    (2, 0.004, "lowpass"), (2, 0.024, "lowpass"), (1, 0.3, "lowpass"), (5, 0.1, "lowpass"),
-    (8, 0.6, "lowpass"), (2, (0.0185, 0.037), "bandpass"), (3, (0.1, 0.4), "bandpass"),
-    (2, 0.05, "highpass"),
-])
-def test_apply_equals_scipy_sosfiltfilt_bit_for_bit(order, wn, btype):
-    rng = np.random.default_rng(order)
-    q = zero_phase_butter(order, wn, btype=btype)
-    sos = scipy.signal.butter(order, wn, btype=btype, output="sos")
-    np.testing.assert_array_equal(q.sos, sos)
-    for n in (q.edge + 1, q.edge + 7, 1000, 90_000):
-        x = 1e-4 + np.cumsum(rng.standard_normal(n)) * 1e-7
-        np.testing.assert_array_equal(q.apply(x), scipy.signal.sosfiltfilt(sos, x))
+TS = 1e-4
 
 
-@pytest.mark.parametrize(("order", "wn", "btype"), [(2, 0.002, "lowpass"),
-                                                    (2, (0.0185, 0.037), "bandpass")])
-def test_records_filtered_together_as_alone(order, wn, btype):
-    # the rows of a 2-D record, filtered in one pass, each give scipy's result for it alone
+@pytest.mark.parametrize(("order", "cutoff_hz"), [(1, 300.0), (2, 90.0), (5, 60.0)])
+def test_gain_is_the_squared_butterworth_magnitude_with_zero_phase(order, cutoff_hz):
+    # forward and backward: |H|^2 = 1 / (1 + (w / wc)^(2 order)) of the bilinear transform's
+    # prewarped frequency, phase 0; read off a sine's middle (the ends carry the padding's
+    # transients): rtol 1e-4 and 1e-5 rad (the sine fitted by least squares over whole cycles)
+    q = zero_phase_butter(order, cutoff_hz * 2.0 * TS)
+    t = np.arange(200_000) * TS
+    for f in (0.2 * cutoff_hz, cutoff_hz, 2.0 * cutoff_hz):
+        y = q.apply(np.sin(2 * np.pi * f * t))
+        mid = slice(50_000, 150_000)
+        basis = np.stack([np.sin(2 * np.pi * f * t[mid]), np.cos(2 * np.pi * f * t[mid])], 1)
+        (a, b), *_ = np.linalg.lstsq(basis, y[mid], rcond=None)
+        warp = np.tan(np.pi * f * TS) / np.tan(np.pi * cutoff_hz * TS)
+        assert np.hypot(a, b) == pytest.approx(1.0 / (1.0 + warp ** (2 * order)), rel=1e-4)
+        assert abs(np.arctan2(b, a)) < 1e-5
+
+
+def test_records_filtered_together_as_alone():
     rng = np.random.default_rng(9)
-    q = zero_phase_butter(order, wn, btype=btype)
-    sos = scipy.signal.butter(order, wn, btype=btype, output="sos")
-    for rows in (1, 2, 3):
-        x = np.cumsum(rng.standard_normal((rows, 5000)), axis=1) * [[1e-6], [3.0], [-2e-9]][:rows]
-        y = q.apply(x)
-        assert y.shape == x.shape
-        for row, out in zip(x, y, strict=True):
-            np.testing.assert_array_equal(out, scipy.signal.sosfiltfilt(sos, row))
+    q = zero_phase_butter(2, (0.0185, 0.037), btype="bandpass")
+    x = np.cumsum(rng.standard_normal((3, 5000)), axis=1) * [[1e-6], [3.0], [-2e-9]]
+    y = q.apply(x)
+    assert y.shape == x.shape
+    for row, out in zip(x, y, strict=True):
+        np.testing.assert_array_equal(out, q.apply(row))
 
 
 def test_designed_once_and_read_only():
     q = zero_phase_butter(2, 0.004)
     assert zero_phase_butter(2, np.float64(0.004)) is q
-    assert not q.sos.flags.writeable and not q.zi.flags.writeable
+    assert not q.sos.flags.writeable
+    # scipy's default padding: 3 (2 sections + 1) for one second-order section
+    assert q.edge == 9
 
 
-def test_short_or_2d_record_is_refused():
+def test_short_or_3d_record_is_refused():
     q = zero_phase_butter(2, 0.004)
     with pytest.raises(ParameterError, match="padding"):
         q.apply(np.ones(q.edge))
@@ -52,6 +52,6 @@ def test_short_or_2d_record_is_refused():
         q.apply(np.ones((2, q.edge)))
     with pytest.raises(ParameterError, match="padding"):
         q.apply(np.ones((2, 2, 100)))
-    scipy.signal.sosfiltfilt(q.sos.copy(), np.ones(q.edge + 1))  # the same bound as scipy's
-    with pytest.raises(ValueError):
-        scipy.signal.sosfiltfilt(q.sos.copy(), np.ones(q.edge))
+    # a constant passes (unit DC gain, started in its steady state): to 1e-10, the rounding of
+    # a pole pair at 0.994 (measured 2e-12)
+    np.testing.assert_allclose(q.apply(np.ones(q.edge + 1)), 1.0, rtol=1e-10)
