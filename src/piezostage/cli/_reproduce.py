@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 from pathlib import Path
 
 import typer
@@ -43,6 +44,9 @@ def reproduce_cmd(
         from ..stage import VirtualStage, load_stage_parameters
 
         stage = VirtualStage(load_stage_parameters(config))
+        # what the imports made lives as long as this process: out of the cycle collector's
+        # passes (the few full collections of the run walked it all: 0.1 s each)
+        gc.freeze()
     except BaseException:
         pool.close()
         raise
