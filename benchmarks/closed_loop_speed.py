@@ -4,7 +4,7 @@ stage, and of the whole ``piezostage track`` command.
 Prints simulated seconds per wall-clock second of the 1 Hz sine (thesis Fig. 3.29) at 10 kHz:
 
 - the ``piezostage track --controller pi+ff+zpetc --reference sine`` command's marginal cost,
-  measured as the time of a 605 s run minus that of a 5 s run (fresh processes; start-up,
+  measured as the time of a 2405 s run minus that of a 5 s run (fresh processes; start-up,
   design and compilation cancel), the median of 5 interleaved pairs, with its user and system
   (page-fault) parts, goal >= 500 x real time;
 - ``track()`` (every signal kept, as ``track --out``), ``track(outputs_only=True)`` (what the
@@ -41,7 +41,10 @@ from piezostage.runtime import controller_params
 from piezostage.stage import VirtualStage
 
 DURATION = 60.0  # s of simulated time (in-process figures)
-SHORT, LONG = 5.0, 605.0  # the command's two durations: 6e6 samples of difference
+# the command's two durations: 2.4e7 samples of difference. The start-up of a process (imports,
+# design, compiled code read back: 3-4 s) scatters by +-0.5 s on this shared machine: over 6e6
+# samples (605 s) that alone moved the figure by +-80 ns per sample
+SHORT, LONG = 5.0, 2405.0
 REPEATS = 3
 PAIRS = 5
 

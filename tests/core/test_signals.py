@@ -147,3 +147,19 @@ def test_uniform_grid_is_checked():
         UniformGrid(3, 0.0)
     with pytest.raises(ParameterError, match="as many as values"):
         Signal(UniformGrid(5, 1e-4), np.zeros(3), "x")
+
+
+@pytest.mark.parametrize("name", ["sine", "staircase"])
+def test_thesis_reference_keeps_its_time_axis_unmade(name):
+    # a run without --out reads only the values: the time axis (8 bytes per sample) stays a
+    # grid until read, and then reads as the sample times
+    from piezostage._frozen import DeferredArray
+    from piezostage.data import thesis_reference
+    from piezostage.signals import UniformGrid
+
+    sig = thesis_reference(name, duration=9.0)
+    grid = DeferredArray.stored(sig, "t")
+    if name == "sine":
+        assert isinstance(grid, UniformGrid) and grid.n == 90_000
+    np.testing.assert_array_equal(sig.t, np.arange(90_000) * 1e-4)
+    assert sig.unit == "m"

@@ -15,6 +15,7 @@ import os
 import numpy as np
 
 from .._errors import DataFileError, ParameterError
+from .._frozen import DeferredArray
 from .._validate import check_choice, check_positive
 from ..signals import Signal, sine, staircase
 from ._records import _check_columns, _read_columns
@@ -64,7 +65,9 @@ def thesis_reference(name: str, *, duration: float | None = None,
         sig = sine(frequency=1.0, amplitude=_SINE_AMPLITUDE,
                    offset=_SINE_AMPLITUDE if offset is None else float(offset),
                    duration=5.0 if duration is None else duration, sample_time=sample_time)
-    return Signal(sig.t, sig.values, sig.name, unit="m", info=sig.info)
+    # the time axis as the signal holds it (a grid made when first read: 8 bytes per sample
+    # that a run without --out never reads)
+    return Signal(DeferredArray.stored(sig, "t"), sig.values, sig.name, unit="m", info=sig.info)
 
 
 def read_reference(path: str | os.PathLike[str], *, sample_time: float = 1e-4) -> Signal:
