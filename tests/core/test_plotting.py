@@ -293,9 +293,9 @@ def test_figure_pool_renders_here_when_it_cannot_fork(monkeypatch):
 def test_figure_pool_renders_with_the_older_objects_frozen(monkeypatch):
     import gc
 
+    from piezostage._gc import older_objects_frozen
     from piezostage.plotting import _pool
     from piezostage.plotting._common import new_figure
-    from piezostage.plotting._pool import _older_objects_frozen
 
     # the garbage collector leaves the caller's objects alone while a figure is drawn, and
     # gets them back after (an outer freeze, a forked child's, is left as it is)
@@ -310,7 +310,7 @@ def test_figure_pool_renders_with_the_older_objects_frozen(monkeypatch):
         pool.submit("a", fig)
     assert during[0] > 0 and gc.get_freeze_count() == 0
     seen = []
-    with _older_objects_frozen():
+    with older_objects_frozen():
         seen.append(gc.get_freeze_count())
         with plotting.FigurePool(0, ("png",)) as pool:
             pool.submit("a", fig)

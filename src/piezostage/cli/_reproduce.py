@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import gc
 from pathlib import Path
 
 import typer
 
+from .._gc import older_objects_frozen
 from ._common import FOLDER, STAGE_CONFIG_OPTION, emit, output_option, progress_bar, seed_option
 from ._main import app
 
@@ -44,15 +44,14 @@ def reproduce_cmd(
         from ..stage import VirtualStage, load_stage_parameters
 
         stage = VirtualStage(load_stage_parameters(config))
-        # what the imports made lives as long as this process: out of the cycle collector's
-        # passes (the few full collections of the run walked it all: 0.1 s each)
-        gc.freeze()
     except BaseException:
         pool.close()
         raise
     if jobs is None:  # a second process computing beside this one (forked: Linux)
         jobs = 2 if pool.fork else 1
-    with progress_bar("reproducing", total=1) as update:
+    # what the imports made out of the cycle collector's passes while the pipeline runs (the
+    # few full collections of the run walked it all: 0.1 s each)
+    with older_objects_frozen(), progress_bar("reproducing", total=1) as update:
         res = reproduce(out, seed=seed, quick=quick, stage=stage, progress=update,
                         workers=pool, reuse=reuse, jobs=jobs)
     result = {"report": str(res.report), "results": str(res.results_file),

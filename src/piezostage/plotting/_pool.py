@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import concurrent.futures
-import contextlib
-import gc
 import hashlib
 import io
 import multiprocessing
@@ -20,6 +18,7 @@ from pathlib import Path
 from .._atomic import pickled, stage_in_child
 from .._errors import ParameterError
 from .._fork import fork
+from .._gc import older_objects_frozen
 from ._common import _RASTER, envelope_lines, render_figure
 
 __all__ = ["FigurePool"]
@@ -73,29 +72,10 @@ def _figure_key(fig, formats: tuple[str, ...], dpi: float, salt: str) -> str:
     return h.hexdigest()
 
 
-@contextlib.contextmanager
-def _older_objects_frozen() -> Iterator[None]:
-    """Leave the objects that exist now out of the garbage collector's passes meanwhile.
-
-    Drawing a figure makes and drops some 10^5 objects: the collections it sets off would
-    otherwise walk the whole heap of the caller (its results and every figure) again and
-    again (``reproduce --quick``: 10-15 % of the figures' CPU time). Nothing is done when
-    objects are frozen already (a forked child freezes its inherited heap once).
-    """
-    if gc.get_freeze_count():
-        yield
-        return
-    gc.freeze()
-    try:
-        yield
-    finally:
-        gc.unfreeze()
-
-
 def _render(fig, formats: tuple[str, ...], dpi: float, cache: tuple[Path, str] | None,
             ) -> dict[str, bytes]:
     """Render ``fig``, or read the bytes of an identical figure rendered before."""
-    with _older_objects_frozen():
+    with older_objects_frozen():
         if cache is None:
             return render_figure(fig, formats, dpi=dpi)
         folder, salt = cache
