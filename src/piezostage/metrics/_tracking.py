@@ -16,7 +16,7 @@ from .._errors import ParameterError
 from .._frozen import frozen
 from .._validate import check_positive
 from .._zero_phase import zero_phase_butter
-from ._metrics import _held_picks
+from ._metrics import _held_picks, _held_runs
 
 __all__ = ["SettledError", "SettledScore", "TrackingMetrics", "TrackingScore", "reference_jumps",
            "ringing_percent", "settled_error", "tracking_metrics"]
@@ -88,43 +88,20 @@ class TrackingMetrics:
 
 @numba.njit(cache=True, error_model="numpy")
 def _reference_passes(r, min_run, fraction):
-    # what the figures need of the reference alone, in two passes: its range, its variance
-    # about its mean (two-pass, as np.var), the runs of one held value of min_run samples or
-    # more (steady_state_error's levels: split where r[k + 1] - r[k] != 0, as np.diff(r) != 0
-    # splits them; none in a sine) and the jumps, the samples k whose change r[k] - r[k-1]
-    # exceeds fraction times the range (np.flatnonzero(np.abs(np.diff(r)) > fraction * span)
-    # + 1; none for a constant r)
+    # what the figures need of the reference alone, in one compiled call: its range, its
+    # variance about its mean (two-pass, as np.var), the runs of one held value of min_run
+    # samples or more (steady_state_error's levels, _held_runs) and the jumps beyond fraction
+    # of the range (_jump_indices)
     n = r.shape[0]
     lo = r[0]
     hi = r[0]
     sr = 0.0
-    starts = np.empty(n // min_run + 1, dtype=np.int64)
-    ends = np.empty(n // min_run + 1, dtype=np.int64)
-    runs = 0
-    a = 0
     for k in range(n):
-        rk = r[k]
-        lo = min(lo, rk)
-        hi = max(hi, rk)
-        sr += rk
-        if k == n - 1 or r[k + 1] - rk != 0.0:
-            if k + 1 - a >= min_run:
-                starts[runs] = a
-                ends[runs] = k + 1
-                runs += 1
-            a = k + 1
-    mr = sr / n
-    vr = 0.0
-    span = hi - lo
-    jumps = np.empty(n, dtype=np.int64)
-    m = 0
-    for k in range(n):
-        dr = r[k] - mr
-        vr += dr * dr
-        if k > 0 and span != 0.0 and abs(r[k] - r[k - 1]) > fraction * span:
-            jumps[m] = k
-            m += 1
-    return lo, hi, vr / n, starts[:runs].copy(), ends[:runs].copy(), jumps[:m].copy()
+        lo = min(lo, r[k])
+        hi = max(hi, r[k])
+        sr += r[k]
+    starts, ends = _held_runs(r, min_run)
+    return lo, hi, _variance_about(r, sr / n), starts, ends, _jump_indices(r, fraction)
 
 
 @numba.njit(cache=True, error_model="numpy", nogil=True)
