@@ -4,7 +4,7 @@ The tracking metrics' ringing band-pass and the ILC's Q filter run a few Butterw
 over many records: :func:`zero_phase_butter` designs each once (``scipy.signal.butter``, the
 sections read-only), and :meth:`ZeroPhaseFilter.apply` runs scipy's ``sosfiltfilt`` (odd
 extension of ``3 * ntaps`` samples at each end, forward and backward from the end states) on a
-record or on several.
+record.
 """
 
 from __future__ import annotations
@@ -36,29 +36,26 @@ class ZeroPhaseFilter:
     edge: int
 
     def apply(self, x: np.ndarray) -> np.ndarray:
-        """Filter a record, or several of one length (the rows of a 2-D ``x``), each as alone.
+        """Filter a record.
 
         Parameters
         ----------
         x : array_like
-            The record (1-D) or records (2-D, one per row), longer than :attr:`edge` samples.
+            The record, 1-D, longer than :attr:`edge` samples.
 
         Returns
         -------
         ndarray
-            The zero-phase filtered record(s), ``x``'s shape.
+            The zero-phase filtered record.
         """
         import scipy.signal
 
         x = np.asarray(x, dtype=float)
-        if x.ndim not in (1, 2) or x.shape[-1] <= self.edge:
-            raise ParameterError("x", f"shape {x.shape}", f"a 1-D record, or records as rows, "
-                                 f"of more than {self.edge} samples (the filter's padding)")
-        sos = np.array(self.sos)  # scipy's compiled filter takes a writeable array
-        if x.ndim == 1:
-            return scipy.signal.sosfiltfilt(sos, x)
-        # row by row: scipy filters a 2-D record along its last axis five times slower
-        return np.stack([scipy.signal.sosfiltfilt(sos, row) for row in x])
+        if x.ndim != 1 or x.size <= self.edge:
+            raise ParameterError("x", f"shape {x.shape}", f"a 1-D record of more than "
+                                 f"{self.edge} samples (the filter's padding)")
+        # scipy's compiled filter takes a writeable array
+        return scipy.signal.sosfiltfilt(np.array(self.sos), x)
 
 
 @functools.lru_cache(maxsize=64)

@@ -26,16 +26,6 @@ def test_gain_is_the_squared_butterworth_magnitude_with_zero_phase(order, cutoff
         assert abs(np.arctan2(b, a)) < 1e-5
 
 
-def test_records_filtered_together_as_alone():
-    rng = np.random.default_rng(9)
-    q = zero_phase_butter(2, (0.0185, 0.037), btype="bandpass")
-    x = np.cumsum(rng.standard_normal((3, 5000)), axis=1) * [[1e-6], [3.0], [-2e-9]]
-    y = q.apply(x)
-    assert y.shape == x.shape
-    for row, out in zip(x, y, strict=True):
-        np.testing.assert_array_equal(out, q.apply(row))
-
-
 def test_designed_once_and_read_only():
     q = zero_phase_butter(2, 0.004)
     assert zero_phase_butter(2, np.float64(0.004)) is q
@@ -44,7 +34,7 @@ def test_designed_once_and_read_only():
     assert q.edge == 9
 
 
-def test_short_or_3d_record_is_refused():
+def test_short_or_multidimensional_record_is_refused():
     q = zero_phase_butter(2, 0.004)
     with pytest.raises(ParameterError, match="padding"):
         q.apply(np.ones(q.edge))

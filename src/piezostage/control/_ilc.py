@@ -647,23 +647,16 @@ def learn_ilc(
             e = _masked_error(r_d, r, res.y, u, design.settings.u_min, design.settings.u_max)
         else:
             e = r_d - res.y
-        return res, e
+        return res, q.apply(e)
 
     repeat_seed = ilc_trial_seed(seed, 0)
-    _, e_repeat = run(repeat_seed)
+    _, eq_repeat = run(repeat_seed)
     floor = float("nan")
     for j in range(1, iterations + 1):
         sj = ilc_trial_seed(seed, j)
-        res, e = run(sj)
-        # Q of what this trial needs in one pass (each record as alone, two for about the
-        # time of one): its error, the repeated first trial's, the learned signal to update
-        records = [e, e_repeat] if j == 1 else [e]
-        if law == "inverse" and j < iterations:
-            records.append(ell)
-        filtered = q.apply(np.stack(records))
-        eq = filtered[0]
+        res, eq = run(sj)
         if j == 1:
-            floor = float(np.sqrt(np.mean((eq - filtered[1]) ** 2) / 2.0))
+            floor = float(np.sqrt(np.mean((eq - eq_repeat) ** 2) / 2.0))
         noise.append(noise_rms_estimate(r - res.y))
         m = res.metrics
         rows.append(ILCIteration(
@@ -682,7 +675,7 @@ def learn_ilc(
                 ell = ell + (gj * step) * keep * ilc_adjoint(inverse.loop_num,
                                                              inverse.loop_den, eq)
             else:
-                ell = filtered[-1] + (gj * gain) * inverse.apply(eq)
+                ell = q.apply(ell) + (gj * gain) * inverse.apply(eq)
     if progress is not None:
         progress(total, total)
     sigma = float(np.median(noise))
