@@ -112,3 +112,18 @@ class DeferredArray:
     def stored(obj, name: str):
         """Give what ``obj.name`` holds, the array or the function, without computing it."""
         return obj.__dict__["_deferred_" + name]
+
+    @staticmethod
+    def replace(obj, **changes):
+        """Give ``dataclasses.replace(obj, **changes)`` with no deferred field computed.
+
+        ``dataclasses.replace`` reads every field, so it would compute them; here a deferred
+        field not in ``changes`` passes on what it holds (:meth:`stored`).
+        """
+        def deferred(name: str) -> bool:
+            return any(isinstance(c.__dict__.get(name), DeferredArray) for c in type(obj).__mro__)
+
+        values = {f.name: DeferredArray.stored(obj, f.name) if deferred(f.name)
+                  else getattr(obj, f.name) for f in dataclasses.fields(obj)
+                  if f.init and f.name not in changes}
+        return type(obj)(**values, **changes)

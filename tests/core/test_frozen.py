@@ -90,3 +90,29 @@ def test_every_frozen_dataclass_uses_the_array_aware_equality():
     plain = sorted(f"{c.__module__}.{c.__qualname__}" for c in _package_dataclasses()
                    if c.__dataclass_params__.frozen and c.__dataclass_params__.eq)
     assert plain == [], f"use piezostage._frozen.frozen instead of @dataclass(frozen=True): {plain}"
+
+
+def test_deferred_replace_computes_no_deferred_field():
+    # DeferredArray.replace is dataclasses.replace that passes a deferred field on as it is
+    # held: the function not called, the other fields and the changes as replace gives them
+    import dataclasses
+
+    import numpy as np
+
+    from piezostage._frozen import DeferredArray, frozen
+
+    calls = []
+
+    @frozen
+    class Run:
+        t: np.ndarray = DeferredArray()
+        y: np.ndarray
+        name: str = "a"
+
+    run = Run(t=lambda: calls.append(1) or np.arange(3.0), y=np.ones(3))
+    other = DeferredArray.replace(run, name="b")
+    assert calls == [] and other.name == "b" and other.y is run.y
+    assert DeferredArray.stored(other, "t") is DeferredArray.stored(run, "t")
+    np.testing.assert_array_equal(other.t, [0.0, 1.0, 2.0])
+    assert calls == [1]
+    assert other == dataclasses.replace(run, name="b")  # reads t: a second call

@@ -524,9 +524,7 @@ def _with_ringing(res: TrackingResult, design: TrackingDesign,
     metrics = dataclasses.replace(res.metrics, ringing_percent=ringing_percent(
         res.r, res.y_true, sample_time=sample_time,
         resonance_frequency=design.resonance_frequency))
-    kept = {f.name: DeferredArray.stored(res, f.name) if f.name in ("t", "u_ff")
-            else getattr(res, f.name) for f in dataclasses.fields(res)}
-    return TrackingResult(**{**kept, "metrics": metrics})
+    return DeferredArray.replace(res, metrics=metrics)
 
 
 def stroke_limits(stage: VirtualStage) -> tuple[float, float]:

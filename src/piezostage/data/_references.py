@@ -67,7 +67,7 @@ def thesis_reference(name: str, *, duration: float | None = None,
                    duration=5.0 if duration is None else duration, sample_time=sample_time)
     # the time axis as the signal holds it (a grid made when first read: 8 bytes per sample
     # that a run without --out never reads)
-    return Signal(DeferredArray.stored(sig, "t"), sig.values, sig.name, unit="m", info=sig.info)
+    return DeferredArray.replace(sig, unit="m")
 
 
 def read_reference(path: str | os.PathLike[str], *, sample_time: float = 1e-4) -> Signal:
